@@ -1,0 +1,191 @@
+"""Command line: argparse subcommands over the public API, with clear one-line errors and exit codes.
+
+Exit codes: 0 success, 2 bad input (file, key, expectation on one line), 3 a solver or verification
+failure (later subcommands).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .errors import CrabsterError, InputError
+
+DEG = math.pi / 180.0
+
+
+def _parse_vector(text: str, option: str, n: int | None) -> np.ndarray:
+    parts = [p for p in text.replace(" ", "").split(",") if p != ""]
+    try:
+        vals = np.array([float(p) for p in parts])
+    except ValueError:
+        raise InputError(None, option, f"expected comma-separated numbers, got {text!r}") from None
+    if n is not None and len(vals) != n:
+        raise InputError(None, option, f"expected {n} comma-separated numbers, got {len(vals)} ({text!r})")
+    if not np.all(np.isfinite(vals)):
+        raise InputError(None, option, f"expected finite numbers, got {text!r}")
+    return vals
+
+
+def _angle_scale(leg, rad: bool) -> np.ndarray:
+    """Per-joint factor from command-line units to SI: degrees for revolute joints unless --rad."""
+    return np.array([1.0 if (rad or j.type == "prismatic") else DEG for j in leg.joints])
+
+
+def _read_states(path: str, n: int) -> tuple[np.ndarray, np.ndarray]:
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InputError(path, None, f"cannot read states file ({exc.strerror})") from None
+    rows = list(csv.reader(io.StringIO(text)))
+    rows = [r for r in rows if r and not r[0].lstrip().startswith("#")]
+    if not rows:
+        raise InputError(path, None, "expected a header row q1..qn, qd1..qdn and at least one state")
+    header = [h.strip() for h in rows[0]]
+    want = [f"q{i}" for i in range(1, n + 1)] + [f"qd{i}" for i in range(1, n + 1)]
+    missing = [w for w in want if w not in header]
+    if missing:
+        raise InputError(path, "header", f"expected columns {', '.join(want)}; missing {', '.join(missing)}")
+    idx = [header.index(w) for w in want]
+    data = np.zeros((len(rows) - 1, 2 * n))
+    for r, row in enumerate(rows[1:], start=2):
+        for c, k in enumerate(idx):
+            try:
+                data[r - 2, c] = float(row[k])
+            except (ValueError, IndexError):
+                cell = row[k] if k < len(row) else ""
+                raise InputError(path, f"line {r}, column {want[c]}", f"expected a number, got {cell!r}") from None
+            if not math.isfinite(data[r - 2, c]):
+                raise InputError(path, f"line {r}, column {want[c]}", "expected a finite number")
+    if data.shape[0] == 0:
+        raise InputError(path, None, "expected at least one state row after the header")
+    return data[:, :n].T, data[:, n:].T
+
+
+def _load_model(args):
+    from .model.hydrodynamics import QUADRATURES, Quadrature
+    from .model.leg_model import LegModel
+    from .robot import load_robot
+
+    robot = load_robot(args.robot)
+    leg = robot.leg(args.leg)
+    if args.quadrature not in QUADRATURES:
+        raise InputError(None, "--quadrature", f"expected one of {', '.join(QUADRATURES)}")
+    if args.n < 1:
+        raise InputError(None, "-n", "expected a number of strips or points >= 1")
+    return robot, leg, LegModel(robot, leg, Quadrature(args.quadrature, args.n))
+
+
+def cmd_torque(args) -> int:
+    from .model.leg_model import FLUID_OUTPUTS
+
+    robot, leg, model = _load_model(args)
+    n = leg.dof
+    scale = _angle_scale(leg, args.rad)
+    if args.states:
+        if args.q or args.qd:
+            raise InputError(None, "--states", "give either --states or --q/--qd, not both")
+        q, qd = _read_states(args.states, n)
+    else:
+        if args.q is None or args.qd is None:
+            raise InputError(None, "--q/--qd", f"expected --q and --qd with {n} values each (or --states FILE)")
+        q = _parse_vector(args.q, "--q", n)[:, None]
+        qd = _parse_vector(args.qd, "--qd", n)[:, None]
+    q = q * scale[:, None]
+    qd = qd * scale[:, None]
+    current = _parse_vector(args.current, "--current", 3) if args.current else np.array(robot.fluid.current)
+    out = model.evaluate_fluid(q, qd, current, 0.0)
+    N = q.shape[1]
+    # + 0.0 turns IEEE negative zeros into zeros for printing
+    records = [{k: (out[k][:, i] + 0.0).tolist() for k in FLUID_OUTPUTS} for i in range(N)]
+    if args.json:
+        print(json.dumps(records if args.states else records[0], indent=None if args.states else 2))
+        return 0
+    if args.states:
+        w = csv.writer(sys.stdout, lineterminator="\n")
+        names = leg.joint_names
+        header = [f"{k}_{nm}" for k in ("tau_drag", "tau_lift", "tau_fluid", "D") for nm in names]
+        header += [f"force_body_{a}" for a in "xyz"] + [f"moment_body_{a}" for a in "xyz"]
+        w.writerow(header)
+        for rec in records:
+            w.writerow([f"{v:.10g}" for k in FLUID_OUTPUTS for v in rec[k]])
+        return 0
+    rec = records[0]
+    print(f"{robot.name} / {leg.name}: fluid torques [N m] (torque the water exerts; D = -tau_fluid)")
+    print(f"  flow relative to the body (body frame) [m/s]: {', '.join(f'{c:g}' for c in current)}")
+    print(f"  {'joint':<16}{'tau_drag':>14}{'tau_lift':>14}{'tau_fluid':>14}{'D':>14}")
+    for i, nm in enumerate(leg.joint_names):
+        print(f"  {nm:<16}" + "".join(f"{rec[k][i]:>14.6g}" for k in ("tau_drag", "tau_lift", "tau_fluid", "D")))
+    print("  net hydrodynamic force on the leg, body frame [N]:   "
+          + ", ".join(f"{v:.6g}" for v in rec["force_body"]))
+    print("  net hydrodynamic moment about the body origin [N m]: "
+          + ", ".join(f"{v:.6g}" for v in rec["moment_body"]))
+    return 0
+
+
+def cmd_postures(args) -> int:
+    from .postures import run_postures
+
+    run_postures(args.problem, args.output, workers=args.workers)
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from .bench import run_bench
+
+    run_bench(args.what, Path(args.output), repeats=args.repeats, quick=args.quick)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="crabster-plan", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    t = sub.add_parser("torque", help="generalized hydrodynamic torques of one leg at one or many states")
+    t.add_argument("robot", help="robot YAML file")
+    t.add_argument("--leg", help="leg name (required when the robot has several legs)")
+    t.add_argument("--q", help="joint positions, comma-separated (deg, or rad with --rad; m for prismatic)")
+    t.add_argument("--qd", help="joint velocities, comma-separated (deg/s, or rad/s with --rad)")
+    t.add_argument("--states", help="CSV with columns q1..qn, qd1..qdn (same units); one output row per state")
+    t.add_argument("--current", help="water velocity relative to the body, body frame, vx,vy,vz [m/s] "
+                   "(default: the robot file's current)")
+    t.add_argument("--rad", action="store_true", help="angles in radians")
+    t.add_argument("--json", action="store_true", help="print JSON")
+    t.add_argument("--quadrature", default="exact", help="strips, midpoint, gauss, gauss_split or exact")
+    t.add_argument("-n", type=int, default=10, help="strips or Gauss points per segment (default 10)")
+    t.set_defaults(func=cmd_torque)
+
+    po = sub.add_parser("postures", help="drag-optimal posture study from a YAML problem")
+    po.add_argument("problem", help="posture problem YAML file")
+    po.add_argument("-o", "--output", required=True, help="output folder")
+    po.add_argument("--workers", type=int, default=1, help="processes for long sweeps")
+    po.set_defaults(func=cmd_postures)
+
+    b = sub.add_parser("bench", help="speed benchmarks, written to results/")
+    b.add_argument("what", choices=["torque"], help="which benchmark")
+    b.add_argument("-o", "--output", default="results", help="output folder (default results/)")
+    b.add_argument("--repeats", type=int, default=7, help="timed runs per case (median reported)")
+    b.add_argument("--quick", action="store_true", help="smaller batches, for a smoke run")
+    b.set_defaults(func=cmd_bench)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except CrabsterError as exc:
+        print(f"crabster-plan: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("crabster-plan: interrupted", file=sys.stderr)
+        return 130

@@ -1,0 +1,136 @@
+"""Compile named CasADi functions to native code once, cache them on disk, and evaluate them in batches.
+
+A function is generated to C, built with the system C compiler and loaded with ``ca.external``. The cache
+key is a hash of the function's serialized graph, the CasADi version and the compiler flags, so a changed
+model is never served a stale binary and a second run starts without compiling. Batches use ``map`` over
+the compiled per-state function (never a JIT of a huge expanded map: gcc then takes minutes).
+
+``CRABSTER_PLAN_CACHE`` sets the cache folder (default ``~/.cache/crabster_plan``);
+``CRABSTER_PLAN_NO_COMPILE=1`` keeps the CasADi virtual machine instead (slower, no compiler needed).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import warnings
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+CFLAGS = ("-O2", "-fPIC", "-shared", "-fno-math-errno")
+_loaded: dict[str, ca.Function] = {}
+
+
+def cache_dir() -> Path:
+    return Path(os.environ.get("CRABSTER_PLAN_CACHE", Path.home() / ".cache" / "crabster_plan"))
+
+
+def _key(f: ca.Function) -> str:
+    h = hashlib.sha256()
+    h.update(f.serialize().encode())
+    h.update(ca.__version__.encode())
+    h.update(" ".join(CFLAGS).encode())
+    return h.hexdigest()[:20]
+
+
+def compile_function(f: ca.Function) -> ca.Function:
+    """Native version of ``f`` (same name, inputs and outputs), from the disk cache when possible.
+
+    Falls back, with a warning, to ``f`` itself when no C compiler is available.
+    """
+    if os.environ.get("CRABSTER_PLAN_NO_COMPILE") == "1":
+        return f
+    key = f"{f.name()}_{_key(f)}"
+    if key in _loaded:
+        return _loaded[key]
+    folder = cache_dir()
+    lib = folder / f"{key}.so"
+    if not lib.exists():
+        cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
+        if cc is None:
+            warnings.warn("no C compiler found; using CasADi's virtual machine (slower)", stacklevel=2)
+            return f
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=folder) as tmp:
+            cname = f"{key}.c"
+            gen = ca.CodeGenerator(cname, {"with_header": False})
+            gen.add(f)
+            gen.generate(tmp + os.sep)
+            tmp_lib = Path(tmp) / f"{key}.so"
+            proc = subprocess.run([cc, *CFLAGS, str(Path(tmp) / cname), "-o", str(tmp_lib), "-lm"],
+                                  capture_output=True, text=True)
+            if proc.returncode != 0:
+                warnings.warn(f"C compilation failed, using CasADi's virtual machine: {proc.stderr[:500]}",
+                              stacklevel=2)
+                return f
+            os.replace(tmp_lib, lib)  # atomic: a concurrent run sees the old file or the complete new one
+    g = ca.external(f.name(), str(lib))
+    _loaded[key] = g
+    return g
+
+
+class Batched:
+    """Evaluate a per-state function on many states: inputs are arrays with one column per state.
+
+    Inputs that do not vary (1-D arrays or scalars) are broadcast. For each batch size a ``map`` of the
+    function is built once, with CasADi's zero-copy buffer interface: numpy arrays are bound to its inputs
+    and outputs, so a call costs the native evaluation plus one copy in and out (no DM conversion, which
+    otherwise costs more than the model itself).
+    """
+
+    _MAX_SIZES = 8
+
+    def __init__(self, f: ca.Function, threads: int | None = None) -> None:
+        self.f = f
+        self.threads = threads or min(2, os.cpu_count() or 1)
+        self._plans: dict[int, tuple] = {}
+
+    def _plan(self, n: int) -> tuple:
+        plan = self._plans.get(n)
+        if plan is None:
+            if len(self._plans) >= self._MAX_SIZES:
+                self._plans.pop(next(iter(self._plans)))
+            # Threads only pay for themselves on large batches.
+            g = self.f if n == 1 else self.f.map(n, "thread", self.threads) if n >= 256 else self.f.map(n)
+            buf, ev = g.buffer()
+            ins = [np.zeros(g.nnz_in(i)) for i in range(g.n_in())]
+            outs = [np.zeros(g.nnz_out(i)) for i in range(g.n_out())]
+            for i, a in enumerate(ins):
+                buf.set_arg(i, memoryview(a))
+            for i, a in enumerate(outs):
+                buf.set_res(i, memoryview(a))
+            in_views = [a.reshape(self.f.size1_in(i), n, order="F") for i, a in enumerate(ins)]
+            out_views = [a.reshape(self.f.size1_out(i), n, order="F") for i, a in enumerate(outs)]
+            plan = (buf, ev, in_views, out_views)
+            self._plans[n] = plan
+        return plan
+
+    def __call__(self, *args) -> list[np.ndarray]:
+        """Outputs as arrays (rows x N), one column per state."""
+        if len(args) != self.f.n_in():
+            raise ValueError(f"{self.f.name()} takes {self.f.n_in()} inputs, got {len(args)}")
+        arrs = []
+        n = 1
+        for i, a in enumerate(args):
+            arr = np.asarray(a, dtype=float)
+            rows = self.f.size1_in(i)
+            arr = arr.reshape(rows, 1) if arr.ndim <= 1 else arr
+            if arr.shape[0] != rows:
+                raise ValueError(f"input {self.f.name_in(i)} needs {rows} rows, got shape {arr.shape}")
+            arrs.append(arr)
+            n = max(n, arr.shape[1])
+        _buf, ev, in_views, out_views = self._plan(n)
+        for view, arr in zip(in_views, arrs, strict=True):
+            view[...] = arr  # broadcasts a single column over the batch
+        ev()
+        return [v.copy() for v in out_views]
+
+
+def version_info() -> dict[str, str]:
+    return {"python": sys.version.split()[0], "casadi": ca.__version__, "numpy": np.__version__}

@@ -1,0 +1,250 @@
+"""Strip-theory drag and lift on slender segments, integrated into generalized fluid torques.
+
+MODEL.md §3-5; the paper's eq. (2)-(4), (10)-(20). Per unit length of a segment with unit axis ``e``,
+major axis ``m`` and ``n = e x m``, at relative velocity ``v`` (point velocity minus water velocity):
+
+====================  =================================================================================
+``v_n``               ``(I - e e^T) v``, the normal velocity (eq. (3)-(4))
+``|v_n|_eps``         ``sqrt(v_n . v_n + eps^2)``, the smooth speed used by the optimiser (exact at 0)
+``cos, sin sigma``    ``m . v_n / |v_n|``, ``n . v_n / |v_n|`` (MODEL.md §4; replaces the garbled eq. (22))
+``f_D``               ``-1/2 rho d_D C_D(sigma) |v_n| v_n``                           (eq. (2))
+``f_L``               ``-1/2 rho d_L C_L(sigma) |v_n| (e x v_n)``                     (eq. (18))
+====================  =================================================================================
+
+Along a rigid segment ``v_n(x) = a + x b`` is affine in the arc length x, with ``a, b`` normal to e. The
+segment's force ``F = int f dx`` and moment about the link origin ``M = r0 x F + e x int x f dx`` are what
+the Jacobian transpose maps to joint torques (eq. (10)-(17)).
+
+Quadratures (chosen by name, :data:`QUADRATURES`):
+
+``strips``       the paper's s equal strips, one point at each strip's end (eq. (11)-(12)); first order
+``midpoint``     s equal strips sampled at their centres; second order
+``gauss``        n-point Gauss-Legendre over the segment
+``gauss_split``  n-point Gauss-Legendre on each side of the point of least normal speed, where ``|v_n|`` has
+                 its kink; the integrand is smooth on each piece
+``exact``        circular sections: the closed form of ``int x^k |a + x b| (a + x b) dx`` (k = 0, 1) in
+                 terms of ``asinh``; non-circular sections: ``gauss_split``
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..robot import Leg, Segment
+from .kinematics import forward_kinematics, link_twists, wrenches_to_torques
+from .sections import coefficient
+
+QUADRATURES = ("strips", "midpoint", "gauss", "gauss_split", "exact")
+
+
+@dataclass(frozen=True)
+class Quadrature:
+    """How each segment's strip integral is computed: ``method`` in :data:`QUADRATURES`, ``n`` strips or
+    Gauss points (per piece for ``gauss_split``; for ``exact``, the points used on non-circular sections)."""
+
+    method: str = "exact"
+    n: int = 10
+
+    def __post_init__(self) -> None:
+        if self.method not in QUADRATURES:
+            raise ValueError(f"unknown quadrature {self.method!r}; expected one of {', '.join(QUADRATURES)}")
+        if self.n < 1:
+            raise ValueError("quadrature needs n >= 1")
+
+    @property
+    def label(self) -> str:
+        return self.method if self.method == "exact" else f"{self.method}-{self.n}"
+
+
+RECOMMENDED = Quadrature("exact", 10)
+
+
+def _rule(method: str, n: int, L) -> tuple[list, list]:
+    """Nodes and weights on [0, L]."""
+    if method == "strips":
+        return [L * i / n for i in range(n)], [L / n] * n
+    if method == "midpoint":
+        return [L * (i + 0.5) / n for i in range(n)], [L / n] * n
+    t, w = np.polynomial.legendre.leggauss(n)
+    return [L * (ti + 1) / 2 for ti in t], [L * wi / 2 for wi in w]
+
+
+@dataclass
+class SegmentLoad:
+    """Hydrodynamic load of one segment in the leg base frame: ``F`` [N] and ``M`` [N m] about the link
+    origin, split into drag and lift."""
+
+    F_drag: ca.SX
+    M_drag: ca.SX
+    F_lift: ca.SX
+    M_lift: ca.SX
+
+
+def _strip_forces(seg: Segment, rho: float, E, m, a, b, x, eps):
+    """Drag and lift per unit length [N/m] at arc length x (eq. (2), (18))."""
+    vn = a + x * b
+    speed = ca.sqrt(ca.dot(vn, vn) + eps**2)
+    sec = seg.section
+    if sec.circular:
+        fd = -0.5 * rho * sec.drag_width * sec.drag.value * speed * vn
+        return fd, ca.SX.zeros(3)
+    # cos/sin of the angle of attack; a strip at rest gets 0/1 instead of 0/0 (its force is zero anyway).
+    safe = ca.if_else(speed > 0, speed, 1)
+    c = ca.dot(m, vn) / safe
+    s = ca.dot(ca.cross(E, m), vn) / safe
+    fd = -0.5 * rho * sec.drag_width * coefficient(sec.drag, c, s, "drag") * speed * vn
+    if sec.lift is None:
+        return fd, ca.SX.zeros(3)
+    fl = -0.5 * rho * sec.lift_width * coefficient(sec.lift, c, s, "lift") * speed * ca.cross(E, vn)
+    return fd, fl
+
+
+def _quadrature_sums(seg, rho, E, m, a, b, eps, nodes, weights):
+    """``(int f_D, int x f_D, int f_L, int x f_L)`` from a rule."""
+    FD = XD = FL = XL = ca.SX.zeros(3)
+    for x, w in zip(nodes, weights, strict=True):
+        fd, fl = _strip_forces(seg, rho, E, m, a, b, x, eps)
+        FD, XD = FD + w * fd, XD + (w * x) * fd
+        FL, XL = FL + w * fl, XL + (w * x) * fl
+    return FD, XD, FL, XL
+
+
+def _split_point(a, b, L):
+    """Arc length of least normal speed, clamped to [0, L] (0 for a segment that does not turn)."""
+    bb = ca.dot(b, b)
+    xs = ca.if_else(bb > 1e-300, -ca.dot(a, b) / ca.if_else(bb > 1e-300, bb, 1), 0)
+    return ca.fmin(ca.fmax(xs, 0), L)
+
+
+def _gauss_split(seg, rho, E, m, a, b, eps, L, n):
+    xs = _split_point(a, b, L)
+    sums = None
+    for lo, hi in ((0, xs), (xs, L)):
+        t, w = np.polynomial.legendre.leggauss(n)
+        h = hi - lo
+        nodes = [lo + h * (ti + 1) / 2 for ti in t]
+        weights = [h * wi / 2 for wi in w]
+        part = _quadrature_sums(seg, rho, E, m, a, b, eps, nodes, weights)
+        sums = part if sums is None else tuple(p + q for p, q in zip(sums, part, strict=True))
+    return sums
+
+
+def speed_moments(a, b, L, eps):
+    """Closed form of ``I_k = int_0^L x^k sqrt(|a + x b|^2 + eps^2) dx`` for k = 0, 1, 2.
+
+    With ``A = |b|^2``, the shift ``u = x - x*``, ``x* = -a.b / A`` and ``h^2 = |a x b|^2 / A^2 + eps^2 / A``,
+    the speed is ``sqrt(A) sqrt(u^2 + h^2)`` and
+    ``int S = (u S + h^2 asinh(u/h)) / 2``, ``int u S = S^3 / 3``, ``int u^2 S = u S^3 / 4 - h^2 int S / 4``.
+    These lose digits when the segment barely turns (x* or h far beyond the segment); there the integrand is
+    analytic over a neighbourhood of [0, L] at least as wide as the segment and 10-point Gauss-Legendre is
+    exact to rounding (Bernstein-ellipse bound < 1e-15), so that regime uses it.
+    """
+    A = ca.dot(b, b)
+    As = ca.if_else(A > 1e-300, A, 1)
+    xs = -ca.dot(a, b) / As
+    axb = ca.cross(a, b)
+    h2 = ca.fmax(ca.dot(axb, axb) / As**2 + eps**2 / As, 1e-300)
+    h = ca.sqrt(h2)
+    sA = ca.sqrt(As)
+
+    def K(u):
+        S = ca.sqrt(u * u + h2)
+        k0 = 0.5 * (u * S + h2 * ca.asinh(u / h))
+        k1 = S**3 / 3
+        k2 = u * S**3 / 4 - h2 * k0 / 4
+        return k0, k1, k2
+
+    u0, u1 = -xs, L - xs
+    a0, a1, a2 = K(u0)
+    b0, b1, b2 = K(u1)
+    J0, J1, J2 = b0 - a0, b1 - a1, b2 - a2
+    closed = (sA * J0, sA * (J1 + xs * J0), sA * (J2 + 2 * xs * J1 + xs * xs * J0))
+
+    t, w = np.polynomial.legendre.leggauss(10)
+    g = [0, 0, 0]
+    for ti, wi in zip(t, w, strict=True):
+        x = L * (ti + 1) / 2
+        vx = a + x * b
+        sp = ca.sqrt(ca.dot(vx, vx) + eps**2)
+        for k in range(3):
+            g[k] = g[k] + (L * wi / 2) * x**k * sp
+    far = ca.logic_or(ca.logic_or(A <= 1e-300, h > 1.5 * L), ca.fabs(xs - L / 2) > 2 * L)
+    return tuple(ca.if_else(far, gk, ck) for gk, ck in zip(g, closed, strict=True))
+
+
+def segment_load(seg: Segment, rho: float, R, v_origin, w, v_water, eps, quad: Quadrature) -> SegmentLoad:
+    """Hydrodynamic force and moment (about its link's origin) of one segment, leg base frame.
+
+    ``R`` rotation base <- link frame, ``v_origin`` [m/s] and ``w`` [rad/s] the link frame's twist, ``v_water``
+    [m/s] the water velocity (base frame), ``eps`` [m/s] the speed smoothing.
+    """
+    p0 = ca.mtimes(R, ca.DM(seg.start))
+    E = ca.mtimes(R, ca.DM(seg.axis))
+    m = ca.mtimes(R, ca.DM(seg.section.major_axis))
+    L = seg.length
+    # v_n(x) = a + x b: projection of the start point's relative velocity, and the normal part of w x e.
+    v0 = v_origin + ca.cross(w, p0) - v_water
+    a = v0 - E * ca.dot(E, v0)
+    b = ca.cross(w, E)
+    if quad.method == "exact" and seg.section.circular:
+        I0, I1, I2 = speed_moments(a, b, L, eps)
+        k = -0.5 * rho * seg.section.drag_width * seg.section.drag.value
+        FD, XD = k * (a * I0 + b * I1), k * (a * I1 + b * I2)
+        FL = XL = ca.SX.zeros(3)
+    elif quad.method in ("exact", "gauss_split"):
+        FD, XD, FL, XL = _gauss_split(seg, rho, E, m, a, b, eps, L, quad.n)
+    else:
+        nodes, weights = _rule(quad.method, quad.n, L)
+        FD, XD, FL, XL = _quadrature_sums(seg, rho, E, m, a, b, eps, nodes, weights)
+    return SegmentLoad(FD, ca.cross(p0, FD) + ca.cross(E, XD), FL, ca.cross(p0, FL) + ca.cross(E, XL))
+
+
+@dataclass
+class LegHydrodynamics:
+    """Symbolic result for one leg: torques the water exerts on the joints [N m], and the net wrench the
+    leg's segments take from the water, expressed in the body frame (moment about the body origin)."""
+
+    tau_drag: ca.SX
+    tau_lift: ca.SX
+    force_body: ca.SX
+    moment_body: ca.SX
+
+    @property
+    def tau_fluid(self) -> ca.SX:
+        return self.tau_drag + self.tau_lift
+
+
+def leg_hydrodynamics(leg: Leg, rho: float, q, qd, flow_body, eps, quad: Quadrature = RECOMMENDED,
+                      frames=None) -> LegHydrodynamics:
+    """Generalized hydrodynamic torques of ``leg`` (eq. (17), (19), (20): ``D = -tau_fluid``).
+
+    ``flow_body`` [m/s] is the water velocity relative to the body, in the body frame: the current minus the
+    body's velocity, ``v_c - U`` (MODEL.md §1). ``eps`` [m/s] smooths ``|v_n|``.
+    """
+    Rb = ca.DM(np.array(leg.base_rotation))
+    pb = ca.DM(np.array(leg.base_xyz))
+    v_water = ca.mtimes(Rb.T, flow_body)
+    fr = frames if frames is not None else forward_kinematics(leg, q)
+    v, w = link_twists(leg, fr, qd)
+    n = leg.dof
+    zero = ca.SX.zeros(3)
+    FD, MD, FL, ML = ([zero] * (n + 1) for _ in range(4))
+    for j, joint in enumerate(leg.joints, start=1):
+        for seg in joint.segments:
+            ld = segment_load(seg, rho, fr.R[j], v[j], w[j], v_water, eps, quad)
+            FD[j], MD[j] = FD[j] + ld.F_drag, MD[j] + ld.M_drag
+            FL[j], ML[j] = FL[j] + ld.F_lift, ML[j] + ld.M_lift
+    tau_d = wrenches_to_torques(leg, fr, FD, MD)
+    tau_l = wrenches_to_torques(leg, fr, FL, ML)
+    F = zero
+    M = zero  # about the base origin
+    for j in range(1, n + 1):
+        Fj = FD[j] + FL[j]
+        F = F + Fj
+        M = M + MD[j] + ML[j] + ca.cross(fr.o[j], Fj)
+    F_body = ca.mtimes(Rb, F)
+    M_body = ca.mtimes(Rb, M) + ca.cross(pb, F_body)
+    return LegHydrodynamics(tau_d, tau_l, F_body, M_body)
