@@ -76,6 +76,9 @@ def _load_model(args):
     from .robot import load_robot
 
     robot = load_robot(args.robot)
+    if args.leg is None and len(robot.legs) > 1:
+        names = ", ".join(lg.name for lg in robot.legs)
+        raise InputError(robot.file, "legs", f"the robot has several legs ({names}); choose one with --leg")
     leg = robot.leg(args.leg)
     if args.quadrature not in QUADRATURES:
         raise InputError(None, "--quadrature", f"expected one of {', '.join(QUADRATURES)}")
@@ -131,6 +134,50 @@ def cmd_torque(args) -> int:
     return 0
 
 
+def cmd_dynamics(args) -> int:
+    from .model.leg_model import GRAVITY, TERM_OUTPUTS
+
+    robot, leg, model = _load_model(args)
+    n = leg.dof
+    scale = _angle_scale(leg, args.rad)
+    q = _parse_vector(args.q, "--q", n) * scale
+    qd = _parse_vector(args.qd, "--qd", n) * scale
+    qdd = _parse_vector(args.qdd, "--qdd", n) * scale
+    current = _parse_vector(args.current, "--current", 3) if args.current else np.array(robot.fluid.current)
+    gravity = _parse_vector(args.gravity, "--gravity", 3) if args.gravity else np.array(GRAVITY)
+    out = model.evaluate_terms(q, qd, qdd, current, gravity, 0.0)
+    M = np.array(model.mass_matrix(q)[0])
+    power = [float(v) for v in model.power(q, qd, qdd, current, gravity, 0.0)]
+    rec = {k: (out[k] + 0.0).tolist() for k in TERM_OUTPUTS}
+    rec["M"] = M.tolist()
+    rec["power"] = dict(zip(("actuator", "water", "kinetic_rate", "potential_rate"), power, strict=True))
+    if args.json:
+        print(json.dumps(rec, indent=2))
+        return 0
+    print(f"{robot.name} / {leg.name}: tau = M qdd + C qd + D + G [N m]")
+    cols = ("tau", "inertial", "coriolis", "D", "G")
+    print(f"  {'joint':<16}" + "".join(f"{c:>13}" for c in cols))
+    for i, nm in enumerate(leg.joint_names):
+        print(f"  {nm:<16}" + "".join(f"{rec[c][i]:>13.6g}" for c in cols))
+    print("  power [W]: actuator {actuator:.6g}, water {water:.6g}, dT/dt {kinetic_rate:.6g}, "
+          "dV/dt {potential_rate:.6g}".format(**rec["power"]))
+    return 0
+
+
+def cmd_mjcf(args) -> int:
+    from .mjcf import export_mjcf
+    from .robot import load_robot
+
+    robot = load_robot(args.robot)
+    legs = [robot.leg(args.leg).name] if args.leg else None
+    try:
+        path = export_mjcf(robot, args.output, legs)
+    except ValueError as exc:
+        raise InputError(args.robot, None, str(exc)) from None
+    print(f"wrote {path}")
+    return 0
+
+
 def cmd_postures(args) -> int:
     from .postures import run_postures
 
@@ -163,6 +210,26 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("-n", type=int, default=10, help="strips or Gauss points per segment (default 10)")
     t.set_defaults(func=cmd_torque)
 
+    d = sub.add_parser("dynamics", help="inverse dynamics tau = M qdd + C qd + D + G of one leg and its terms")
+    d.add_argument("robot", help="robot YAML file")
+    d.add_argument("--leg", help="leg name (required when the robot has several legs)")
+    d.add_argument("--q", required=True, help="joint positions (deg, or rad with --rad)")
+    d.add_argument("--qd", required=True, help="joint velocities (deg/s, or rad/s with --rad)")
+    d.add_argument("--qdd", required=True, help="joint accelerations (deg/s^2, or rad/s^2 with --rad)")
+    d.add_argument("--current", help="water velocity relative to the body, body frame, vx,vy,vz [m/s]")
+    d.add_argument("--gravity", help="gravity in the body frame gx,gy,gz [m/s^2] (default 0,0,-9.80665)")
+    d.add_argument("--rad", action="store_true", help="angles in radians")
+    d.add_argument("--json", action="store_true", help="print JSON (with M and the power flows)")
+    d.add_argument("--quadrature", default="exact", help="strips, midpoint, gauss, gauss_split or exact")
+    d.add_argument("-n", type=int, default=10, help="strips or Gauss points per segment (default 10)")
+    d.set_defaults(func=cmd_dynamics)
+
+    mj = sub.add_parser("mjcf", help="export a robot (or one leg) as MJCF for MuJoCo")
+    mj.add_argument("robot", help="robot YAML file")
+    mj.add_argument("--leg", help="export only this leg")
+    mj.add_argument("-o", "--output", required=True, help="output .xml file")
+    mj.set_defaults(func=cmd_mjcf)
+
     po = sub.add_parser("postures", help="drag-optimal posture study from a YAML problem")
     po.add_argument("problem", help="posture problem YAML file")
     po.add_argument("-o", "--output", required=True, help="output folder")
@@ -178,9 +245,28 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+_VECTOR_OPTIONS = ("--q", "--qd", "--qdd", "--current", "--gravity")
+
+
+def _join_negative_vectors(argv: list[str]) -> list[str]:
+    """``--q -10,0,0`` -> ``--q=-10,0,0``: argparse would take a value starting with '-' for an option."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        nxt = argv[i + 1] if i + 1 < len(argv) else ""
+        if a in _VECTOR_OPTIONS and len(nxt) > 1 and nxt[0] == "-" and (nxt[1].isdigit() or nxt[1] == "."):
+            out.append(f"{a}={nxt}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_join_negative_vectors(list(sys.argv[1:] if argv is None else argv)))
     try:
         return args.func(args)
     except CrabsterError as exc:

@@ -49,6 +49,7 @@ class Node:
             raise self.error(f"expected a mapping, got {_describe(data)}")
         self.data = dict(data)
         self._used: set[str] = set()
+        self._known: set[str] = set()  # keys the parser asked about with has() (optional keys)
 
     # -- error helpers -------------------------------------------------------------------------------
     def key_path(self, key: str | int | None = None) -> str:
@@ -63,12 +64,17 @@ class Node:
 
     # -- access --------------------------------------------------------------------------------------
     def has(self, key: str) -> bool:
+        self._known.add(key)
         return key in self.data
 
     def raw(self, key: str, default: Any = _MISSING) -> Any:
         self._used.add(key)
         if key not in self.data:
             if default is _MISSING:
+                spare = [str(k) for k in self.data if k not in self._used and k not in self._known]
+                close = difflib.get_close_matches(key, spare, n=1, cutoff=0.8)
+                if close:
+                    raise self.error(f"unknown key (did you mean {key!r}?); {key!r} is required", close[0])
                 raise self.error("required key is missing", key)
             return default
         return self.data[key]
@@ -129,8 +135,9 @@ class Node:
         unknown = [k for k in self.data if k not in self._used]
         if unknown:
             key = unknown[0]
-            hint = _suggest(str(key), sorted(self._used))
-            allowed = ", ".join(sorted(self._used))
+            known = sorted(self._used | self._known)
+            hint = _suggest(str(key), known)
+            allowed = ", ".join(known)
             raise self.error(f"unknown key{hint}; allowed keys here: {allowed}", str(key))
 
 
