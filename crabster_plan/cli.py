@@ -147,7 +147,7 @@ def cmd_dynamics(args) -> int:
     gravity = _parse_vector(args.gravity, "--gravity", 3) if args.gravity else np.array(GRAVITY)
     out = model.evaluate_terms(q, qd, qdd, current, gravity, 0.0)
     M = np.array(model.mass_matrix(q)[0])
-    power = [float(v) for v in model.power(q, qd, qdd, current, gravity, 0.0)]
+    power = [float(v) + 0.0 for v in model.power(q, qd, qdd, current, gravity, 0.0)]
     rec = {k: (out[k] + 0.0).tolist() for k in TERM_OUTPUTS}
     rec["M"] = M.tolist()
     rec["power"] = dict(zip(("actuator", "water", "kinetic_rate", "potential_rate"), power, strict=True))
@@ -174,6 +174,8 @@ def cmd_mjcf(args) -> int:
         path = export_mjcf(robot, args.output, legs)
     except ValueError as exc:
         raise InputError(args.robot, None, str(exc)) from None
+    except OSError as exc:
+        raise InputError(args.output, None, f"cannot write the MJCF file ({exc.strerror})") from None
     print(f"wrote {path}")
     return 0
 

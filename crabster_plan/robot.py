@@ -112,6 +112,44 @@ class Limits:
 
 
 @dataclass(frozen=True)
+class Actuator:
+    """A motor through a gear (MODEL.md §9). Motor-side values; SI units.
+
+    ``gear_ratio`` G (motor turns per joint turn), ``efficiency`` eta of the gear, motor ``peak_torque`` and
+    ``continuous_torque`` [N m], ``stall_torque`` [N m] of the torque-speed line (default: the peak torque),
+    ``no_load_speed`` [rad/s], and optionally ``torque_constant`` k_t [N m/A] and ``resistance`` R [ohm]
+    of the winding for current and copper loss.
+    """
+
+    gear_ratio: float
+    efficiency: float
+    peak_torque: float
+    continuous_torque: float
+    no_load_speed: float
+    stall_torque: float
+    torque_constant: float | None = None
+    resistance: float | None = None
+
+    @property
+    def joint_peak_torque(self) -> float:
+        """``G eta tau_peak`` [N m]."""
+        return self.gear_ratio * self.efficiency * self.peak_torque
+
+    @property
+    def joint_stall_torque(self) -> float:
+        return self.gear_ratio * self.efficiency * self.stall_torque
+
+    @property
+    def joint_continuous_torque(self) -> float:
+        return self.gear_ratio * self.efficiency * self.continuous_torque
+
+    @property
+    def joint_no_load_speed(self) -> float:
+        """``omega_nl / G`` [rad/s]."""
+        return self.no_load_speed / self.gear_ratio
+
+
+@dataclass(frozen=True)
 class Joint:
     """One DH row and the link it moves. ``theta``/``alpha`` [rad], ``d``/``a`` [m]."""
 
@@ -125,7 +163,21 @@ class Joint:
     inertia: Inertia | None = None
     material_density: float | None = None  # [kg/m^3], derive mass from segments when no inertia is given
     limits: Limits = field(default_factory=Limits)
-    actuator: dict | None = None  # reserved for the actuator models (validated by the retiming work)
+    actuator: Actuator | None = None
+
+    @property
+    def torque_limit(self) -> float | None:
+        """Joint torque bound [N m]: the tighter of ``limits.torque`` and the actuator's peak."""
+        vals = [v for v in (self.limits.torque, self.actuator.joint_peak_torque if self.actuator else None)
+                if v is not None]
+        return min(vals) if vals else None
+
+    @property
+    def velocity_limit(self) -> float | None:
+        """Joint speed bound [rad/s]: the tighter of ``limits.velocity`` and the no-load speed."""
+        vals = [v for v in (self.limits.velocity, self.actuator.joint_no_load_speed if self.actuator else None)
+                if v is not None]
+        return min(vals) if vals else None
 
 
 @dataclass(frozen=True)
@@ -280,13 +332,13 @@ def _parse_joint(node: Node) -> Joint:
     if inertia is not None and (volume is not None or cob is not None):
         inertia = Inertia(inertia.mass, inertia.com, inertia.inertia, volume, cob)
     elif volume is not None or cob is not None:
-        inertia = Inertia(0.0, (0.0, 0.0, 0.0), ((0.0,) * 3,) * 3, volume, cob) if material_density is None \
-            else None
+        # no rigid-body data: the mass comes from material_density (or is zero); volume and centre of
+        # buoyancy override the segment solids
+        inertia = Inertia(0.0, (0.0, 0.0, 0.0), ((0.0,) * 3,) * 3, volume, cob)
     link.finish()
     limits = _parse_limits(node.child("limits", None), jtype)
-    actuator = node.raw("actuator", None)
-    if actuator is not None and not isinstance(actuator, dict):
-        raise node.error("expected a mapping", "actuator")
+    act_node = node.child("actuator", None)
+    actuator = _parse_actuator(act_node) if act_node is not None else None
     node.finish()
     return Joint(name=name, type=jtype, theta=theta, d=d, a=a, alpha=alpha, segments=segments,
                  inertia=inertia, material_density=material_density, limits=limits, actuator=actuator)
@@ -333,6 +385,29 @@ def _parse_limits(node: Node | None, jtype: str) -> Limits:
     node.finish()
     return Limits(lower=None if lower is None else lower * scale, upper=None if upper is None else upper * scale,
                   velocity=None if vel is None else vel * scale, torque=tq)
+
+
+RPM = 2 * math.pi / 60.0
+
+
+def _parse_actuator(node: Node) -> Actuator:
+    peak = node.number("motor_peak_torque_N_m", positive=True)
+    cont = node.number("motor_continuous_torque_N_m", positive=True)
+    if cont > peak:
+        raise node.error(f"expected continuous torque <= peak torque ({peak:g}), got {cont:g}",
+                         "motor_continuous_torque_N_m")
+    stall = node.number("motor_stall_torque_N_m", peak, positive=True)
+    if stall < peak:
+        raise node.error(f"expected stall torque >= peak torque ({peak:g}), got {stall:g}", "motor_stall_torque_N_m")
+    kt = node.number("torque_constant_N_m_A", None, positive=True) if node.has("torque_constant_N_m_A") else None
+    R = node.number("winding_resistance_ohm", None, positive=True) if node.has("winding_resistance_ohm") else None
+    act = Actuator(gear_ratio=node.number("gear_ratio", positive=True),
+                   efficiency=node.number("efficiency", 1.0, positive=True, max=1.0),
+                   peak_torque=peak, continuous_torque=cont,
+                   no_load_speed=node.number("motor_no_load_speed_rpm", positive=True) * RPM,
+                   stall_torque=stall, torque_constant=kt, resistance=R)
+    node.finish()
+    return act
 
 
 def _parse_coefficient(node: Node, default_model: str) -> Coefficient:

@@ -56,7 +56,7 @@ class Quadrature:
 
     @property
     def label(self) -> str:
-        return self.method if self.method == "exact" else f"{self.method}-{self.n}"
+        return f"{self.method}-{self.n}"
 
 
 RECOMMENDED = Quadrature("exact", 10)
@@ -70,6 +70,12 @@ def _rule(method: str, n: int, L) -> tuple[list, list]:
         return [L * (i + 0.5) / n for i in range(n)], [L / n] * n
     t, w = np.polynomial.legendre.leggauss(n)
     return [L * (ti + 1) / 2 for ti in t], [L * wi / 2 for wi in w]
+
+
+def smooth_speed(vn, eps):
+    """``sqrt(v_n . v_n + eps^2)`` [m/s]. The floor of 1e-300 under the root changes no value but gives the
+    exact (``eps = 0``) model a finite derivative at rest, which implicit integrators and IPOPT need."""
+    return ca.sqrt(ca.fmax(ca.dot(vn, vn) + eps**2, 1e-300))
 
 
 @dataclass
@@ -86,7 +92,7 @@ class SegmentLoad:
 def _strip_forces(seg: Segment, rho: float, E, m, a, b, x, eps):
     """Drag and lift per unit length [N/m] at arc length x (eq. (2), (18))."""
     vn = a + x * b
-    speed = ca.sqrt(ca.dot(vn, vn) + eps**2)
+    speed = smooth_speed(vn, eps)
     sec = seg.section
     if sec.circular:
         fd = -0.5 * rho * sec.drag_width * sec.drag.value * speed * vn
@@ -138,9 +144,10 @@ def speed_moments(a, b, L, eps):
     With ``A = |b|^2``, the shift ``u = x - x*``, ``x* = -a.b / A`` and ``h^2 = |a x b|^2 / A^2 + eps^2 / A``,
     the speed is ``sqrt(A) sqrt(u^2 + h^2)`` and
     ``int S = (u S + h^2 asinh(u/h)) / 2``, ``int u S = S^3 / 3``, ``int u^2 S = u S^3 / 4 - h^2 int S / 4``.
-    These lose digits when the segment barely turns (x* or h far beyond the segment); there the integrand is
-    analytic over a neighbourhood of [0, L] at least as wide as the segment and 10-point Gauss-Legendre is
-    exact to rounding (Bernstein-ellipse bound < 1e-15), so that regime uses it.
+    These lose digits when the segment barely turns (x* or h far beyond the segment): the terms grow like
+    ``(x*/L)^2``. There the integrand's complex singularities ``x* +- i h`` lie more than 3 L from [0, L], so
+    6-point Gauss-Legendre is exact to rounding (Bernstein-ellipse radius > 12, error < 1e-13), and that
+    regime uses it; within it, the closed form loses at most ~20x rounding.
     """
     A = ca.dot(b, b)
     As = ca.if_else(A > 1e-300, A, 1)
@@ -163,15 +170,14 @@ def speed_moments(a, b, L, eps):
     J0, J1, J2 = b0 - a0, b1 - a1, b2 - a2
     closed = (sA * J0, sA * (J1 + xs * J0), sA * (J2 + 2 * xs * J1 + xs * xs * J0))
 
-    t, w = np.polynomial.legendre.leggauss(10)
+    t, w = np.polynomial.legendre.leggauss(6)
     g = [0, 0, 0]
     for ti, wi in zip(t, w, strict=True):
         x = L * (ti + 1) / 2
-        vx = a + x * b
-        sp = ca.sqrt(ca.dot(vx, vx) + eps**2)
+        sp = smooth_speed(a + x * b, eps)
         for k in range(3):
             g[k] = g[k] + (L * wi / 2) * x**k * sp
-    far = ca.logic_or(ca.logic_or(A <= 1e-300, h > 1.5 * L), ca.fabs(xs - L / 2) > 2 * L)
+    far = ca.logic_or(ca.logic_or(A <= 1e-300, h > 3 * L), ca.fabs(xs - L / 2) > 4 * L)
     return tuple(ca.if_else(far, gk, ck) for gk, ck in zip(g, closed, strict=True))
 
 

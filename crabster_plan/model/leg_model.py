@@ -15,10 +15,15 @@ import numpy as np
 
 from ..compiled import Batched, compile_function
 from ..robot import Leg, Robot
+from . import dynamics as dyn
 from .hydrodynamics import RECOMMENDED, Quadrature, leg_hydrodynamics
+from .inertia import LinkInertia, link_inertia
 from .kinematics import forward_kinematics
 
 FLUID_OUTPUTS = ("tau_drag", "tau_lift", "tau_fluid", "D", "force_body", "moment_body")
+TERM_OUTPUTS = ("tau", "inertial", "coriolis", "D", "G", "tau_drag", "tau_lift")
+POWER_OUTPUTS = ("actuator", "water", "kinetic_rate", "potential_rate")
+GRAVITY = (0.0, 0.0, -9.80665)  # [m/s^2], body frame of a level body
 
 
 class LegModel:
@@ -57,6 +62,96 @@ class LegModel:
                            [h.tau_drag, h.tau_lift, tf, -tf, h.force_body, h.moment_body],
                            ["q", "qd", "flow", "eps"], list(FLUID_OUTPUTS))
 
+    # ---- dynamics (MODEL.md §6-7) -------------------------------------------------------------------------
+    @cached_property
+    def inertias(self) -> list[LinkInertia]:
+        """Per link: rigid body, buoyancy and strip-theory added mass (:mod:`.inertia`)."""
+        return [link_inertia(j, self.rho) for j in self.leg.joints]
+
+    def _sym(self):
+        n = self.n
+        return (ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("qdd", n), ca.SX.sym("flow", 3),
+                ca.SX.sym("gravity", 3), ca.SX.sym("eps"))
+
+    def _terms(self, q, qd, qdd, flow, gravity, eps):
+        fr = forward_kinematics(self.leg, q)
+        inertial = dyn.rnea_inertial(self.leg, self.inertias, fr, ca.SX.zeros(self.n), qdd)
+        h = dyn.rnea_inertial(self.leg, self.inertias, fr, qd, ca.SX.zeros(self.n))
+        hyd = leg_hydrodynamics(self.leg, self.rho, q, qd, flow, eps, self.quadrature, frames=fr)
+        G = dyn.gravity_buoyancy(self.leg, self.inertias, fr, self.rho, dyn.base_gravity(self.leg, gravity))
+        return fr, inertial, h, hyd, G
+
+    @cached_property
+    def inverse_dynamics(self) -> ca.Function:
+        """``inverse_dynamics(q, qd, qdd, flow, gravity, eps) -> tau`` [N m], eq. (1): one RNEA pass."""
+        q, qd, qdd, flow, g, eps = self._sym()
+        fr = forward_kinematics(self.leg, q)
+        tau = dyn.rnea_inertial(self.leg, self.inertias, fr, qd, qdd)
+        hyd = leg_hydrodynamics(self.leg, self.rho, q, qd, flow, eps, self.quadrature, frames=fr)
+        G = dyn.gravity_buoyancy(self.leg, self.inertias, fr, self.rho, dyn.base_gravity(self.leg, g))
+        return ca.Function(f"inverse_dynamics_{self.tag}", [q, qd, qdd, flow, g, eps], [tau - hyd.tau_fluid + G],
+                           ["q", "qd", "qdd", "flow", "gravity", "eps"], ["tau"])
+
+    @cached_property
+    def dynamics_terms(self) -> ca.Function:
+        """The separate terms of eq. (1): ``tau = inertial + coriolis + D + G`` with ``inertial = M qdd``,
+        ``coriolis = C qd``, ``D = -(tau_drag + tau_lift)``."""
+        q, qd, qdd, flow, g, eps = self._sym()
+        _fr, inertial, h, hyd, G = self._terms(q, qd, qdd, flow, g, eps)
+        D = -hyd.tau_fluid
+        return ca.Function(f"dynamics_terms_{self.tag}", [q, qd, qdd, flow, g, eps],
+                           [inertial + h + D + G, inertial, h, D, G, hyd.tau_drag, hyd.tau_lift],
+                           ["q", "qd", "qdd", "flow", "gravity", "eps"], list(TERM_OUTPUTS))
+
+    @cached_property
+    def mass_matrix(self) -> ca.Function:
+        """``mass_matrix(q) -> M, M_rigid, M_added`` [kg m^2 | kg m | kg]: ``sum_j J_j^T S_j J_j``."""
+        q = ca.SX.sym("q", self.n)
+        fr = forward_kinematics(self.leg, q)
+        parts = [dyn.mass_matrix(self.leg, self.inertias, fr, p) for p in ("total", "rigid", "added")]
+        return ca.Function(f"mass_matrix_{self.tag}", [q], parts, ["q"], ["M", "M_rigid", "M_added"])
+
+    @cached_property
+    def forward_dynamics(self) -> ca.Function:
+        """``forward_dynamics(q, qd, tau, flow, gravity, eps) -> qdd`` [rad/s^2]: ``M^-1 (tau - C qd - D - G)``."""
+        q, qd, tau, flow, g, eps = self._sym()
+        fr = forward_kinematics(self.leg, q)
+        h = dyn.rnea_inertial(self.leg, self.inertias, fr, qd, ca.SX.zeros(self.n))
+        hyd = leg_hydrodynamics(self.leg, self.rho, q, qd, flow, eps, self.quadrature, frames=fr)
+        G = dyn.gravity_buoyancy(self.leg, self.inertias, fr, self.rho, dyn.base_gravity(self.leg, g))
+        M = dyn.mass_matrix(self.leg, self.inertias, fr)
+        qdd = ca.solve(M, tau - h + hyd.tau_fluid - G)
+        return ca.Function(f"forward_dynamics_{self.tag}", [q, qd, tau, flow, g, eps], [qdd],
+                           ["q", "qd", "tau", "flow", "gravity", "eps"], ["qdd"])
+
+    @cached_property
+    def energy(self) -> ca.Function:
+        """``energy(q, qd, gravity) -> kinetic, potential`` [J]: link and entrained-water kinetic energy,
+        gravity-buoyancy potential (zero with all centres at the base origin)."""
+        q, qd, _qdd, _flow, g, _eps = self._sym()
+        fr = forward_kinematics(self.leg, q)
+        T = dyn.kinetic_energy(self.leg, self.inertias, fr, qd)
+        V = dyn.potential_energy(self.leg, self.inertias, fr, self.rho, dyn.base_gravity(self.leg, g))
+        return ca.Function(f"energy_{self.tag}", [q, qd, g], [T, V], ["q", "qd", "gravity"],
+                           ["kinetic", "potential"])
+
+    @cached_property
+    def power(self) -> ca.Function:
+        """Instantaneous power flows [W] at ``(q, qd, qdd)``: ``actuator = tau . qd``, ``water = D . qd`` (what
+        drag and lift take; >= 0 in still water), ``kinetic_rate = dT/dt``, ``potential_rate = dV/dt``.
+        They balance: ``actuator = kinetic_rate + potential_rate + water``."""
+        q, qd, qdd, flow, g, eps = self._sym()
+        _fr, inertial, h, hyd, G = self._terms(q, qd, qdd, flow, g, eps)
+        tau = inertial + h - hyd.tau_fluid + G
+        fr = forward_kinematics(self.leg, q)
+        T = dyn.kinetic_energy(self.leg, self.inertias, fr, qd)
+        V = dyn.potential_energy(self.leg, self.inertias, fr, self.rho, dyn.base_gravity(self.leg, g))
+        dT = ca.jtimes(T, ca.vertcat(q, qd), ca.vertcat(qd, qdd))
+        dV = ca.jtimes(V, q, qd)
+        return ca.Function(f"power_{self.tag}", [q, qd, qdd, flow, g, eps],
+                           [ca.dot(tau, qd), -ca.dot(hyd.tau_fluid, qd), dT, dV],
+                           ["q", "qd", "qdd", "flow", "gravity", "eps"], list(POWER_OUTPUTS))
+
     @cached_property
     def frames(self) -> ca.Function:
         """``frames(q) -> origins (3 x n+1), z_axes (3 x n+1)`` in the leg base frame [m]."""
@@ -85,3 +180,12 @@ class LegModel:
         single = q.ndim == 1
         out = self.batched("fluid_torque")(q, qd, np.asarray(flow, dtype=float), eps)
         return {k: (v[:, 0] if single else v) for k, v in zip(FLUID_OUTPUTS, out, strict=True)}
+
+    def evaluate_terms(self, q, qd, qdd, flow=(0.0, 0.0, 0.0), gravity=GRAVITY, eps: float = 0.0
+                       ) -> dict[str, np.ndarray]:
+        """The terms of eq. (1) for one state or many (see :attr:`dynamics_terms`)."""
+        q = np.asarray(q, dtype=float)
+        single = q.ndim == 1
+        out = self.batched("dynamics_terms")(q, qd, qdd, np.asarray(flow, float), np.asarray(gravity, float),
+                                             eps)
+        return {k: (v[:, 0] if single else v) for k, v in zip(TERM_OUTPUTS, out, strict=True)}

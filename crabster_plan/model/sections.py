@@ -25,18 +25,29 @@ def fourier_series(coef: Coefficient) -> tuple[int, tuple[float, ...], tuple[flo
     """Trigonometric fit ``C(s) = c0 + sum_k a_k cos(k w s) + b_k sin(k w s)``, ``w = 2 pi / period``.
 
     Returns ``(harmonic multiplier p = 2 pi / period, c, a, b)`` with ``p`` an integer so that
-    ``cos(k w s)`` is ``cos(k p sigma)``. Up to ``(N - 1) // 2`` harmonics for N nodes (N odd interpolates).
+    ``cos(k w s)`` is ``cos(k p sigma)``. N nodes get N coefficients (harmonics up to N/2), so equally
+    spaced nodes are interpolated exactly; unequally spaced ones are solved in the least-squares sense.
     """
     p = round(2 * math.pi / coef.period)
     s = np.asarray(coef.sigma)
     y = np.asarray(coef.values)
-    K = (len(s) - 1) // 2
+    N = len(s)
+    K = (N - 1) // 2
     cols = [np.ones_like(s)]
     for k in range(1, K + 1):
         cols += [np.cos(k * p * s), np.sin(k * p * s)]
+    # An even count needs the Nyquist cosine too, or equally spaced nodes are fitted, not interpolated.
+    nyquist = N % 2 == 0
+    if nyquist:
+        cols.append(np.cos(N // 2 * p * s))
     A = np.column_stack(cols)
     sol, *_ = np.linalg.lstsq(A, y, rcond=None)
-    return p, (float(sol[0]),), tuple(float(v) for v in sol[1::2]), tuple(float(v) for v in sol[2::2])
+    a = [float(v) for v in sol[1:2 * K + 1:2]]
+    b = [float(v) for v in sol[2:2 * K + 1:2]]
+    if nyquist:
+        a.append(float(sol[-1]))
+        b.append(0.0)
+    return p, (float(sol[0]),), tuple(a), tuple(b)
 
 
 def _multiple_angles(c, s, kmax: int) -> list[tuple]:

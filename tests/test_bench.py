@@ -1,0 +1,76 @@
+"""Smoke test of ``crabster-plan bench torque`` in quick mode: it runs and writes a complete, parseable table.
+
+Speed is never asserted (the machine is shared); only that every robot and quadrature has a row of positive
+numbers and that the target lines are there.
+"""
+
+from __future__ import annotations
+
+from crabster_plan.bench import BASELINE_STRIPS, QUADRATURES, RECOMMENDED_LABEL, run_bench
+
+ROBOT_NAMES = ("scara_paper", "cr6000_rear_leg", "cr6000_forward_leg")
+
+
+def _section_rows(text: str, heading: str) -> list[list[str]]:
+    """Cells of the data rows of the first table under ``## heading...``."""
+    lines = text.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(f"## {heading}"))
+    rows = []
+    for line in lines[start + 1:]:
+        if line.startswith("## "):
+            break
+        if line.startswith("|") and not line.startswith("|---"):
+            rows.append([c.strip() for c in line.strip().strip("|").split("|")])
+    return rows[1:]  # without the header
+
+
+def _positive(cell: str) -> float:
+    value = float(cell)
+    assert value > 0, cell
+    return value
+
+
+def test_bench_torque_quick(tmp_path):
+    path = run_bench("torque", tmp_path, repeats=1, quick=True)
+    assert path == tmp_path / "bench_torque.md"
+    text = path.read_text(encoding="utf-8")
+
+    rows = _section_rows(text, "D(q, qd)")
+    found = {(r[0], r[2].split()[0]) for r in rows}
+    for robot in ROBOT_NAMES:
+        for method, n in QUADRATURES:
+            assert (robot, f"{method}-{n}") in found
+    assert len(rows) == len(ROBOT_NAMES) * len(QUADRATURES)
+    for r in rows:
+        assert len(r) == 13
+        for cell in (r[1], *r[3:]):
+            _positive(cell)
+    assert sum(RECOMMENDED_LABEL in r[2] and "(recommended)" in r[2] for r in rows) == len(ROBOT_NAMES)
+
+    base = _section_rows(text, "Baseline")
+    assert {(r[0], int(r[2])) for r in base} == {(rb, s) for rb in ROBOT_NAMES for s in BASELINE_STRIPS}
+    for r in base:
+        for cell in r[1:]:
+            _positive(cell)
+
+    builds = _section_rows(text, "Build time")
+    assert {r[0] for r in builds} == set(ROBOT_NAMES)
+    for r in builds:
+        for cell in r[2:]:
+            _positive(cell)
+
+    for key in ("cpu count", "python", "casadi", "numpy", "date"):
+        assert f"| {key} |" in text
+    targets = [line for line in text.splitlines() if line.startswith(("- **PASS**", "- **FAIL**"))]
+    assert len(targets) == 4  # D batched, single call, accuracy, inverse dynamics
+    dyn = _section_rows(text, "Inverse dynamics")
+    assert any("inverse_dynamics" in r[0] and "gauss-10" in r[0] for r in dyn)
+    for r in dyn:
+        _positive(r[-1])
+
+
+def test_unknown_benchmark_is_rejected(tmp_path):
+    import pytest
+
+    with pytest.raises(ValueError, match="torque"):
+        run_bench("nope", tmp_path)
