@@ -24,18 +24,19 @@ import casadi as ca
 import numpy as np
 
 CFLAGS = ("-O2", "-fPIC", "-shared", "-fno-math-errno")
-_loaded: dict[str, ca.Function] = {}
+_loaded: dict[str, str] = {}  # cache key -> loaded library path
 
 
 def cache_dir() -> Path:
     return Path(os.environ.get("CRABSTER_PLAN_CACHE", Path.home() / ".cache" / "crabster_plan"))
 
 
-def _key(f: ca.Function) -> str:
+def _key(fs: list[ca.Function], flags: tuple[str, ...]) -> str:
     h = hashlib.sha256()
-    h.update(f.serialize().encode())
+    for f in fs:
+        h.update(f.serialize().encode())
     h.update(ca.__version__.encode())
-    h.update(" ".join(CFLAGS).encode())
+    h.update(" ".join(flags).encode())
     return h.hexdigest()[:20]
 
 
@@ -44,35 +45,46 @@ def compile_function(f: ca.Function) -> ca.Function:
 
     Falls back, with a warning, to ``f`` itself when no C compiler is available.
     """
+    return compile_library([f])[0]
+
+
+def compile_library(fs: list[ca.Function], optimize: str = "-O2") -> list[ca.Function]:
+    """Native versions of the functions ``fs``, generated into one shared library, cached on disk.
+
+    ``optimize`` is the compiler's optimisation flag: huge straight-line functions (NLP Hessians) compile
+    in seconds at ``-O0`` and in tens of seconds at ``-O1`` for a 2x faster result.
+    """
     if os.environ.get("CRABSTER_PLAN_NO_COMPILE") == "1":
-        return f
-    key = f"{f.name()}_{_key(f)}"
+        return list(fs)
+    flags = (optimize, *CFLAGS[1:])
+    f = fs[0]
+    key = f"{f.name()}_{_key(fs, flags)}"
     if key in _loaded:
-        return _loaded[key]
+        return [ca.external(g.name(), _loaded[key]) for g in fs]
     folder = cache_dir()
     lib = folder / f"{key}.so"
     if not lib.exists():
         cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
         if cc is None:
             warnings.warn("no C compiler found; using CasADi's virtual machine (slower)", stacklevel=2)
-            return f
+            return list(fs)
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(dir=folder) as tmp:
             cname = f"{key}.c"
             gen = ca.CodeGenerator(cname, {"with_header": False})
-            gen.add(f)
+            for g in fs:
+                gen.add(g)
             gen.generate(tmp + os.sep)
             tmp_lib = Path(tmp) / f"{key}.so"
-            proc = subprocess.run([cc, *CFLAGS, str(Path(tmp) / cname), "-o", str(tmp_lib), "-lm"],
+            proc = subprocess.run([cc, *flags, str(Path(tmp) / cname), "-o", str(tmp_lib), "-lm"],
                                   capture_output=True, text=True)
             if proc.returncode != 0:
                 warnings.warn(f"C compilation failed, using CasADi's virtual machine: {proc.stderr[:500]}",
                               stacklevel=2)
-                return f
+                return list(fs)
             os.replace(tmp_lib, lib)  # atomic: a concurrent run sees the old file or the complete new one
-    g = ca.external(f.name(), str(lib))
-    _loaded[key] = g
-    return g
+    _loaded[key] = str(lib)
+    return [ca.external(g.name(), str(lib)) for g in fs]
 
 
 class Batched:

@@ -1,0 +1,24 @@
+# A CR6000 rear leg swinging forward between two postures in a fixed time, drag-optimally.
+# Every key of a planning problem is shown here; see README "Problem files".
+name: rear_leg_swing
+description: "Rear-leg swing from a back to a forward posture in 2 s, minimum energy taken by the water"
+robot: robots/cr6000_rear_leg.yaml
+fluid: {density_kg_m3: 1025.0, current_m_s: [0.0, 0.0, 0.0]}
+body: {rpy_deg: [0, 0, 0]}           # level body: gravity along -z of the body frame
+task:
+  start: {q_deg: [-40, 20, -40, 0]}
+  goal: {q_deg: [40, 20, -40, 0]}
+  rest_to_rest: true
+  duration_s: 2.0
+bounds: {joint_limits: true, actuator_limits: true}
+constraints:
+  # keep every leg point 5 cm above the seabed plane (body frame z), so the leg does not stir the sediment
+  seabed: {z_m: -1.55, clearance_m: 0.05, points: all}
+objective:
+  - {term: drag_energy, weight: 1.0}
+transcription: {scheme: hermite_simpson, intervals: 50}
+solver:
+  smoothing_eps_m_s: 0.01
+  ipopt: {max_iter: 500}
+verify: {state_drift_deg: 2.0, limit_tolerance: 0.001, samples_per_interval: 8}
+output: {dt_s: 0.01}
