@@ -1,7 +1,7 @@
 """Command line: argparse subcommands over the public API, with clear one-line errors and exit codes.
 
-Exit codes: 0 success, 2 bad input (file, key, expectation on one line), 3 a solver or verification
-failure (later subcommands).
+Exit codes: 0 success, 2 bad input (file, key, expectation on one line), 3 a solver failure (with IPOPT's
+status and the binding constraints) or a trajectory that fails verification.
 """
 
 from __future__ import annotations
@@ -180,6 +180,53 @@ def cmd_mjcf(args) -> int:
     return 0
 
 
+def cmd_solve(args) -> int:
+    from .pipeline import run_solve
+
+    if args.dt is not None and not (args.dt > 0 and math.isfinite(args.dt)):
+        raise InputError(None, "--dt", f"expected a positive time step in seconds, got {args.dt}")
+    run_solve(args.problem, args.output, dt=args.dt, verbose=args.verbose, warm=args.warm,
+              plots=not args.no_plots, progress=not args.quiet)
+    return 0
+
+
+def cmd_validate(args) -> int:
+    from .problem import describe, load_problem
+
+    for path in args.problems:
+        print(describe(load_problem(path)))
+    return 0
+
+
+def cmd_plot(args) -> int:
+    from .export import load_warm_start
+    from .pipeline import write_plots
+    from .problem import load_problem
+    from .trajectory import Trajectory
+    from .verify import verify
+
+    folder = Path(args.folder)
+    meta_path = folder / "solution.json"
+    try:
+        meta = json.loads(meta_path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise InputError(str(meta_path), None, f"expected the solution.json of a crabster-plan solve ({exc})") from None
+    problem = load_problem(meta["problem_file"])
+    knots = load_warm_start(folder)
+    traj = Trajectory(knots["t"], knots["q"], knots["qd"], knots["qdd"], problem.leg.joint_names)
+    ver = verify(problem, traj, simulate_drift=False)
+    for p in write_plots(problem, traj, ver, folder):
+        print(f"wrote {p}")
+    return 0
+
+
+def cmd_compare(args) -> int:
+    from .pipeline import compare
+
+    compare(args.problems, args.output, progress=not args.quiet)
+    return 0
+
+
 def cmd_postures(args) -> int:
     from .postures import run_postures
 
@@ -231,6 +278,30 @@ def build_parser() -> argparse.ArgumentParser:
     mj.add_argument("--leg", help="export only this leg")
     mj.add_argument("-o", "--output", required=True, help="output .xml file")
     mj.set_defaults(func=cmd_mjcf)
+
+    so = sub.add_parser("solve", help="plan a drag-optimal trajectory: solve, verify, export, plot")
+    so.add_argument("problem", help="planning problem YAML file")
+    so.add_argument("-o", "--output", required=True, help="output folder")
+    so.add_argument("--dt", type=float, help="resample the export every DT seconds (controller rate)")
+    so.add_argument("--warm", help="warm start from a previous output folder or its trajectory NPZ")
+    so.add_argument("--verbose", action="store_true", help="show IPOPT's own log")
+    so.add_argument("--quiet", action="store_true", help="no progress line")
+    so.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    so.set_defaults(func=cmd_solve)
+
+    va = sub.add_parser("validate", help="check planning problem files and summarise them")
+    va.add_argument("problems", nargs="+", help="problem YAML files")
+    va.set_defaults(func=cmd_validate)
+
+    pl = sub.add_parser("plot", help="redraw the figures of a solve output folder")
+    pl.add_argument("folder", help="output folder of crabster-plan solve")
+    pl.set_defaults(func=cmd_plot)
+
+    co = sub.add_parser("compare", help="drag-optimal vs minimum effort vs quintic interpolation")
+    co.add_argument("problems", nargs="+", help="problem YAML files (fixed duration)")
+    co.add_argument("-o", "--output", required=True, help="output folder")
+    co.add_argument("--quiet", action="store_true", help="no progress line")
+    co.set_defaults(func=cmd_compare)
 
     po = sub.add_parser("postures", help="drag-optimal posture study from a YAML problem")
     po.add_argument("problem", help="posture problem YAML file")

@@ -20,6 +20,7 @@ wrapped into one per-point function that is mapped over all points.
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -28,13 +29,14 @@ import casadi as ca
 import numpy as np
 
 from .collocation import Scheme, make_scheme
-from .errors import CrabsterError, InputError
 from .compiled import compile_library
+from .errors import CrabsterError, InputError
 from .model.actuators import electrical_power
 from .model.leg_model import LegModel
 from .problem import PlanProblem, Waypoint
 
 DEG = math.pi / 180.0
+THREADS = min(2, os.cpu_count() or 1)  # per-point derivative maps run on both cores
 REGULARIZATION = 1e-6  # weight of the scaled-acceleration term that keeps pure drag objectives well posed
 
 
@@ -226,7 +228,11 @@ class _Progress(ca.Callback):
 
     def eval(self, arg):
         self.k += 1
-        self.stream.write(f"\r{self.label}: IPOPT iteration {self.k:4d}, objective {float(arg[1]):.6g}   ")
+        # one live line on a terminal; in a log file only every 25th iteration
+        if self.stream.isatty():
+            self.stream.write(f"\r{self.label}: IPOPT iteration {self.k:4d}, objective {float(arg[1]):.6g}   ")
+        elif self.k % 25 == 0:
+            self.stream.write(f"{self.label}: IPOPT iteration {self.k:4d}, objective {float(arg[1]):.6g}\n")
         self.stream.flush()
         return [0]
 
@@ -253,7 +259,7 @@ class Transcription:
         self.a_s = 6 * dq / self.T0**2
         self.stage, self.report_point = stage_functions(self.model, p.clearance_points)
         self.stage_c, self.grad_c, self.jac_c, self.hess_c = stage_derivatives(self.stage)
-        tb = p.torque_bounds
+        tb = p.torque_bounds * p.torque_margin
         self.tau_ref = np.where(np.isfinite(tb), tb, 1.0)
         w = {t.name: t.weight for t in p.objective}
         self.par = np.concatenate([p.robot.fluid.current, p.gravity_body, [p.eps],
@@ -340,7 +346,7 @@ class Transcription:
         lam_f = ca.MX.sym("lam_f")
         lam_g = ca.MX.sym("lam_g", g.shape[0])
         Gl = self.grad_c.map(P)(W, par)  # nw x P
-        Jy = self.jac_c.map(P)(W, par)  # ny x nw P
+        Jy = self.jac_c.map(P, "thread", THREADS)(W, par)  # ny x nw P
         grad_W = ca.vec(Gl * ca.repmat(T * omega.T, nw, 1))
         grad = ca.vertcat(grad_W, self.T0 * (ca.mtimes(Lrow, omega) + self.w_time)) if free else grad_W
         blocks = ca.diagcat(*ca.horzsplit(Jy, nw))  # ny P x nw P
@@ -350,7 +356,7 @@ class Transcription:
         J = ca.vertcat(ca.jacobian(defects, x), J_point)
         MU = ca.reshape(ca.mtimes(S, lam_g[nd:]), self.ny, P)
         c = lam_f * T * omega.T
-        Hb = self.hess_c.map(P)(W, par, MU, c)  # nw x nw P (upper triangles)
+        Hb = self.hess_c.map(P, "thread", THREADS)(W, par, MU, c)  # nw x nw P (upper triangles)
         H = ca.diagcat(*ca.horzsplit(Hb, nw))
         if free:
             # duration couplings: objective T * sum(omega l) and defects h = T / N (upper triangle: column zT)
@@ -464,7 +470,7 @@ class Transcription:
         try:
             res = solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
         finally:
-            if cb is not None:
+            if cb is not None and sys.stderr.isatty():
                 sys.stderr.write("\n")
         solve_time = time.perf_counter() - t0
         stats = solver.stats()

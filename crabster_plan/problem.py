@@ -59,6 +59,7 @@ class PlanProblem:
     q_bounds: tuple[np.ndarray, np.ndarray]  # [rad], +-inf where unbounded
     velocity_bounds: np.ndarray  # [rad/s] (inf where unbounded)
     torque_bounds: np.ndarray  # [N m] (inf where unbounded)
+    torque_margin: float  # fraction of torque_bounds the NLP enforces at its points (verification uses 1)
     seabed_z: float | None  # [m, body frame]
     clearance: float
     clearance_points: str  # "all" | "foot"
@@ -83,15 +84,18 @@ class PlanProblem:
         return self.duration is None
 
 
-def _joint_vector(node: Node, key: str, n: int, scale: float, **kw) -> np.ndarray:
+def _joint_vector(node: Node, key: str, n: int, scale, **kw) -> np.ndarray:
     return np.array(node.vector(key, n, **kw)) * scale
 
 
-def _waypoint(node: Node, n: int, via: bool = False) -> Waypoint:
+def _waypoint(node: Node, leg: Leg, via: bool = False) -> Waypoint:
+    n = leg.dof
     has_q, has_foot = node.has("q_deg"), node.has("foot_m")
     if has_q == has_foot:
         raise node.error("expected exactly one of q_deg (joint angles) or foot_m (foot position, body frame)")
-    q = tuple(_joint_vector(node, "q_deg", n, DEG)) if has_q else None
+    # q_deg: degrees for revolute joints, metres for prismatic ones
+    scale = np.array([DEG if j.type == "revolute" else 1.0 for j in leg.joints])
+    q = tuple(_joint_vector(node, "q_deg", n, scale)) if has_q else None
     foot = node.vector("foot_m", 3) if has_foot else None
     time = frac = None
     if via:
@@ -139,10 +143,10 @@ def load_problem(path: str | Path) -> PlanProblem:
         body.finish()
 
     task = node.child("task")
-    start = _waypoint(task.child("start"), n)
-    goal = _waypoint(task.child("goal"), n)
+    start = _waypoint(task.child("start"), leg)
+    goal = _waypoint(task.child("goal"), leg)
     rest = task.boolean("rest_to_rest", True)
-    via = tuple(_waypoint(v, n, via=True) for v in task.children("via", min_len=0)) if task.has("via") else ()
+    via = tuple(_waypoint(v, leg, via=True) for v in task.children("via", min_len=0)) if task.has("via") else ()
     duration = bounds = None
     if task.has("duration_s") == task.has("duration"):
         raise task.error("expected exactly one of duration_s (fixed) or duration: {min_s, max_s} (free)")
@@ -167,13 +171,16 @@ def load_problem(path: str | Path) -> PlanProblem:
     vel = np.array([j.velocity_limit if j.velocity_limit is not None else np.inf for j in leg.joints])
     tq = np.array([j.torque_limit if j.torque_limit is not None else np.inf for j in leg.joints])
     bn = node.child("bounds", None)
+    margin = 1.0
     if bn is not None:
+        margin = bn.number("torque_margin", 1.0, positive=True, max=1.0)
         if not bn.boolean("joint_limits", True):
             lower, upper = np.full(n, -np.inf), np.full(n, np.inf)
         if not bn.boolean("actuator_limits", True):
             vel, tq = np.full(n, np.inf), np.full(n, np.inf)
         if bn.has("velocity_deg_s"):
-            vel = np.minimum(vel, _joint_vector(bn, "velocity_deg_s", n, DEG, positive=True))
+            sc = np.array([DEG if j.type == "revolute" else 1.0 for j in leg.joints])
+            vel = np.minimum(vel, _joint_vector(bn, "velocity_deg_s", n, sc, positive=True))
         if bn.has("torque_N_m"):
             tq = np.minimum(tq, _joint_vector(bn, "torque_N_m", n, 1.0, positive=True))
         bn.finish()
@@ -247,7 +254,8 @@ def load_problem(path: str | Path) -> PlanProblem:
     return PlanProblem(file=str(path), file_sha256=hashlib.sha256(raw_text).hexdigest(), name=name, robot=robot,
                        leg=leg, gravity_body=gravity, start=start, goal=goal, rest_to_rest=rest, via=via,
                        duration=duration, duration_bounds=bounds, q_bounds=(lower, upper), velocity_bounds=vel,
-                       torque_bounds=tq, seabed_z=seabed_z, clearance=clearance, clearance_points=points,
+                       torque_bounds=tq, torque_margin=margin, seabed_z=seabed_z, clearance=clearance,
+                       clearance_points=points,
                        objective=tuple(terms), scheme=scheme, degree=degree, intervals=intervals, eps=eps,
                        quadrature=quad, ipopt=ipopt, state_drift_tol=drift, limit_tol=ltol,
                        samples_per_interval=spi, dt=dt)

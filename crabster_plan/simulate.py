@@ -44,7 +44,8 @@ class SimulationResult:
     method: str
 
 
-def _integrator(model: LegModel, method: str, rtol: float, atol: float, eps: float) -> ca.Function:
+def _integrator(model: LegModel, method: str, rtol: float, atol: float, eps: float,
+                steps: int | None = None) -> ca.Function:
     n = model.n
     x = ca.SX.sym("x", 2 * n + 2)
     p = ca.SX.sym("p", 2 * n + 1 + 6)  # tau0, tau1, h, flow, gravity
@@ -60,35 +61,42 @@ def _integrator(model: LegModel, method: str, rtol: float, atol: float, eps: flo
     opts = dict(opts)
     if plugin == "cvodes":
         opts.update({"reltol": rtol, "abstol": atol, "max_num_steps": 100000})
+    elif steps is not None:
+        opts["number_of_finite_elements"] = steps
     return ca.integrator(f"sim_{model.tag}_{method}", plugin, {"x": x, "p": p, "t": s, "ode": ode}, 0.0, 1.0,
                          opts)
 
 
 def simulate(model: LegModel, t, tau, q0, qd0, flow=(0.0, 0.0, 0.0), gravity=GRAVITY, method: str = "cvodes",
-             rtol: float = 1e-10, atol: float = 1e-10, eps: float = 0.0) -> SimulationResult:
+             rtol: float = 1e-10, atol: float = 1e-10, eps: float = 0.0, steps: int | None = None
+             ) -> SimulationResult:
     """Integrate ``M qdd + C qd + D + G = tau`` from ``(q0, qd0)`` under the torques ``tau`` (n x K) sampled at
-    times ``t`` (K,), linear in between. ``flow`` [m/s] and ``gravity`` [m/s^2] in the body frame."""
+    times ``t`` (K,), linear in between. ``flow`` [m/s] and ``gravity`` [m/s^2] in the body frame. ``rtol``,
+    ``atol`` apply to ``cvodes``; ``steps`` overrides the fixed steps per interval of ``rk4``/``collocation``."""
     if method not in METHODS:
         raise ValueError(f"unknown simulation method {method!r}; expected one of {', '.join(METHODS)}")
     t = np.asarray(t, float)
     tau = np.asarray(tau, float).reshape(model.n, -1)
     if tau.shape[1] != t.size or t.size < 2 or np.any(np.diff(t) <= 0):
         raise ValueError("need increasing times t (K >= 2) and torques tau of shape (n, K)")
-    F = _integrator(model, method, rtol, atol, eps)
+    F = _integrator(model, method, rtol, atol, eps, steps)
     n = model.n
-    x = np.concatenate([np.asarray(q0, float), np.asarray(qd0, float), [0.0, 0.0]])
-    xs = [x]
+    x0 = np.concatenate([np.asarray(q0, float), np.asarray(qd0, float), [0.0, 0.0]])
     extra = np.concatenate([np.asarray(flow, float), np.asarray(gravity, float)])
-    for k in range(t.size - 1):
-        p = np.concatenate([tau[:, k], tau[:, k + 1], [t[k + 1] - t[k]], extra])
-        try:
-            x = np.asarray(F(x0=x, p=p)["xf"]).ravel()
-        except RuntimeError as exc:
-            raise SimulationError(f"simulation with {method} failed in [{t[k]:g}, {t[k + 1]:g}] s: "
-                                  f"{str(exc).splitlines()[-1][:200]}") from None
-        if not np.all(np.isfinite(x)):
-            raise SimulationError(f"simulation with {method} diverged in [{t[k]:g}, {t[k + 1]:g}] s")
-        xs.append(x)
+    K = t.size - 1
+    P = np.vstack([tau[:, :-1], tau[:, 1:], np.diff(t)[None, :], np.repeat(extra[:, None], K, axis=1)])
+    # all intervals in one call: CasADi loops in C++ instead of one Python call per interval
+    xsym, psym = F.mx_in("x0"), F.mx_in("p")
+    step = ca.Function("step", [xsym, psym], [F(x0=xsym, p=psym)["xf"]])
+    try:
+        X = np.asarray(step.mapaccum("sim", K)(x0, P))
+    except RuntimeError as exc:
+        raise SimulationError(f"simulation with {method} failed: {str(exc).splitlines()[-1][:200]}") from None
+    bad = np.where(~np.all(np.isfinite(X), axis=0))[0]
+    if bad.size:
+        k = int(bad[0])
+        raise SimulationError(f"simulation with {method} diverged in [{t[k]:g}, {t[k + 1]:g}] s")
+    xs = [x0, *X.T]
     X = np.array(xs).T
     return SimulationResult(t=t, q=X[:n], qd=X[n:2 * n], tau=tau, work_actuator=X[2 * n],
                             work_water=X[2 * n + 1], method=method)

@@ -1,0 +1,134 @@
+"""Export of a planned (and verified) trajectory: CSV, NPZ and JSON metadata, all written atomically.
+
+Files in the output folder (``<name>`` the problem's name):
+
+``trajectory.csv``   time and, per named joint, ``q [rad]``, ``qd [rad/s]``, ``qdd [rad/s^2]``, ``tau [N m]`` and
+                     its breakdown (drag, lift, inertial ``M qdd + C qd``, gravity-buoyancy), plus the power the
+                     water takes, at the controller rate (``dt``) or on the verification grid
+``trajectory.npz``   the same arrays, and the collocation points (``knot_*``) for warm starts
+``solution.json``    metadata: problem file and its SHA-256, package versions, solver status, iterations,
+                     objective and its terms, timings, verification figures, pass/fail
+
+A trajectory that fails verification is written as ``trajectory_UNVERIFIED.csv`` / ``.npz`` with
+``"verified": false`` in the JSON, so nothing downstream can take it for a good one.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .atomic import write_atomic, write_text_atomic
+from .compiled import version_info
+from .model.hydrodynamics import RECOMMENDED
+from .model.leg_model import TERM_OUTPUTS, LegModel
+from .problem import PlanProblem
+from .trajectory import Trajectory
+from .verify import Verification
+
+
+def sample_outputs(problem: PlanProblem, traj: Trajectory, model: LegModel | None = None
+                   ) -> dict[str, np.ndarray]:
+    """Arrays of the export on the trajectory's own samples: q, qd, qdd and the torque terms (exact model)."""
+    model = model or LegModel(problem.robot, problem.leg, RECOMMENDED)
+    flow = np.asarray(problem.robot.fluid.current, float)
+    g = np.asarray(problem.gravity_body, float)
+    out = dict(zip(TERM_OUTPUTS, model.batched("dynamics_terms")(traj.q, traj.qd, traj.qdd, flow, g, 0.0),
+                   strict=True))
+    return {"t": traj.t, "q": traj.q, "qd": traj.qd, "qdd": traj.qdd, "tau": out["tau"],
+            "tau_drag": -out["tau_drag"], "tau_lift": -out["tau_lift"],  # shares of tau (= D split)
+            "tau_inertial": out["inertial"] + out["coriolis"], "tau_gravity_buoyancy": out["G"],
+            "water_power": np.sum(traj.qd * out["D"], axis=0)}
+
+
+def csv_text(names: tuple[str, ...], arrays: dict[str, np.ndarray]) -> str:
+    cols = [("time_s", arrays["t"][None, :])]
+    units = {"q": "rad", "qd": "rad_s", "qdd": "rad_s2", "tau": "N_m", "tau_drag": "N_m", "tau_lift": "N_m",
+             "tau_inertial": "N_m", "tau_gravity_buoyancy": "N_m"}
+    header = ["time_s"]
+    for key, unit in units.items():
+        header += [f"{key}_{nm}_{unit}" for nm in names]
+        cols.append((key, arrays[key]))
+    header.append("water_power_W")
+    cols.append(("water_power_W", arrays["water_power"][None, :]))
+    data = np.vstack([c for _, c in cols]).T
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    for row in data:
+        w.writerow([f"{v:.10g}" for v in row])
+    return buf.getvalue()
+
+
+def export(problem: PlanProblem, traj: Trajectory, verification: Verification, out_dir: str | Path,
+           dt: float | None = None, solution=None, extra: dict | None = None) -> dict[str, Path]:
+    """Write the trajectory (resampled every ``dt`` [s] if given, else the problem's ``output.dt_s``, else the
+    verification grid) and its metadata into ``out_dir``; returns the paths written."""
+    out = Path(out_dir)
+    dt = dt if dt is not None else problem.dt
+    if dt is not None:
+        samples = traj.resample(dt)
+    else:
+        q, qd, qdd = traj.sample(verification.t)
+        samples = Trajectory(verification.t, q, qd, qdd, traj.joint_names)
+    arrays = sample_outputs(problem, samples)
+    stem = "trajectory" if verification.passed else "trajectory_UNVERIFIED"
+    paths = {"csv": write_text_atomic(out / f"{stem}.csv", csv_text(traj.joint_names, arrays))}
+    npz = {k: v for k, v in arrays.items()}
+    npz.update({"knot_t": traj.t, "knot_q": traj.q, "knot_qd": traj.qd, "knot_qdd": traj.qdd,
+                "joint_names": np.array(traj.joint_names)})
+
+    def write_npz(p: Path) -> None:
+        with open(p, "wb") as fh:
+            np.savez(fh, **npz)
+
+    paths["npz"] = write_atomic(out / f"{stem}.npz", write_npz)
+    meta = {"problem": problem.name, "problem_file": problem.file, "problem_sha256": problem.file_sha256,
+            "robot": problem.robot.name, "leg": problem.leg.name, "joints": list(traj.joint_names),
+            "versions": {**version_info(), "crabster_plan": _version()}, "verified": verification.passed,
+            "export_dt_s": dt, "samples": int(samples.t.size), "duration_s": traj.duration,
+            "verification": verification.summary()}
+    if solution is not None:
+        meta["solver"] = {"status": solution.status, "success": solution.success,
+                          "iterations": solution.iterations, "objective": solution.objective,
+                          "terms_nlp_model": solution.terms, "build_time_s": solution.build_time,
+                          "solve_time_s": solution.solve_time, "scheme": solution.scheme.name,
+                          "intervals": problem.intervals, "nlp_quadrature": problem.quadrature.label,
+                          "smoothing_eps_m_s": problem.eps}
+    if extra:
+        meta.update(extra)
+    paths["json"] = write_text_atomic(out / "solution.json", json.dumps(meta, indent=2, default=_jsonable) + "\n")
+    return paths
+
+
+def _version() -> str:
+    from . import __version__
+
+    return __version__
+
+
+def _jsonable(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, np.generic):
+        return o.item()
+    raise TypeError(type(o))
+
+
+def load_warm_start(path: str | Path) -> dict[str, np.ndarray]:
+    """Collocation points of a previous export (its NPZ, or its folder) for :meth:`Transcription.solve`."""
+    p = Path(path)
+    if p.is_dir():
+        cands = [p / "trajectory.npz", p / "trajectory_UNVERIFIED.npz"]
+        p = next((c for c in cands if c.exists()), cands[0])
+    from .errors import InputError
+
+    try:
+        with np.load(p) as z:
+            return {"t": z["knot_t"], "q": z["knot_q"], "qd": z["knot_qd"], "qdd": z["knot_qdd"]}
+    except (OSError, KeyError, ValueError) as exc:
+        raise InputError(str(p), None, f"expected a trajectory NPZ written by crabster-plan solve ({exc})") from None

@@ -1,0 +1,70 @@
+"""A joint trajectory: knots with positions, rates and accelerations, and a C2 quintic-Hermite interpolant.
+
+Between consecutive knots the interpolant is the unique quintic matching ``q, qd, qdd`` at both ends, so
+the trajectory that is verified, exported and sent to a controller is one well-defined function of time,
+exact at the collocation points.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """``t`` (K,) [s], ``q``, ``qd``, ``qdd`` (n x K) [rad or m, /s, /s^2], joint names."""
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    joint_names: tuple[str, ...]
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1] - self.t[0])
+
+    def sample(self, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``q, qd, qdd`` (n x len(times)) at ``times`` [s] (clipped to the knot range)."""
+        t = np.clip(np.asarray(times, float), self.t[0], self.t[-1])
+        k = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, self.t.size - 2)
+        h = self.t[k + 1] - self.t[k]
+        s = (t - self.t[k]) / h
+        p0, v0, a0 = self.q[:, k], self.qd[:, k] * h, self.qdd[:, k] * h * h
+        p1, v1, a1 = self.q[:, k + 1], self.qd[:, k + 1] * h, self.qdd[:, k + 1] * h * h
+        # quintic Hermite basis on [0, 1] and its first two derivatives
+        s2, s3, s4, s5 = s * s, s**3, s**4, s**5
+        H = [1 - 10 * s3 + 15 * s4 - 6 * s5, s - 6 * s3 + 8 * s4 - 3 * s5, 0.5 * (s2 - 3 * s3 + 3 * s4 - s5),
+             10 * s3 - 15 * s4 + 6 * s5, -4 * s3 + 7 * s4 - 3 * s5, 0.5 * (s3 - 2 * s4 + s5)]
+        dH = [-30 * s2 + 60 * s3 - 30 * s4, 1 - 18 * s2 + 32 * s3 - 15 * s4, 0.5 * (2 * s - 9 * s2 + 12 * s3 - 5 * s4),
+              30 * s2 - 60 * s3 + 30 * s4, -12 * s2 + 28 * s3 - 15 * s4, 0.5 * (3 * s2 - 8 * s3 + 5 * s4)]
+        ddH = [-60 * s + 180 * s2 - 120 * s3, -36 * s + 96 * s2 - 60 * s3, 0.5 * (2 - 18 * s + 36 * s2 - 20 * s3),
+               60 * s - 180 * s2 + 120 * s3, -24 * s + 84 * s2 - 60 * s3, 0.5 * (6 * s - 24 * s2 + 20 * s3)]
+        coef = (p0, v0, a0, p1, v1, a1)
+        q = sum(c * b for c, b in zip(coef, H, strict=True))
+        qd = sum(c * b for c, b in zip(coef, dH, strict=True)) / h
+        qdd = sum(c * b for c, b in zip(coef, ddH, strict=True)) / (h * h)
+        return q, qd, qdd
+
+    def resample(self, dt: float) -> Trajectory:
+        """The trajectory sampled every ``dt`` [s] (the last sample at the end time)."""
+        n = int(np.floor(self.duration / dt + 1e-9))
+        times = self.t[0] + dt * np.arange(n + 1)
+        if times[-1] < self.t[-1] - 1e-12:
+            times = np.append(times, self.t[-1])
+        q, qd, qdd = self.sample(times)
+        return Trajectory(times, q, qd, qdd, self.joint_names)
+
+
+def quintic_rest_to_rest(q0: np.ndarray, q1: np.ndarray, duration: float, samples: int,
+                         names: tuple[str, ...]) -> Trajectory:
+    """The naive baseline: minimum-jerk joint interpolation ``q0 -> q1`` in ``duration`` [s], rest to rest."""
+    t = np.linspace(0.0, duration, samples)
+    s = t / duration
+    d = (np.asarray(q1) - np.asarray(q0))[:, None]
+    q = np.asarray(q0)[:, None] + d * (10 * s**3 - 15 * s**4 + 6 * s**5)
+    qd = d * (30 * s**2 - 60 * s**3 + 30 * s**4) / duration
+    qdd = d * (60 * s - 180 * s**2 + 120 * s**3) / duration**2
+    return Trajectory(t, q, qd, qdd, names)
