@@ -6,14 +6,26 @@ Public API (the command line is a thin layer over it)::
     robot = load_robot("problems/robots/cr6000_rear_leg.yaml")
     model = LegModel(robot)                      # recommended quadrature
     out = model.evaluate_fluid(q, qd, flow=(0.2, 0, 0))
-"""
 
-from .errors import CrabsterError, InputError
-from .model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature
-from .model.leg_model import FLUID_OUTPUTS, LegModel
-from .robot import Robot, load_robot
+    problem = load_problem("problems/rear_leg_swing.yaml")
+    sol = solve(problem)                                   # IPOPT; raises SolveError on failure
+    traj = Trajectory(sol.t, sol.q, sol.qd, sol.qdd, problem.leg.joint_names)
+    report = verify(problem, traj)                         # exact model, fine grid, re-simulation
+    export(problem, traj, report, "out/", solution=sol)
+"""
 
 __version__ = "0.1.0"
 
+from .errors import CrabsterError, InputError  # noqa: E402
+from .export import export  # noqa: E402
+from .model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature  # noqa: E402
+from .model.leg_model import FLUID_OUTPUTS, LegModel  # noqa: E402
+from .planner import Solution, SolveError, Transcription, solve  # noqa: E402
+from .problem import PlanProblem, load_problem  # noqa: E402
+from .robot import Robot, load_robot  # noqa: E402
+from .trajectory import Trajectory  # noqa: E402
+from .verify import Verification, verify  # noqa: E402
+
 __all__ = ["CrabsterError", "InputError", "LegModel", "Quadrature", "QUADRATURES", "RECOMMENDED",
-           "FLUID_OUTPUTS", "Robot", "load_robot", "__version__"]
+           "FLUID_OUTPUTS", "Robot", "load_robot", "PlanProblem", "load_problem", "Transcription", "Solution",
+           "SolveError", "solve", "Trajectory", "Verification", "verify", "export", "__version__"]

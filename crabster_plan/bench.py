@@ -1,4 +1,5 @@
-"""Speed benchmarks: ``crabster-plan bench torque`` times the fluid-torque function ``D(q, qd)`` (eq. (20)).
+"""Speed benchmarks: ``crabster-plan bench torque`` times the fluid-torque function ``D(q, qd)`` (eq. (20));
+``crabster-plan bench solve`` times the planner (section "bench solve" at the end).
 
 Everything is measured in one run, on one machine, with the same random states, and written to
 ``<output>/bench_torque.md``.
@@ -40,6 +41,36 @@ build time                 in a fresh Python process with ``CRABSTER_PLAN_CACHE`
 
 Speed-up is baseline time / our time, per state. The other timings use the configured disk cache
 (:func:`crabster_plan.compiled.cache_dir`); compiling into it is not part of any timing.
+
+bench solve
+-----------
+Writes ``<output>/bench_solve.md``. Problems ``problems/rear_leg_swing.yaml`` (4 DOF, 50 Hermite-Simpson
+intervals, as shipped) and ``problems/forward_leg_swing.yaml`` (6 DOF, 100 intervals).
+
+=========================  =================================================================================
+solve time                 ``Transcription(problem)`` built once, one untimed warm-up ``solve(progress=False)``
+                           (reported as "first solve"), then ``repeats`` timed calls of ``solve(progress=False)``
+                           (the whole call: IPOPT set-up, initial guess, solve, post-processing); medians. The
+                           IPOPT instance each call creates is captured (``casadi.nlpsol`` is wrapped for the
+                           duration of the call) to read its iteration count and the wall time spent in each
+                           NLP function; the rest of the IPOPT call is IPOPT itself (linear algebra, MUMPS)
+model build                ``Transcription(problem)`` in a fresh Python process with ``CRABSTER_PLAN_CACHE`` set
+                           to an empty temporary folder (SX graphs, C generation, gcc, loading, MX assembly),
+                           then in a second fresh process on the filled cache; each process also times its
+                           first solve. Medians over ``repeats`` pairs of processes (one rear-leg pair quick)
+scaling                    the rear-leg problem with 25, 50, 100, 200, 400 intervals (25, 50 quick): solve time,
+                           iterations and time per iteration per interval; the 50-interval row is the
+                           solve-time measurement above
+baseline                   the formulation a user writes first, on the same rear-leg problem: CasADi ``Opti``
+                           with MX expressions, explicit dynamics ``qdd = M^-1 (...)`` by
+                           ``LegModel.forward_dynamics`` called on MX symbols in a Python loop (no compiled
+                           functions, no ``map``), states ``[q; qd]`` at the knots, torques at knots and
+                           midpoints, Hermite-Simpson in its compressed (textbook) form, Simpson quadrature of
+                           ``qd.D + w_e |tau|^2``; IPOPT with the same ``tol`` and ``mu_strategy``. Same
+                           minimum-jerk initial guess as ours (torques by inverse dynamics). Each timed run builds
+                           a new ``Opti`` (build timed apart) and solves it, right after one timed solve of ours:
+                           the speed-up is the median of the per-run ratios
+=========================  =================================================================================
 """
 
 from __future__ import annotations
@@ -130,15 +161,16 @@ class BaselineCase:
 
 
 def run_bench(what: str, output_dir: Path, repeats: int = 7, quick: bool = False) -> Path:
-    """Run the benchmark ``what`` (``"torque"``), write its markdown to ``output_dir`` and return the path."""
-    benches: dict[str, Callable[[Path, Settings], Path]] = {"torque": bench_torque}
+    """Run the benchmark ``what`` (``"torque"``, ``"solve"``), write its markdown to ``output_dir`` and return
+    the path."""
+    benches: dict[str, Callable[[Path, Settings], Path]] = {"torque": bench_torque, "solve": bench_solve}
     if what not in benches:
         raise ValueError(f"unknown benchmark {what!r}; expected one of {', '.join(benches)}")
     return benches[what](Path(output_dir), Settings.make(repeats, quick))
 
 
-def _progress(msg: str) -> None:
-    print(f"bench torque: {msg}", file=sys.stderr, flush=True)
+def _progress(msg: str, what: str = "torque") -> None:
+    print(f"bench {what}: {msg}", file=sys.stderr, flush=True)
 
 
 def _interleaved(fns: Sequence[tuple[Callable[..., Any], Sequence[Any]]], calls: int, repeats: int
@@ -242,11 +274,11 @@ def _child_main() -> None:
     print(json.dumps(_first_results(json.loads(sys.stdin.read()))))
 
 
-def _in_fresh_process(cases: list[list], cache: Path) -> list[dict[str, float]]:
+def _in_fresh_process(cases: list, cache: Path, entry: str = "_child_main") -> list[dict[str, Any]]:
     env = dict(os.environ, CRABSTER_PLAN_CACHE=str(cache))
     root = str(Path(__file__).resolve().parent.parent)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
-    code = "from crabster_plan.bench import _child_main; _child_main()"
+    code = f"from crabster_plan.bench import {entry}; {entry}()"
     proc = subprocess.run([sys.executable, "-c", code], input=json.dumps(cases), capture_output=True,
                           text=True, env=env)
     if proc.returncode != 0:
@@ -568,3 +600,529 @@ def _bench_dynamics(s: Settings) -> str:
         lines += [f"- ratio MuJoCo `mj_inverse` per call / ours per state: {mj_us / target:.2f}", ""]
     lines += _table(("function", "model", "path", "µs per state"), rows)
     return "\n".join(lines) + "\n"
+
+
+# --------------------------------------------------------------------------------------------------------
+# bench solve: the planner (methodology in the module docstring, section "bench solve")
+# --------------------------------------------------------------------------------------------------------
+
+PROBLEMS_DIR = ROBOTS_DIR.parent
+REAR_PROBLEM = "rear_leg_swing.yaml"
+FORWARD_PROBLEM = "forward_leg_swing.yaml"
+SCALING_INTERVALS = (25, 50, 100, 200, 400)
+SCALING_INTERVALS_QUICK = (25, 50)
+BASELINE_REPEATS = 3  # the baseline takes seconds per solve
+BASELINE_MAX_ITER = 3000
+
+TARGET_REAR_SOLVE_S = 0.3
+TARGET_FORWARD_SOLVE_S = 1.5
+TARGET_COLD_BUILD_S = 5.0
+TARGET_WARM_BUILD_S = 0.5
+TARGET_BASELINE_RATIO = 3.0
+TARGET_DRAG_AGREEMENT = 0.01  # relative difference of the drag energies, ours vs baseline
+EVAL_KEYS = ("nlp_hess_l", "nlp_jac_g", "nlp_grad_f", "nlp_f", "nlp_g")
+
+
+@dataclass(frozen=True)
+class SolveCase:
+    """Medians over the timed runs of one problem's ``Transcription.solve``."""
+
+    label: str
+    dof: int
+    intervals: int
+    nx: int
+    ng: int
+    build_s: float  # Transcription(...) in this process (compiled libraries on disk or already loaded)
+    first_s: float  # the untimed warm-up solve
+    call_s: float  # median wall time of the whole solve() call
+    call_lo: float
+    call_hi: float
+    ipopt_s: float  # median of Solution.solve_time (the IPOPT call alone)
+    iterations: int
+    status: str
+    success: bool
+    drag: float
+    effort: float
+    objective: float
+    evals: dict[str, float]  # median wall time [s] per NLP function over the runs
+    runs: int
+
+    @property
+    def per_iter_interval_us(self) -> float:
+        return 1e6 * self.call_s / max(self.iterations, 1) / self.intervals
+
+
+@dataclass(frozen=True)
+class BaselineSolve:
+    nx: int
+    ng: int
+    build_s: float
+    call_s: float
+    call_lo: float
+    call_hi: float
+    iterations: int
+    status: str
+    success: bool
+    objective: float
+    drag: float
+    effort: float
+    evals: dict[str, float]
+    ours_s: list[float]  # our solve() timed right before each baseline run
+    ratios: list[float]  # per-run baseline / ours
+    lowest_z: float  # lowest leg point [m, body frame] of the baseline solution (knots)
+
+
+def _problem_path(file: str) -> Path:
+    for folder in (PROBLEMS_DIR, Path.cwd() / "problems"):
+        if (folder / file).exists():
+            return folder / file
+    raise FileNotFoundError(f"problem file {file} not found in {PROBLEMS_DIR} or ./problems")
+
+
+class _NlpsolSpy:
+    """Keeps the IPOPT instances ``casadi.nlpsol`` creates while active (the planner makes one per solve),
+    so that their statistics can be read after the call; ``casadi.nlpsol`` is restored on exit."""
+
+    def __enter__(self) -> _NlpsolSpy:
+        import casadi as ca
+
+        self.made: list[Any] = []
+        self._orig = orig = ca.nlpsol
+
+        def spy(*args: Any, **kw: Any) -> Any:
+            solver = orig(*args, **kw)
+            self.made.append(solver)
+            return solver
+
+        ca.nlpsol = spy
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        import casadi as ca
+
+        ca.nlpsol = self._orig
+
+    def stats(self) -> dict[str, Any]:
+        return dict(self.made[-1].stats()) if self.made else {}
+
+
+def _solve_once(tr: Any) -> tuple[float, Any, dict[str, Any]]:
+    """Wall time of one ``tr.solve(progress=False)``, its Solution and the IPOPT statistics."""
+    from .planner import SolveError
+
+    with _NlpsolSpy() as spy:
+        t0 = time.perf_counter()
+        try:
+            sol = tr.solve(progress=False)
+        except SolveError as exc:  # measured all the same; the table shows the status
+            if exc.solution is None:
+                raise
+            sol = exc.solution
+        wall = time.perf_counter() - t0
+    return wall, sol, spy.stats()
+
+
+def _weighted(problem: Any, terms: dict[str, float]) -> float:
+    return sum(t.weight * terms.get(t.name, 0.0) for t in problem.objective)
+
+
+def _time_solves(problem: Any, label: str, repeats: int) -> tuple[SolveCase, Any]:
+    """The case's timings and its last Solution."""
+    from .planner import Transcription
+
+    tr = Transcription(problem)
+    first, _sol, _ = _solve_once(tr)
+    walls, ipopt, evals = [], [], {k: [] for k in EVAL_KEYS}
+    sol = _sol
+    for _ in range(repeats):
+        wall, sol, stats = _solve_once(tr)
+        walls.append(wall)
+        ipopt.append(sol.solve_time)
+        for k in EVAL_KEYS:
+            evals[k].append(float(stats.get(f"t_wall_{k}", float("nan"))))
+    med = statistics.median
+    case = SolveCase(label, problem.n, problem.intervals, int(tr.x.shape[0]), int(tr.lbg.size), tr.build_time,
+                     first, med(walls), min(walls), max(walls), med(ipopt), sol.iterations, sol.status,
+                     sol.success, sol.terms["drag_energy"], sol.terms["effort"], _weighted(problem, sol.terms),
+                     {k: med(v) for k, v in evals.items()}, repeats)
+    _progress(f"{label}: solve {case.call_s:.3f} s (median of {repeats}, range {case.call_lo:.3f} to "
+              f"{case.call_hi:.3f} s; first {first:.3f} s), {case.iterations} iterations, {case.status}, "
+              f"drag energy {case.drag:.6g} J", "solve")
+    return case, sol
+
+
+def _lowest_point(problem: Any, q: np.ndarray) -> float:
+    """Lowest z [m, body frame] over the leg points the seabed constraint checks, at the columns of ``q``."""
+    import casadi as ca
+    import numpy as np
+
+    from .model.leg_model import LegModel
+    from .planner import leg_points_body
+
+    model = LegModel(problem.robot, problem.leg, problem.quadrature)
+    qs = ca.SX.sym("q", problem.n)
+    f = ca.Function("z", [qs], [leg_points_body(model, qs, problem.clearance_points)[2, :]])
+    return float(np.min(np.asarray(f.map(q.shape[1])(q))))
+
+
+# -- the straightforward formulation ---------------------------------------------------------------------
+
+def _opti_baseline(problem: Any) -> dict[str, Any]:
+    """The rear-leg OCP as a user writes it first with ``casadi.Opti`` (see the module docstring)."""
+    import casadi as ca
+    import numpy as np
+
+    from .model.leg_model import LegModel
+    from .planner import quintic_guess
+
+    p = problem
+    n, N, T = p.n, p.intervals, p.duration
+    if T is None or p.scheme != "hermite_simpson" or p.via or not p.rest_to_rest \
+            or p.start.q is None or p.goal.q is None:
+        raise ValueError("the baseline handles fixed-duration, rest-to-rest Hermite-Simpson problems between "
+                         "two postures only")
+    known = {"drag_energy", "effort"}
+    if any(t.name not in known and t.weight for t in p.objective):
+        raise ValueError(f"the baseline handles the objective terms {', '.join(sorted(known))} only")
+    model = LegModel(p.robot, p.leg, p.quadrature)
+    fd, ft = model.forward_dynamics, model.fluid_torque  # SX functions, called on MX symbols
+    flow, g, eps = ca.DM(p.robot.fluid.current), ca.DM(p.gravity_body), p.eps
+    w = {t.name: t.weight for t in p.objective}
+    h = T / N
+    opti = ca.Opti()
+    X = opti.variable(2 * n, N + 1)  # [q; qd] at the knots
+    U = opti.variable(n, N + 1)  # torque at the knots
+    Um = opti.variable(n, N)  # torque at the midpoints
+
+    def f(x: Any, u: Any) -> Any:
+        return ca.vertcat(x[n:], fd(x[:n], x[n:], u, flow, g, eps))
+
+    def drag_power(x: Any) -> Any:
+        return ca.dot(x[n:], ft(x[:n], x[n:], flow, eps)[3])
+
+    fk = [f(X[:, k], U[:, k]) for k in range(N + 1)]
+    drag = effort = 0
+    for k in range(N):
+        xm = (X[:, k] + X[:, k + 1]) / 2 + h / 8 * (fk[k] - fk[k + 1])
+        opti.subject_to(X[:, k + 1] - X[:, k] == h / 6 * (fk[k] + 4 * f(xm, Um[:, k]) + fk[k + 1]))
+        drag += h / 6 * (drag_power(X[:, k]) + 4 * drag_power(xm) + drag_power(X[:, k + 1]))
+        effort += h / 6 * (ca.sumsqr(U[:, k]) + 4 * ca.sumsqr(Um[:, k]) + ca.sumsqr(U[:, k + 1]))
+    objective = w.get("drag_energy", 0.0) * drag + w.get("effort", 0.0) * effort
+    opti.minimize(objective)
+    lower, upper = p.q_bounds
+    vb = p.velocity_bounds
+    tb = p.torque_bounds * p.torque_margin
+    for k in range(N + 1):
+        opti.subject_to(opti.bounded(lower, X[:n, k], upper))
+        opti.subject_to(opti.bounded(-vb, X[n:, k], vb))
+        opti.subject_to(opti.bounded(-tb, U[:, k], tb))
+    for k in range(N):
+        opti.subject_to(opti.bounded(-tb, Um[:, k], tb))
+    q0, q1 = np.array(p.start.q), np.array(p.goal.q)
+    opti.subject_to(X[:, 0] == np.concatenate([q0, np.zeros(n)]))
+    opti.subject_to(X[:, N] == np.concatenate([q1, np.zeros(n)]))
+    # the same minimum-jerk guess as the planner's, torques by inverse dynamics
+    tk = np.linspace(0.0, T, N + 1)
+    Qk, Vk, Ak = quintic_guess([(0.0, q0), (T, q1)], tk)
+    Qm, Vm, Am = quintic_guess([(0.0, q0), (T, q1)], (tk[:-1] + tk[1:]) / 2)
+    inv = model.inverse_dynamics
+    opti.set_initial(X, np.vstack([Qk, Vk]))
+    opti.set_initial(U, np.asarray(inv(Qk, Vk, Ak, flow, g, eps)))
+    opti.set_initial(Um, np.asarray(inv(Qm, Vm, Am, flow, g, eps)))
+    opti.solver("ipopt", {"print_time": False},
+                {"tol": 1e-8, "mu_strategy": "adaptive", "max_iter": BASELINE_MAX_ITER, "print_level": 0,
+                 "sb": "yes"})
+    return {"opti": opti, "X": X, "objective": objective, "drag": drag, "effort": effort}
+
+
+def _bench_baseline(problem: Any, repeats: int) -> BaselineSolve:
+    """Each run: one timed solve of ours, then a new ``Opti`` built (timed) and solved (timed)."""
+    from .planner import Transcription
+
+    tr = Transcription(problem)
+    _solve_once(tr)
+    builds, walls, ours, evals = [], [], [], {k: [] for k in EVAL_KEYS}
+    for r in range(repeats):
+        ours.append(_solve_once(tr)[0])
+        t0 = time.perf_counter()
+        b = _opti_baseline(problem)
+        builds.append(time.perf_counter() - t0)
+        opti = b["opti"]
+        t0 = time.perf_counter()
+        try:
+            sol = opti.solve()
+            value = sol.value
+        except RuntimeError:  # not converged: report the last iterate and its status
+            value = opti.debug.value
+        walls.append(time.perf_counter() - t0)
+        stats = opti.stats()
+        for k in EVAL_KEYS:
+            evals[k].append(float(stats.get(f"t_wall_{k}", float("nan"))))
+        _progress(f"baseline run {r + 1}/{repeats}: build {builds[-1]:.2f} s, solve {walls[-1]:.2f} s, "
+                  f"{stats.get('iter_count')} iterations, {stats.get('return_status')}; ours {ours[-1]:.3f} s "
+                  f"in the same turn", "solve")
+    med = statistics.median
+    X = value(b["X"])
+    return BaselineSolve(int(opti.nx), int(opti.ng), med(builds), med(walls), min(walls), max(walls),
+                         int(stats.get("iter_count", -1)), str(stats.get("return_status")),
+                         bool(stats.get("success")), float(value(b["objective"])), float(value(b["drag"])),
+                         float(value(b["effort"])), {k: med(v) for k, v in evals.items()}, ours,
+                         [bw / o for bw, o in zip(walls, ours, strict=True)],
+                         _lowest_point(problem, X[:problem.n, :]))
+
+
+# -- model build in fresh processes ----------------------------------------------------------------------
+
+def _solve_child_main() -> None:
+    """Entry point of the build-time subprocess: problems (pickled, base64) as JSON on stdin; per problem the
+    seconds of ``Transcription(problem)`` and of its first solve as JSON on stdout. The parent's problem
+    objects are passed rather than file names, so the child builds exactly what the parent measured."""
+    import base64
+    import pickle
+
+    from .planner import Transcription
+
+    out = []
+    for blob in json.loads(sys.stdin.read()):
+        problem = pickle.loads(base64.b64decode(blob))  # trusted: written by the parent process
+        t0 = time.perf_counter()
+        tr = Transcription(problem)
+        t1 = time.perf_counter()
+        wall, sol, _ = _solve_once(tr)
+        out.append({"build": t1 - t0, "first_solve": wall, "iterations": sol.iterations})
+    print(json.dumps(out))
+
+
+def _solve_build_times(problems: list[Any], repeats: int) -> list[dict[str, dict[str, float]]]:
+    """Per problem, medians over ``repeats`` of the cold (empty cache) and disk-cache timings."""
+    import base64
+    import pickle
+
+    paths = [base64.b64encode(pickle.dumps(p)).decode("ascii") for p in problems]
+    cold: list[list[dict]] = [[] for _ in paths]
+    warm: list[list[dict]] = [[] for _ in paths]
+    for r in range(repeats):
+        with tempfile.TemporaryDirectory(prefix="crabster_bench_cache_") as tmp:
+            for i, t in enumerate(_in_fresh_process(paths, Path(tmp), "_solve_child_main")):
+                cold[i].append(t)
+            for i, t in enumerate(_in_fresh_process(paths, Path(tmp), "_solve_child_main")):
+                warm[i].append(t)
+        _progress(f"model build, run {r + 1}/{repeats}: cold "
+                  + ", ".join(f"{c[-1]['build']:.2f} s" for c in cold) + "; disk cache "
+                  + ", ".join(f"{w[-1]['build']:.2f} s" for w in warm), "solve")
+
+    def med(samples: list[dict]) -> dict[str, float]:
+        return {k: statistics.median(s[k] for s in samples) for k in ("build", "first_solve")}
+
+    return [{"cold": med(c), "warm": med(w)} for c, w in zip(cold, warm, strict=True)]
+
+
+# -- the benchmark ---------------------------------------------------------------------------------------
+
+def bench_solve(output_dir: Path, s: Settings) -> Path:
+    """Time the planner as described in the module docstring; write ``output_dir/bench_solve.md``."""
+    import dataclasses
+
+    import casadi as ca
+
+    from . import planner
+    from .compiled import version_info
+    from .problem import load_problem
+
+    started = datetime.now().astimezone()
+    load_start = os.getloadavg()
+    repeats = min(s.repeats, 2) if s.quick else s.repeats
+    base_repeats = 1 if s.quick else min(s.repeats, BASELINE_REPEATS)
+    intervals = SCALING_INTERVALS_QUICK if s.quick else SCALING_INTERVALS
+    rear_path, forward_path = _problem_path(REAR_PROBLEM), _problem_path(FORWARD_PROBLEM)
+    rear, forward = load_problem(rear_path), load_problem(forward_path)
+    _progress(f"{repeats} timed runs per case, baseline {base_repeats}, intervals "
+              f"{', '.join(map(str, intervals))}", "solve")
+
+    rear_case, rear_sol = _time_solves(rear, f"{rear.name} ({rear.intervals} intervals)", repeats)
+    forward_case, _ = _time_solves(forward, f"{forward.name} ({forward.intervals} intervals)", repeats)
+    scaling = []
+    for N in intervals:
+        if rear.intervals == N:
+            scaling.append(rear_case)
+        else:
+            scaling.append(_time_solves(dataclasses.replace(rear, intervals=N), f"{rear.name} ({N} intervals)",
+                                        repeats)[0])
+    rear_lowest = _lowest_point(rear, rear_sol.q)
+    baseline = _bench_baseline(rear, base_repeats)
+
+    build_problems = [rear] if s.quick else [rear, forward]
+    build_repeats = 1 if s.quick else s.repeats
+    builds = _solve_build_times(build_problems, build_repeats)
+    build_rows = list(zip(build_problems, builds, strict=True))
+
+    info = {"date": started.isoformat(timespec="seconds"), "cpu count": str(os.cpu_count()),
+            "processor": _cpu_name(), "platform": platform.platform(), **version_info(),
+            "IPOPT": f"bundled with CasADi {ca.__version__}, linear solver "
+                     f"{rear.ipopt.get('linear_solver', 'mumps (default)')}",
+            "planner map threads": str(getattr(planner, "THREADS", "serial")),
+            "load average (1 min) at start / end": f"{load_start[0]:.2f} / {os.getloadavg()[0]:.2f}",
+            "wall time of the benchmark": f"{(datetime.now().astimezone() - started).total_seconds():.0f} s"}
+    md = _render_solve(info, s, repeats, rear, rear_case, forward_case, scaling, baseline, rear_lowest,
+                       build_rows, build_repeats)
+    path = write_text_atomic(Path(output_dir) / "bench_solve.md", md)
+    _progress(f"wrote {path}", "solve")
+    return path
+
+
+def _scaling_ratio(scaling: list[SolveCase]) -> float:
+    return scaling[-1].per_iter_interval_us / scaling[0].per_iter_interval_us
+
+
+def _scaling_slope(scaling: list[SolveCase]) -> float:
+    """Least-squares exponent b of time per iteration ~ N^b."""
+    xs = [math.log(c.intervals) for c in scaling]
+    ys = [math.log(c.call_s / max(c.iterations, 1)) for c in scaling]
+    mx, my = statistics.fmean(xs), statistics.fmean(ys)
+    den = sum((x - mx) ** 2 for x in xs)
+    return sum((x - mx) * (y - my) for x, y in zip(xs, ys, strict=True)) / den if den else float("nan")
+
+
+def _evals_row(c_evals: dict[str, float], ipopt_s: float) -> list[str]:
+    total = sum(v for v in c_evals.values() if math.isfinite(v))
+    return [_num(c_evals[k]) for k in EVAL_KEYS] + [_num(max(ipopt_s - total, 0.0))]
+
+
+def _render_solve(info: dict[str, str], s: Settings, repeats: int, rear: Any, rear_case: SolveCase,
+                  forward_case: SolveCase, scaling: list[SolveCase], b: BaselineSolve, rear_lowest: float,
+                  builds: list[tuple[Any, dict[str, dict[str, float]]]], build_repeats: int) -> str:
+    med = statistics.median
+    ratio = med(b.ratios)
+    ratio_of_medians = b.call_s / rear_case.call_s
+    agree = abs(b.drag - rear_case.drag) / abs(rear_case.drag)
+    rear_build = builds[0][1]
+    sc_ratio = _scaling_ratio(scaling)
+    first, last = scaling[0], scaling[-1]
+    seabed_bound = None if rear.seabed_z is None else rear.seabed_z + rear.clearance
+    others = "; ".join(f"{p.name} ({p.n} DOF): cold {_num(t['cold']['build'])} s, disk cache "
+                       f"{_num(t['warm']['build'])} s" for p, t in builds[1:])
+
+    def runs(c: SolveCase) -> str:
+        return f"median of {c.runs}, range {_num(c.call_lo)} to {_num(c.call_hi)} s"
+
+    lines = ["# Benchmark: planner solve time", "",
+             f"`crabster-plan bench solve`{' --quick' if s.quick else ''}: {repeats} timed run(s) per case "
+             f"(medians) after one warm-up solve, baseline {len(b.ratios)} run(s), model build in "
+             f"{build_repeats} pair(s) of fresh processes. Methodology: docstring of `crabster_plan/bench.py` "
+             "(section \"bench solve\"). Times are wall-clock seconds of the whole `Transcription.solve(progress"
+             "=False)` call.", "",
+             "## Machine", "", *_table(("item", "value"), list(info.items())), "",
+             "## Targets", "",
+             f"- {_verdict(rear_case.call_s < TARGET_REAR_SOLVE_S)} 4-DOF rear leg "
+             f"(`{REAR_PROBLEM}`, {rear_case.intervals} Hermite-Simpson intervals): solve "
+             f"{_num(rear_case.call_s)} s ({runs(rear_case)}), {rear_case.iterations} IPOPT iterations "
+             f"(target < {TARGET_REAR_SOLVE_S:g} s)",
+             f"- {_verdict(forward_case.call_s < TARGET_FORWARD_SOLVE_S)} 6-DOF forward leg "
+             f"(`{FORWARD_PROBLEM}`, {forward_case.intervals} intervals): solve {_num(forward_case.call_s)} s "
+             f"({runs(forward_case)}), {forward_case.iterations} IPOPT iterations, "
+             f"{_num(100 * forward_case.evals['nlp_hess_l'] / forward_case.ipopt_s)} % of it in the Lagrangian "
+             f"Hessian (target < {TARGET_FORWARD_SOLVE_S:g} s)",
+             f"- {_verdict(rear_build['cold']['build'] < TARGET_COLD_BUILD_S)} model build of the rear leg, "
+             f"empty compile cache (fresh process): {_num(rear_build['cold']['build'])} s "
+             f"(median of {build_repeats}; target < {TARGET_COLD_BUILD_S:g} s)"
+             + (f". Context, 6 DOF: {others}" if others else ""),
+             f"- {_verdict(rear_build['warm']['build'] < TARGET_WARM_BUILD_S)} model build of the rear leg from "
+             f"the compiled cache (second fresh process): {_num(rear_build['warm']['build'])} s "
+             f"(target < {TARGET_WARM_BUILD_S:g} s)",
+             f"- {_verdict(sc_ratio <= 1.0)} scaling no worse than linear: time per iteration per interval "
+             f"{_num(last.per_iter_interval_us)} µs at {last.intervals} intervals vs "
+             f"{_num(first.per_iter_interval_us)} µs at {first.intervals} (ratio {sc_ratio:.2f}, target <= 1; "
+             f"fitted exponent of time per iteration ~ N^b: b = {_scaling_slope(scaling):.2f})",
+             f"- {_verdict(ratio >= TARGET_BASELINE_RATIO)} speed-up over the straightforward `Opti` "
+             f"formulation of the same rear-leg problem: {ratio:.1f} x (median of per-run ratios; baseline "
+             f"{_num(b.call_s)} s, {b.iterations} iterations; ratio of medians {ratio_of_medians:.1f} x; "
+             f"target >= {TARGET_BASELINE_RATIO:g} x)",
+             f"- {_verdict(agree <= TARGET_DRAG_AGREEMENT and b.success and rear_case.success)} same optimum: "
+             f"drag energy {rear_case.drag:.6g} J (ours) vs {b.drag:.6g} J (baseline), relative difference "
+             f"{agree:.1e} (target <= {TARGET_DRAG_AGREEMENT:g}); objective drag + effort terms "
+             f"{rear_case.objective:.6g} vs {b.objective:.6g}", ""]
+
+    srows = [(c.label, str(c.dof), str(c.intervals), str(c.nx), str(c.ng), _num(c.build_s), _num(c.first_s),
+              _num(c.call_s), f"{_num(c.call_lo)} to {_num(c.call_hi)}", _num(c.ipopt_s), str(c.iterations),
+              _num(1e3 * c.call_s / max(c.iterations, 1)), f"{c.drag:.6g}", f"{c.effort:.6g}", c.status)
+             for c in (rear_case, forward_case)]
+    lines += ["## Solve time", "",
+              "Build: `Transcription(problem)` in this process (compiled libraries from the disk cache). First "
+              "solve: the untimed warm-up. solve(): median wall time of the whole call; IPOPT call: "
+              "`Solution.solve_time`.", "",
+              *_table(("problem", "DOF", "intervals", "variables", "constraints", "build [s]",
+                       "first solve [s]", "solve() [s]", "range [s]", "IPOPT call [s]", "iterations",
+                       "ms per iteration", "drag energy [J]", "effort [N^2 m^2 s]", "status"), srows), ""]
+    erows = [(c.label, *_evals_row(c.evals, c.ipopt_s)) for c in (rear_case, forward_case)]
+    erows.append((f"baseline `Opti` ({rear.name})", *_evals_row(b.evals, b.call_s)))
+    lines += ["## Where the solve time goes", "",
+              "Wall seconds per solve (medians) in each NLP function as IPOPT's statistics report them; the "
+              "last column is the rest of the call (IPOPT's own work, MUMPS, and for the baseline the "
+              "construction of the solver and its MX derivatives).", "",
+              *_table(("problem", "Hessian of the Lagrangian [s]", "constraint Jacobian [s]",
+                       "objective gradient [s]", "objective [s]", "constraints [s]", "rest [s]"), erows), ""]
+
+    brows = [(p.name, str(p.n), str(p.intervals), _num(t["cold"]["build"]), _num(t["cold"]["first_solve"]),
+              _num(t["warm"]["build"]), _num(t["warm"]["first_solve"]),
+              _num(max(t["cold"]["build"] - t["warm"]["build"], 0.0))) for p, t in builds]
+    lines += ["## Model build (fresh processes)", "",
+              f"`Transcription(problem)` in a fresh Python process, median of {build_repeats}: cold with an empty "
+              "`CRABSTER_PLAN_CACHE` (SX graphs of the per-point function and its derivatives, C generation, "
+              "gcc -O0, loading, MX assembly), then in a second fresh process on the filled cache. First "
+              "solve: the solve right after, in the same process.", "",
+              *_table(("problem", "DOF", "intervals", "cold: build [s]", "cold: first solve [s]",
+                       "disk cache: build [s]", "disk cache: first solve [s]", "compile (cold - cached) [s]"),
+                      brows), ""]
+
+    crows = [(str(c.intervals), str(c.nx), str(c.ng), _num(c.call_s), f"{_num(c.call_lo)} to {_num(c.call_hi)}",
+              str(c.iterations), _num(1e3 * c.call_s / max(c.iterations, 1)), _num(c.per_iter_interval_us),
+              f"{c.drag:.6g}", c.status) for c in scaling]
+    verdict = "no worse than linear" if sc_ratio <= 1.0 else "worse than linear"
+    lines += ["## Scaling with the number of intervals (rear leg)", "",
+              f"`{REAR_PROBLEM}` with `intervals` replaced; the {rear.intervals}-interval row is the solve-time "
+              "measurement above.", "",
+              *_table(("intervals", "variables", "constraints", "solve() [s]", "range [s]", "iterations",
+                       "ms per iteration", "µs per iteration per interval", "drag energy [J]", "status"), crows),
+              "",
+              f"Time per iteration per interval at {last.intervals} intervals / at {first.intervals}: "
+              f"{sc_ratio:.2f}, so the growth is {verdict} over this range (fitted exponent "
+              f"b = {_scaling_slope(scaling):.2f} for time per iteration ~ N^b; the smallest problems carry a "
+              "fixed per-call overhead).", ""]
+
+    bench_rows = [("ours: `Transcription` (implicit dynamics, compiled per-point functions and derivatives, "
+                   "`map`)", str(rear_case.nx), str(rear_case.ng), _num(rear_case.build_s), _num(rear_case.call_s),
+                   str(rear_case.iterations), f"{rear_case.objective:.6g}", f"{rear_case.drag:.6g}",
+                   f"{rear_case.effort:.6g}", _num(rear_lowest), rear_case.status),
+                  ("baseline: `Opti`, MX, explicit M^-1 dynamics", str(b.nx), str(b.ng), _num(b.build_s),
+                   _num(b.call_s), str(b.iterations), f"{b.objective:.6g}", f"{b.drag:.6g}", f"{b.effort:.6g}",
+                   _num(b.lowest_z), b.status)]
+    bound = "none" if seabed_bound is None else f"{_num(seabed_bound)} m"
+    lines += ["## Baseline: the straightforward formulation (rear leg)", "",
+              f"The same problem as `{REAR_PROBLEM}`: start, goal, {rear.duration:g} s, rest to rest, joint limits "
+              "and speed limits at the knots, torque bounds (actuator limits x the problem's torque margin "
+              f"{rear.torque_margin:g}) at knots and midpoints, objective drag energy + "
+              f"{dict((t.name, t.weight) for t in rear.objective).get('effort', 0.0):g} x effort with the speed "
+              f"smoothing eps = {rear.eps:g} m/s and the NLP quadrature {rear.quadrature.label}, "
+              f"{rear.intervals} Hermite-Simpson intervals (compressed form: states [q; qd] at the knots, "
+              "midpoint states by Hermite interpolation, torques at knots and midpoints). CasADi `Opti` with MX "
+              "expressions; `LegModel.forward_dynamics` (`M^-1 (tau - C qd - D - G)`) and "
+              "`LegModel.fluid_torque` (drag power `qd . D`) called on MX symbols in a Python loop; IPOPT "
+              f"tol 1e-8, mu_strategy adaptive, max_iter {BASELINE_MAX_ITER}; the planner's minimum-jerk "
+              "guess. The seabed clearance is not part of the baseline: the table's lowest leg point shows "
+              f"it does not bind at either optimum (bound {bound}). Our NLP also adds a regularization "
+              f"{_regularization_label()} x |qdd / a_s|^2 (scaled accelerations) to its objective, which the "
+              "baseline does not have: it accounts for small differences between the two optima.", "",
+              *_table(("formulation", "variables", "constraints", "build [s]", "solve [s]", "iterations",
+                       "drag + effort objective", "drag energy [J]", "effort [N^2 m^2 s]",
+                       "lowest leg point [m]", "status"), bench_rows), "",
+              "Per-run times, ours then baseline (s): "
+              + "; ".join(f"{_num(o)} / {_num(r * o)} ({r:.1f} x)" for o, r in zip(b.ours_s, b.ratios, strict=True))
+              + f". Speed-up, median of per-run ratios: {ratio:.1f} x; ratio of medians (baseline / ours in the "
+              f"solve-time section): {ratio_of_medians:.1f} x. Drag energies differ by {agree:.1e} (relative).", ""]
+    return "\n".join(lines)
+
+
+def _regularization_label() -> str:
+    from .planner import REGULARIZATION
+
+    return f"{REGULARIZATION:g} / T"

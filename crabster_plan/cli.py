@@ -310,7 +310,7 @@ def build_parser() -> argparse.ArgumentParser:
     po.set_defaults(func=cmd_postures)
 
     b = sub.add_parser("bench", help="speed benchmarks, written to results/")
-    b.add_argument("what", choices=["torque"], help="which benchmark")
+    b.add_argument("what", choices=["torque", "solve"], help="which benchmark")
     b.add_argument("-o", "--output", default="results", help="output folder (default results/)")
     b.add_argument("--repeats", type=int, default=7, help="timed runs per case (median reported)")
     b.add_argument("--quick", action="store_true", help="smaller batches, for a smoke run")

@@ -88,7 +88,8 @@ def _report(problem: PlanProblem, sol: Solution, ver: Verification, out: Path) -
           f"peak torque {', '.join(f'{v:.4g}' for v in ver.peak_torque)} N m")
     print(f"  verification: {'passed' if ver.passed else 'FAILED'}; worst torque ratio "
           f"{s['worst_torque_ratio']:.4f}, speed ratio {s['worst_speed_ratio']:.4f}, state drift "
-          f"{np.degrees(ver.state_drift):.3g} deg, max defect {sol.max_defect:.2e}")
+          f"{np.degrees(ver.state_drift):.3g} deg within {problem.drift_horizon:g} s (whole horizon open loop "
+          f"{np.degrees(ver.open_loop_drift):.3g} deg), max defect {sol.max_defect:.2e}")
     print(f"  wrote {out}/")
 
 

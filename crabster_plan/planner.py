@@ -37,7 +37,10 @@ from .problem import PlanProblem, Waypoint
 
 DEG = math.pi / 180.0
 THREADS = min(2, os.cpu_count() or 1)  # per-point derivative maps run on both cores
-REGULARIZATION = 1e-6  # weight of the scaled-acceleration term that keeps pure drag objectives well posed
+# Weight of int |qdd / a_s|^2 dt / T0 added to every objective: joints that the objective hardly sees (the roll
+# joints, whose drag torque is zero) otherwise chatter between knots and midpoints; 1e-3 removes the chatter at
+# a cost of < 1 % drag energy on the shipped swings (and made the forward-leg plan pass verification).
+REGULARIZATION = 1e-3
 
 
 class SolveError(CrabsterError):
@@ -326,7 +329,23 @@ class Transcription:
         Am, Bm = (ca.DM(ca.sparsify(ca.DM(M))) for M in self.scheme.defect_matrices(N))
         def_q = (ca.mtimes(Q, Am) - h * ca.mtimes(V, Bm)) / ca.repmat(qs, 1, Am.shape[1])
         def_v = (ca.mtimes(V, Am) - h * ca.mtimes(A, Bm)) / ca.repmat(vs, 1, Am.shape[1])
-        defects = ca.vertcat(ca.vec(def_q), ca.vec(def_v))
+        # Speed bounds between the points too: the exported quintic interpolant's rate at the middle of each
+        # point-to-point step, 1.875 dq/dt - 0.4375 (qd0 + qd1) + dt/32 (qdd1 - qdd0), is linear in the variables.
+        vb = p.velocity_bounds
+        vrows = [i for i in range(n) if np.isfinite(vb[i])]
+        mid_lo = mid_hi = np.zeros(0)
+        lin = [ca.vec(def_q), ca.vec(def_v)]
+        if vrows:
+            dt = ca.DM(np.diff(self.scheme.times(N, 1.0))).T * T  # 1 x (P-1)
+            dtr = ca.repmat(dt, len(vrows), 1)
+            Qr, Vr, Ar = Q[vrows, :], V[vrows, :], A[vrows, :]
+            vmid = (1.875 * (Qr[:, 1:] - Qr[:, :-1]) / dtr - 0.4375 * (Vr[:, 1:] + Vr[:, :-1])
+                    + dtr / 32 * (Ar[:, 1:] - Ar[:, :-1]))
+            vsc = ca.repmat(ca.DM(self.v_s[vrows]), 1, P - 1)
+            lin.append(ca.vec(vmid / vsc))
+            bound = np.repeat((vb[vrows] / self.v_s[vrows])[:, None], P - 1, axis=1).ravel(order="F")
+            mid_lo, mid_hi = -bound, bound
+        defects = ca.vertcat(*lin)  # every constraint that is linear in W (bilinear with a free T)
         par = ca.repmat(ca.DM(self.par), 1, P)
         Y, Lrow = self.stage_c.map(P)(W, par)
         omega = ca.DM(self.scheme.weights(N))  # P x 1, unit horizon
@@ -337,9 +356,11 @@ class Transcription:
         g_point = ca.mtimes(S.T, ca.vec(Y))
         g = ca.vertcat(defects, g_point)
         nd = defects.shape[0]
-        self.lbg = np.concatenate([np.zeros(nd), glo])
-        self.ubg = np.concatenate([np.zeros(nd), ghi])
-        self.g_labels = [("defect_q", def_q.numel()), ("defect_qd", def_v.numel()), *self.g_labels_point]
+        nzero = def_q.numel() + def_v.numel()
+        self.lbg = np.concatenate([np.zeros(nzero), mid_lo, glo])
+        self.ubg = np.concatenate([np.zeros(nzero), mid_hi, ghi])
+        self.g_labels = [("defect_q", def_q.numel()), ("defect_qd", def_v.numel()),
+                         ("speed between points", mid_lo.size), *self.g_labels_point]
 
         # -- derivatives, assembled from the compiled per-point functions ---------------------------------
         pp = ca.MX.sym("p", 0, 1)
@@ -375,7 +396,8 @@ class Transcription:
         tau, drag_p, effort, elec, acc = R
         wT = omega * T
         self.report_fn = ca.Function("report", [x], [Q, V, A, tau, T, ca.mtimes(drag_p, wT), ca.mtimes(effort, wT),
-                                                     ca.mtimes(elec, wT), T, f, defects])
+                                                     ca.mtimes(elec, wT), T, f,
+                                                     ca.vertcat(ca.vec(def_q), ca.vec(def_v))])
         self._bounds()
 
     def _bounds(self) -> None:

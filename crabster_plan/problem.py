@@ -70,7 +70,8 @@ class PlanProblem:
     eps: float  # [m/s] speed smoothing in the NLP
     quadrature: Quadrature  # of the NLP; verification uses crabster_plan.RECOMMENDED
     ipopt: dict = field(default_factory=dict)
-    state_drift_tol: float = 2.0 * DEG  # [rad]
+    state_drift_tol: float = 0.5 * DEG  # [rad], over restart windows of drift_horizon
+    drift_horizon: float = 0.1  # [s]
     limit_tol: float = 1e-3  # relative
     samples_per_interval: int = 8
     dt: float | None = None  # [s] export resampling
@@ -239,9 +240,10 @@ def load_problem(path: str | Path) -> PlanProblem:
         sv.finish()
 
     vf = node.child("verify", None)
-    drift, ltol, spi = 2.0 * DEG, 1e-3, 8
+    drift, horizon, ltol, spi = 0.5 * DEG, 0.1, 1e-3, 8
     if vf is not None:
-        drift = vf.number("state_drift_deg", 2.0, positive=True) * DEG
+        drift = vf.number("state_drift_deg", 0.5, positive=True) * DEG
+        horizon = vf.number("drift_horizon_s", 0.1, positive=True)
         ltol = vf.number("limit_tolerance", 1e-3, min=0.0)
         spi = vf.integer("samples_per_interval", 8, min=1)
         vf.finish()
@@ -257,7 +259,7 @@ def load_problem(path: str | Path) -> PlanProblem:
                        torque_bounds=tq, torque_margin=margin, seabed_z=seabed_z, clearance=clearance,
                        clearance_points=points,
                        objective=tuple(terms), scheme=scheme, degree=degree, intervals=intervals, eps=eps,
-                       quadrature=quad, ipopt=ipopt, state_drift_tol=drift, limit_tol=ltol,
+                       quadrature=quad, ipopt=ipopt, state_drift_tol=drift, drift_horizon=horizon, limit_tol=ltol,
                        samples_per_interval=spi, dt=dt)
 
 

@@ -67,6 +67,15 @@ def _integrator(model: LegModel, method: str, rtol: float, atol: float, eps: flo
                          opts)
 
 
+def step_function(model: LegModel, method: str = "rk4", steps: int | None = None, rtol: float = 1e-10,
+                  atol: float = 1e-10, eps: float = 0.0) -> ca.Function:
+    """``step(x, p) -> x+``: one interval of the simulation, ``x = [q; qd; W_act; W_water]``,
+    ``p = [tau0; tau1; h; flow; gravity]``; for building batched checks (``mapaccum``, ``map``)."""
+    F = _integrator(model, method, rtol, atol, eps, steps)
+    xsym, psym = F.mx_in("x0"), F.mx_in("p")
+    return ca.Function("step", [xsym, psym], [F(x0=xsym, p=psym)["xf"]], ["x", "p"], ["xf"])
+
+
 def simulate(model: LegModel, t, tau, q0, qd0, flow=(0.0, 0.0, 0.0), gravity=GRAVITY, method: str = "cvodes",
              rtol: float = 1e-10, atol: float = 1e-10, eps: float = 0.0, steps: int | None = None
              ) -> SimulationResult:
@@ -79,15 +88,13 @@ def simulate(model: LegModel, t, tau, q0, qd0, flow=(0.0, 0.0, 0.0), gravity=GRA
     tau = np.asarray(tau, float).reshape(model.n, -1)
     if tau.shape[1] != t.size or t.size < 2 or np.any(np.diff(t) <= 0):
         raise ValueError("need increasing times t (K >= 2) and torques tau of shape (n, K)")
-    F = _integrator(model, method, rtol, atol, eps, steps)
+    step = step_function(model, method, steps, rtol, atol, eps)
     n = model.n
     x0 = np.concatenate([np.asarray(q0, float), np.asarray(qd0, float), [0.0, 0.0]])
     extra = np.concatenate([np.asarray(flow, float), np.asarray(gravity, float)])
     K = t.size - 1
     P = np.vstack([tau[:, :-1], tau[:, 1:], np.diff(t)[None, :], np.repeat(extra[:, None], K, axis=1)])
     # all intervals in one call: CasADi loops in C++ instead of one Python call per interval
-    xsym, psym = F.mx_in("x0"), F.mx_in("p")
-    step = ca.Function("step", [xsym, psym], [F(x0=xsym, p=psym)["xf"]])
     try:
         X = np.asarray(step.mapaccum("sim", K)(x0, P))
     except RuntimeError as exc:

@@ -20,5 +20,5 @@ transcription: {scheme: hermite_simpson, intervals: 100}
 solver:
   smoothing_eps_m_s: 0.01
   ipopt: {max_iter: 500}
-verify: {state_drift_deg: 5.0, limit_tolerance: 0.001, samples_per_interval: 8}
+verify: {state_drift_deg: 0.5, drift_horizon_s: 0.1, limit_tolerance: 0.001, samples_per_interval: 8}
 output: {dt_s: 0.01}
