@@ -64,7 +64,8 @@ class Verification:
                 "worst_envelope_ratio": None if np.all(np.isnan(self.envelope_ratio))
                 else float(np.nanmax(self.envelope_ratio)),
                 "min_clearance_m": self.min_clearance, "state_drift_rad": self.state_drift,
-                "rate_drift_rad_s": self.rate_drift, "open_loop_drift_rad": self.open_loop_drift, "max_collocation_defect": self.max_defect,
+                "rate_drift_rad_s": self.rate_drift, "open_loop_drift_rad": self.open_loop_drift,
+                "max_collocation_defect": self.max_defect,
                 "drag_energy_J": self.drag_energy, "electrical_energy_J": self.electrical_energy,
                 "peak_torque_N_m": self.peak_torque.tolist()}
 

@@ -1,4 +1,5 @@
-"""Smoke test of ``crabster-plan bench torque`` in quick mode: it runs and writes a complete, parseable table.
+"""Smoke tests of ``crabster-plan bench torque`` and ``bench solve`` in quick mode: they run and write complete,
+parseable tables.
 
 Speed is never asserted (the machine is shared); only that every robot and quadrature has a row of positive
 numbers and that the target lines are there.
@@ -72,5 +73,50 @@ def test_bench_torque_quick(tmp_path):
 def test_unknown_benchmark_is_rejected(tmp_path):
     import pytest
 
-    with pytest.raises(ValueError, match="torque"):
+    with pytest.raises(ValueError, match="torque, solve"):
         run_bench("nope", tmp_path)
+
+
+def test_bench_solve_quick(tmp_path):
+    from crabster_plan.bench import SCALING_INTERVALS_QUICK
+
+    path = run_bench("solve", tmp_path, repeats=1, quick=True)
+    assert path == tmp_path / "bench_solve.md"
+    text = path.read_text(encoding="utf-8")
+
+    targets = [line for line in text.splitlines() if line.startswith(("- **PASS**", "- **FAIL**"))]
+    assert len(targets) == 7  # rear, forward, cold build, cached build, scaling, baseline ratio, same optimum
+    # the two formulations reach the same optimum: a property of the problem, not a speed
+    assert targets[-1].startswith("- **PASS**"), targets[-1]
+
+    solves = _section_rows(text, "Solve time")
+    assert [r[0].split()[0] for r in solves] == ["rear_leg_swing", "forward_leg_swing"]
+    for r in solves:
+        assert r[-1] == "Solve_Succeeded"
+        for cell in r[1:-2]:
+            if " to " not in cell:
+                _positive(cell)
+
+    scaling = _section_rows(text, "Scaling")
+    assert [int(r[0]) for r in scaling] == list(SCALING_INTERVALS_QUICK)
+    for r in scaling:
+        assert r[-1] == "Solve_Succeeded"
+        for i in (3, 5, 6, 7, 8):
+            _positive(r[i])
+
+    builds = _section_rows(text, "Model build")
+    assert builds[0][0] == "rear_leg_swing"
+    for cell in builds[0][3:7]:
+        _positive(cell)
+
+    base = _section_rows(text, "Baseline")
+    assert len(base) == 2 and base[1][0].startswith("baseline")
+    for r in base:
+        assert r[-1] == "Solve_Succeeded"
+        for cell in r[1:9]:
+            _positive(cell)
+    drag_ours, drag_base = float(base[0][7]), float(base[1][7])
+    assert abs(drag_ours - drag_base) <= 0.01 * drag_ours
+
+    for key in ("cpu count", "python", "casadi", "numpy", "date", "load average"):
+        assert f"| {key}" in text
