@@ -59,8 +59,8 @@ model build                ``Transcription(problem)`` in a fresh Python process 
                            then in a second fresh process on the filled cache; each process also times its
                            first solve. Medians over ``repeats`` pairs of processes (one rear-leg pair quick)
 scaling                    the rear-leg problem with 25, 50, 100, 200, 400 intervals (25, 50 quick): solve time,
-                           iterations and time per iteration per interval; the 50-interval row is the
-                           solve-time measurement above
+                           iterations and time per iteration per interval, the sizes taking turns within each
+                           timed run; the 50-interval row is the rear-leg solve time
 baseline                   the formulation a user writes first, on the same rear-leg problem: CasADi ``Opti``
                            with MX expressions, explicit dynamics ``qdd = M^-1 (...)`` by
                            ``LegModel.forward_dynamics`` called on MX symbols in a Python loop (no compiled
@@ -726,29 +726,45 @@ def _weighted(problem: Any, terms: dict[str, float]) -> float:
     return sum(t.weight * terms.get(t.name, 0.0) for t in problem.objective)
 
 
-def _time_solves(problem: Any, label: str, repeats: int) -> tuple[SolveCase, Any]:
-    """The case's timings and its last Solution."""
+def _time_solves(items: list[tuple[Any, str]], repeats: int) -> list[tuple[SolveCase, Any]]:
+    """Timings of each ``(problem, label)`` and its last Solution. The problems take turns within each timed
+    run, so a slow spell of the shared machine hits all of them alike (their ratios are what the scaling
+    verdict compares)."""
     from .planner import Transcription
 
-    tr = Transcription(problem)
-    first, _sol, _ = _solve_once(tr)
-    walls, ipopt, evals = [], [], {k: [] for k in EVAL_KEYS}
-    sol = _sol
-    for _ in range(repeats):
-        wall, sol, stats = _solve_once(tr)
-        walls.append(wall)
-        ipopt.append(sol.solve_time)
-        for k in EVAL_KEYS:
-            evals[k].append(float(stats.get(f"t_wall_{k}", float("nan"))))
+    trs, firsts, sols = [], [], []
+    for problem, label in items:
+        tr = Transcription(problem)
+        first, sol, _ = _solve_once(tr)
+        trs.append(tr)
+        firsts.append(first)
+        sols.append(sol)
+        _progress(f"{label}: built in {tr.build_time:.2f} s, first solve {first:.3f} s", "solve")
+    walls: list[list[float]] = [[] for _ in items]
+    ipopt: list[list[float]] = [[] for _ in items]
+    evals: list[dict[str, list[float]]] = [{k: [] for k in EVAL_KEYS} for _ in items]
+    for r in range(repeats):
+        for i, tr in enumerate(trs):
+            wall, sols[i], stats = _solve_once(tr)
+            walls[i].append(wall)
+            ipopt[i].append(sols[i].solve_time)
+            for k in EVAL_KEYS:
+                evals[i][k].append(float(stats.get(f"t_wall_{k}", float("nan"))))
+        if len(items) > 1:
+            _progress(f"run {r + 1}/{repeats}: " + ", ".join(f"{w[-1]:.3f}" for w in walls) + " s", "solve")
     med = statistics.median
-    case = SolveCase(label, problem.n, problem.intervals, int(tr.x.shape[0]), int(tr.lbg.size), tr.build_time,
-                     first, med(walls), min(walls), max(walls), med(ipopt), sol.iterations, sol.status,
-                     sol.success, sol.terms["drag_energy"], sol.terms["effort"], _weighted(problem, sol.terms),
-                     {k: med(v) for k, v in evals.items()}, repeats)
-    _progress(f"{label}: solve {case.call_s:.3f} s (median of {repeats}, range {case.call_lo:.3f} to "
-              f"{case.call_hi:.3f} s; first {first:.3f} s), {case.iterations} iterations, {case.status}, "
-              f"drag energy {case.drag:.6g} J", "solve")
-    return case, sol
+    out = []
+    for i, ((problem, label), tr, sol) in enumerate(zip(items, trs, sols, strict=True)):
+        w = walls[i]
+        case = SolveCase(label, problem.n, problem.intervals, int(tr.x.shape[0]), int(tr.lbg.size),
+                         tr.build_time, firsts[i], med(w), min(w), max(w), med(ipopt[i]), sol.iterations,
+                         sol.status, sol.success, sol.terms["drag_energy"], sol.terms["effort"],
+                         _weighted(problem, sol.terms), {k: med(v) for k, v in evals[i].items()}, repeats)
+        _progress(f"{label}: solve {case.call_s:.3f} s (median of {repeats}, range {case.call_lo:.3f} to "
+                  f"{case.call_hi:.3f} s), {case.iterations} iterations, {case.status}, drag energy "
+                  f"{case.drag:.6g} J", "solve")
+        out.append((case, sol))
+    return out
 
 
 def _lowest_point(problem: Any, q: np.ndarray) -> float:
@@ -939,15 +955,13 @@ def bench_solve(output_dir: Path, s: Settings) -> Path:
     _progress(f"{repeats} timed runs per case, baseline {base_repeats}, intervals "
               f"{', '.join(map(str, intervals))}", "solve")
 
-    rear_case, rear_sol = _time_solves(rear, f"{rear.name} ({rear.intervals} intervals)", repeats)
-    forward_case, _ = _time_solves(forward, f"{forward.name} ({forward.intervals} intervals)", repeats)
-    scaling = []
-    for N in intervals:
-        if rear.intervals == N:
-            scaling.append(rear_case)
-        else:
-            scaling.append(_time_solves(dataclasses.replace(rear, intervals=N), f"{rear.name} ({N} intervals)",
-                                        repeats)[0])
+    # the shipped rear-leg problem is the scaling set's row at its own interval count, timed in turns with it
+    sizes = sorted({*intervals, rear.intervals})
+    scaled = _time_solves([(rear if rear.intervals == N else dataclasses.replace(rear, intervals=N),
+                            f"{rear.name} ({N} intervals)") for N in sizes], repeats)
+    rear_case, rear_sol = scaled[sizes.index(rear.intervals)]
+    scaling = [c for (c, _), N in zip(scaled, sizes, strict=True) if N in intervals]
+    forward_case, _ = _time_solves([(forward, f"{forward.name} ({forward.intervals} intervals)")], repeats)[0]
     rear_lowest = _lowest_point(rear, rear_sol.q)
     baseline = _bench_baseline(rear, base_repeats)
 
@@ -1012,6 +1026,8 @@ def _render_solve(info: dict[str, str], s: Settings, repeats: int, rear: Any, re
              "(section \"bench solve\"). Times are wall-clock seconds of the whole `Transcription.solve(progress"
              "=False)` call.", "",
              "## Machine", "", *_table(("item", "value"), list(info.items())), "",
+             "The machine is shared: a load average above the cpu count means other work competed for the "
+             "cores during the run (the ranges show how much).", "",
              "## Targets", "",
              f"- {_verdict(rear_case.call_s < TARGET_REAR_SOLVE_S)} 4-DOF rear leg "
              f"(`{REAR_PROBLEM}`, {rear_case.intervals} Hermite-Simpson intervals): solve "
@@ -1074,15 +1090,26 @@ def _render_solve(info: dict[str, str], s: Settings, repeats: int, rear: Any, re
                        "disk cache: build [s]", "disk cache: first solve [s]", "compile (cold - cached) [s]"),
                       brows), ""]
 
+    def split_us(c: SolveCase) -> tuple[str, str]:
+        """NLP functions and the rest of the IPOPT call, µs per iteration per interval."""
+        funcs = sum(v for v in c.evals.values() if math.isfinite(v))
+        per = 1e6 / max(c.iterations, 1) / c.intervals
+        return _num(per * funcs), _num(per * max(c.ipopt_s - funcs, 0.0))
+
     crows = [(str(c.intervals), str(c.nx), str(c.ng), _num(c.call_s), f"{_num(c.call_lo)} to {_num(c.call_hi)}",
               str(c.iterations), _num(1e3 * c.call_s / max(c.iterations, 1)), _num(c.per_iter_interval_us),
-              f"{c.drag:.6g}", c.status) for c in scaling]
+              *split_us(c), f"{c.drag:.6g}", c.status) for c in scaling]
     verdict = "no worse than linear" if sc_ratio <= 1.0 else "worse than linear"
     lines += ["## Scaling with the number of intervals (rear leg)", "",
-              f"`{REAR_PROBLEM}` with `intervals` replaced; the {rear.intervals}-interval row is the solve-time "
-              "measurement above.", "",
+              f"`{REAR_PROBLEM}` with `intervals` replaced; all sizes take turns within each timed run, and the "
+              f"{rear.intervals}-interval row is the solve-time measurement above. The last two time columns "
+              "split the IPOPT call into the NLP functions (derivatives, compiled and mapped over the points) and "
+              "the rest (IPOPT itself and the MUMPS factorizations).", "",
               *_table(("intervals", "variables", "constraints", "solve() [s]", "range [s]", "iterations",
-                       "ms per iteration", "µs per iteration per interval", "drag energy [J]", "status"), crows),
+                       "ms per iteration", "µs per iteration per interval",
+                       "of which NLP functions [µs / iteration / interval]",
+                       "of which IPOPT and MUMPS [µs / iteration / interval]", "drag energy [J]", "status"),
+                      crows),
               "",
               f"Time per iteration per interval at {last.intervals} intervals / at {first.intervals}: "
               f"{sc_ratio:.2f}, so the growth is {verdict} over this range (fitted exponent "

@@ -48,15 +48,76 @@ def compile_function(f: ca.Function) -> ca.Function:
     return compile_library([f])[0]
 
 
-def compile_library(fs: list[ca.Function], optimize: str = "-O2") -> list[ca.Function]:
+def compile_library(fs: list[ca.Function], optimize: str = "-O2", upgrade: str | None = None) -> list[ca.Function]:
     """Native versions of the functions ``fs``, generated into one shared library, cached on disk.
 
-    ``optimize`` is the compiler's optimisation flag: huge straight-line functions (NLP Hessians) compile
-    in seconds at ``-O0`` and in tens of seconds at ``-O1`` for a 2x faster result.
+    ``optimize`` is the compiler's optimisation flag. With ``upgrade`` (e.g. ``"-O1"``), a library built with
+    that flag is used when the cache has it; otherwise the ``optimize`` build is used now and the upgrade is
+    compiled by a detached background process for the next run. This is for huge straight-line functions
+    (NLP Hessians): they compile in seconds at ``-O0`` but evaluate ~4x faster at ``-O1``, which gcc needs
+    tens of seconds for. ``CRABSTER_PLAN_NO_UPGRADE=1`` disables the background builds.
     """
     if os.environ.get("CRABSTER_PLAN_NO_COMPILE") == "1":
         return list(fs)
-    flags = (optimize, *CFLAGS[1:])
+    if upgrade is not None:
+        up_flags = (upgrade, *CFLAGS[1:])
+        up_key = f"{fs[0].name()}_{_key(fs, up_flags)}"
+        up_lib = cache_dir() / f"{up_key}.so"
+        if up_lib.exists():
+            _loaded[up_key] = str(up_lib)
+            return [ca.external(g.name(), str(up_lib)) for g in fs]
+    out = _compile(fs, (optimize, *CFLAGS[1:]))
+    if upgrade is not None and os.environ.get("CRABSTER_PLAN_NO_UPGRADE") != "1":
+        _spawn_upgrade(fs, up_flags, up_key)
+    return out
+
+
+def _generate(fs: list[ca.Function], folder: str, cname: str) -> None:
+    gen = ca.CodeGenerator(cname, {"with_header": False})
+    for g in fs:
+        gen.add(g)
+    gen.generate(folder + os.sep)
+
+
+def _compiler() -> str | None:
+    return os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
+
+
+def _spawn_upgrade(fs: list[ca.Function], flags: tuple[str, ...], key: str) -> None:
+    folder = cache_dir()
+    lock = folder / f"{key}.building"
+    cc = _compiler()
+    if cc is None or lock.exists():
+        return
+    folder.mkdir(parents=True, exist_ok=True)
+    lock.write_text(str(os.getpid()))
+    src = folder / f"{key}.c"
+    _generate(fs, str(folder), src.name)
+    tmp = folder / f".{key}.so.tmp"
+    script = (f'"{cc}" {" ".join(flags)} "{src}" -o "{tmp}" -lm && mv "{tmp}" "{folder / (key + ".so")}"; '
+              f'rm -f "{src}" "{tmp}" "{lock}"')
+    subprocess.Popen(["sh", "-c", script], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                     stderr=subprocess.DEVNULL, start_new_session=True)
+
+
+def upgrades_pending() -> list[str]:
+    """Background library builds still running (their lock files)."""
+    return sorted(p.name for p in cache_dir().glob("*.building")) if cache_dir().exists() else []
+
+
+def wait_for_upgrades(timeout: float = 600.0) -> bool:
+    """Wait until no background build is pending (True) or the timeout [s] passes (False)."""
+    import time
+
+    end = time.monotonic() + timeout
+    while upgrades_pending():
+        if time.monotonic() > end:
+            return False
+        time.sleep(0.5)
+    return True
+
+
+def _compile(fs: list[ca.Function], flags: tuple[str, ...]) -> list[ca.Function]:
     f = fs[0]
     key = f"{f.name()}_{_key(fs, flags)}"
     if key in _loaded:
@@ -64,23 +125,20 @@ def compile_library(fs: list[ca.Function], optimize: str = "-O2") -> list[ca.Fun
     folder = cache_dir()
     lib = folder / f"{key}.so"
     if not lib.exists():
-        cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
+        cc = _compiler()
         if cc is None:
-            warnings.warn("no C compiler found; using CasADi's virtual machine (slower)", stacklevel=2)
+            warnings.warn("no C compiler found; using CasADi's virtual machine (slower)", stacklevel=3)
             return list(fs)
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(dir=folder) as tmp:
             cname = f"{key}.c"
-            gen = ca.CodeGenerator(cname, {"with_header": False})
-            for g in fs:
-                gen.add(g)
-            gen.generate(tmp + os.sep)
+            _generate(fs, tmp, cname)
             tmp_lib = Path(tmp) / f"{key}.so"
             proc = subprocess.run([cc, *flags, str(Path(tmp) / cname), "-o", str(tmp_lib), "-lm"],
                                   capture_output=True, text=True)
             if proc.returncode != 0:
                 warnings.warn(f"C compilation failed, using CasADi's virtual machine: {proc.stderr[:500]}",
-                              stacklevel=2)
+                              stacklevel=3)
                 return list(fs)
             os.replace(tmp_lib, lib)  # atomic: a concurrent run sees the old file or the complete new one
     _loaded[key] = str(lib)

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from .collocation import Scheme, make_scheme
+from .collocation import Scheme, lagrange_coefficients, make_scheme
 from .compiled import compile_library
 from .errors import CrabsterError, InputError
 from .model.actuators import electrical_power
@@ -121,8 +121,9 @@ def stage_functions(model: LegModel, clearance_points: str) -> tuple[ca.Function
 
 def stage_derivatives(stage: ca.Function) -> list[ca.Function]:
     """Compiled ``[stage, stage_grad(w, par) -> dl/dw, stage_jac(w, par) -> dy/dw,
-    stage_hess(w, par, mu, c) -> triu d2(mu.y + c l)/dw2]`` in one disk-cached library (-O0: the Hessian
-    is a long straight-line function that gcc takes tens of seconds to optimise, for a 2x gain)."""
+    stage_hess(w, par, mu, c) -> triu d2(mu.y + c l)/dw2]`` in one disk-cached library. The Hessian is a long
+    straight-line function: built at -O0 first (seconds), upgraded to -O1 (4x faster, tens of seconds of gcc)
+    in the background for later runs (:func:`~crabster_plan.compiled.compile_library`)."""
     w, par = ca.SX.sym("w", stage.size1_in(0)), ca.SX.sym("par", stage.size1_in(1))
     y, l = stage(w, par)
     mu, c = ca.SX.sym("mu", y.shape[0]), ca.SX.sym("c")
@@ -132,7 +133,7 @@ def stage_derivatives(stage: ca.Function) -> list[ca.Function]:
     H, _ = ca.hessian(ca.dot(mu, y) + c * l, w)
     hess = ca.Function(f"{name}_hess", [w, par, mu, c], [ca.triu(H)], ["w", "par", "mu", "c"], ["hess"])
     # jac_<stage> lets CasADi differentiate the compiled stage where it still wants to (nlp_grad, once per solve)
-    compiled = compile_library([stage, grad, jac, hess, stage.jacobian()], optimize="-O0")
+    compiled = compile_library([stage, grad, jac, hess, stage.jacobian()], optimize="-O0", upgrade="-O1")
     return compiled[:4]
 
 
@@ -252,7 +253,8 @@ class Transcription:
         self.n, self.N = n, N
         self.P = N * self.scheme.m + 1
         lower, upper = p.q_bounds
-        q_mid = np.where(np.isfinite(lower) & np.isfinite(upper), (lower + upper) / 2, 0.0)
+        bounded = np.isfinite(lower) & np.isfinite(upper)
+        q_mid = np.where(bounded, (np.where(bounded, lower, 0) + np.where(bounded, upper, 0)) / 2, 0.0)
         self.q_start = self._posture(p.start, q_mid, "task.start.foot_m")
         self.q_goal = self._posture(p.goal, q_mid, "task.goal.foot_m")
         self.T0 = p.duration if p.duration is not None else math.sqrt(p.duration_bounds[0] * p.duration_bounds[1])
@@ -329,6 +331,12 @@ class Transcription:
         Am, Bm = (ca.DM(ca.sparsify(ca.DM(M))) for M in self.scheme.defect_matrices(N))
         def_q = (ca.mtimes(Q, Am) - h * ca.mtimes(V, Bm)) / ca.repmat(qs, 1, Am.shape[1])
         def_v = (ca.mtimes(V, Am) - h * ca.mtimes(A, Bm)) / ca.repmat(vs, 1, Am.shape[1])
+        if self.scheme.name.startswith("radau"):
+            # Radau collocates at the interval ends only: tie the very first point's qdd to the derivative of
+            # the first interval's qd polynomial, or it keeps its initial guess
+            m = self.scheme.m
+            C0 = lagrange_coefficients((*self.scheme.tau, 1.0))[0][:, 0]
+            def_v = ca.horzcat(def_v, (ca.mtimes(V[:, :m + 1], ca.DM(C0)) - h * A[:, 0]) / vs)
         # Speed bounds between the points too: the exported quintic interpolant's rate at the middle of each
         # point-to-point step, 1.875 dq/dt - 0.4375 (qd0 + qd1) + dt/32 (qdd1 - qdd0), is linear in the variables.
         vb = p.velocity_bounds
@@ -381,9 +389,11 @@ class Transcription:
         H = ca.diagcat(*ca.horzsplit(Hb, nw))
         if free:
             # duration couplings: objective T * sum(omega l) and defects h = T / N (upper triangle: column zT)
-            cross = lam_f * self.T0 * grad_W / T + ca.jacobian(ca.jacobian(ca.dot(lam_g[:nd], defects), zT).T,
-                                                              x[:nw * P]).T
-            H = ca.vertcat(ca.horzcat(H, cross), ca.MX(1, nw * P + 1))
+            # (zT is an element of x, not a symbol: differentiate with respect to x and pick its row)
+            gx = ca.gradient(ca.dot(lam_g[:nd], defects), x)
+            Hz = ca.jacobian(gx[nw * P], x)
+            cross = lam_f * self.T0 * grad_W / T + Hz[:, :nw * P].T
+            H = ca.vertcat(ca.horzcat(H, cross), ca.horzcat(ca.MX(1, nw * P), Hz[:, nw * P]))
         self.x, self.T_expr = x, T
         self.nlp = {"x": x, "f": f, "g": g}
         self.derivatives = {
@@ -416,16 +426,9 @@ class Transcription:
             fixed.append((0, self.q_start))
         if p.goal.q is not None:
             fixed.append((P - 1, self.q_goal))
-        for i, v in enumerate(p.via):
+        for v in p.via:  # load_problem checked that each lies on an interior knot
             frac = v.time / p.duration if v.time is not None else v.time_fraction
-            k = frac * N
-            if abs(k - round(k)) > 1e-6 or round(k) in (0, N):
-                key = f"task.via[{i}]." + ("time_s" if v.time is not None else "time_fraction")
-                step = f"{self.T0 / N:g} s" if v.time is not None else f"1/{N}"
-                raise InputError(p.file, key, f"expected an interior knot time (a multiple of T/N = {step})")
-            idx = self.scheme.knot_index(round(k))
-            if v.q is None:
-                raise InputError(p.file, f"task.via[{i}]", "via points take q_deg (postures) only")
+            idx = self.scheme.knot_index(round(frac * N))
             fixed.append((idx, np.array(v.q)))
             self.knot_of_via.append(idx)
         for idx, qv in fixed:

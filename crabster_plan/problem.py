@@ -219,9 +219,21 @@ def load_problem(path: str | Path) -> PlanProblem:
     scheme, degree, intervals = "hermite_simpson", None, 50
     if tr is not None:
         scheme = tr.string("scheme", scheme, choices=tuple(SCHEMES))
+        if tr.has("degree") and scheme != "radau":
+            raise tr.error(f"degree applies to the radau scheme only, not {scheme}", "degree")
         degree = tr.integer("degree", 3, min=1) if scheme == "radau" else None
         intervals = tr.integer("intervals", intervals, min=2)
         tr.finish()
+    for i, v in enumerate(via):
+        if v.q is None:
+            raise InputError(str(path), f"task.via[{i}]", "via points take q_deg (postures) only")
+        frac = v.time / duration if v.time is not None else v.time_fraction
+        k = frac * intervals
+        if abs(k - round(k)) > 1e-6 or round(k) in (0, intervals):
+            key = f"task.via[{i}]." + ("time_s" if v.time is not None else "time_fraction")
+            step = f"{duration / intervals:g} s" if v.time is not None else f"1/{intervals}"
+            raise InputError(str(path), key, f"expected an interior knot time (a multiple of T/N = {step} with "
+                             f"{intervals} intervals)")
 
     sv = node.child("solver", None)
     eps, quad, ipopt = 0.01, NLP_QUADRATURE, {}

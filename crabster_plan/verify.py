@@ -128,8 +128,10 @@ def verify(problem: PlanProblem, traj: Trajectory, samples: int | None = None, m
     with np.errstate(divide="ignore", invalid="ignore"):
         torque_ratio = np.where(np.isfinite(tb), np.max(np.abs(tau), axis=1) / tb, np.nan)
         speed_ratio = np.where(np.isfinite(vb), np.max(np.abs(qd), axis=1) / vb, np.nan)
-    half = np.where(np.isfinite(upper - lower), (upper - lower) / 2, np.nan)
-    mid = np.where(np.isfinite(half), (upper + lower) / 2, 0.0)
+    bounded = np.isfinite(lower) & np.isfinite(upper)
+    lo0, up0 = np.where(bounded, lower, 0.0), np.where(bounded, upper, 0.0)
+    half = np.where(bounded, (up0 - lo0) / 2, np.nan)
+    mid = (up0 + lo0) / 2
     range_ratio = np.max(np.abs(q - mid[:, None]), axis=1) / half
     env = envelope_ratio(problem.leg, tau, qd)
     env_worst = np.where(np.all(np.isnan(env), axis=1), np.nan, np.nanmax(np.where(np.isnan(env), -np.inf, env),

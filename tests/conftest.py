@@ -12,6 +12,7 @@ repeated runs fast; the cache key hashes the function graph, so a changed model 
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 from types import SimpleNamespace
@@ -20,11 +21,13 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
-# The venv's editable install maps ``crabster_plan`` through a namespace-package path hook, which wins over
-# the real package unless the repository root is on sys.path (it is for ``python -m pytest`` run from the
-# root, not for the ``pytest`` script). Put it there so both ways import the package itself.
+# An editable install made before crabster_plan/__init__.py existed maps the package as a namespace; with the
+# repository root first on sys.path the real package is imported either way.
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+# No background -O1 rebuilds of the NLP libraries during tests: they would compete with the tests for the
+# two cores and outlive the run.
+os.environ.setdefault("CRABSTER_PLAN_NO_UPGRADE", "1")
 
 from crabster_plan import RECOMMENDED, LegModel, Quadrature, load_robot  # noqa: E402
 from crabster_plan.robot import Robot  # noqa: E402

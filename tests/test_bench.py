@@ -101,7 +101,7 @@ def test_bench_solve_quick(tmp_path):
     assert [int(r[0]) for r in scaling] == list(SCALING_INTERVALS_QUICK)
     for r in scaling:
         assert r[-1] == "Solve_Succeeded"
-        for i in (3, 5, 6, 7, 8):
+        for i in (3, 5, 6, 7, 8, 9, 10):
             _positive(r[i])
 
     builds = _section_rows(text, "Model build")
