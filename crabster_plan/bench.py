@@ -55,9 +55,12 @@ solve time                 ``Transcription(problem)`` built once, one untimed wa
                            duration of the call) to read its iteration count and the wall time spent in each
                            NLP function; the rest of the IPOPT call is IPOPT itself (linear algebra, MUMPS)
 model build                ``Transcription(problem)`` in a fresh Python process with ``CRABSTER_PLAN_CACHE`` set
-                           to an empty temporary folder (SX graphs, C generation, gcc, loading, MX assembly),
-                           then in a second fresh process on the filled cache; each process also times its
-                           first solve. Medians over ``repeats`` pairs of processes (one rear-leg pair quick)
+                           to an empty temporary folder (SX graphs, C generation, gcc -O0, loading, MX
+                           assembly; it starts the background gcc -O1 build of the NLP library, which is
+                           waited for and timed), then in a second fresh process on the filled cache; each
+                           process also times its first solve. One problem per pair of processes; medians over
+                           min(repeats, 3) pairs (one rear-leg pair without background builds, quick). The
+                           in-process timings start after the default cache holds the -O1 libraries
 scaling                    the rear-leg problem with 25, 50, 100, 200, 400 intervals (25, 50 quick): solve time,
                            iterations and time per iteration per interval, the sizes taking turns within each
                            timed run; the 50-interval row is the rear-leg solve time
@@ -274,8 +277,9 @@ def _child_main() -> None:
     print(json.dumps(_first_results(json.loads(sys.stdin.read()))))
 
 
-def _in_fresh_process(cases: list, cache: Path, entry: str = "_child_main") -> list[dict[str, Any]]:
-    env = dict(os.environ, CRABSTER_PLAN_CACHE=str(cache))
+def _in_fresh_process(cases: list, cache: Path, entry: str = "_child_main", env_extra: dict[str, str] | None = None
+                      ) -> list[dict[str, Any]]:
+    env = dict(os.environ, CRABSTER_PLAN_CACHE=str(cache), **(env_extra or {}))
     root = str(Path(__file__).resolve().parent.parent)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
     code = f"from crabster_plan.bench import {entry}; {entry}()"
@@ -613,6 +617,7 @@ SCALING_INTERVALS = (25, 50, 100, 200, 400)
 SCALING_INTERVALS_QUICK = (25, 50)
 BASELINE_REPEATS = 3  # the baseline takes seconds per solve
 BASELINE_MAX_ITER = 3000
+BUILD_REPEATS = 3  # a cold pair of processes takes a minute with the background -O1 build it waits for
 
 TARGET_REAR_SOLVE_S = 0.3
 TARGET_FORWARD_SOLVE_S = 1.5
@@ -909,28 +914,50 @@ def _solve_child_main() -> None:
     print(json.dumps(out))
 
 
-def _solve_build_times(problems: list[Any], repeats: int) -> list[dict[str, dict[str, float]]]:
-    """Per problem, medians over ``repeats`` of the cold (empty cache) and disk-cache timings."""
+def _wait_for_builds(folder: Path, timeout: float) -> bool:
+    """Wait until no background library build (lock file ``*.building``) is pending in ``folder``."""
+    end = time.monotonic() + timeout
+    while any(folder.glob("*.building")):
+        if time.monotonic() > end:
+            return False
+        time.sleep(0.2)
+    return True
+
+
+def _solve_build_times(problems: list[Any], repeats: int, upgrades: bool) -> list[dict[str, dict[str, float]]]:
+    """Per problem, medians over ``repeats`` of the cold (empty cache) and disk-cache timings.
+
+    One problem per pair of processes, so a problem's background ``-O1`` build (spawned by the cold process)
+    competes with nothing but that process' own first solve; it is waited for (and timed from the cold
+    process' exit) before the disk-cache process starts, which then loads the upgraded library, as a user's
+    second run does. ``upgrades=False`` disables the background builds (quick runs)."""
     import base64
     import pickle
 
-    paths = [base64.b64encode(pickle.dumps(p)).decode("ascii") for p in problems]
-    cold: list[list[dict]] = [[] for _ in paths]
-    warm: list[list[dict]] = [[] for _ in paths]
+    blobs = [base64.b64encode(pickle.dumps(p)).decode("ascii") for p in problems]
+    env = None if upgrades else {"CRABSTER_PLAN_NO_UPGRADE": "1"}
+    cold: list[list[dict]] = [[] for _ in blobs]
+    warm: list[list[dict]] = [[] for _ in blobs]
     for r in range(repeats):
-        with tempfile.TemporaryDirectory(prefix="crabster_bench_cache_") as tmp:
-            for i, t in enumerate(_in_fresh_process(paths, Path(tmp), "_solve_child_main")):
-                cold[i].append(t)
-            for i, t in enumerate(_in_fresh_process(paths, Path(tmp), "_solve_child_main")):
-                warm[i].append(t)
-        _progress(f"model build, run {r + 1}/{repeats}: cold "
-                  + ", ".join(f"{c[-1]['build']:.2f} s" for c in cold) + "; disk cache "
-                  + ", ".join(f"{w[-1]['build']:.2f} s" for w in warm), "solve")
+        for i, blob in enumerate(blobs):
+            with tempfile.TemporaryDirectory(prefix="crabster_bench_cache_") as tmp:
+                c = _in_fresh_process([blob], Path(tmp), "_solve_child_main", env)[0]
+                t0 = time.perf_counter()
+                if not _wait_for_builds(Path(tmp), 900.0):
+                    raise RuntimeError(f"background library build still running after 900 s in {tmp}")
+                c["upgrade"] = time.perf_counter() - t0 if upgrades else float("nan")
+                cold[i].append(c)
+                warm[i].append(_in_fresh_process([blob], Path(tmp), "_solve_child_main", env)[0])
+                _wait_for_builds(Path(tmp), 900.0)  # never delete the folder under a running build
+            _progress(f"model build {problems[i].name}, run {r + 1}/{repeats}: cold {cold[i][-1]['build']:.2f} s"
+                      + (f", background -O1 build {c['upgrade']:.1f} s more" if upgrades else "")
+                      + f"; disk cache {warm[i][-1]['build']:.2f} s", "solve")
 
-    def med(samples: list[dict]) -> dict[str, float]:
-        return {k: statistics.median(s[k] for s in samples) for k in ("build", "first_solve")}
+    def med(samples: list[dict], keys: tuple[str, ...]) -> dict[str, float]:
+        return {k: statistics.median(s[k] for s in samples) for k in keys}
 
-    return [{"cold": med(c), "warm": med(w)} for c, w in zip(cold, warm, strict=True)]
+    return [{"cold": med(c, ("build", "first_solve", "upgrade")), "warm": med(w, ("build", "first_solve"))}
+            for c, w in zip(cold, warm, strict=True)]
 
 
 # -- the benchmark ---------------------------------------------------------------------------------------
@@ -954,6 +981,21 @@ def bench_solve(output_dir: Path, s: Settings) -> Path:
     rear, forward = load_problem(rear_path), load_problem(forward_path)
     _progress(f"{repeats} timed runs per case, baseline {base_repeats}, intervals "
               f"{', '.join(map(str, intervals))}", "solve")
+    if not s.quick:
+        # the NLP libraries are upgraded to -O1 by a background build on first use: let it finish (or find
+        # it done) before timing, so that no gcc competes with the solves and the upgraded code is timed
+        from .compiled import cache_dir
+        from .planner import Transcription
+
+        Transcription(rear), Transcription(forward)
+        t0 = time.perf_counter()
+        done = _wait_for_builds(cache_dir(), 600.0)
+        waited = time.perf_counter() - t0
+        if not done:
+            _progress(f"background library builds in {cache_dir()} still pending after {waited:.0f} s; timing "
+                      "anyway", "solve")
+        elif waited > 0.5:
+            _progress(f"waited {waited:.0f} s for the background -O1 library builds", "solve")
 
     # the shipped rear-leg problem is the scaling set's row at its own interval count, timed in turns with it
     sizes = sorted({*intervals, rear.intervals})
@@ -966,8 +1008,8 @@ def bench_solve(output_dir: Path, s: Settings) -> Path:
     baseline = _bench_baseline(rear, base_repeats)
 
     build_problems = [rear] if s.quick else [rear, forward]
-    build_repeats = 1 if s.quick else s.repeats
-    builds = _solve_build_times(build_problems, build_repeats)
+    build_repeats = 1 if s.quick else min(s.repeats, BUILD_REPEATS)
+    builds = _solve_build_times(build_problems, build_repeats, upgrades=not s.quick)
     build_rows = list(zip(build_problems, builds, strict=True))
 
     info = {"date": started.isoformat(timespec="seconds"), "cpu count": str(os.cpu_count()),
@@ -1078,17 +1120,23 @@ def _render_solve(info: dict[str, str], s: Settings, repeats: int, rear: Any, re
               *_table(("problem", "Hessian of the Lagrangian [s]", "constraint Jacobian [s]",
                        "objective gradient [s]", "objective [s]", "constraints [s]", "rest [s]"), erows), ""]
 
+    upgrades = all(math.isfinite(t["cold"]["upgrade"]) for _, t in builds)
     brows = [(p.name, str(p.n), str(p.intervals), _num(t["cold"]["build"]), _num(t["cold"]["first_solve"]),
+              _num(t["cold"]["upgrade"]) if upgrades else "off",
               _num(t["warm"]["build"]), _num(t["warm"]["first_solve"]),
               _num(max(t["cold"]["build"] - t["warm"]["build"], 0.0))) for p, t in builds]
     lines += ["## Model build (fresh processes)", "",
-              f"`Transcription(problem)` in a fresh Python process, median of {build_repeats}: cold with an empty "
-              "`CRABSTER_PLAN_CACHE` (SX graphs of the per-point function and its derivatives, C generation, "
-              "gcc -O0, loading, MX assembly), then in a second fresh process on the filled cache. First "
-              "solve: the solve right after, in the same process.", "",
+              f"`Transcription(problem)` in a fresh Python process, one problem per process, median of "
+              f"{build_repeats}: cold with an empty `CRABSTER_PLAN_CACHE` (SX graphs of the per-point function "
+              "and its derivatives, C generation, gcc -O0, loading, MX assembly; it also starts the background "
+              "gcc -O1 build of the same library), then, once that background build is done, in a second fresh "
+              "process on the filled cache (which loads the -O1 library). First solve: the solve right after, "
+              "in the same process (the cold one with the -O0 library, while gcc -O1 runs on the other core)."
+              + ("" if upgrades else " Quick run: background builds disabled (`CRABSTER_PLAN_NO_UPGRADE=1`), "
+                 "so the disk-cache process loads the -O0 library."), "",
               *_table(("problem", "DOF", "intervals", "cold: build [s]", "cold: first solve [s]",
-                       "disk cache: build [s]", "disk cache: first solve [s]", "compile (cold - cached) [s]"),
-                      brows), ""]
+                       "background -O1 build, after the cold process ended [s]", "disk cache: build [s]",
+                       "disk cache: first solve [s]", "compile (cold - cached) [s]"), brows), ""]
 
     def split_us(c: SolveCase) -> tuple[str, str]:
         """NLP functions and the rest of the IPOPT call, µs per iteration per interval."""

@@ -186,7 +186,74 @@ def cmd_solve(args) -> int:
     if args.dt is not None and not (args.dt > 0 and math.isfinite(args.dt)):
         raise InputError(None, "--dt", f"expected a positive time step in seconds, got {args.dt}")
     run_solve(args.problem, args.output, dt=args.dt, verbose=args.verbose, warm=args.warm,
-              plots=not args.no_plots, progress=not args.quiet)
+              plots=not args.no_plots, progress=not args.quiet, retime=not args.no_retime,
+              gridpoints=args.gridpoints)
+    return 0
+
+
+def _read_path(source: str, leg, rad: bool) -> np.ndarray:
+    """Joint-space waypoints (n x K) [rad] from a solve folder / NPZ, an exported CSV (``q_<joint>_rad``
+    columns) or a waypoint CSV (columns ``q1..qn``, degrees unless ``--rad``)."""
+    from .export import load_warm_start
+
+    p = Path(source)
+    if p.is_dir() or p.suffix == ".npz":
+        return load_warm_start(p)["q"]
+    try:
+        rows = [r for r in csv.reader(io.StringIO(p.read_text(encoding="utf-8"))) if r and not r[0].startswith("#")]
+    except OSError as exc:
+        raise InputError(source, None, f"cannot read the path file ({exc.strerror})") from None
+    if len(rows) < 3:
+        raise InputError(source, None, "expected a header and at least two waypoints")
+    header = [h.strip() for h in rows[0]]
+    names = [f"q_{nm}_rad" for nm in leg.joint_names]
+    if all(nm in header for nm in names):
+        cols, scale = [header.index(nm) for nm in names], np.ones(leg.dof)
+    else:
+        want = [f"q{i}" for i in range(1, leg.dof + 1)]
+        missing = [w for w in want if w not in header]
+        if missing:
+            raise InputError(source, "header", f"expected columns {', '.join(names)} or {', '.join(want)}; "
+                             f"missing {', '.join(missing)}")
+        cols, scale = [header.index(w) for w in want], _angle_scale(leg, rad)
+    data = np.zeros((leg.dof, len(rows) - 1))
+    for r, row in enumerate(rows[1:], start=2):
+        for i, c in enumerate(cols):
+            try:
+                data[i, r - 2] = float(row[c])
+            except (ValueError, IndexError):
+                raise InputError(source, f"line {r}, column {header[c]}", "expected a number") from None
+    if not np.all(np.isfinite(data)):
+        raise InputError(source, None, "expected finite numbers")
+    return data * scale[:, None]
+
+
+def cmd_retime(args) -> int:
+    from .model.hydrodynamics import RECOMMENDED
+    from .model.leg_model import GRAVITY, LegModel
+    from .pipeline import VerificationError, _path_knots, retime_path
+    from .robot import load_robot
+    from .trajectory import Trajectory
+
+    robot = load_robot(args.robot)
+    if args.leg is None and len(robot.legs) > 1:
+        names = ", ".join(lg.name for lg in robot.legs)
+        raise InputError(robot.file, "legs", f"the robot has several legs ({names}); choose one with --leg")
+    leg = robot.leg(args.leg)
+    if args.gridpoints < 10:
+        raise InputError(None, "--gridpoints", "expected at least 10 grid points")
+    if args.duration is not None and not args.duration > 0:
+        raise InputError(None, "--duration", "expected a positive duration in seconds")
+    q = _read_path(args.source, leg, args.rad)
+    knots = _path_knots(Trajectory(np.arange(q.shape[1], dtype=float), q, q * 0, q * 0, leg.joint_names))
+    current = _parse_vector(args.current, "--current", 3) if args.current else np.array(robot.fluid.current)
+    gravity = _parse_vector(args.gravity, "--gravity", 3) if args.gravity else np.array(GRAVITY)
+    model = LegModel(robot, leg, RECOMMENDED)
+    res = retime_path(model, knots, current, gravity, Path(args.output), args.duration, args.gridpoints, args.dt,
+                      envelope=not args.no_envelope, meta={"source": args.source})
+    print(f"wrote {args.output}/")
+    if not res.valid:
+        raise VerificationError(f"{args.source}: the retimed trajectory breaks a limit: {'; '.join(res.reasons)}")
     return 0
 
 
@@ -287,7 +354,23 @@ def build_parser() -> argparse.ArgumentParser:
     so.add_argument("--verbose", action="store_true", help="show IPOPT's own log")
     so.add_argument("--quiet", action="store_true", help="no progress line")
     so.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    so.add_argument("--no-retime", action="store_true", help="do not retime the path for the actuators")
+    so.add_argument("--gridpoints", type=int, default=1000, help="TOPP-RA grid points (default 1000)")
     so.set_defaults(func=cmd_solve)
+
+    rt = sub.add_parser("retime", help="retime a joint path for the actuators: TOPP-RA with the exact model")
+    rt.add_argument("source", help="solve output folder, trajectory NPZ, or CSV of waypoints")
+    rt.add_argument("--robot", required=True, help="robot YAML file")
+    rt.add_argument("--leg", help="leg name (required when the robot has several legs)")
+    rt.add_argument("--duration", type=float, help="prescribed duration [s] (default: as fast as possible)")
+    rt.add_argument("--gridpoints", type=int, default=1000, help="TOPP-RA grid points (default 1000)")
+    rt.add_argument("--dt", type=float, help="resample the export every DT seconds")
+    rt.add_argument("--current", help="water velocity relative to the body, body frame, vx,vy,vz [m/s]")
+    rt.add_argument("--gravity", help="gravity in the body frame gx,gy,gz [m/s^2]")
+    rt.add_argument("--rad", action="store_true", help="waypoint CSV angles in radians")
+    rt.add_argument("--no-envelope", action="store_true", help="no torque-speed envelope, only the limits")
+    rt.add_argument("-o", "--output", required=True, help="output folder")
+    rt.set_defaults(func=cmd_retime)
 
     va = sub.add_parser("validate", help="check planning problem files and summarise them")
     va.add_argument("problems", nargs="+", help="problem YAML files")

@@ -94,7 +94,9 @@ def _spawn_upgrade(fs: list[ca.Function], flags: tuple[str, ...], key: str) -> N
     src = folder / f"{key}.c"
     _generate(fs, str(folder), src.name)
     tmp = folder / f".{key}.so.tmp"
-    script = (f'"{cc}" {" ".join(flags)} "{src}" -o "{tmp}" -lm && mv "{tmp}" "{folder / (key + ".so")}"; '
+    # niced, so the run that spawned it (and the user's next commands) keep the cores
+    nice = "nice -n 19 " if shutil.which("nice") else ""
+    script = (f'{nice}"{cc}" {" ".join(flags)} "{src}" -o "{tmp}" -lm && mv "{tmp}" "{folder / (key + ".so")}"; '
               f'rm -f "{src}" "{tmp}" "{lock}"')
     subprocess.Popen(["sh", "-c", script], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                      stderr=subprocess.DEVNULL, start_new_session=True)

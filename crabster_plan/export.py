@@ -24,6 +24,7 @@ import numpy as np
 
 from .atomic import write_atomic, write_text_atomic
 from .compiled import version_info
+from .model.actuators import electrical_power, has_copper_model, motor_current
 from .model.hydrodynamics import RECOMMENDED
 from .model.leg_model import TERM_OUTPUTS, LegModel
 from .problem import PlanProblem
@@ -35,14 +36,24 @@ def sample_outputs(problem: PlanProblem, traj: Trajectory, model: LegModel | Non
                    ) -> dict[str, np.ndarray]:
     """Arrays of the export on the trajectory's own samples: q, qd, qdd and the torque terms (exact model)."""
     model = model or LegModel(problem.robot, problem.leg, RECOMMENDED)
-    flow = np.asarray(problem.robot.fluid.current, float)
-    g = np.asarray(problem.gravity_body, float)
+    return model_outputs(model, traj, problem.robot.fluid.current, problem.gravity_body)
+
+
+def model_outputs(model: LegModel, traj: Trajectory, flow, gravity) -> dict[str, np.ndarray]:
+    """q, qd, qdd, tau and its breakdown (exact model, ``eps = 0``), the power the water takes and, where the
+    actuators give a winding model, the motor currents and the electrical power."""
+    flow = np.asarray(flow, float)
+    g = np.asarray(gravity, float)
     out = dict(zip(TERM_OUTPUTS, model.batched("dynamics_terms")(traj.q, traj.qd, traj.qdd, flow, g, 0.0),
                    strict=True))
-    return {"t": traj.t, "q": traj.q, "qd": traj.qd, "qdd": traj.qdd, "tau": out["tau"],
-            "tau_drag": -out["tau_drag"], "tau_lift": -out["tau_lift"],  # shares of tau (= D split)
-            "tau_inertial": out["inertial"] + out["coriolis"], "tau_gravity_buoyancy": out["G"],
-            "water_power": np.sum(traj.qd * out["D"], axis=0)}
+    arrays = {"t": traj.t, "q": traj.q, "qd": traj.qd, "qdd": traj.qdd, "tau": out["tau"],
+              "tau_drag": -out["tau_drag"], "tau_lift": -out["tau_lift"],  # shares of tau (= D split)
+              "tau_inertial": out["inertial"] + out["coriolis"], "tau_gravity_buoyancy": out["G"],
+              "water_power": np.sum(traj.qd * out["D"], axis=0)}
+    if has_copper_model(model.leg):
+        arrays["current"] = motor_current(model.leg, out["tau"])
+        arrays["electrical_power"] = np.asarray(electrical_power(model.leg, out["tau"], traj.qd), float)
+    return arrays
 
 
 def csv_text(names: tuple[str, ...], arrays: dict[str, np.ndarray]) -> str:
@@ -55,6 +66,9 @@ def csv_text(names: tuple[str, ...], arrays: dict[str, np.ndarray]) -> str:
         cols.append((key, arrays[key]))
     header.append("water_power_W")
     cols.append(("water_power_W", arrays["water_power"][None, :]))
+    if "current" in arrays:
+        header += [f"current_{nm}_A" for nm in names] + ["electrical_power_W"]
+        cols += [("current", arrays["current"]), ("electrical_power", arrays["electrical_power"][None, :])]
     data = np.vstack([c for _, c in cols]).T
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
@@ -102,6 +116,35 @@ def export(problem: PlanProblem, traj: Trajectory, verification: Verification, o
     if extra:
         meta.update(extra)
     paths["json"] = write_text_atomic(out / "solution.json", json.dumps(meta, indent=2, default=_jsonable) + "\n")
+    return paths
+
+
+def export_retimed(model: LegModel, result, flow, gravity, out_dir: str | Path, dt: float | None = None,
+                   meta: dict | None = None) -> dict[str, Path]:
+    """Write a retimed trajectory (:class:`crabster_plan.retime.RetimeResult`) like :func:`export`:
+    ``retimed.csv``/``.npz`` (``retimed_UNVERIFIED.*`` when its check fails) and ``retimed.json``."""
+    out = Path(out_dir)
+    traj = result.trajectory
+    samples = traj.resample(dt) if dt else Trajectory(traj.t, traj.q, traj.qd, traj.qdd, traj.joint_names)
+    arrays = model_outputs(model, samples, flow, gravity)
+    stem = "retimed" if result.valid else "retimed_UNVERIFIED"
+    paths = {"csv": write_text_atomic(out / f"{stem}.csv", csv_text(traj.joint_names, arrays))}
+    npz = dict(arrays)
+    npz.update({"path_s": result.s, "path_sd": result.sd, "path_sdd": result.sdd,
+                "joint_names": np.array(traj.joint_names)})
+
+    def write_npz(p: Path) -> None:
+        with open(p, "wb") as fh:
+            np.savez(fh, **npz)
+
+    paths["npz"] = write_atomic(out / f"{stem}.npz", write_npz)
+    info = {"robot": model.robot.name, "leg": model.leg.name, "joints": list(traj.joint_names),
+            "versions": {**version_info(), "crabster_plan": _version()}, "verified": bool(result.valid),
+            "export_dt_s": dt, "samples": int(samples.t.size), "retime": result.summary(),
+            "durations_per_iteration_s": list(result.durations)}
+    if meta:
+        info.update(meta)
+    paths["json"] = write_text_atomic(out / "retimed.json", json.dumps(info, indent=2, default=_jsonable) + "\n")
     return paths
 
 

@@ -59,10 +59,45 @@ def write_plots(problem: PlanProblem, traj: Trajectory, verification: Verificati
     return paths
 
 
+def has_actuators(problem: PlanProblem) -> bool:
+    return all(j.actuator is not None for j in problem.leg.joints)
+
+
+def retime_path(model: LegModel, knots_q: np.ndarray, flow, gravity, out_dir: Path, duration: float | None,
+                gridpoints: int, dt: float | None, envelope: bool = True, plots: bool = True,
+                meta: dict | None = None):
+    """Retime the path through ``knots_q`` (n x K) with TOPP-RA and the exact model; export and plot it."""
+    from .export import export_retimed
+    from .retime import retime
+
+    res = retime(model, knots_q, flow=flow, gravity=gravity, duration=duration, gridpoints=gridpoints,
+                 envelope=envelope)
+    export_retimed(model, res, flow, gravity, out_dir, dt=dt, meta=meta)
+    if plots:
+        from .plots import plot_retime
+
+        plot_retime(out_dir, res, model)
+    s = res.summary()
+    print(f"  retimed ({gridpoints} grid points): {res.duration:.4g} s (fastest {res.minimum_duration:.4g} s); "
+          f"worst ratios torque {s['worst_torque_ratio']:.4f}, speed {s['worst_speed_ratio']:.4f}"
+          + (f", envelope {s['worst_envelope_ratio']:.4f}" if s["worst_envelope_ratio"] is not None else "")
+          + ("" if res.valid else f"; FAILED: {'; '.join(res.reasons)}"))
+    return res
+
+
+def _path_knots(traj: Trajectory) -> np.ndarray:
+    """Distinct postures along a trajectory (a path must not repeat a point)."""
+    q = traj.q
+    keep = [0] + [k for k in range(1, q.shape[1]) if np.max(np.abs(q[:, k] - q[:, k - 1])) > 1e-9]
+    return q[:, keep]
+
+
 def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose: bool = False,
-              warm: str | None = None, plots: bool = True, progress: bool = True) -> tuple[Solution, Verification]:
+              warm: str | None = None, plots: bool = True, progress: bool = True, retime: bool = True,
+              gridpoints: int = 1000) -> tuple[Solution, Verification]:
     """Solve, verify and export one problem file; raises :class:`SolveError` or :class:`VerificationError`
-    (the latter after writing the UNVERIFIED export)."""
+    (the latter after writing the UNVERIFIED export). When every joint has an actuator model, the planned
+    path is also retimed for the actuators (TOPP-RA, same duration) into ``retimed.*``."""
     problem = load_problem(problem_path)
     tr = Transcription(problem)
     ws = load_warm_start(warm) if warm else None
@@ -74,6 +109,14 @@ def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose:
     if plots:
         write_plots(problem, traj, ver, out)
     _report(problem, sol, ver, out)
+    if retime and has_actuators(problem):
+        model = LegModel(problem.robot, problem.leg, RECOMMENDED)
+        res = retime_path(model, _path_knots(traj), problem.robot.fluid.current, problem.gravity_body, out,
+                          duration=sol.duration, gridpoints=gridpoints, dt=dt if dt is not None else problem.dt,
+                          plots=plots, meta={"problem_file": problem.file, "problem_sha256": problem.file_sha256})
+        if not res.valid:
+            raise VerificationError(f"{problem.file}: the retimed trajectory breaks a limit: "
+                                    f"{'; '.join(res.reasons)}; exported as {out / 'retimed_UNVERIFIED.csv'}")
     if not ver.passed:
         raise VerificationError(f"{problem.file}: the solution fails verification: {'; '.join(ver.reasons)}; "
                                  f"exported as {out / 'trajectory_UNVERIFIED.csv'}")

@@ -263,3 +263,59 @@ def plot_comparison(path: str | Path, rows: list[dict], title: str) -> Path:
     fig.suptitle(title)
     fig.tight_layout()
     return _save(fig, Path(path))
+
+
+# ---- retimed trajectories -----------------------------------------------------------------------------------
+def plot_retime(out_dir: str | Path, result, model) -> list[Path]:
+    """Phase plane (path speed against path position with the limit curves) and torque, speed and
+    torque-speed envelope against their limits, from a :class:`crabster_plan.retime.RetimeResult`."""
+    from .model.actuators import actuator_arrays
+
+    out = Path(out_dir)
+    paths = []
+    fig, ax = plt.subplots(figsize=(8, 4))
+    if result.controllable_sd.size:
+        ax.fill_between(result.s, 0, result.controllable_sd, color="0.9", label="controllable set (can still stop)")
+        ax.plot(result.s, result.fastest_sd, "C3--", lw=1, label="time-optimal profile")
+    ax.plot(result.s, result.sd, "C0", lw=1.8, label=f"retimed profile, {result.duration:.4g} s")
+    ax.set_xlabel("path position s [-]")
+    ax.set_ylabel("path speed ds/dt [1/s]")
+    ax.set_title(f"phase plane (fastest admissible {result.minimum_duration:.4g} s)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    paths.append(_save(fig, out / "phase_plane.png"))
+
+    c = result.check
+    t, tau, qd = c["t"], c["tau"], c["qd"]
+    names = model.leg.joint_names
+    lim = actuator_arrays(model.leg)
+    n = len(names)
+    fig, axes = plt.subplots(n, 2, figsize=(10, 1.8 * n + 1), sharex=True, squeeze=False)
+    for i, nm in enumerate(names):
+        a0, a1 = axes[i, 0], axes[i, 1]
+        a0.plot(t, tau[i], "k", lw=1.2)
+        tl = lim["torque_limit"][i]
+        if np.isfinite(tl):
+            a0.axhline(tl, color="C3", ls="--", lw=0.8)
+            a0.axhline(-tl, color="C3", ls="--", lw=0.8)
+        stall, nl = lim["stall"][i], lim["no_load"][i]
+        if np.isfinite(stall) and np.isfinite(nl):
+            env = stall * np.clip(1 - np.abs(qd[i]) / nl, 0, None)
+            a0.plot(t, env, color="C1", lw=0.8, ls=":")
+            a0.plot(t, -env, color="C1", lw=0.8, ls=":")
+        a0.set_ylabel(f"{nm}\n[N m]", fontsize=8)
+        a1.plot(t, qd[i], "C0", lw=1.2)
+        vl = lim["velocity_limit"][i]
+        if np.isfinite(vl):
+            a1.axhline(vl, color="C3", ls="--", lw=0.8)
+            a1.axhline(-vl, color="C3", ls="--", lw=0.8)
+        a1.set_ylabel("[rad/s]", fontsize=8)
+        for a in (a0, a1):
+            a.grid(alpha=0.3)
+    axes[0, 0].set_title("torque (dashed: limit, dotted: torque-speed envelope)", fontsize=9)
+    axes[0, 1].set_title("joint speed (dashed: limit)", fontsize=9)
+    axes[-1, 0].set_xlabel("time [s]")
+    axes[-1, 1].set_xlabel("time [s]")
+    fig.suptitle("retimed trajectory against the actuator limits (exact model)")
+    paths.append(_save(fig, out / "retimed_limits.png"))
+    return paths

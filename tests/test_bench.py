@@ -106,8 +106,8 @@ def test_bench_solve_quick(tmp_path):
 
     builds = _section_rows(text, "Model build")
     assert builds[0][0] == "rear_leg_swing"
-    for cell in builds[0][3:7]:
-        _positive(cell)
+    for i in (3, 4, 6, 7):  # column 5, the background -O1 build, is "off" in quick runs
+        _positive(builds[0][i])
 
     base = _section_rows(text, "Baseline")
     assert len(base) == 2 and base[1][0].startswith("baseline")
