@@ -381,13 +381,15 @@ def test_export_files_resampling_breakdown_and_warm_start(tmp_path, capsys):
     assert "verification: passed" in out
 
     header, rows = read_csv(cold / "trajectory.csv")
-    assert header[0] == "time_s" and header[-1] == "water_power_W"
+    assert header[0] == "time_s" and "water_power_W" in header
+    # the rear leg's actuators give a winding model: motor currents and electrical power close the row
+    assert header[-1] == "electrical_power_W" and all(f"current_{nm}_A" in header for nm in REAR_JOINTS)
     assert header[1:5] == [f"q_{j}_rad" for j in REAR_JOINTS]
     for key, unit in (("qd", "rad_s"), ("qdd", "rad_s2"), ("tau", "N_m"), ("tau_drag", "N_m"),
                       ("tau_lift", "N_m"), ("tau_inertial", "N_m"), ("tau_gravity_buoyancy", "N_m")):
         for j in REAR_JOINTS:
             assert f"{key}_{j}_{unit}" in header
-    assert len(header) == 1 + 8 * 4 + 1
+    assert len(header) == 1 + 8 * 4 + 1 + 4 + 1
     assert rows.shape == (round(2.0 / 0.01) + 1, len(header))
     np.testing.assert_allclose(rows[:, 0], np.arange(201) * 0.01, atol=1e-12)
     col = {h: rows[:, i] for i, h in enumerate(header)}
