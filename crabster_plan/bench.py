@@ -166,7 +166,10 @@ class BaselineCase:
 def run_bench(what: str, output_dir: Path, repeats: int = 7, quick: bool = False) -> Path:
     """Run the benchmark ``what`` (``"torque"``, ``"solve"``), write its markdown to ``output_dir`` and return
     the path."""
-    benches: dict[str, Callable[[Path, Settings], Path]] = {"torque": bench_torque, "solve": bench_solve}
+    from .bench_retime import bench_retime
+
+    benches: dict[str, Callable[[Path, Settings], Path]] = {"torque": bench_torque, "solve": bench_solve,
+                                                             "retime": bench_retime}
     if what not in benches:
         raise ValueError(f"unknown benchmark {what!r}; expected one of {', '.join(benches)}")
     return benches[what](Path(output_dir), Settings.make(repeats, quick))

@@ -70,16 +70,20 @@ def _read_states(path: str, n: int) -> tuple[np.ndarray, np.ndarray]:
     return data[:, :n].T, data[:, n:].T
 
 
+def _choose_leg(robot, name: str | None):
+    if name is None and len(robot.legs) > 1:
+        names = ", ".join(lg.name for lg in robot.legs)
+        raise InputError(robot.file, "legs", f"the robot has several legs ({names}); choose one with --leg")
+    return robot.leg(name)
+
+
 def _load_model(args):
     from .model.hydrodynamics import QUADRATURES, Quadrature
     from .model.leg_model import LegModel
     from .robot import load_robot
 
     robot = load_robot(args.robot)
-    if args.leg is None and len(robot.legs) > 1:
-        names = ", ".join(lg.name for lg in robot.legs)
-        raise InputError(robot.file, "legs", f"the robot has several legs ({names}); choose one with --leg")
-    leg = robot.leg(args.leg)
+    leg = _choose_leg(robot, args.leg)
     if args.quadrature not in QUADRATURES:
         raise InputError(None, "--quadrature", f"expected one of {', '.join(QUADRATURES)}")
     if args.n < 1:
@@ -236,10 +240,7 @@ def cmd_retime(args) -> int:
     from .trajectory import Trajectory
 
     robot = load_robot(args.robot)
-    if args.leg is None and len(robot.legs) > 1:
-        names = ", ".join(lg.name for lg in robot.legs)
-        raise InputError(robot.file, "legs", f"the robot has several legs ({names}); choose one with --leg")
-    leg = robot.leg(args.leg)
+    leg = _choose_leg(robot, args.leg)
     if args.gridpoints < 10:
         raise InputError(None, "--gridpoints", "expected at least 10 grid points")
     if args.duration is not None and not args.duration > 0:
@@ -393,7 +394,7 @@ def build_parser() -> argparse.ArgumentParser:
     po.set_defaults(func=cmd_postures)
 
     b = sub.add_parser("bench", help="speed benchmarks, written to results/")
-    b.add_argument("what", choices=["torque", "solve"], help="which benchmark")
+    b.add_argument("what", choices=["torque", "solve", "retime"], help="which benchmark")
     b.add_argument("-o", "--output", default="results", help="output folder (default results/)")
     b.add_argument("--repeats", type=int, default=7, help="timed runs per case (median reported)")
     b.add_argument("--quick", action="store_true", help="smaller batches, for a smoke run")

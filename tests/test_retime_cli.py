@@ -1,0 +1,201 @@
+"""The ``retime`` subcommand end to end, its one-line errors, and a smoke run of ``bench_retime``.
+
+A coarse rear-leg problem (``problems/rear_leg_swing.yaml`` with 15 transcription intervals) is solved once per
+module; its output folder is retimed through :func:`crabster_plan.cli.main`. Electrical power is recomputed
+here from the robot's actuator data (MODEL.md §9): ``i = tau / (G eta k_t)``, ``P = sum(tau qd / eta + R i^2)``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+import yaml
+
+from crabster_plan.cli import main
+from crabster_plan.robot import load_robot
+
+ROOT = Path(__file__).resolve().parents[1]
+REAR = str(ROOT / "problems" / "robots" / "cr6000_rear_leg.yaml")
+PROBLEM = ROOT / "problems" / "rear_leg_swing.yaml"
+RETIMED_FILES = ("retimed.csv", "retimed.npz", "retimed.json", "phase_plane.png", "retimed_limits.png")
+
+
+def read_csv(path: Path) -> dict[str, np.ndarray]:
+    rows = list(csv.reader(io.StringIO(path.read_text(encoding="utf-8"))))
+    header, data = rows[0], np.array([[float(v) for v in r] for r in rows[1:]])
+    return {h: data[:, i] for i, h in enumerate(header)}
+
+
+def retime_cli(source: str, out: Path, *extra: str) -> int:
+    return main(["retime", source, "--robot", REAR, "-o", str(out), *extra])
+
+
+@pytest.fixture(scope="module")
+def solved(tmp_path_factory) -> Path:
+    """Output folder of a quick solve of the rear-leg problem with 15 intervals."""
+    folder = tmp_path_factory.mktemp("retime_cli")
+    data = yaml.safe_load(PROBLEM.read_text(encoding="utf-8"))
+    data["robot"] = REAR  # absolute: the copy lives elsewhere
+    data["transcription"]["intervals"] = 15
+    problem = folder / "rear_leg_swing_15.yaml"
+    problem.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    out = folder / "solve"
+    assert main(["solve", str(problem), "-o", str(out), "--no-retime", "--no-plots", "--quiet"]) == 0
+    assert (out / "trajectory.npz").exists()
+    return out
+
+
+@pytest.fixture(scope="module")
+def fastest(solved, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("retimed_fastest")
+    assert retime_cli(str(solved), out) == 0
+    return out
+
+
+# ---- (a) a solve folder --------------------------------------------------------------------------------------
+def test_retime_a_solve_folder_writes_everything(fastest):
+    for name in RETIMED_FILES:
+        assert (fastest / name).stat().st_size > 0, name
+    assert not (fastest / "retimed_UNVERIFIED.csv").exists()
+    info = json.loads((fastest / "retimed.json").read_text(encoding="utf-8"))
+    assert info["verified"] is True and info["retime"]["valid"] is True
+    # no --duration: as fast as the actuators allow
+    assert info["retime"]["duration_s"] == pytest.approx(info["retime"]["minimum_duration_s"], rel=1e-12)
+    assert info["retime"]["worst_torque_ratio"] <= 1 + 1e-3
+    cols = read_csv(fastest / "retimed.csv")
+    assert cols["time_s"][0] == 0.0
+    assert cols["time_s"][-1] == pytest.approx(info["retime"]["duration_s"], rel=1e-9)
+    with np.load(fastest / "retimed.npz") as z:
+        assert z["t"][-1] == pytest.approx(info["retime"]["duration_s"], rel=1e-12)
+
+
+def test_prescribed_duration(solved, fastest, tmp_path):
+    fast = json.loads((fastest / "retimed.json").read_text(encoding="utf-8"))["retime"]["duration_s"]
+    assert fast < 3.0
+    assert retime_cli(str(solved), tmp_path, "--duration", "3.0") == 0
+    cols = read_csv(tmp_path / "retimed.csv")
+    assert cols["time_s"][-1] == pytest.approx(3.0, abs=1e-9)
+    info = json.loads((tmp_path / "retimed.json").read_text(encoding="utf-8"))
+    assert info["verified"] is True and info["retime"]["duration_s"] == pytest.approx(3.0, rel=1e-12)
+    assert info["retime"]["minimum_duration_s"] == pytest.approx(fast, rel=1e-9)
+
+
+def test_controller_rate_rows_and_electrical_power(solved, tmp_path):
+    dt = 0.01
+    assert retime_cli(str(solved), tmp_path, "--dt", str(dt)) == 0
+    T = json.loads((tmp_path / "retimed.json").read_text(encoding="utf-8"))["retime"]["duration_s"]
+    cols = read_csv(tmp_path / "retimed.csv")
+    whole = math.floor(T / dt + 1e-9)
+    expected = whole + 1 + (1 if whole * dt < T - 1e-12 else 0)
+    assert cols["time_s"].size == expected
+    assert np.allclose(np.diff(cols["time_s"][:whole + 1]), dt, atol=1e-9)
+    assert cols["time_s"][-1] == pytest.approx(T, abs=1e-9)
+
+    leg = load_robot(REAR).leg()
+    assert "electrical_power_W" in cols
+    power = np.zeros(cols["time_s"].size)
+    for j in leg.joints:
+        a = j.actuator
+        assert a is not None and a.torque_constant is not None and a.resistance is not None
+        tau, qd = cols[f"tau_{j.name}_N_m"], cols[f"qd_{j.name}_rad_s"]
+        current = tau / (a.gear_ratio * a.efficiency * a.torque_constant)
+        np.testing.assert_allclose(cols[f"current_{j.name}_A"], current, rtol=1e-6, atol=1e-6)
+        power += tau * qd / a.efficiency + a.resistance * current**2
+    np.testing.assert_allclose(cols["electrical_power_W"], power, rtol=1e-6, atol=1e-6)
+    assert np.max(np.abs(power)) > 1.0  # the check is not vacuous
+    with np.load(tmp_path / "retimed.npz") as z:  # full precision
+        assert z["t"].size == expected
+        np.testing.assert_allclose(z["electrical_power"], cols["electrical_power_W"], rtol=1e-8, atol=1e-8)
+
+
+# ---- (b) a waypoint CSV --------------------------------------------------------------------------------------
+WAYPOINTS_DEG = ((-40.0, 20.0, -40.0, 0.0), (-15.0, 30.0, -55.0, 10.0), (15.0, 30.0, -55.0, 10.0),
+                 (40.0, 20.0, -40.0, 0.0))
+
+
+def test_waypoint_csv_in_degrees(tmp_path):
+    src = tmp_path / "waypoints.csv"
+    src.write_text("q1,q2,q3,q4\n" + "".join(",".join(f"{v:g}" for v in w) + "\n" for w in WAYPOINTS_DEG),
+                   encoding="utf-8")
+    out = tmp_path / "out"
+    assert retime_cli(str(src), out, "--gridpoints", "300") == 0
+    info = json.loads((out / "retimed.json").read_text(encoding="utf-8"))
+    assert info["verified"] is True and info["source"] == str(src)
+    cols = read_csv(out / "retimed.csv")
+    names = load_robot(REAR).leg().joint_names
+    q = np.array([cols[f"q_{nm}_rad"] for nm in names])
+    np.testing.assert_allclose(q[:, 0], np.radians(WAYPOINTS_DEG[0]), atol=1e-9)
+    np.testing.assert_allclose(q[:, -1], np.radians(WAYPOINTS_DEG[-1]), atol=1e-9)
+    qd = np.array([cols[f"qd_{nm}_rad_s"] for nm in names])
+    np.testing.assert_allclose(qd[:, [0, -1]], 0.0, atol=1e-9)
+
+
+# ---- (c) bad input: one line on stderr, no traceback ---------------------------------------------------------
+def cli(*args: str) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONWARNINGS="ignore")
+    return subprocess.run([sys.executable, "-m", "crabster_plan", "retime", *args], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=120)
+
+
+def write_waypoints(path: Path, header: str, rows) -> str:
+    path.write_text(header + "\n" + "".join(",".join(f"{v:g}" for v in r) + "\n" for r in rows), encoding="utf-8")
+    return str(path)
+
+
+def bad_cases(tmp_path: Path, solved: Path) -> dict[str, tuple[tuple[str, ...], tuple[str, ...]]]:
+    good = write_waypoints(tmp_path / "good.csv", "q1,q2,q3,q4", WAYPOINTS_DEG)
+    missing = write_waypoints(tmp_path / "missing.csv", "q1,q2,q3", [w[:3] for w in WAYPOINTS_DEG])
+    out = str(tmp_path / "out")
+    return {
+        "missing-column": ((missing, "--robot", REAR, "-o", out), ("missing.csv", "q4")),
+        "unknown-leg": ((good, "--robot", REAR, "--leg", "middle_centre", "-o", out), ("'middle_centre'", "rear")),
+        "duration-too-short": ((str(solved), "--robot", REAR, "--duration", "0.05", "-o", out),
+                               ("0.05", "shorter than the fastest")),
+    }
+
+
+@pytest.mark.parametrize("case", ("missing-column", "unknown-leg", "duration-too-short"))
+def test_bad_input_is_one_line_without_traceback(tmp_path, solved, case):
+    args, needles = bad_cases(tmp_path, solved)[case]
+    proc = cli(*args)
+    assert proc.returncode != 0, proc.stdout
+    assert "Traceback" not in proc.stderr
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("crabster-plan: error: "), lines[0]
+    for needle in needles:
+        assert needle in lines[0], (needle, lines[0])
+    assert not (tmp_path / "out" / "retimed.csv").exists()
+
+
+# ---- (d) benchmark smoke run (never asserts speed) -----------------------------------------------------------
+def test_bench_retime_quick_smoke(tmp_path):
+    from crabster_plan.bench_retime import bench_retime
+
+    path = bench_retime(tmp_path, SimpleNamespace(repeats=1, quick=True))
+    assert path == tmp_path / "bench_retime.md"
+    md = path.read_text(encoding="utf-8")
+    summary = md.split("## Summary (machine-readable)", 1)[1]
+    values = {m.group(1): float(m.group(2))
+              for m in re.finditer(r"^\| (\w+) \| ([-+0-9.eE]+|nan|inf) \|$", summary, re.MULTILINE)}
+    for key in ("ours_ms", "stock_parameterization_ms", "reference_vel_acc_ms", "speedup_vs_stock_parameterization",
+                "duration_ours_s", "duration_stock_s", "duration_rel_diff", "torque_ratio_stock_spline",
+                "torque_ratio_ours_check"):
+        assert key in values and math.isfinite(values[key]), key
+    assert values["gridpoints"] == 300
+    assert values["ours_ms"] > 0 and values["stock_parameterization_ms"] > 0
+    assert values["duration_ours_s"] > 0 and values["duration_rel_diff"] < 1e-2
+    assert values["ours_valid"] == 1
+    for section in ("## Machine", "toppra", "load average", "## Targets", "## Timings", "## Durations"):
+        assert section in md
