@@ -57,7 +57,7 @@ from pathlib import Path
 from typing import Any
 
 from .atomic import write_text_atomic
-from .bench import _cpu_name  # one reading of the machine for every benchmark
+from .bench import _cpu_name, _table, _verdict  # one machine reading and one markdown style for all
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOT_FILE = "cr6000_forward_leg.yaml"
@@ -117,15 +117,6 @@ def _num(x: float) -> str:
     if 1e-3 <= abs(x) < 1e6:
         return f"{x:.4g}"
     return f"{x:.3e}"
-
-
-def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
-    return ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|",
-            *("| " + " | ".join(r) + " |" for r in rows)]
-
-
-def _verdict(ok: bool) -> str:
-    return "**PASS**" if ok else "**FAIL**"
 
 
 def _worst_ratio(model, q, qd, qdd, limits) -> tuple[float, Any]:

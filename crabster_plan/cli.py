@@ -309,36 +309,36 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def _model_args(p: argparse.ArgumentParser) -> None:
+    """The arguments that pick a leg model and its state units (torque, dynamics)."""
+    p.add_argument("robot", help="robot YAML file")
+    p.add_argument("--leg", help="leg name (required when the robot has several legs)")
+    p.add_argument("--current", help="water velocity relative to the body, body frame, vx,vy,vz [m/s] "
+                   "(default: the robot file's current)")
+    p.add_argument("--rad", action="store_true", help="angles in radians")
+    p.add_argument("--quadrature", default="exact", help="strips, midpoint, gauss, gauss_split or exact")
+    p.add_argument("-n", type=int, default=10, help="strips or Gauss points per segment (default 10)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="crabster-plan", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
 
     t = sub.add_parser("torque", help="generalized hydrodynamic torques of one leg at one or many states")
-    t.add_argument("robot", help="robot YAML file")
-    t.add_argument("--leg", help="leg name (required when the robot has several legs)")
+    _model_args(t)
     t.add_argument("--q", help="joint positions, comma-separated (deg, or rad with --rad; m for prismatic)")
     t.add_argument("--qd", help="joint velocities, comma-separated (deg/s, or rad/s with --rad)")
     t.add_argument("--states", help="CSV with columns q1..qn, qd1..qdn (same units); one output row per state")
-    t.add_argument("--current", help="water velocity relative to the body, body frame, vx,vy,vz [m/s] "
-                   "(default: the robot file's current)")
-    t.add_argument("--rad", action="store_true", help="angles in radians")
     t.add_argument("--json", action="store_true", help="print JSON")
-    t.add_argument("--quadrature", default="exact", help="strips, midpoint, gauss, gauss_split or exact")
-    t.add_argument("-n", type=int, default=10, help="strips or Gauss points per segment (default 10)")
     t.set_defaults(func=cmd_torque)
 
     d = sub.add_parser("dynamics", help="inverse dynamics tau = M qdd + C qd + D + G of one leg and its terms")
-    d.add_argument("robot", help="robot YAML file")
-    d.add_argument("--leg", help="leg name (required when the robot has several legs)")
+    _model_args(d)
     d.add_argument("--q", required=True, help="joint positions (deg, or rad with --rad)")
     d.add_argument("--qd", required=True, help="joint velocities (deg/s, or rad/s with --rad)")
     d.add_argument("--qdd", required=True, help="joint accelerations (deg/s^2, or rad/s^2 with --rad)")
-    d.add_argument("--current", help="water velocity relative to the body, body frame, vx,vy,vz [m/s]")
     d.add_argument("--gravity", help="gravity in the body frame gx,gy,gz [m/s^2] (default 0,0,-9.80665)")
-    d.add_argument("--rad", action="store_true", help="angles in radians")
     d.add_argument("--json", action="store_true", help="print JSON (with M and the power flows)")
-    d.add_argument("--quadrature", default="exact", help="strips, midpoint, gauss, gauss_split or exact")
-    d.add_argument("-n", type=int, default=10, help="strips or Gauss points per segment (default 10)")
     d.set_defaults(func=cmd_dynamics)
 
     mj = sub.add_parser("mjcf", help="export a robot (or one leg) as MJCF for MuJoCo")
