@@ -35,8 +35,9 @@ The final trajectory is always checked with the exact model, current included.
 
 **Output.** toppra's default spline parametrizer overshoots the torque limits, and so does its greedy forward
 pass, which lowers each next ``x`` by 0.01 % (a jump in the implied ``sdd`` of about ``5e-5 x / Delta``). Here
-toppra's TOPPRA computes the controllable sets (its backward reachability pass); the forward pass is redone on
-the same stage constraints with the grid's own kinematics: constant ``sdd = u_i`` on ``[s_i, s_{i+1}]``,
+the solver wrapper toppra's TOPPRA builds (``seidel``) computes the controllable sets with TOPPRA's stage LPs
+(its backward reachability pass, looped here); the forward pass is redone on the same stage constraints with
+the grid's own kinematics: constant ``sdd = u_i`` on ``[s_i, s_{i+1}]``,
 ``x_{i+1} = x_i + 2 Delta_i u_i`` exactly and ``t_{i+1} - t_i = 2 Delta_i / (sd_i + sd_{i+1})``. The trajectory
 :class:`RetimedTrajectory` evaluates ``q(s(t))`` exactly; it is checked with the exact model on a fine time grid
 (both sides of every grid point) and the worst ratios of torque, speed, acceleration and envelope to their
@@ -59,8 +60,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import toppra
-import toppra.algorithm
 import toppra.constraint as tc
+from toppra.solverwrapper.cy_seidel_solverwrapper import seidelWrapper
 
 from .errors import CrabsterError
 from .model.actuators import actuator_arrays, envelope_ratio
@@ -229,9 +230,45 @@ def _stage_rows(params, N1: int):
     return np.hstack(A), np.hstack(B), np.hstack(C), np.hstack(G)
 
 
-def _forward_pass(rows, K: np.ndarray, deltas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _controllable_sets(solver, rows, params, N1: int) -> np.ndarray:
+    """toppra's backward reachability pass (``ReachabilityAlgorithm.compute_controllable_sets(0, 0)``) on its
+    seidel solver, the same two stage LPs per grid point, without its per-stage Python overhead. The lower LP is
+    skipped where its answer is known: when ``K_{i+1}`` reaches down to rest and the rest state ``u = x = 0``
+    satisfies every row of stage ``i`` (then the lowest controllable ``x`` is 0, the value toppra clips to).
+    A stage that cannot be computed is NaN and ends the pass (the rows below it stay 0, as in toppra)."""
+    A, B, C, G = rows
+    rest = np.all(C <= G, axis=1)
+    for _a, _b, _c, _F, _g, ub, xb in params:
+        if ub is not None:
+            rest &= (ub[:, 0] <= 0.0) & (ub[:, 1] >= 0.0)
+        if xb is not None:
+            rest &= (xb[:, 0] <= 0.0) & (xb[:, 1] >= 0.0)
+    rest = rest.tolist()
+    solve = solver.solve_stagewise_optim
+    g_up, g_lo = np.array([1e-9, -1.0]), np.array([-1e-9, 1.0])
+    K = np.zeros((N1, 2))
+    lo_next = hi_next = 0.0
+    nan = float("nan")
+    for i in range(N1 - 2, -1, -1):
+        hi = solve(i, None, g_up, nan, nan, lo_next, hi_next)[1]
+        lo = 0.0 if lo_next == 0.0 and rest[i] else solve(i, None, g_lo, nan, nan, lo_next, hi_next)[1]
+        if hi != hi or lo != lo:  # NaN
+            K[i] = nan
+            return K
+        lo_next = lo if lo > 0.0 else 0.0
+        hi_next = hi
+        K[i, 0], K[i, 1] = lo_next, hi_next
+    return K
+
+
+def _forward_pass(rows, K: np.ndarray, deltas: np.ndarray, solver=None) -> tuple[np.ndarray, np.ndarray]:
     """Greedy fastest profile inside the controllable sets ``K``: at each stage the largest ``u`` that satisfies
-    the stage rows (both interval ends) and keeps ``x_{i+1} = x_i + 2 Delta_i u`` in ``K_{i+1}``."""
+    the stage rows (both interval ends) and keeps ``x_{i+1} = x_i + 2 Delta_i u`` in ``K_{i+1}``.
+
+    With toppra's seidel ``solver`` (holding the same stage rows) each stage is first its 1-D LP at ``x = x_i``
+    (no trimming of ``x_{i+1}``, unlike toppra's own forward pass); where that LP reports infeasibility (round-off
+    at the edge of ``K_{i+1}``), and without a solver, the stage is solved here from the rows, accepting a
+    violation of up to 1e-9 relative."""
     A, B, C, G = rows
     N = deltas.size
     pos, neg = A > _TINY_A, A < -_TINY_A
@@ -239,20 +276,25 @@ def _forward_pass(rows, K: np.ndarray, deltas: np.ndarray) -> tuple[np.ndarray, 
     alpha, beta = (G - C) / safe, B / safe  # row r: u <= alpha - beta x (A > 0) or u >= alpha - beta x (A < 0)
     hi_a, hi_b = np.where(pos, alpha, np.inf)[:N], np.where(pos, beta, 0.0)[:N]
     lo_a, lo_b = np.where(neg, alpha, -np.inf)[:N], np.where(neg, beta, 0.0)[:N]
-    two_d = 2 * deltas
-    x = np.zeros(N + 1)
-    u = np.zeros(N)
+    two_d = (2 * deltas).tolist()
+    k_lo, k_hi = K[:, 0].tolist(), K[:, 1].tolist()
+    solve = solver.solve_stagewise_optim if solver is not None else None
+    g_fwd = np.array([-1.0, 0.0])  # maximise u
+    x = [0.0] * (N + 1)
+    u = [0.0] * N
     xi = 0.0
     for i in range(N):
-        hi = min((hi_a[i] - hi_b[i] * xi).min(initial=np.inf), (K[i + 1, 1] - xi) / two_d[i])
-        lo = max((lo_a[i] - lo_b[i] * xi).max(initial=-np.inf), (K[i + 1, 0] - xi) / two_d[i])
-        ui = hi if hi >= lo or lo - hi > 1e-9 * max(1.0, abs(hi)) else lo
+        ui = solve(i, None, g_fwd, xi, xi, k_lo[i + 1], k_hi[i + 1])[0] if solve is not None else float("nan")
+        if ui != ui:  # NaN: no solver, or its LP is infeasible by round-off
+            hi = min((hi_a[i] - hi_b[i] * xi).min(initial=np.inf), (k_hi[i + 1] - xi) / two_d[i])
+            lo = max((lo_a[i] - lo_b[i] * xi).max(initial=-np.inf), (k_lo[i + 1] - xi) / two_d[i])
+            ui = hi if hi >= lo or lo - hi > 1e-9 * max(1.0, abs(hi)) else lo
         ui = max(ui, -xi / two_d[i])
         u[i] = ui
         xi = max(xi + two_d[i] * ui, 0.0)
         x[i + 1] = xi
-    x[N] = max(min(x[N], K[N, 1]), 0.0)
-    return x, u
+    x[N] = max(min(x[N], k_hi[N]), 0.0)
+    return np.array(x), np.array(u)
 
 
 def _duration(x: np.ndarray, deltas: np.ndarray) -> float:
@@ -362,13 +404,14 @@ def _solve(path, ss, stage_constraints, rows, index_hint):
     cons = list(stage_constraints)
     if rows is not None:
         cons.append(ArrayConstraint(*rows))
-    algo = toppra.algorithm.TOPPRA(cons, path, gridpoints=ss, solver_wrapper="seidel")
-    K = algo.compute_controllable_sets(0.0, 0.0)
+    # the solver wrapper toppra.algorithm.TOPPRA(cons, path, ss, solver_wrapper="seidel") builds, built directly
+    solver = seidelWrapper(cons, path, ss, solve_lp1d=True)
+    stage = _stage_rows(solver.params, ss.size)
+    K = _controllable_sets(solver, stage, solver.params, ss.size)
     bad = np.where(np.isnan(K).any(axis=1))[0]
     if bad.size or K[0, 0] > 1e-9:
         raise index_hint(int(bad[-1]) if bad.size else 0)
-    stage = _stage_rows(algo.solver_wrapper.params, ss.size)
-    x, u = _forward_pass(stage, K, np.diff(ss))
+    x, u = _forward_pass(stage, K, np.diff(ss), solver)
     return x, u, K
 
 
@@ -461,7 +504,7 @@ def retime(model: LegModel, path_knots_q, flow=(0.0, 0.0, 0.0), gravity=(0.0, 0.
             excess, x_lin)
         total_iterations += its
         all_durations += durations
-        traj, check, ratios = _check(model, path, ss, q, x, u, lim0, flow, gravity, check_samples)
+        traj, check, ratios = _check(model, path, ss, q, x, u, lim0, flow, gravity, check_samples, coef)
         torque_ratio, speed_ratio, acc_ratio, env_ratio = ratios
         reasons = []
         checks = [("torque", torque_ratio), ("speed", speed_ratio), ("acceleration", acc_ratio)]
@@ -494,8 +537,11 @@ def retime(model: LegModel, path_knots_q, flow=(0.0, 0.0, 0.0), gravity=(0.0, 0.
                         fastest_sd=np.sqrt(np.maximum(x_fast, 0.0)), controllable_sd=np.sqrt(np.maximum(K[:, 1], 0.0)))
 
 
-def _check(model, path, ss, q, x, u, lim: RetimeLimits, flow, gravity, check_samples: int):
-    """The trajectory on the grid and its exact-model check on a fine time grid (both ends of each interval)."""
+def _check(model, path, ss, q, x, u, lim: RetimeLimits, flow, gravity, check_samples: int, coef=None):
+    """The trajectory on the grid and its exact-model check on a fine time grid (both ends of each interval).
+
+    ``coef``: the still-water coefficients ``a, b, c`` at ``ss`` (with ``gravity``); in still water they give the
+    exact torques at the interval ends, so only the interior samples are evaluated natively."""
     N1, n = ss.size, model.n
     deltas = np.diff(ss)
     sd = np.sqrt(x)
@@ -510,7 +556,23 @@ def _check(model, path, ss, q, x, u, lim: RetimeLimits, flow, gravity, check_sam
     k = np.repeat(np.arange(N1 - 1), m + 1)
     tau_t = (np.diff(t)[:, None] * frac[None, :]).ravel()
     qf, qdf, qddf = traj.sample_at(k, tau_t)
-    tau = model.batched("inverse_dynamics")(qf, qdf, qddf, flow, gravity, 0.0)[0]
+    if coef is None or np.any(np.asarray(flow) != 0):
+        tau = model.batched("inverse_dynamics")(qf, qdf, qddf, flow, gravity, 0.0)[0]
+    else:
+        # Still water: at the two ends of each interval the exact model is the canonical form at its grid point
+        # (MODEL.md §8, exact for sd >= 0), evaluated with the sampled path speed; only the interior samples
+        # need the native call.
+        a, b, c = coef
+        tau = np.empty_like(qf)
+        blocks = tau.reshape(n, N1 - 1, m + 1)
+        inner = np.zeros((N1 - 1, m + 1), bool)
+        inner[:, 1:-1] = True
+        inner = inner.ravel()
+        blocks[:, :, 1:-1] = model.batched("inverse_dynamics")(
+            qf[:, inner], qdf[:, inner], qddf[:, inner], flow, gravity, 0.0)[0].reshape(n, N1 - 1, m - 1)
+        sd_end = np.maximum(sd[:-1] + u * np.diff(t), 0.0)  # the sampled speed at the right end (= sd[1:])
+        blocks[:, :, 0] = (a[:-1] * u[:, None] + b[:-1] * x[:-1, None] + c[:-1]).T
+        blocks[:, :, -1] = (a[1:] * u[:, None] + b[1:] * (sd_end * sd_end)[:, None] + c[1:]).T
     with np.errstate(divide="ignore", invalid="ignore"):
         torque_ratio = np.where(np.isfinite(lim.torque), np.max(np.abs(tau), axis=1) / lim.torque, np.nan)
         speed_ratio = np.where(np.isfinite(lim.velocity), np.max(np.abs(qdf), axis=1) / lim.velocity, np.nan)
