@@ -797,7 +797,7 @@ def _opti_baseline(problem: Any) -> dict[str, Any]:
     import numpy as np
 
     from .model.leg_model import LegModel
-    from .planner import quintic_guess
+    from .trajectory import quintic_guess
 
     p = problem
     n, N, T = p.n, p.intervals, p.duration

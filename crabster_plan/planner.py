@@ -34,6 +34,7 @@ from .errors import CrabsterError, InputError
 from .model.actuators import electrical_power
 from .model.leg_model import LegModel
 from .problem import PlanProblem, Waypoint
+from .trajectory import quintic_guess
 
 DEG = math.pi / 180.0
 THREADS = min(2, os.cpu_count() or 1)  # per-point derivative maps run on both cores
@@ -178,27 +179,6 @@ def inverse_kinematics(model: LegModel, target, q_ref: np.ndarray, lower: np.nda
     return np.asarray(r["x"]).ravel()
 
 
-def _min_jerk(q0, q1, s):
-    """Rest-to-rest quintic: position, velocity and acceleration factors for s in [0, 1]."""
-    p = 10 * s**3 - 15 * s**4 + 6 * s**5
-    v = 30 * s**2 - 60 * s**3 + 30 * s**4
-    a = 60 * s - 180 * s**2 + 120 * s**3
-    d = (q1 - q0)[:, None]
-    return q0[:, None] + d * p, d * v, d * a
-
-
-def quintic_guess(waypoints: list[tuple[float, np.ndarray]], t: np.ndarray):
-    """Minimum-jerk segments between successive ``(time, q)`` waypoints, sampled at ``t``."""
-    n = waypoints[0][1].size
-    Q, V, A = np.zeros((n, t.size)), np.zeros((n, t.size)), np.zeros((n, t.size))
-    for (ta, qa), (tb, qb) in zip(waypoints, waypoints[1:], strict=False):
-        sel = (t >= ta - 1e-12) & (t <= tb + 1e-12)
-        s = (t[sel] - ta) / (tb - ta)
-        q, v, a = _min_jerk(qa, qb, s)
-        Q[:, sel], V[:, sel], A[:, sel] = q, v / (tb - ta), a / (tb - ta) ** 2
-    return Q, V, A
-
-
 # ----------------------------------------------------------------------------------------------------------
 class _Progress(ca.Callback):
     """IPOPT iterations summarised on one live line (stderr)."""
@@ -283,7 +263,7 @@ class Transcription:
         return inverse_kinematics(self.model, w.foot, q_ref, lower, upper, where)
 
     # -- NLP -----------------------------------------------------------------------------------------------
-    def _selection(self) -> tuple[np.ndarray, list, np.ndarray, np.ndarray]:
+    def _selection(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Which entries (row of y, point) of the per-point outputs are constraints, with their bounds."""
         p, n, P = self.problem, self.n, self.P
         m = self.stage.size1_out(0) - n - 3
@@ -310,7 +290,7 @@ class Transcription:
                 target = np.zeros(self.ny)
                 target[n + m:] = wpt.foot
                 pick(list(range(n + m, n + m + 3)), [idx], target, target, label)
-        return np.array(picks, dtype=int), picks, np.array(lo, float), np.array(hi, float)
+        return np.array(picks, dtype=int), np.array(lo, float), np.array(hi, float)
 
     def _build(self) -> None:
         """Variables point by point, ``x = [w_0; ...; w_{P-1}; zT]`` with ``w = [q/q_s; qd/v_s; qdd/a_s]``, so
@@ -358,7 +338,7 @@ class Transcription:
         Y, Lrow = self.stage_c.map(P)(W, par)
         omega = ca.DM(self.scheme.weights(N))  # P x 1, unit horizon
         f = T * ca.mtimes(Lrow, omega) + self.w_time * T
-        sel, _picks, glo, ghi = self._selection()
+        sel, glo, ghi = self._selection()
         nsel = sel.size
         S = ca.DM(ca.Sparsity.triplet(self.ny * P, nsel, sel.tolist(), list(range(nsel))), 1.0)
         g_point = ca.mtimes(S.T, ca.vec(Y))
@@ -394,7 +374,7 @@ class Transcription:
             Hz = ca.jacobian(gx[nw * P], x)
             cross = lam_f * self.T0 * grad_W / T + Hz[:, :nw * P].T
             H = ca.vertcat(ca.horzcat(H, cross), ca.horzcat(ca.MX(1, nw * P), Hz[:, nw * P]))
-        self.x, self.T_expr = x, T
+        self.x = x
         self.nlp = {"x": x, "f": f, "g": g}
         self.derivatives = {
             "grad_f": ca.Function("grad_f", [x, pp], [f, grad], ["x", "p"], ["f", "grad_f_x"]),
@@ -420,7 +400,6 @@ class Transcription:
         lv = np.repeat(np.where(np.isfinite(vb), -vb, -big)[:, None], P, axis=1)
         uv = -lv
         la, ua = np.full((n, P), -big), np.full((n, P), big)
-        self.knot_of_via = []
         fixed: list[tuple[int, np.ndarray]] = []
         if p.start.q is not None:
             fixed.append((0, self.q_start))
@@ -430,7 +409,6 @@ class Transcription:
             frac = v.time / p.duration if v.time is not None else v.time_fraction
             idx = self.scheme.knot_index(round(frac * N))
             fixed.append((idx, np.array(v.q)))
-            self.knot_of_via.append(idx)
         for idx, qv in fixed:
             lq[:, idx] = uq[:, idx] = qv
         if p.rest_to_rest:

@@ -58,13 +58,29 @@ class Trajectory:
         return Trajectory(times, q, qd, qdd, self.joint_names)
 
 
+def _min_jerk(q0, q1, s):
+    """Rest-to-rest quintic ``q0 -> q1`` at ``s`` in [0, 1]: position, d/ds and d2/ds2."""
+    p = 10 * s**3 - 15 * s**4 + 6 * s**5
+    v = 30 * s**2 - 60 * s**3 + 30 * s**4
+    a = 60 * s - 180 * s**2 + 120 * s**3
+    d = (np.asarray(q1) - np.asarray(q0))[:, None]
+    return np.asarray(q0)[:, None] + d * p, d * v, d * a
+
+
+def quintic_guess(waypoints: list[tuple[float, np.ndarray]], t: np.ndarray):
+    """Minimum-jerk segments between successive ``(time [s], q)`` waypoints, sampled at ``t``: q, qd, qdd."""
+    n = waypoints[0][1].size
+    Q, V, A = np.zeros((n, t.size)), np.zeros((n, t.size)), np.zeros((n, t.size))
+    for (ta, qa), (tb, qb) in zip(waypoints, waypoints[1:], strict=False):
+        sel = (t >= ta - 1e-12) & (t <= tb + 1e-12)
+        q, v, a = _min_jerk(qa, qb, (t[sel] - ta) / (tb - ta))
+        Q[:, sel], V[:, sel], A[:, sel] = q, v / (tb - ta), a / (tb - ta) ** 2
+    return Q, V, A
+
+
 def quintic_rest_to_rest(q0: np.ndarray, q1: np.ndarray, duration: float, samples: int,
                          names: tuple[str, ...]) -> Trajectory:
     """The naive baseline: minimum-jerk joint interpolation ``q0 -> q1`` in ``duration`` [s], rest to rest."""
     t = np.linspace(0.0, duration, samples)
-    s = t / duration
-    d = (np.asarray(q1) - np.asarray(q0))[:, None]
-    q = np.asarray(q0)[:, None] + d * (10 * s**3 - 15 * s**4 + 6 * s**5)
-    qd = d * (30 * s**2 - 60 * s**3 + 30 * s**4) / duration
-    qdd = d * (60 * s - 180 * s**2 + 120 * s**3) / duration**2
+    q, qd, qdd = quintic_guess([(0.0, np.asarray(q0, float)), (duration, np.asarray(q1, float))], t)
     return Trajectory(t, q, qd, qdd, names)
