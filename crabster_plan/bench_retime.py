@@ -89,12 +89,14 @@ def bench_path(leg, knots: int = KNOTS):
     """The benchmark's joint path (n x knots) [rad]: minimum-jerk start -> goal of the forward-leg problem plus
     a smooth detour; raises if a knot leaves the joint limits."""
     import numpy as np
-    import yaml
 
-    task = yaml.safe_load(_file("", PROBLEM_FILE).read_text(encoding="utf-8"))["task"]
-    q0, q1 = np.radians(task["start"]["q_deg"]), np.radians(task["goal"]["q_deg"])
+    from .problem import load_problem
+    from .trajectory import quintic_guess
+
+    problem = load_problem(_file("", PROBLEM_FILE))
+    q0, q1 = np.array(problem.start.q), np.array(problem.goal.q)
     s = np.linspace(0.0, 1.0, knots)
-    p = 10 * s**3 - 15 * s**4 + 6 * s**5
+    p = quintic_guess([(0.0, np.zeros(1)), (1.0, np.ones(1))], s)[0][0]
     Q = q0[:, None] + (q1 - q0)[:, None] * p + np.radians(BUMP_DEG)[:, None] * np.sin(np.pi * p)
     for j, joint in enumerate(leg.joints):
         lo, hi = joint.limits.lower, joint.limits.upper
