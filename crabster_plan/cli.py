@@ -259,10 +259,17 @@ def cmd_retime(args) -> int:
 
 
 def cmd_validate(args) -> int:
+    from . import postures
     from .problem import describe, load_problem
+    from .schema import load_yaml
 
     for path in args.problems:
-        print(describe(load_problem(path)))
+        data = load_yaml(path)
+        if isinstance(data, dict) and data.get("kind") == "postures":
+            pp = postures.load_problem(path)
+            print(f"{path}: ok: posture study {pp.name} ({len(pp.sweeps)} sweeps)")
+        else:
+            print(describe(load_problem(path)))
     return 0
 
 
@@ -373,7 +380,7 @@ def build_parser() -> argparse.ArgumentParser:
     rt.add_argument("-o", "--output", required=True, help="output folder")
     rt.set_defaults(func=cmd_retime)
 
-    va = sub.add_parser("validate", help="check planning problem files and summarise them")
+    va = sub.add_parser("validate", help="check problem files (planning, or kind: postures) and summarise them")
     va.add_argument("problems", nargs="+", help="problem YAML files")
     va.set_defaults(func=cmd_validate)
 

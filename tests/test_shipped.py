@@ -1,0 +1,17 @@
+"""Every shipped problem file, planning or posture study, validates through the command line."""
+
+from pathlib import Path
+
+from crabster_plan.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_every_shipped_problem_validates(capsys):
+    files = sorted(str(p) for p in (ROOT / "problems").glob("*.yaml"))
+    assert len(files) >= 3
+    assert main(["validate", *files]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert len(out) == len(files)
+    assert all(": ok: " in line for line in out)
+    assert any("posture study scara_paper" in line for line in out)
