@@ -40,33 +40,44 @@ def _angle_scale(leg, rad: bool) -> np.ndarray:
     return np.array([1.0 if (rad or j.type == "prismatic") else DEG for j in leg.joints])
 
 
-def _read_states(path: str, n: int) -> tuple[np.ndarray, np.ndarray]:
+def _csv_rows(path: str, what: str) -> tuple[list[str], list[list[str]]]:
+    """Header and data rows of a CSV file (lines starting with '#' skipped)."""
     try:
         text = Path(path).read_text(encoding="utf-8")
     except OSError as exc:
-        raise InputError(path, None, f"cannot read states file ({exc.strerror})") from None
-    rows = list(csv.reader(io.StringIO(text)))
-    rows = [r for r in rows if r and not r[0].lstrip().startswith("#")]
+        raise InputError(path, None, f"cannot read {what} ({exc.strerror})") from None
+    rows = [r for r in csv.reader(io.StringIO(text)) if r and not r[0].lstrip().startswith("#")]
     if not rows:
-        raise InputError(path, None, "expected a header row q1..qn, qd1..qdn and at least one state")
-    header = [h.strip() for h in rows[0]]
-    want = [f"q{i}" for i in range(1, n + 1)] + [f"qd{i}" for i in range(1, n + 1)]
-    missing = [w for w in want if w not in header]
-    if missing:
-        raise InputError(path, "header", f"expected columns {', '.join(want)}; missing {', '.join(missing)}")
-    idx = [header.index(w) for w in want]
-    data = np.zeros((len(rows) - 1, 2 * n))
-    for r, row in enumerate(rows[1:], start=2):
-        for c, k in enumerate(idx):
+        return [], []
+    return [h.strip() for h in rows[0]], rows[1:]
+
+
+def _csv_numbers(path: str, header: list[str], rows: list[list[str]], cols: list[int]) -> np.ndarray:
+    """The finite numbers in columns ``cols`` (len(rows) x len(cols)); errors name line and column."""
+    data = np.zeros((len(rows), len(cols)))
+    for r, row in enumerate(rows, start=2):
+        for c, k in enumerate(cols):
             try:
                 data[r - 2, c] = float(row[k])
             except (ValueError, IndexError):
                 cell = row[k] if k < len(row) else ""
-                raise InputError(path, f"line {r}, column {want[c]}", f"expected a number, got {cell!r}") from None
+                raise InputError(path, f"line {r}, column {header[k]}", f"expected a number, got {cell!r}") from None
             if not math.isfinite(data[r - 2, c]):
-                raise InputError(path, f"line {r}, column {want[c]}", "expected a finite number")
-    if data.shape[0] == 0:
+                raise InputError(path, f"line {r}, column {header[k]}", "expected a finite number")
+    return data
+
+
+def _read_states(path: str, n: int) -> tuple[np.ndarray, np.ndarray]:
+    header, rows = _csv_rows(path, "states file")
+    if not header:
+        raise InputError(path, None, "expected a header row q1..qn, qd1..qdn and at least one state")
+    want = [f"q{i}" for i in range(1, n + 1)] + [f"qd{i}" for i in range(1, n + 1)]
+    missing = [w for w in want if w not in header]
+    if missing:
+        raise InputError(path, "header", f"expected columns {', '.join(want)}; missing {', '.join(missing)}")
+    if not rows:
         raise InputError(path, None, "expected at least one state row after the header")
+    data = _csv_numbers(path, header, rows, [header.index(w) for w in want])
     return data[:, :n].T, data[:, n:].T
 
 
@@ -203,13 +214,9 @@ def _read_path(source: str, leg, rad: bool) -> np.ndarray:
     p = Path(source)
     if p.is_dir() or p.suffix == ".npz":
         return load_warm_start(p)["q"]
-    try:
-        rows = [r for r in csv.reader(io.StringIO(p.read_text(encoding="utf-8"))) if r and not r[0].startswith("#")]
-    except OSError as exc:
-        raise InputError(source, None, f"cannot read the path file ({exc.strerror})") from None
-    if len(rows) < 3:
+    header, rows = _csv_rows(source, "the path file")
+    if len(rows) < 2:
         raise InputError(source, None, "expected a header and at least two waypoints")
-    header = [h.strip() for h in rows[0]]
     names = [f"q_{nm}_rad" for nm in leg.joint_names]
     if all(nm in header for nm in names):
         cols, scale = [header.index(nm) for nm in names], np.ones(leg.dof)
@@ -220,15 +227,7 @@ def _read_path(source: str, leg, rad: bool) -> np.ndarray:
             raise InputError(source, "header", f"expected columns {', '.join(names)} or {', '.join(want)}; "
                              f"missing {', '.join(missing)}")
         cols, scale = [header.index(w) for w in want], _angle_scale(leg, rad)
-    data = np.zeros((leg.dof, len(rows) - 1))
-    for r, row in enumerate(rows[1:], start=2):
-        for i, c in enumerate(cols):
-            try:
-                data[i, r - 2] = float(row[c])
-            except (ValueError, IndexError):
-                raise InputError(source, f"line {r}, column {header[c]}", "expected a number") from None
-    if not np.all(np.isfinite(data)):
-        raise InputError(source, None, "expected finite numbers")
+    data = _csv_numbers(source, header, rows, cols).T
     return data * scale[:, None]
 
 

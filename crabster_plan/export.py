@@ -46,13 +46,23 @@ def model_outputs(model: LegModel, traj: Trajectory, flow, gravity) -> dict[str,
     g = np.asarray(gravity, float)
     out = dict(zip(TERM_OUTPUTS, model.batched("dynamics_terms")(traj.q, traj.qd, traj.qdd, flow, g, 0.0),
                    strict=True))
+    return _arrays(model.leg, traj, out)
+
+
+def verification_outputs(problem: PlanProblem, verification: Verification) -> dict[str, np.ndarray]:
+    """The same arrays on the verification grid, from the terms the verification already evaluated."""
+    v = verification
+    return _arrays(problem.leg, Trajectory(v.t, v.q, v.qd, v.qdd, problem.leg.joint_names), v.terms)
+
+
+def _arrays(leg, traj: Trajectory, out: dict) -> dict[str, np.ndarray]:
     arrays = {"t": traj.t, "q": traj.q, "qd": traj.qd, "qdd": traj.qdd, "tau": out["tau"],
               "tau_drag": -out["tau_drag"], "tau_lift": -out["tau_lift"],  # shares of tau (= D split)
               "tau_inertial": out["inertial"] + out["coriolis"], "tau_gravity_buoyancy": out["G"],
               "water_power": np.sum(traj.qd * out["D"], axis=0)}
-    if has_copper_model(model.leg):
-        arrays["current"] = motor_current(model.leg, out["tau"])
-        arrays["electrical_power"] = np.asarray(electrical_power(model.leg, out["tau"], traj.qd), float)
+    if has_copper_model(leg):
+        arrays["current"] = motor_current(leg, out["tau"])
+        arrays["electrical_power"] = np.asarray(electrical_power(leg, out["tau"], traj.qd), float)
     return arrays
 
 
@@ -86,10 +96,10 @@ def export(problem: PlanProblem, traj: Trajectory, verification: Verification, o
     dt = dt if dt is not None else problem.dt
     if dt is not None:
         samples = traj.resample(dt)
+        arrays = sample_outputs(problem, samples)
     else:
-        q, qd, qdd = traj.sample(verification.t)
-        samples = Trajectory(verification.t, q, qd, qdd, traj.joint_names)
-    arrays = sample_outputs(problem, samples)
+        arrays = verification_outputs(problem, verification)
+        samples = Trajectory(arrays["t"], arrays["q"], arrays["qd"], arrays["qdd"], traj.joint_names)
     stem = "trajectory" if verification.passed else "trajectory_UNVERIFIED"
     paths = {"csv": write_text_atomic(out / f"{stem}.csv", csv_text(traj.joint_names, arrays))}
     npz = {k: v for k, v in arrays.items()}

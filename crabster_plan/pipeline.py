@@ -15,7 +15,7 @@ import casadi as ca
 import numpy as np
 
 from .errors import CrabsterError
-from .export import export, load_warm_start, sample_outputs
+from .export import export, load_warm_start, verification_outputs
 from .model.hydrodynamics import RECOMMENDED
 from .model.leg_model import LegModel
 from .planner import Solution, SolveError, Transcription, leg_points_body
@@ -35,13 +35,8 @@ def trajectory_of(sol: Solution) -> Trajectory:
 def leg_postures(problem: PlanProblem, traj: Trajectory, count: int = 9) -> tuple[np.ndarray, np.ndarray]:
     """Frame origins (count, 3, n+1) [m, body frame] of the leg at ``count`` evenly spaced times."""
     model = LegModel(problem.robot, problem.leg, RECOMMENDED)
-    from .model.kinematics import forward_kinematics
-
     q = ca.SX.sym("q", model.n)
-    fr = forward_kinematics(model.leg, q)
-    Rb, pb = ca.DM(np.array(model.leg.base_rotation)), ca.DM(np.array(model.leg.base_xyz))
-    P = ca.mtimes(Rb, ca.horzcat(*fr.o)) + ca.repmat(pb, 1, model.n + 1)
-    f = ca.Function("origins", [q], [P])
+    f = ca.Function("origins", [q], [leg_points_body(model, q, "frames")])
     times = np.linspace(traj.t[0], traj.t[-1], count)
     qs, _, _ = traj.sample(times)
     return np.array([np.asarray(f(qs[:, k])) for k in range(count)]), times
@@ -50,8 +45,7 @@ def leg_postures(problem: PlanProblem, traj: Trajectory, count: int = 9) -> tupl
 def write_plots(problem: PlanProblem, traj: Trajectory, verification: Verification, out_dir: Path) -> list[Path]:
     from .plots import plot_stick_strip, plot_trajectory
 
-    q, qd, qdd = traj.sample(verification.t)
-    arrays = sample_outputs(problem, Trajectory(verification.t, q, qd, qdd, traj.joint_names))
+    arrays = verification_outputs(problem, verification)
     paths = plot_trajectory(out_dir, arrays, traj.joint_names, problem.name, knot_t=traj.t,
                             limits={"torque": problem.torque_bounds, "velocity": problem.velocity_bounds})
     pts, times = leg_postures(problem, traj)

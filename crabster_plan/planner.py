@@ -139,15 +139,18 @@ def stage_derivatives(stage: ca.Function) -> list[ca.Function]:
 
 
 def leg_points_body(model: LegModel, q, which: str = "all"):
-    """Body-frame positions (3 x m) of the foot (``which='foot'``: origin of the last frame) or of every
-    segment end point and frame origin (``'all'``)."""
+    """Body-frame positions (3 x m) of the foot (``which='foot'``: origin of the last frame), of the frame
+    origins from the base to the foot (``'frames'``, n + 1 points), or of every frame origin after the base
+    and every segment end point (``'all'``)."""
     from .model.kinematics import forward_kinematics
 
     fr = forward_kinematics(model.leg, q)
     Rb = ca.DM(np.array(model.leg.base_rotation))
     pb = ca.DM(np.array(model.leg.base_xyz))
     pts = [fr.o[-1]]
-    if which == "all":
+    if which == "frames":
+        pts = list(fr.o)
+    elif which == "all":
         pts = list(fr.o[1:])
         for j, joint in enumerate(model.leg.joints, start=1):
             for seg in joint.segments:
