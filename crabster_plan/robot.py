@@ -199,6 +199,33 @@ class Leg:
 
 
 @dataclass(frozen=True)
+class Body:
+    """The robot's body (the frame the legs hang from), body frame, SI.
+
+    ``mass`` [kg] at ``com`` [m]; ``volume`` [m^3] displaced (buoyancy ``rho V g`` at ``cob``); ``size`` [m]
+    the box lengths along body x, y, z that give the projected areas ``A_x = size_y size_z`` (and so on);
+    ``drag_coefficients`` per body axis on those areas; ``added_mass`` [kg] per body axis for translation;
+    the drag acts at ``centre_of_pressure`` [m]. The drag model is the quadratic, axis-by-axis one of
+    marine vehicles (:mod:`crabster_plan.model.body`).
+    """
+
+    mass: float
+    com: tuple[float, float, float]
+    volume: float
+    cob: tuple[float, float, float]
+    size: tuple[float, float, float]
+    drag_coefficients: tuple[float, float, float]
+    added_mass: tuple[float, float, float]
+    centre_of_pressure: tuple[float, float, float]
+
+    @property
+    def areas(self) -> tuple[float, float, float]:
+        """Projected areas [m^2] normal to body x, y and z."""
+        a, b, c = self.size
+        return (b * c, a * c, a * b)
+
+
+@dataclass(frozen=True)
 class Fluid:
     density: float = 1025.0  # [kg/m^3]
     current: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [m/s], world frame
@@ -212,6 +239,7 @@ class Robot:
     source: str = ""
     description: str = ""
     file: str | None = None
+    body: Body | None = None
 
     def leg(self, name: str | None = None) -> Leg:
         """The leg called ``name``; without a name, the only leg (error if the robot has several)."""
@@ -257,6 +285,8 @@ def _parse_robot(node: Node, path: Path, depth: int) -> Robot:
         fluid = Fluid(density=fluid_node.number("density_kg_m3", 1025.0, positive=True),
                       current=fluid_node.vector("current_m_s", 3, (0.0, 0.0, 0.0)))
         fluid_node.finish()
+    body_node = node.child("body", None)
+    body = _parse_body(body_node) if body_node is not None else None
     legs = []
     for leg_node in node.children("legs"):
         legs.append(_parse_leg(leg_node, path, depth))
@@ -266,7 +296,21 @@ def _parse_robot(node: Node, path: Path, depth: int) -> Robot:
             raise node.error(f"leg names must be unique, {n!r} appears twice", f"legs[{i}].name")
     node.finish()
     return Robot(name=name, legs=tuple(legs), fluid=fluid, source=source, description=description,
-                 file=str(path))
+                 file=str(path), body=body)
+
+
+def _parse_body(node: Node) -> Body:
+    size = node.vector("size_m", 3, positive=True)
+    centre = node.vector("centre_of_pressure_m", 3, (0.0, 0.0, 0.0))
+    com = node.vector("centre_of_mass_m", 3, (0.0, 0.0, 0.0))
+    body = Body(mass=node.number("mass_kg", positive=True), com=com,
+                volume=node.number("volume_m3", 0.0, min=0.0),
+                cob=node.vector("centre_of_buoyancy_m", 3, com),
+                size=size, drag_coefficients=node.vector("drag_coefficients", 3, min=0.0),
+                added_mass=node.vector("added_mass_kg", 3, (0.0, 0.0, 0.0), min=0.0),
+                centre_of_pressure=centre)
+    node.finish()
+    return body
 
 
 def _parse_base(node: Node) -> tuple[tuple[float, float, float], tuple[tuple[float, ...], ...]]:

@@ -104,6 +104,25 @@ class LegModel:
                            ["q", "qd", "qdd", "flow", "gravity", "eps"], list(TERM_OUTPUTS))
 
     @cached_property
+    def weight_wrench(self) -> ca.Function:
+        """``weight_wrench(q, gravity) -> force_body, moment_body`` [N, N m]: the links' gravity (at the centres
+        of mass) and buoyancy (at the centres of buoyancy) as one wrench in the body frame, about the body
+        origin; what the leg's weight in water loads the body or the ground with (MODEL.md §6)."""
+        q, g = ca.SX.sym("q", self.n), ca.SX.sym("gravity", 3)
+        fr = forward_kinematics(self.leg, q)
+        Rb = ca.DM(np.array(self.leg.base_rotation))
+        pb = ca.DM(np.array(self.leg.base_xyz))
+        F, M = ca.SX.zeros(3), ca.SX.zeros(3)
+        for j, li in enumerate(self.inertias, start=1):
+            pc = pb + ca.mtimes(Rb, fr.o[j] + ca.mtimes(fr.R[j], ca.DM(li.com)))
+            pbuoy = pb + ca.mtimes(Rb, fr.o[j] + ca.mtimes(fr.R[j], ca.DM(li.cob)))
+            Fg, Fb = li.mass * g, -self.rho * li.volume * g
+            F = F + Fg + Fb
+            M = M + ca.cross(pc, Fg) + ca.cross(pbuoy, Fb)
+        return ca.Function(f"weight_wrench_{self.tag}", [q, g], [F, M], ["q", "gravity"],
+                           ["force_body", "moment_body"])
+
+    @cached_property
     def mass_matrix(self) -> ca.Function:
         """``mass_matrix(q) -> M, M_rigid, M_added`` [kg m^2 | kg m | kg]: ``sum_j J_j^T S_j J_j``."""
         q = ca.SX.sym("q", self.n)
