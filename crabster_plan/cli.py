@@ -265,9 +265,12 @@ def cmd_validate(args) -> int:
 
     for path in args.problems:
         data = load_yaml(path)
-        if isinstance(data, dict) and data.get("kind") == "postures":
+        kind = data.get("kind") if isinstance(data, dict) else None
+        if kind == "postures":
             pp = postures.load_problem(path)
             print(f"{path}: ok: posture study {pp.name} ({len(pp.sweeps)} sweeps)")
+        elif kind in POSTURE_KINDS:
+            print(f"{path}: ok: {_posture_module(kind).describe(_posture_module(kind).load_problem(path))}")
         else:
             print(describe(load_problem(path)))
     return 0
@@ -302,7 +305,23 @@ def cmd_compare(args) -> int:
     return 0
 
 
+POSTURE_KINDS = {"leg_postures": "leg_postures", "stance": "stance_problem"}
+
+
+def _posture_module(kind: str):
+    import importlib
+
+    return importlib.import_module(f".{POSTURE_KINDS[kind]}", __package__)
+
+
 def cmd_postures(args) -> int:
+    from .schema import load_yaml
+
+    data = load_yaml(args.problem)
+    kind = data.get("kind", "postures") if isinstance(data, dict) else "postures"
+    if kind in POSTURE_KINDS:
+        _posture_module(kind).run(args.problem, args.output, workers=args.workers)
+        return 0
     from .postures import run_postures
 
     run_postures(args.problem, args.output, workers=args.workers)
@@ -394,7 +413,8 @@ def build_parser() -> argparse.ArgumentParser:
     co.add_argument("--quiet", action="store_true", help="no progress line")
     co.set_defaults(func=cmd_compare)
 
-    po = sub.add_parser("postures", help="drag-optimal posture study from a YAML problem")
+    po = sub.add_parser("postures", help="drag-optimal posture benchmark from a YAML problem (kind: postures, "
+                        "leg_postures or stance)")
     po.add_argument("problem", help="posture problem YAML file")
     po.add_argument("-o", "--output", required=True, help="output folder")
     po.add_argument("--workers", type=int, default=1, help="processes for long sweeps")

@@ -9,9 +9,11 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def test_every_shipped_problem_validates(capsys):
     files = sorted(str(p) for p in (ROOT / "problems").glob("*.yaml"))
-    assert len(files) >= 3
+    files += sorted(str(p) for p in (ROOT / "problems" / "postures").glob("*.yaml"))
+    assert len(files) >= 5
     assert main(["validate", *files]) == 0
     out = capsys.readouterr().out.splitlines()
     assert len(out) == len(files)
     assert all(": ok: " in line for line in out)
     assert any("posture study scara_paper" in line for line in out)
+    assert any("leg posture benchmark cr6000_rear_leg (rear_left, 4 joints)" in line for line in out)

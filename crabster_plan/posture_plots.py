@@ -1,0 +1,125 @@
+"""Figures of the posture benchmark (issue 7): leg maps, best postures, current sweeps, whole-robot stances.
+
+matplotlib lives here and in :mod:`crabster_plan.plots` only; figures are written atomically as PNG.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .plots import _save, plt  # the shared Agg setup and atomic PNG writer
+
+if TYPE_CHECKING:
+    from .leg_postures import CurrentResult, LegPostureProblem, MapResult, SearchCase
+    from .model.leg_model import LegModel
+
+DEG = math.pi / 180.0
+_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive")
+
+
+def _chain(model: LegModel, q) -> np.ndarray:
+    """Frame origins (3 x n+1) in the leg base frame [m]."""
+    return np.asarray(model.frames(np.asarray(q, float))[0], float)
+
+
+def plot_leg_postures(path: str | Path, model: LegModel, problem: LegPostureProblem,
+                      cases: Sequence[SearchCase]) -> Path:
+    """The leg in its nominal posture (grey) and, per search case, its best posture; side view (leg base x-z)
+    and top view (x-y), leg base frame [m]. The value of each and its saving are in the legend."""
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5.2))
+    P0 = _chain(model, problem.nominal)
+    for ax, (i, j) in zip(axes, ((0, 2), (0, 1)), strict=True):
+        ax.plot(P0[i], P0[j], "-o", color="0.6", lw=3, ms=4, label="nominal", zorder=1)
+    for k, c in enumerate(cases):
+        if c.best is None or not np.isfinite(c.saving):  # nothing to show where the quantity is zero anyway
+            continue
+        P = _chain(model, c.best.q)
+        colour = _COLOURS[k % len(_COLOURS)]
+        label = f"{c.search}{' / ' + c.velocity if c.velocity else ''}: {c.best.value:.3g} ({100 * c.saving:.0f} %)"
+        for ax, (i, j) in zip(axes, ((0, 2), (0, 1)), strict=True):
+            ax.plot(P[i], P[j], "-o", color=colour, lw=1.6, ms=3, label=label if ax is axes[0] else None)
+    if problem.foot is not None:
+        z = problem.foot.height - problem.robot.leg(problem.leg).base_xyz[2]
+        axes[0].axhline(z, color="saddlebrown", lw=1.5, ls="--", label="foot height")
+    for ax, (a, b), title in zip(axes, (("x", "z"), ("x", "y")), ("side view", "top view"), strict=True):
+        ax.set_xlabel(f"{a} leg base frame [m]")
+        ax.set_ylabel(f"{b} leg base frame [m]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+        ax.set_title(title, fontsize=10)
+    axes[0].legend(fontsize=7, loc="upper center", bbox_to_anchor=(1.1, -0.12), ncol=2)
+    fig.suptitle(f"{problem.name}: best postures of {problem.leg} (value, saving against nominal)", fontsize=11)
+    fig.tight_layout()
+    return _save(fig, Path(path))
+
+
+def plot_leg_map(path: str | Path, problem: LegPostureProblem, result: MapResult,
+                 optima: Sequence[SearchCase] = ()) -> Path:
+    """Heat map of the quantity over the two swept joints [deg], the map's least value (star), the nominal
+    posture (white circle) and the optimisers' local optima (triangles: their other joints may differ from the
+    map's, so they mark where the search ended, not a point of the map)."""
+    sw = result.sweep
+    a, b = (g / DEG for g in sw.grids)
+    fig, ax = plt.subplots(figsize=(7.2, 6.0))
+    step_a = a[1] - a[0] if len(a) > 1 else 1.0
+    step_b = b[1] - b[0] if len(b) > 1 else 1.0
+    extent = (a[0] - step_a / 2, a[-1] + step_a / 2, b[0] - step_b / 2, b[-1] + step_b / 2)
+    im = ax.imshow(sw.value.T, origin="lower", extent=extent, aspect="auto", cmap="viridis", interpolation="nearest")
+    from .leg_postures import UNITS
+
+    unit = UNITS[result.spec.quantity]
+    fig.colorbar(im, ax=ax, label=f"{result.spec.quantity}" + (f" [{unit}]" if unit else ""))
+    k = np.unravel_index(np.argmin(sw.value), sw.value.shape)
+    ax.plot(a[k[0]], b[k[1]], "*", color="white", mec="black", ms=15, label=f"least on the map ({sw.value[k]:.3g})")
+    i0, i1 = (problem.joint_names.index(j) for j in sw.joints)
+    ax.plot(problem.nominal[i0] / DEG, problem.nominal[i1] / DEG, "o", color="white", mec="black", ms=8,
+            label=f"nominal ({result.nominal_value:.3g})")
+    for c in optima:
+        for r, o in enumerate(c.result.optima):
+            ax.plot(o.q[i0] / DEG, o.q[i1] / DEG, "^" if r == 0 else "v", color="tab:red" if r == 0 else "tab:orange",
+                    mec="black", ms=9 if r == 0 else 6, label=(f"search best ({o.value:.3g})" if r == 0 else
+                                                               ("other local optima" if r == 1 else None)))
+    ax.set_xlabel(f"{sw.joints[0]} [deg]")
+    ax.set_ylabel(f"{sw.joints[1]} [deg]")
+    ax.set_xlim(extent[0], extent[1])
+    ax.set_ylim(extent[2], extent[3])
+    held = ", ".join(f"{j} = {v / DEG:g}°" for j, v in zip(problem.joint_names, result.spec.posture, strict=True)
+                     if j not in sw.joints)
+    vel = f", {problem.velocity(result.spec.velocity).label}" if result.spec.velocity else ""
+    ax.set_title(f"{result.spec.name}: {result.spec.quantity}{vel}\n({held})", fontsize=10)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, facecolor="0.8")
+    fig.tight_layout()
+    return _save(fig, Path(path))
+
+
+def plot_leg_currents(path: str | Path, problem: LegPostureProblem, results: Sequence[CurrentResult]) -> Path:
+    """Per current sweep: the quantity at the nominal and at the best posture against current speed, one
+    line per azimuth, and the saving."""
+    fig, axes = plt.subplots(len(results), 2, figsize=(11, 4.0 * len(results)), squeeze=False)
+    from .leg_postures import UNITS
+
+    for row, r in zip(axes, results, strict=True):
+        unit = UNITS[r.spec.quantity]
+        for k, d in enumerate(r.spec.directions_deg):
+            cs = [c for c in r.cases if c.direction_deg == d]
+            v = [c.speed for c in cs]
+            colour = _COLOURS[k % len(_COLOURS)]
+            row[0].plot(v, [c.nominal_value for c in cs], "--o", color=colour, ms=3, label=f"nominal, {d:g}°")
+            row[0].plot(v, [c.best.value if c.best else np.nan for c in cs], "-s", color=colour, ms=3,
+                        label=f"best, {d:g}°")
+            row[1].plot(v, [100 * c.saving for c in cs], "-o", color=colour, ms=3, label=f"azimuth {d:g}°")
+        row[0].set_ylabel(f"{r.spec.quantity}" + (f" [{unit}]" if unit else ""))
+        row[1].set_ylabel("saving against nominal [%]")
+        for ax in row:
+            ax.set_xlabel("current speed [m/s]")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7)
+        row[0].set_title(f"{r.spec.name}", fontsize=10)
+    fig.suptitle(f"{problem.name}: best posture of {problem.leg} in a current", fontsize=11)
+    fig.tight_layout()
+    return _save(fig, Path(path))
