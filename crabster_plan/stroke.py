@@ -35,6 +35,7 @@ import io
 import json
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import casadi as ca
@@ -140,6 +141,17 @@ class ExactModels:
         self._incidence: dict[str, ca.Function | None] = {}
         self._lowest: dict[str, ca.Function] = {}
 
+    @cached_property
+    def m_eff(self) -> float:
+        """[kg] the surge mass of :func:`~crabster_plan.stroke_transcription.surge_mass`."""
+        return surge_mass(self.problem)
+
+    @cached_property
+    def body_hydro(self) -> ca.Function:
+        from .model.body import BodyModel
+
+        return BodyModel(self.problem.robot).hydro
+
     def flow(self, U: np.ndarray) -> np.ndarray:
         """Water velocity relative to the body (3 x K) [m/s, body frame] for body speeds ``U``."""
         p = self.problem
@@ -244,14 +256,12 @@ def evaluate(problem: StrokeProblem, motion: StrokeMotion, exact: ExactModels | 
 # ---- the body's surge, re-integrated ----------------------------------------------------------------------------
 def surge_rate(problem: StrokeProblem, ex: ExactModels, q: dict, qd: dict, U: float) -> float:
     """``dU/dt`` [m/s^2] from the exact loads at one instant (legs at ``q, qd``, body at speed ``U``)."""
-    from .model.body import BodyModel
-
     F = 0.0
     for sl in problem.legs:
         Fl, _, _ = ex.leg_loads(sl.name, q[sl.name][:, None], qd[sl.name][:, None], None, np.array([U]))
         F += Fl[0, 0]
-    Fb = float(np.asarray(BodyModel(problem.robot).hydro(ex.flow(np.array([U]))[:, 0], 0.0)[0])[0])
-    return (F + Fb) / surge_mass(problem)
+    Fb = float(np.asarray(ex.body_hydro(ex.flow(np.array([U]))[:, 0], 0.0)[0]).ravel()[0])
+    return (F + Fb) / ex.m_eff
 
 
 def integrate_surge(problem: StrokeProblem, sampler, period: float, U0: float, steps: int,

@@ -11,7 +11,8 @@ The OCP, section by section (MODEL.md §1, §5, §7; the planner's structure, :m
       m_eff dU/dt = sum_legs F_x(q, qd, flow) + F_body,x(flow),      flow = current - (U, 0, 0)
 
   with ``m_eff`` = body mass + the body's added mass in surge + the rigid mass of every leg of the robot;
-- **periodicity** ``q, qd, qdd`` (and ``U, Udot``) at ``t = T`` equal those at ``t = 0``; the phase of the
+- **periodicity** ``q, qd, qdd`` (and ``U``; ``Udot`` then follows from the surge equation) at ``t = T`` equal
+  those at ``t = 0``; the phase of the
   motion is pinned by ``qd_1(0) = 0`` of the first reference leg (the first joint at a turning point), which
   removes the time-shift symmetry of a periodic problem (otherwise a flat direction of the Lagrangian);
 - **phase coupling** a follower ``j`` of reference ``r`` with shift ``s = phi_j N m`` points:
@@ -197,11 +198,9 @@ def point_functions(problem: StrokeProblem, models: StrokeModels) -> tuple[ca.Fu
         P_act = P_act + ca.dot(tau, qd)
         acc = acc + ca.sumsqr(w[o + 2 * n:o + 3 * n])
         if p.seabed_z is not None:
-            pts = leg_points_body(model, q, "all")
-            z = (ca.mtimes(R, pts) + ca.repmat(pb, 1, pts.shape[1]))[2, :].T
+            z, vz = _heights(model, R, pb, q, qd)
             heights.append(z)
             if p.near_seabed_band is not None:
-                vz = ca.jtimes(z, q, qd)
                 band = par.get(P, "band")
                 h = z - par.get(P, "seabed_z")
                 # smooth step: 1 inside the band, 0 above it (width band/10), so the row is differentiable
@@ -226,6 +225,16 @@ def point_functions(problem: StrokeProblem, models: StrokeModels) -> tuple[ca.Fu
     return stage, report, par
 
 
+def _heights(model: LegModel, R, pb, q, qd):
+    """z [m, body frame] of every leg point (frame origins, segment ends) and its rate [m/s]."""
+    qq, vv = ca.SX.sym("q", model.n), ca.SX.sym("qd", model.n)
+    Rs, ps = ca.SX.sym("R", 3, 3), ca.SX.sym("p", 3)
+    pts = leg_points_body(model, qq, "all")
+    z = (ca.mtimes(Rs, pts) + ca.repmat(ps, 1, pts.shape[1]))[2, :].T
+    f = ca.Function("heights", [qq, vv, Rs, ps], [z, ca.jtimes(z, qq, vv)])
+    return f(q, qd, R, pb)
+
+
 def stage_derivatives(stage: ca.Function) -> list[ca.Function]:
     """Compiled ``[stage, grad_l(w, par), jac_y(w, par), jac_c(w, par), hess(w, par, mu, cl, nu)]`` (the
     upper triangle of ``d2(mu.y + cl l + nu.c)/dw2``), in one disk-cached library (-O0, upgraded to -O1 in
@@ -246,7 +255,7 @@ def stage_derivatives(stage: ca.Function) -> list[ca.Function]:
 @dataclass(frozen=True)
 class StrokeSolution:
     """A periodic collocation solution: ``t`` (P,) [s] over one period; per leg ``q, qd, qdd`` (n x P) [rad,
-    rad/s, rad/s^2]; ``U`` (P,) [m/s] body speed (constant for a prescribed speed); means over the period from
+    rad/s, rad/s^2]; ``U``, ``Ud`` (P,) [m/s, m/s^2] body speed and its rate (constant for a prescribed speed); means over the period from
     the NLP's model (smoothed, NLP quadrature): ``mean_force`` (3,) [N, body frame], ``mean_power`` [W]
     electrical, ``mean_speed`` [m/s]."""
 
@@ -257,6 +266,7 @@ class StrokeSolution:
     qd: dict
     qdd: dict
     U: np.ndarray
+    Ud: np.ndarray
     status: str
     success: bool
     iterations: int
@@ -442,7 +452,9 @@ class StrokeTranscription:
             s = lay.surge
             Us, Uds = W[s, :] * self.u_s, W[s + 1, :] * self.ud_s
             add("defect_U", (ca.mtimes(Us, Am) - h * ca.mtimes(Uds, Bm)) / self.u_s)
-            add("periodicity U", W[s:s + 2, P - 1] - W[s:s + 2, 0])
+            # U only: Udot(T) = Udot(0) follows from the surge equation at both ends once the legs and U are
+            # periodic, and imposing it too makes the equality Jacobian rank-deficient (IPOPT stalls)
+            add("periodicity U", W[s, P - 1] - W[s, 0])
         linear = ca.vertcat(*lin)
         nl = linear.shape[0]
 
@@ -605,10 +617,11 @@ class StrokeTranscription:
             qd[sl.name] = W[o + n:o + 2 * n] * self.v_s[sl.name][:, None]
             qdd[sl.name] = W[o + 2 * n:o + 3 * n] * self.a_s[sl.name][:, None]
         U = W[lay.surge] * self.u_s if lay.surge is not None else np.full(t.size, p.speed)
+        Ud = W[lay.surge + 1] * self.ud_s if lay.surge is not None else np.zeros(t.size)
         means = means.ravel()
         per = max((np.max(np.abs(np.vstack([q[k][:, -1] - q[k][:, 0], qd[k][:, -1] - qd[k][:, 0]])))
                    for k in q), default=0.0)
-        return StrokeSolution(problem=p, scheme=self.scheme, t=t, q=q, qd=qd, qdd=qdd, U=U,
+        return StrokeSolution(problem=p, scheme=self.scheme, t=t, q=q, qd=qd, qdd=qdd, U=U, Ud=Ud,
                               status=stats["return_status"], success=bool(stats["success"]),
                               iterations=int(stats.get("iter_count", -1)), objective=f.item(),
                               mean_force=means[:3], mean_power=float(means[3]), mean_speed=float(means[4]),
