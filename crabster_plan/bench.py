@@ -167,9 +167,10 @@ def run_bench(what: str, output_dir: Path, repeats: int = 7, quick: bool = False
     """Run the benchmark ``what`` (``"torque"``, ``"solve"``), write its markdown to ``output_dir`` and return
     the path."""
     from .bench_retime import bench_retime
+    from .bench_stroke import bench_stroke
 
     benches: dict[str, Callable[[Path, Settings], Path]] = {"torque": bench_torque, "solve": bench_solve,
-                                                             "retime": bench_retime}
+                                                             "retime": bench_retime, "stroke": bench_stroke}
     if what not in benches:
         raise ValueError(f"unknown benchmark {what!r}; expected one of {', '.join(benches)}")
     return benches[what](Path(output_dir), Settings.make(repeats, quick))

@@ -269,6 +269,10 @@ def cmd_validate(args) -> int:
         if kind == "postures":
             pp = postures.load_problem(path)
             print(f"{path}: ok: posture study {pp.name} ({len(pp.sweeps)} sweeps)")
+        elif kind == "stroke":
+            from .stroke_problem import describe_stroke, load_stroke_problem
+
+            print(describe_stroke(load_stroke_problem(path)))
         elif kind in POSTURE_KINDS:
             print(f"{path}: ok: {_posture_module(kind).describe(_posture_module(kind).load_problem(path))}")
         else:
@@ -326,6 +330,26 @@ def cmd_postures(args) -> int:
 
     run_postures(args.problem, args.output, workers=args.workers)
     return 0
+
+
+def cmd_stroke(args) -> int:
+    from .stroke import run_strokes
+
+    run_strokes(args.problems, args.output, plots=not args.no_plots, retime=not args.no_retime,
+                progress=not args.quiet, intervals=args.intervals)
+    return 0
+
+
+def _stroke_parser(sub) -> None:
+    st = sub.add_parser("stroke", help="swimming strokes: periodic collocation for thrust, verified, retimed, "
+                        "compared with a sinusoidal baseline")
+    st.add_argument("problems", nargs="+", help="stroke problem YAML files (kind: stroke)")
+    st.add_argument("-o", "--output", required=True, help="output folder (one subfolder per problem, summary.md)")
+    st.add_argument("--intervals", type=int, help="override the number of collocation intervals")
+    st.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    st.add_argument("--no-retime", action="store_true", help="do not retime the strokes for the actuators")
+    st.add_argument("--quiet", action="store_true", help="no progress lines")
+    st.set_defaults(func=cmd_stroke)
 
 
 def cmd_bench(args) -> int:
@@ -420,8 +444,10 @@ def build_parser() -> argparse.ArgumentParser:
     po.add_argument("--workers", type=int, default=1, help="processes for long sweeps")
     po.set_defaults(func=cmd_postures)
 
+    _stroke_parser(sub)
+
     b = sub.add_parser("bench", help="speed benchmarks, written to results/")
-    b.add_argument("what", choices=["torque", "solve", "retime"], help="which benchmark")
+    b.add_argument("what", choices=["torque", "solve", "retime", "stroke"], help="which benchmark")
     b.add_argument("-o", "--output", default="results", help="output folder (default results/)")
     b.add_argument("--repeats", type=int, default=7, help="timed runs per case (median reported)")
     b.add_argument("--quick", action="store_true", help="smaller batches, for a smoke run")

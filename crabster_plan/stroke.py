@@ -34,6 +34,7 @@ import csv
 import io
 import json
 import math
+import sys
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -49,7 +50,7 @@ from .model.hydrodynamics import RECOMMENDED
 from .model.kinematics import forward_kinematics, link_twists
 from .planner import SolveError, leg_points_body
 from .stroke_problem import StrokeProblem, load_stroke_problem
-from .stroke_transcription import StrokeModels, StrokeSolution, StrokeTranscription, base_pose, body_drag, surge_mass
+from .stroke_transcription import StrokeModels, StrokeSolution, StrokeTranscription, base_pose, surge_mass
 from .trajectory import Trajectory
 
 
@@ -647,10 +648,96 @@ def report_text(run: StrokeRun) -> str:
     return "\n".join(lines)
 
 
-def body_drag_at(problem: StrokeProblem, speed: float) -> float:
-    """[N] the body's drag at ``speed`` along the thrust direction (exact)."""
-    return body_drag(problem, speed)
+# ---- several problems: the results table -------------------------------------------------------------------
+def run_strokes(problem_paths: list[str], out_dir: str, plots: bool = True, retime: bool = True,
+                progress: bool = True, intervals: int | None = None) -> Path:
+    """:func:`run_stroke` for each problem into ``out_dir/<problem name>/``, then ``out_dir/summary.md`` and
+    ``summary.csv``: per problem the optimised stroke and the baseline with the exact model, and the gains.
+    Every problem is attempted; the first failure is raised after the table of the others is written."""
+    rows, failures = [], []
+    for path in problem_paths:
+        name = load_stroke_problem(path).name
+        try:
+            run = run_stroke(path, str(Path(out_dir) / name), plots=plots, retime=retime, progress=progress,
+                             intervals=intervals)
+        except CrabsterError as exc:
+            failures.append(exc)
+            print(f"crabster-plan: {exc}", file=sys.stderr)
+            continue
+        rows.append(run)
+    cmd = "crabster-plan stroke " + " ".join(problem_paths) + f" -o {out_dir}"
+    if intervals is not None:
+        cmd += f" --intervals {intervals}"
+    path = write_summary(rows, Path(out_dir), cmd)
+    if failures:
+        raise failures[0]
+    return path
 
 
-__all__ = ["SolveError", "StrokeVerificationError", "run_stroke", "evaluate", "baseline_stroke", "verify_stroke",
+def _gain(a: float, b: float) -> str:
+    if b > 0 and a > 0:
+        return f"{a / b:.2f}x"
+    return "n/a (baseline {:.3g})".format(b)
+
+
+def write_summary(runs: list[StrokeRun], out: Path, command: str) -> Path:
+    lines = ["# Swimming strokes: optimised vs the naive sinusoidal baseline", "",
+             "Every figure is recomputed with the exact model (eps = 0, recommended quadrature) over one period. "
+             "Baseline: per joint a symmetric sinusoid with the optimised stroke's centre, half range and "
+             "first-harmonic phase, same period and leg coupling, the feathering (roll) joints held at their mean "
+             "angle; with free surge the body at the baseline's own periodic speed. "
+             f"Regenerate with `{command}`.", "",
+             "| problem | stroke | period [s] | mean thrust [N] | mean force x, y, z [N] | mean speed [m/s] | "
+             "electrical power [W] | cost of transport [J/m] | thrust / power [N/kW] | peak torque / limit | "
+             "verified | solve [s] | iterations |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    csv_rows = ["problem,stroke,period_s,mean_thrust_N,mean_fx_N,mean_fy_N,mean_fz_N,mean_speed_m_s,"
+                "electrical_power_W,cost_of_transport_J_m,peak_torque_ratio,verified"]
+    gains = []
+    for run in runs:
+        p = run.problem
+        for label, ev in (("optimised", run.evaluation), ("baseline", run.baseline)):
+            if ev is None:
+                continue
+            sm = summary(p, ev)
+            cot = ev.cost_of_transport
+            ver = ("yes" if run.verification.passed else "NO") if label == "optimised" else ""
+            solve = f"{run.solution.solve_time:.2f}" if label == "optimised" else ""
+            its = str(run.solution.iterations) if label == "optimised" else ""
+            lines.append(f"| {p.name} | {label} | {run.solution.period:.3g} | {ev.mean_thrust:.4g} | "
+                         f"{', '.join(f'{v:.3g}' for v in ev.mean_force)} | {ev.mean_speed:.4g} | "
+                         f"{ev.mean_power:.4g} | {cot:.4g} | {1e3 * ev.mean_thrust / ev.mean_power:.3g} | "
+                         f"{sm['peak_torque_ratio']:.3f} | {ver} | {solve} | {its} |")
+            csv_rows.append(f"{p.name},{label},{run.solution.period:.10g},{ev.mean_thrust:.10g},"
+                            + ",".join(f"{v:.10g}" for v in ev.mean_force)
+                            + f",{ev.mean_speed:.10g},{ev.mean_power:.10g},{cot:.10g},{sm['peak_torque_ratio']:.10g},"
+                            f"{run.verification.passed if label == 'optimised' else ''}")
+        if run.baseline is not None:
+            o, b = run.evaluation, run.baseline
+            if p.motion == "surge":
+                gains.append(f"- **{p.name}**: mean speed {o.mean_speed:.3g} vs {b.mean_speed:.3g} m/s "
+                             f"({_gain(o.mean_speed, b.mean_speed)}); cost of transport {o.cost_of_transport:.4g} vs "
+                             f"{b.cost_of_transport:.4g} J/m ({_gain(b.cost_of_transport, o.cost_of_transport)} "
+                             "less energy per metre)")
+            else:
+                gains.append(f"- **{p.name}**: mean thrust {o.mean_thrust:.4g} vs {b.mean_thrust:.4g} N "
+                             f"({_gain(o.mean_thrust, b.mean_thrust)}); thrust per electrical power "
+                             f"{1e3 * o.mean_thrust / o.mean_power:.3g} vs {1e3 * b.mean_thrust / b.mean_power:.3g} "
+                             f"N/kW ({_gain(o.mean_thrust / o.mean_power, b.mean_thrust / b.mean_power)})")
+    lines += ["", "## Gain over the baseline", "", *gains, ""]
+    retimed = [(run.problem.name, r) for run in runs for r in run.retimed]
+    if retimed:
+        lines += ["## Retimed through the actuators (TOPP-RA, middle of three periods, fastest)", "",
+                  "| problem | leg | fastest admissible period [s] | planned period [s] | path-speed mismatch at the "
+                  "period's ends | valid |", "|---|---|---|---|---|---|"]
+        for name, r in retimed:
+            run = next(x for x in runs if x.problem.name == name)
+            lines.append(f"| {name} | {r.leg} | {r.period:.4g} | {run.solution.period:.4g} | {r.sd_mismatch:.1e} | "
+                         f"{'yes' if r.valid else 'NO: ' + '; '.join(r.reasons)} |")
+        lines.append("")
+    write_text_atomic(out / "summary.csv", "\n".join(csv_rows) + "\n")
+    return write_text_atomic(out / "summary.md", "\n".join(lines))
+
+
+__all__ = ["SolveError", "StrokeVerificationError", "run_stroke", "run_strokes", "evaluate", "baseline_stroke", "verify_stroke",
            "retime_stroke", "feathering_joints", "period_mean"]

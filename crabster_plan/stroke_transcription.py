@@ -459,19 +459,24 @@ class StrokeTranscription:
         nl = linear.shape[0]
 
         par = ca.repmat(ca.DM(self.par), 1, P)
-        Y, Lrow, C = self.stage_c.map(P)(W, par)
         omega = ca.DM(self.scheme.weights(N))  # P x 1, sums to 1: period means
-        f = ca.mtimes(Lrow, omega)
         sel, plo, phi = self._point_rows()
         ny = self.stage.size1_out(0)
         nsel = sel.size
         Ssel = ca.DM(ca.Sparsity.triplet(ny * P, nsel, sel.tolist(), list(range(nsel))), 1.0)
-        g_point = ca.mtimes(Ssel.T, ca.vec(Y))
         Aint, ilo, ihi, self.int_labels = self._integral_rows()
         ni = Aint.shape[0]
-        means = ca.mtimes(C, omega)  # nc x 1
-        g_int = ca.mtimes(ca.DM(Aint), means) if ni else ca.MX(0, 1)
-        g = ca.vertcat(linear, g_point, g_int)
+
+        def objective_constraints(stage):
+            Y, Lrow, C = stage.map(P)(W, par)
+            means = ca.mtimes(C, omega)  # nc x 1
+            g_int = ca.mtimes(ca.DM(Aint), means) if ni else ca.MX(0, 1)
+            return ca.mtimes(Lrow, omega), ca.vertcat(linear, ca.mtimes(Ssel.T, ca.vec(Y)), g_int), means
+
+        f, g, means = objective_constraints(self.stage_c)
+        # the same NLP on the symbolic stage, for CasADi's own derivatives (the benchmark's reference)
+        f_ad, g_ad, _ = objective_constraints(self.stage)
+        self.nlp_automatic = {"x": x, "f": f_ad, "g": g_ad}
         self.lbg = np.concatenate([np.zeros(nl), plo, ilo])
         self.ubg = np.concatenate([np.zeros(nl), phi, ihi])
         self.n_lin, self.n_point, self.n_int = nl, nsel, ni
@@ -575,10 +580,12 @@ class StrokeTranscription:
         return np.clip(np.concatenate(x0), self.lbx, self.ubx)
 
     # -- solve -----------------------------------------------------------------------------------------------
-    def solve(self, warm: StrokeSolution | None = None, verbose: bool = False, progress: bool = True
-              ) -> StrokeSolution:
+    def solve(self, warm: StrokeSolution | None = None, verbose: bool = False, progress: bool = True,
+              derivatives: str = "compiled") -> StrokeSolution:
         """Solve with IPOPT. Raises :class:`~crabster_plan.planner.SolveError` (IPOPT's status, the binding
-        constraints, the last iterate as a solution) on failure."""
+        constraints, the last iterate as a solution) on failure. ``derivatives="automatic"`` solves the same NLP
+        with CasADi's own derivatives of the symbolic stage instead (no compiled per-point derivatives: the
+        benchmark's reference)."""
         p = self.problem
         x0 = self.initial_guess(warm)
         opts = {"print_time": False, "ipopt.print_level": 5 if verbose else 0, "ipopt.sb": "yes",
@@ -589,8 +596,14 @@ class StrokeTranscription:
         if progress and not verbose:
             cb = _Progress(self.x.shape[0], self.lbg.size, p.name)
             opts["iteration_callback"] = cb
-        opts.update(self.derivatives)
-        solver = ca.nlpsol("stroke", "ipopt", self.nlp, opts)
+        if derivatives == "compiled":
+            opts.update(self.derivatives)
+            nlp = self.nlp
+        elif derivatives == "automatic":
+            nlp = self.nlp_automatic
+        else:
+            raise ValueError(f"unknown derivatives {derivatives!r}; expected compiled or automatic")
+        solver = ca.nlpsol("stroke", "ipopt", nlp, opts)
         t0 = time.perf_counter()
         try:
             res = solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
