@@ -339,11 +339,17 @@ def verify_stroke(problem: StrokeProblem, sol: StrokeSolution, ev: StrokeEvaluat
     if worst_v > 1 + tol:
         reasons.append(f"joint speed reaches {worst_v:.4f} x its limit")
     for sl in p.legs:
+        # as the planner's verification: the excursion from the range's centre over its half width
         lo, hi = p.q_bounds[sl.name]
-        q = ev.motion.q[sl.name]
-        over = np.max(np.maximum(lo[:, None] - q, 0) + np.maximum(q - hi[:, None], 0))
-        if over > 1e-3:
-            reasons.append(f"leg {sl.name} leaves its joint limits by {np.degrees(over):.3g} deg")
+        bounded = np.isfinite(lo) & np.isfinite(hi)
+        if not np.any(bounded):
+            continue
+        q = ev.motion.q[sl.name][bounded]
+        mid, half = ((hi + lo) / 2)[bounded], ((hi - lo) / 2)[bounded]
+        ratio = float(np.max(np.abs(q - mid[:, None]) / half[:, None]))
+        fig[f"range_ratio {sl.name}"] = ratio
+        if ratio > 1 + tol:
+            reasons.append(f"leg {sl.name} reaches {ratio:.4f} x its joint range")
     if p.seabed_z is not None:
         low = min(float(np.min(h)) for h in ev.height.values())
         fig["lowest_point_m"] = low
@@ -632,16 +638,18 @@ def _has_actuators(problem: StrokeProblem) -> bool:
 
 def report_text(run: StrokeRun) -> str:
     p, s, ev = run.problem, run.solution, run.evaluation
+    force = ", ".join(f"{v:.4g}" for v in ev.mean_force)
+    cot = f", cost of transport {ev.cost_of_transport:.4g} J/m" if math.isfinite(ev.cost_of_transport) else ""
+    ver = "passed" if run.verification.passed else "FAILED: " + "; ".join(run.verification.reasons)
     lines = [f"{p.name}: {s.status} in {s.iterations} iterations, {s.solve_time:.3f} s (build {s.build_time:.2f} s); "
              f"period {s.period:.4g} s",
-             f"  exact model: mean thrust {ev.mean_thrust:.4g} N, mean force [{', '.join(f'{v:.4g}' for v in ev.mean_force)}]"
-             f" N, mean electrical power {ev.mean_power:.4g} W, mean speed {ev.mean_speed:.4g} m/s"
-             + (f", cost of transport {ev.cost_of_transport:.4g} J/m" if math.isfinite(ev.cost_of_transport) else ""),
-             f"  verification: {'passed' if run.verification.passed else 'FAILED: ' + '; '.join(run.verification.reasons)}"]
+             f"  exact model: mean thrust {ev.mean_thrust:.4g} N, mean force [{force}] N, mean electrical power "
+             f"{ev.mean_power:.4g} W, mean speed {ev.mean_speed:.4g} m/s{cot}",
+             f"  verification: {ver}"]
     if run.baseline is not None:
         b = run.baseline
-        lines.append(f"  baseline (sinusoids, no feathering): mean thrust {b.mean_thrust:.4g} N, power {b.mean_power:.4g}"
-                     f" W, mean speed {b.mean_speed:.4g} m/s")
+        lines.append(f"  baseline (sinusoids, no feathering): mean thrust {b.mean_thrust:.4g} N, power "
+                     f"{b.mean_power:.4g} W, mean speed {b.mean_speed:.4g} m/s")
     for r in run.retimed:
         lines.append(f"  retimed {r.leg}: fastest admissible period {r.period:.4g} s (path-speed mismatch "
                      f"{r.sd_mismatch:.2e})" + ("" if r.valid else f"; FAILED: {'; '.join(r.reasons)}"))
@@ -677,7 +685,7 @@ def run_strokes(problem_paths: list[str], out_dir: str, plots: bool = True, reti
 def _gain(a: float, b: float) -> str:
     if b > 0 and a > 0:
         return f"{a / b:.2f}x"
-    return "n/a (baseline {:.3g})".format(b)
+    return f"n/a (baseline {b:.3g})"
 
 
 def write_summary(runs: list[StrokeRun], out: Path, command: str) -> Path:
@@ -739,5 +747,5 @@ def write_summary(runs: list[StrokeRun], out: Path, command: str) -> Path:
     return write_text_atomic(out / "summary.md", "\n".join(lines))
 
 
-__all__ = ["SolveError", "StrokeVerificationError", "run_stroke", "run_strokes", "evaluate", "baseline_stroke", "verify_stroke",
-           "retime_stroke", "feathering_joints", "period_mean"]
+__all__ = ["SolveError", "StrokeVerificationError", "run_stroke", "run_strokes", "evaluate", "baseline_stroke",
+           "verify_stroke", "retime_stroke", "feathering_joints", "period_mean"]

@@ -18,7 +18,8 @@ The OCP, section by section (MODEL.md §1, §5, §7; the planner's structure, :m
 - **phase coupling** a follower ``j`` of reference ``r`` with shift ``s = phi_j N m`` points:
   ``w_j(k) = S_j w_r((k + s) mod (P - 1))`` (linear; followers carry no defects of their own: they would be
   linearly dependent on the reference's);
-- **path constraints** torque bounds (``torque_margin`` x the actuator limits), joint and speed bounds, every
+- **path constraints** torque bounds (``torque_margin`` x the actuator limits), joint and speed bounds (also
+  between the points, on the exported quintic interpolant's mid-step rate, as in the planner), every
   leg point above the seabed plane plus a clearance, optionally the vertical speed of the leg points within a
   band above the seabed (weighted by a smooth step in height);
 - **period integrals** means over one period ``<x> = sum_k omega_k x_k`` (the scheme's quadrature on a unit
@@ -79,10 +80,8 @@ class StrokeModels:
         self._models: list[tuple[tuple, LegModel]] = []
         self.of: dict[str, LegModel] = {}
         for sl in problem.legs:
-            for joints, m in self._models:
-                if joints == sl.leg.joints:
-                    break
-            else:
+            m = next((mod for joints, mod in self._models if joints == sl.leg.joints), None)
+            if m is None:
                 m = LegModel(problem.robot, canonical_leg(sl.leg), quad)
                 self._models.append((sl.leg.joints, m))
             self.of[sl.name] = m
@@ -255,9 +254,9 @@ def stage_derivatives(stage: ca.Function) -> list[ca.Function]:
 @dataclass(frozen=True)
 class StrokeSolution:
     """A periodic collocation solution: ``t`` (P,) [s] over one period; per leg ``q, qd, qdd`` (n x P) [rad,
-    rad/s, rad/s^2]; ``U``, ``Ud`` (P,) [m/s, m/s^2] body speed and its rate (constant for a prescribed speed); means over the period from
-    the NLP's model (smoothed, NLP quadrature): ``mean_force`` (3,) [N, body frame], ``mean_power`` [W]
-    electrical, ``mean_speed`` [m/s]."""
+    rad/s, rad/s^2]; ``U``, ``Ud`` (P,) [m/s, m/s^2] body speed and its rate (constant for a prescribed speed);
+    means over the period from the NLP's model (smoothed, NLP quadrature): ``mean_force`` (3,) [N, body frame],
+    ``mean_power`` [W] electrical, ``mean_speed`` [m/s]."""
 
     problem: StrokeProblem
     scheme: Scheme
@@ -423,12 +422,14 @@ class StrokeTranscription:
         T = zT * self.T0 if free else self.T0
         h = T / N
         Am, Bm = (ca.DM(ca.sparsify(ca.DM(M))) for M in self.scheme.defect_matrices(N))
-        lin = []
+        lin, lin_lo, lin_hi = [], [], []
         self.lin_labels: list[tuple[str, int]] = []
 
-        def add(label, expr):
+        def add(label, expr, lo=0.0, hi=0.0):
             lin.append(ca.vec(expr))
             self.lin_labels.append((label, expr.numel()))
+            lin_lo.append(np.broadcast_to(np.asarray(lo, float), (expr.numel(),)))
+            lin_hi.append(np.broadcast_to(np.asarray(hi, float), (expr.numel(),)))
 
         refs = {sl.name for sl in p.references}
         for sl in p.legs:
@@ -440,6 +441,31 @@ class StrokeTranscription:
                 add(f"defect_q {sl.name}", (ca.mtimes(Qp, Am) - h * ca.mtimes(Vp, Bm)) / ca.repmat(qs, 1, Am.shape[1]))
                 add(f"defect_qd {sl.name}",
                     (ca.mtimes(Vp, Am) - h * ca.mtimes(Ap, Bm)) / ca.repmat(vs, 1, Am.shape[1]))
+                # speed bounds between the points too: the exported quintic interpolant's rate at the middle of
+                # each step, 1.875 dq/dt - 0.4375 (qd0 + qd1) + dt/32 (qdd1 - qdd0), linear in the variables
+                # (followers are sign-mapped shifts: the same speeds)
+                vb = p.velocity_bounds[sl.name]
+                rows = [i for i in range(n) if np.isfinite(vb[i])]
+                if rows:
+                    dt = ca.repmat(ca.DM(np.diff(self.scheme.times(N, 1.0))).T * T, len(rows), 1)
+                    Qr, Vr, Ar = Qp[rows, :], Vp[rows, :], Ap[rows, :]
+                    vmid = (1.875 * (Qr[:, 1:] - Qr[:, :-1]) / dt - 0.4375 * (Vr[:, 1:] + Vr[:, :-1])
+                            + dt / 32 * (Ar[:, 1:] - Ar[:, :-1]))
+                    bound = np.repeat((vb[rows] / self.v_s[sl.name][rows])[:, None], P - 1, axis=1).ravel(order="F")
+                    add(f"speed between points {sl.name}",
+                        vmid / ca.repmat(ca.DM(self.v_s[sl.name][rows]), 1, P - 1), -bound, bound)
+                # joint limits between the points: the interpolant at mid-step,
+                # (q0 + q1)/2 + 5 dt/32 (qd0 - qd1) + dt^2/64 (qdd0 + qdd1)
+                lq, uq = p.q_bounds[sl.name]
+                rows = [i for i in range(n) if np.isfinite(lq[i]) or np.isfinite(uq[i])]
+                if rows:
+                    dt = ca.repmat(ca.DM(np.diff(self.scheme.times(N, 1.0))).T * T, len(rows), 1)
+                    Qr, Vr, Ar = Qp[rows, :], Vp[rows, :], Ap[rows, :]
+                    qmid = ((Qr[:, 1:] + Qr[:, :-1]) / 2 + 5 * dt / 32 * (Vr[:, :-1] - Vr[:, 1:])
+                            + dt * dt / 64 * (Ar[:, :-1] + Ar[:, 1:]))
+                    lo = np.repeat(np.where(np.isfinite(lq[rows]), lq[rows], -BIG)[:, None], P - 1, axis=1)
+                    hi = np.repeat(np.where(np.isfinite(uq[rows]), uq[rows], BIG)[:, None], P - 1, axis=1)
+                    add(f"joint limits between points {sl.name}", qmid, lo.ravel(order="F"), hi.ravel(order="F"))
             else:
                 ro = lay.offsets[sl.follows]
                 shift = round(sl.phase * N) * self.scheme.m
@@ -477,8 +503,8 @@ class StrokeTranscription:
         # the same NLP on the symbolic stage, for CasADi's own derivatives (the benchmark's reference)
         f_ad, g_ad, _ = objective_constraints(self.stage)
         self.nlp_automatic = {"x": x, "f": f_ad, "g": g_ad}
-        self.lbg = np.concatenate([np.zeros(nl), plo, ilo])
-        self.ubg = np.concatenate([np.zeros(nl), phi, ihi])
+        self.lbg = np.concatenate([*lin_lo, plo, ilo])
+        self.ubg = np.concatenate([*lin_hi, phi, ihi])
         self.n_lin, self.n_point, self.n_int = nl, nsel, ni
 
         # -- derivatives from the compiled per-point functions -----------------------------------------------
@@ -516,7 +542,8 @@ class StrokeTranscription:
             "hess_lag": ca.Function("hess_lag", [x, pp, lam_f, lam_g], [ca.triu(H)],
                                     ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),
         }
-        self.report_fn = ca.Function("report", [x], [W, T, f, means, linear, g])
+        eq = np.concatenate(lin_lo) == np.concatenate(lin_hi)
+        self.report_fn = ca.Function("report", [x], [W, T, f, means, linear[np.flatnonzero(eq).tolist()], g])
         self._bounds()
 
     def _bounds(self) -> None:
