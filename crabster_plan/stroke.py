@@ -722,7 +722,16 @@ def write_summary(runs: list[StrokeRun], out: Path, command: str) -> Path:
                             f"{run.verification.passed if label == 'optimised' else ''}")
         if run.baseline is not None:
             o, b = run.evaluation, run.baseline
-            if p.motion == "surge":
+            if p.objective == "match_force":
+                tgt = StrokeTranscription.target_force_of(p)
+                idx = list(p.force_components)
+                miss_o = float(np.linalg.norm((o.mean_force - tgt)[idx]))
+                miss_b = float(np.linalg.norm((b.mean_force - tgt)[idx]))
+                gains.append(f"- **{p.name}**: target mean force [{', '.join(f'{v:.4g}' for v in tgt)}] N "
+                             f"(components {', '.join('xyz'[i] for i in idx)}): the optimised stroke meets it to "
+                             f"{miss_o:.3g} N with {o.mean_power:.4g} W; the baseline misses it by {miss_b:.4g} N "
+                             f"(mean force [{', '.join(f'{v:.4g}' for v in b.mean_force)}] N)")
+            elif p.motion == "surge":
                 gains.append(f"- **{p.name}**: mean speed {o.mean_speed:.3g} vs {b.mean_speed:.3g} m/s "
                              f"({_gain(o.mean_speed, b.mean_speed)}); cost of transport {o.cost_of_transport:.4g} vs "
                              f"{b.cost_of_transport:.4g} J/m ({_gain(b.cost_of_transport, o.cost_of_transport)} "
@@ -732,7 +741,9 @@ def write_summary(runs: list[StrokeRun], out: Path, command: str) -> Path:
                              f"({_gain(o.mean_thrust, b.mean_thrust)}); thrust per electrical power "
                              f"{1e3 * o.mean_thrust / o.mean_power:.3g} vs {1e3 * b.mean_thrust / b.mean_power:.3g} "
                              f"N/kW ({_gain(o.mean_thrust / o.mean_power, b.mean_thrust / b.mean_power)})")
-    lines += ["", "## Gain over the baseline", "", *gains, ""]
+    lines += ["", "## Gain over the baseline", "", *gains, "",
+              "A baseline whose peak torque / limit exceeds 1 would not even be executable by the actuators; "
+              "its figures are shown all the same.", ""]
     retimed = [(run.problem.name, r) for run in runs for r in run.retimed]
     if retimed:
         lines += ["## Retimed through the actuators (TOPP-RA, middle of three periods, fastest)", "",

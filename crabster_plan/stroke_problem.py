@@ -83,6 +83,7 @@ class StrokeProblem:
     required_thrust: float | None  # [N] mean force along the direction (cost_of_transport)
     mean_speed: float | None  # [m/s] cost_of_transport with surge
     target_force: tuple[float, float, float] | None  # [N] match_force (None = auto: body drag, weight in water)
+    force_components: tuple[int, ...]  # body axes whose mean force is matched (a mirrored pair cancels y exactly)
     torque_margin: float  # fraction of the joint torque limits the NLP enforces
     velocity_bounds: dict  # leg name -> (n,) [rad/s]
     torque_bounds: dict  # leg name -> (n,) [N m]
@@ -190,6 +191,7 @@ def load_stroke_problem(path: str | Path) -> StrokeProblem:
         raise ob.error("with body surge the thrust direction is the body's x axis, [1, 0, 0]", "direction")
     budget = ob.number("power_budget_W", positive=True) if ob.has("power_budget_W") else None
     req = mean_speed = target = None
+    components = (0, 1, 2)
     if objective == "cost_of_transport":
         if motion == "surge":
             mean_speed = ob.number("mean_speed_m_s", positive=True)
@@ -204,6 +206,11 @@ def load_stroke_problem(path: str | Path) -> StrokeProblem:
         else:
             raise ob.error("cost_of_transport needs the body to move (motion: prescribed or surge)", "kind")
     elif objective == "match_force":
+        comps = ob.raw("components", ["x", "y", "z"])
+        if (not isinstance(comps, list) or not comps or any(c not in ("x", "y", "z") for c in comps)
+                or len(set(comps)) != len(comps)):
+            raise ob.error("expected a list of distinct axes among x, y, z", "components")
+        components = tuple("xyz".index(c) for c in comps)
         if ob.has("force_N"):
             target = ob.vector("force_N", 3)
         elif getattr(robot, "body", None) is None:
@@ -274,7 +281,7 @@ def load_stroke_problem(path: str | Path) -> StrokeProblem:
         file=str(path), file_sha256=hashlib.sha256(raw_text).hexdigest(), name=name, robot=robot, legs=legs,
         gravity_body=gravity, period=period, period_bounds=bounds, motion=motion, speed=speed, objective=objective,
         direction=tuple(float(v) for v in d), power_budget=budget, required_thrust=req, mean_speed=mean_speed,
-        target_force=target, torque_margin=margin, velocity_bounds=vel, torque_bounds=tq, q_bounds=qb,
+        target_force=target, force_components=components, torque_margin=margin, velocity_bounds=vel, torque_bounds=tq, q_bounds=qb,
         seabed_z=seabed_z, clearance=clearance, near_seabed_band=band, near_seabed_speed=vmax, scheme=scheme,
         intervals=intervals, eps=eps, quadrature=quad, guess=guess, ipopt=ipopt, limit_tol=ltol,
         samples_per_interval=spi, gridpoints=grid)

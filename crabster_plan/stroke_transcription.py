@@ -392,7 +392,9 @@ class StrokeTranscription:
                 row({i: d[i] / F_REF for i in range(3)}, self.required_thrust() / F_REF, BIG, "required thrust")
         if p.objective == "match_force":
             tgt = self.target_force()
-            for i in range(3):
+            # only the listed components: one that the coupling makes identically zero (the lateral force of
+            # mirrored pairs) would give a zero Jacobian row, and IPOPT's steps degenerate
+            for i in p.force_components:
                 row({i: 1 / F_REF}, tgt[i] / F_REF, tgt[i] / F_REF, f"mean force {'xyz'[i]}")
         A = np.array(rows).reshape(len(rows), nc)
         return A, np.array(lo, float), np.array(hi, float), labels
@@ -405,9 +407,12 @@ class StrokeTranscription:
         return body_drag(p, p.speed)
 
     def target_force(self) -> np.ndarray:
+        return self.target_force_of(self.problem)
+
+    @staticmethod
+    def target_force_of(p: StrokeProblem) -> np.ndarray:
         """[N, body frame] the given mean force, or the body's drag at the prescribed speed (along the
         direction) plus the robot's weight in water (vertical)."""
-        p = self.problem
         if p.target_force is not None:
             return np.array(p.target_force)
         return body_drag(p, p.speed) * np.array(p.direction) - weight_in_water(p)
