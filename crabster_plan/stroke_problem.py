@@ -281,7 +281,8 @@ def load_stroke_problem(path: str | Path) -> StrokeProblem:
         file=str(path), file_sha256=hashlib.sha256(raw_text).hexdigest(), name=name, robot=robot, legs=legs,
         gravity_body=gravity, period=period, period_bounds=bounds, motion=motion, speed=speed, objective=objective,
         direction=tuple(float(v) for v in d), power_budget=budget, required_thrust=req, mean_speed=mean_speed,
-        target_force=target, force_components=components, torque_margin=margin, velocity_bounds=vel, torque_bounds=tq, q_bounds=qb,
+        target_force=target, force_components=components, torque_margin=margin, velocity_bounds=vel,
+        torque_bounds=tq, q_bounds=qb,
         seabed_z=seabed_z, clearance=clearance, near_seabed_band=band, near_seabed_speed=vmax, scheme=scheme,
         intervals=intervals, eps=eps, quadrature=quad, guess=guess, ipopt=ipopt, limit_tol=ltol,
         samples_per_interval=spi, gridpoints=grid)
