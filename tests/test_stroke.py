@@ -332,13 +332,17 @@ def test_bad_stroke_input_names_file_key_and_expectation(tmp_path, edit, key, ex
     assert expected in err.value.expected
 
 
-def test_every_shipped_stroke_problem_solves_coarse():
+def test_every_shipped_stroke_problem_solves_coarse(monkeypatch):
+    """Smoke test on 8 intervals, with CasADi's virtual machine instead of compiled code (a cold compile cache
+    would otherwise spend ~25 s of gcc per problem shape on this one test)."""
+    monkeypatch.setenv("CRABSTER_PLAN_NO_COMPILE", "1")
     files = sorted(PROBLEMS.glob("stroke_*.yaml"))
-    assert len(files) >= 2
+    assert len(files) >= 3
     for f in files:
-        p = coarse(f, 12)
+        p = coarse(f, 8)
         sol = StrokeTranscription(p).solve(progress=False)
         assert sol.success, f
+        assert sol.periodicity_error < 1e-9
 
 
 def test_cli_stroke_writes_verified_outputs(tmp_path, capsys):
