@@ -366,3 +366,18 @@ def test_cli_bad_stroke_file_is_one_line_exit_2(tmp_path, capsys):
     assert main(["stroke", str(path), "-o", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "legs[1].phase" in err[0] and str(path) in err[0]
+
+
+def test_cli_infeasible_stroke_reports_ipopt_status_exit_3(tmp_path, capsys):
+    """A thrust no leg can give: IPOPT's status on one line, exit 3, and nothing written."""
+    spec = {"kind": "stroke", "name": "impossible", "robot": str(PROBLEMS / "robots" / "cr6000_rear_leg.yaml"),
+            "legs": [{"name": "rear"}], "period": {"period_s": 3.0},
+            "motion": {"kind": "prescribed", "speed_m_s": 0.2},
+            "objective": {"kind": "cost_of_transport", "direction": [0, 1, 0], "required_thrust_N": 1e5},
+            "transcription": {"intervals": 10}, "solver": {"ipopt": {"max_iter": 150}}}
+    path = write_problem(tmp_path, spec)
+    out = tmp_path / "o"
+    assert main(["stroke", str(path), "-o", str(out), "--quiet"]) == 3
+    err = capsys.readouterr().err.strip().splitlines()
+    assert any("IPOPT returned" in line and str(path) in line for line in err)
+    assert not (out / "impossible").exists()
