@@ -123,3 +123,97 @@ def plot_leg_currents(path: str | Path, problem: LegPostureProblem, results: Seq
     fig.suptitle(f"{problem.name}: best posture of {problem.leg} in a current", fontsize=11)
     fig.tight_layout()
     return _save(fig, Path(path))
+
+
+# ---- the whole robot standing ------------------------------------------------------------------------------
+def _robot_world(model, stance) -> tuple[list[np.ndarray], np.ndarray]:
+    """Each leg's chain (3 x n+1) and the body's 8 corners (3 x 8), world frame [m] (stance module frames)."""
+    from .stance import attitude
+
+    R = attitude(stance.roll, stance.pitch)
+    q = np.asarray(stance.q, float)
+    chains = []
+    for sl, m in zip(model.slices, model.legs, strict=True):
+        P = np.asarray(m.frames(q[sl])[0], float)
+        P = np.array(m.leg.base_xyz).reshape(3, 1) + np.array(m.leg.base_rotation) @ P
+        chains.append(R @ P)
+    a, b, c = (s / 2 for s in model.robot.body.size)
+    corners = np.array([[x, y, z] for x in (-a, a) for y in (-b, b) for z in (-c, c)]).T
+    return chains, R @ corners
+
+
+def plot_stance(path: str | Path, model, result) -> Path:
+    """A stance case: top view (world x-y) with the support polygons, the centres of pressure of the nominal
+    (grey) and best (colour) stances and the current; side (x-z) and front (y-z) views with the seabed."""
+    fig, axes = plt.subplots(1, 3, figsize=(16, 5.4), gridspec_kw={"width_ratios": [1.25, 1, 1]})
+    best = result.best
+    reps = [("nominal", result.nominal, "0.6")] + ([("best", best.report, "tab:red")] if best else [])
+    for label, rep, colour in reps:
+        chains, corners = _robot_world(model, rep.stance)
+        lw = 2.6 if label == "nominal" else 1.6
+        for ax, (i, j) in zip(axes, ((0, 1), (0, 2), (1, 2)), strict=True):
+            for P in chains:
+                ax.plot(P[i], P[j], "-", color=colour, lw=lw, alpha=0.85)
+            hull = np.array([[corners[i].min(), corners[j].min()], [corners[i].max(), corners[j].max()]])
+            ax.add_patch(plt.Rectangle(hull[0], *(hull[1] - hull[0]), fill=False, ec=colour, lw=1.0, ls="--"))
+        poly = rep.support_polygon
+        ring = np.concatenate([poly, poly[:, :1]], axis=1)
+        axes[0].plot(ring[0], ring[1], "-", color=colour, lw=1.0)
+        axes[0].fill(poly[0], poly[1], color=colour, alpha=0.08)
+        if np.all(np.isfinite(rep.centre_of_pressure)):
+            axes[0].plot(*rep.centre_of_pressure, "X", color=colour, mec="black", ms=10,
+                         label=f"{label}: CoP, margin {rep.tipover_margin:.3f} m, friction usage "
+                               f"{rep.friction_usage:.2f}")
+        for ax in axes[1:]:
+            ax.axhline(-rep.stance.height, color="saddlebrown" if label == "best" else "0.7", lw=1.5)
+    cur = np.asarray(result.conditions.current, float)
+    if np.linalg.norm(cur[:2]) > 0:
+        d = cur[:2] / np.linalg.norm(cur[:2])
+        start = -2.2 * d
+        axes[0].annotate("", xy=start + 0.8 * d, xytext=start, arrowprops={"arrowstyle": "->", "lw": 2,
+                                                                           "color": "tab:blue"})
+        axes[0].text(*(start - 0.15 * d), f"{result.case.speed:g} m/s", color="tab:blue", ha="center")
+    for ax, (a, b), title in zip(axes, (("x", "y"), ("x", "z"), ("y", "z")), ("top", "side", "front"), strict=True):
+        ax.set_xlabel(f"{a} world [m]")
+        ax.set_ylabel(f"{b} world [m]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+        ax.set_title(f"{title} view", fontsize=10)
+    axes[0].legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12))
+    value = f"{best.value:.4g}" if best else "no feasible optimum"
+    fig.suptitle(f"{result.case.name}: {result.case.speed:g} m/s from {result.case.from_deg:g}°, "
+                 f"{result.case.objective} nominal {result.nominal.objective(result.case.objective):.4g} -> "
+                 f"best {value} (grey: nominal, red: best)", fontsize=11)
+    fig.tight_layout()
+    return _save(fig, Path(path))
+
+
+def plot_stance_sweep(path: str | Path, problem, rows) -> Path:
+    """The current sweep: the objective, the friction usage and the tip-over margin of the nominal (dashed)
+    and best (solid) stances against current speed, one colour per bearing."""
+    from .stance_problem import UNITS, _from_deg
+
+    spec = problem.sweep
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.4))
+    for k, f in enumerate(spec.from_deg):
+        rs = [r for r in rows if abs(_from_deg(r.direction_deg) - f % 360.0) < 1e-9]
+        v = [r.speed for r in rs]
+        colour = _COLOURS[k % len(_COLOURS)]
+        series = ((lambda r: r.nominal_value, lambda r: r.value),
+                  (lambda r: r.nominal.friction_usage, lambda r: r.best.report.friction_usage if r.best else np.nan),
+                  (lambda r: r.nominal.tipover_margin, lambda r: r.best.report.tipover_margin if r.best else np.nan))
+        for ax, (nom, best) in zip(axes, series, strict=True):
+            ax.plot(v, [nom(r) for r in rs], "--o", color=colour, ms=3, label=f"nominal, from {f:g}°")
+            ax.plot(v, [best(r) for r in rs], "-s", color=colour, ms=3, label=f"best, from {f:g}°")
+    unit = UNITS[spec.objective]
+    for ax, label in zip(axes, (f"{spec.objective}" + (f" [{unit}]" if unit else ""), "friction usage",
+                                "tip-over margin [m]"), strict=True):
+        ax.set_xlabel("current speed [m/s]")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    axes[1].axhline(1.0, color="black", lw=0.8)
+    axes[2].axhline(0.0, color="black", lw=0.8)
+    fig.suptitle(f"{problem.name}: stance optimised for {spec.objective} in a current", fontsize=11)
+    fig.tight_layout()
+    return _save(fig, Path(path))

@@ -1,0 +1,388 @@
+"""The whole robot standing in a current, from a YAML problem (``kind: stance``; issue 7).
+
+The problem-file layer over :mod:`crabster_plan.stance` (loads, foot forces, friction and tip-over margins)
+and :mod:`crabster_plan.stance_optimise` (multi-start IPOPT over all legs' postures, body attitude and height
+with the foot forces as variables): it validates the file, optimises each named case against the nominal
+stance, runs the current sweep, and writes CSV tables, PNG figures and ``summary.md``.
+
+Problem file (every key validated, unknown keys rejected with a near-miss hint)::
+
+    kind                 stance
+    name, description    strings (description optional)
+    robot                a robot file with a ``body`` block, relative to this file
+    nominal              {height_m (default 1.0), reach_m (default 1.05)}: every foot ``reach_m`` out from its hip
+                         on the seabed ``height_m`` below the body origin (:func:`~crabster_plan.stance.nominal_stance`)
+    friction             foot-seabed friction coefficient mu (default 0.5)
+    torque_margin        admissible |tau| / torque limit of the holding torques (default 1.0)
+    min_normal_force_N   least normal force per foot (default 10 N)
+    bounds               {height_m: [lo, hi], roll_deg: max |roll|, pitch_deg: max |pitch|, body_clearance_m}
+    cases                list of {name, speed_m_s, from_deg, objective}: one optimisation each, reported in full
+    sweep                {objective, speeds_m_s, from_deg: [bearings]}: the current sweep (optional)
+
+``from_deg`` is the bearing the current comes FROM in the body's horizontal plane: 0 = from ahead (the water
+flows towards -x), 90 = from the left (+y), 180 = from behind. Objectives:
+:data:`~crabster_plan.stance_optimise.OBJECTIVES` (``tipover_margin`` is maximised, the others minimised).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import sys
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from .atomic import write_text_atomic
+from .errors import InputError
+from .robot import Robot, load_robot
+from .schema import Node, check_number, load_yaml
+from .stance import DEG, Stance, StanceConditions, StanceModel, current_from, evaluate_stance, nominal_stance
+from .stance_optimise import OBJECTIVES, StanceOptimisation, optimise_stance, stance_current_sweep
+
+UNITS = {"drag_force": "N", "overturning_moment": "N m", "tipover_margin": "m", "friction_usage": "",
+         "holding_ratio": ""}
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    speed: float  # [m/s]
+    from_deg: float
+    objective: str
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    objective: str
+    speeds: tuple[float, ...]
+    from_deg: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class StanceProblem:
+    name: str
+    description: str
+    file: str
+    robot: Robot
+    height: float
+    reach: float
+    conditions: StanceConditions  # its current is set per case
+    height_bounds: tuple[float, float]
+    attitude_bounds_deg: tuple[float, float]
+    body_clearance: float
+    cases: tuple[Case, ...]
+    sweep: SweepSpec | None
+
+
+def _numbers(node: Node, key: str, min_value: float | None = None) -> tuple[float, ...]:
+    raw = node.raw(key)
+    if not isinstance(raw, list) or not raw:
+        raise node.error("expected a non-empty list of numbers", key)
+    return tuple(check_number(v, node.file, f"{node.key_path(key)}[{i}]", min=min_value) for i, v in enumerate(raw))
+
+
+def load_problem(path: str | Path) -> StanceProblem:
+    """Read and validate a ``kind: stance`` file. Raises :class:`InputError` naming file, key and expectation."""
+    path = Path(path)
+    node = Node(load_yaml(path), str(path))
+    node.string("kind", choices=("stance",))
+    name = node.string("name")
+    description = node.string("description", "")
+    robot_path = path.parent / node.string("robot")
+    if not robot_path.is_file():
+        raise node.error(f"robot file not found: {robot_path} (paths are relative to the problem file)", "robot")
+    robot = load_robot(robot_path)
+    if robot.body is None:
+        raise node.error(f"{robot_path} has no body block; a stance needs the body's mass, buoyancy and drag",
+                         "robot")
+    if len(robot.legs) < 3:
+        raise node.error(f"a stance needs at least 3 legs, {robot_path} has {len(robot.legs)}", "robot")
+    height, reach = 1.0, 1.05
+    if node.has("nominal"):
+        nn = node.child("nominal")
+        height = nn.number("height_m", height, positive=True)
+        reach = nn.number("reach_m", reach, positive=True)
+        nn.finish()
+    cond = StanceConditions(friction=node.number("friction", 0.5, positive=True),
+                            torque_margin=node.number("torque_margin", 1.0, positive=True),
+                            min_normal_force=node.number("min_normal_force_N", 10.0, min=0.0))
+    hb, ab, clear = (0.6, 1.6), (15.0, 15.0), 0.1
+    if node.has("bounds"):
+        bn = node.child("bounds")
+        hb = bn.vector("height_m", 2, hb, positive=True)
+        if hb[1] <= hb[0]:
+            raise bn.error(f"expected [lower, upper] with lower < upper, got {list(hb)}", "height_m")
+        ab = (bn.number("roll_deg", ab[0], min=0.0, max=45.0), bn.number("pitch_deg", ab[1], min=0.0, max=45.0))
+        clear = bn.number("body_clearance_m", clear, min=0.0)
+        bn.finish()
+    if not hb[0] <= height <= hb[1]:
+        raise node.error(f"expected the nominal height within bounds.height_m {list(hb)}, got {height}",
+                         "nominal.height_m")
+    cases, names = [], []
+    for cn in node.children("cases", min_len=0) if node.has("cases") else []:
+        cname = cn.string("name")
+        if cname in names:
+            raise cn.error(f"case names must be unique, {cname!r} appears twice", "name")
+        names.append(cname)
+        cases.append(Case(cname, cn.number("speed_m_s", min=0.0), cn.number("from_deg"),
+                          cn.string("objective", "tipover_margin", choices=OBJECTIVES)))
+        cn.finish()
+    sweep = None
+    if node.has("sweep"):
+        sn = node.child("sweep")
+        sweep = SweepSpec(sn.string("objective", choices=OBJECTIVES), _numbers(sn, "speeds_m_s", 0.0),
+                          _numbers(sn, "from_deg"))
+        sn.finish()
+    node.finish()
+    if not cases and sweep is None:
+        raise InputError(str(path), "cases", "at least one case or a sweep")
+    return StanceProblem(name, description, str(path), robot, height, reach, cond, hb, ab, clear, tuple(cases),
+                         sweep)
+
+
+def describe(problem: StanceProblem) -> str:
+    n = len(problem.sweep.speeds) * len(problem.sweep.from_deg) if problem.sweep else 0
+    return (f"stance study {problem.name} ({problem.robot.name}, {len(problem.robot.legs)} legs): "
+            f"{len(problem.cases)} cases, {n} sweep conditions")
+
+
+# --------------------------------------------------------------------------------------------------------
+# running
+# --------------------------------------------------------------------------------------------------------
+@dataclass
+class CaseResult:
+    case: Case
+    conditions: StanceConditions
+    nominal: object  # StanceReport
+    optimisation: StanceOptimisation
+
+    @property
+    def best(self):
+        return self.optimisation.optima[0] if self.optimisation.optima else None
+
+
+def _options(problem: StanceProblem) -> dict:
+    return {"height_bounds": problem.height_bounds, "attitude_bounds_deg": problem.attitude_bounds_deg,
+            "body_clearance": problem.body_clearance}
+
+
+def _progress(label: str, k: int, total: int, t0: float, show: bool) -> None:
+    if show:
+        from .leg_postures import progress_line
+
+        print(progress_line(k, total, label, time.perf_counter() - t0), file=sys.stderr, flush=True)
+
+
+def solve_cases(problem: StanceProblem, model: StanceModel, nominal: Stance, progress: bool = True,
+                start: int = 0, total: int | None = None, t0: float | None = None) -> list[CaseResult]:
+    out = []
+    t0 = time.perf_counter() if t0 is None else t0
+    total = len(problem.cases) if total is None else total
+    for k, case in enumerate(problem.cases, start=1):
+        c = replace(problem.conditions, current=tuple(current_from(case.speed, case.from_deg)))
+        nom = evaluate_stance(model, nominal, c)
+        res = optimise_stance(model, c, case.objective, **_options(problem))
+        out.append(CaseResult(case, c, nom, res))
+        _progress(f"case {case.name}", start + k, total, t0, progress)
+    return out
+
+
+def _fmt(x: float, digits: int = 4) -> str:
+    return "nan" if x is None or not np.isfinite(x) else f"{x:.{digits}g}"
+
+
+def _csv(rows: list[list]) -> str:
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerows(rows)
+    return buf.getvalue()
+
+
+REPORT_COLUMNS = ("drag_force_N", "overturning_moment_N_m", "friction_usage", "tipover_margin_m",
+                  "holding_ratio", "worst_joint", "height_m", "roll_deg", "pitch_deg")
+
+
+def _report_values(r) -> list[str]:
+    s = r.stance
+    return [_fmt(r.drag_force, 8), _fmt(r.overturning_moment, 8), _fmt(r.friction_usage, 8),
+            _fmt(r.tipover_margin, 8), _fmt(r.worst_ratio, 8), r.worst_joint, f"{s.height:.6f}",
+            f"{s.roll / DEG:.4f}", f"{s.pitch / DEG:.4f}"]
+
+
+def _joint_columns(model: StanceModel) -> list[str]:
+    return [f"{leg}.{j}_deg" for leg, m in zip(model.leg_names, model.legs, strict=True) for j in m.leg.joint_names]
+
+
+def cases_table(model: StanceModel, results: list[CaseResult]) -> str:
+    """Per case, the nominal stance and every distinct local optimum (rank 1 = best)."""
+    rows = [["case", "speed_m_s", "from_deg", "objective", "stance", "value", "ipopt_status", "seed_hits",
+             *REPORT_COLUMNS, *_joint_columns(model)]]
+    for r in results:
+        c = r.case
+        rows.append([c.name, f"{c.speed:g}", f"{c.from_deg:g}", c.objective, "nominal",
+                     _fmt(r.nominal.objective(c.objective), 8), "", "", *_report_values(r.nominal),
+                     *[f"{v / DEG:.3f}" for v in r.nominal.stance.q]])
+        for k, o in enumerate(r.optimisation.optima, start=1):
+            rows.append([c.name, f"{c.speed:g}", f"{c.from_deg:g}", c.objective, f"optimum {k}", _fmt(o.value, 8),
+                         o.status, o.hits, *_report_values(o.report), *[f"{v / DEG:.3f}" for v in o.stance.q]])
+    return _csv(rows)
+
+
+def foot_forces_table(model: StanceModel, results: list[CaseResult]) -> str:
+    rows = [["case", "stance", "leg", "foot_x_m", "foot_y_m", "foot_z_m", "f_x_N", "f_y_N", "f_z_N",
+             "tangential_over_mu_normal"]]
+    for r in results:
+        mu = r.conditions.friction
+        for label, rep in (("nominal", r.nominal), ("best", r.best.report if r.best else None)):
+            if rep is None:
+                continue
+            for i, leg in enumerate(model.leg_names):
+                f = rep.foot_forces[:, i]
+                ratio = rep.foot_tangential[i] / (mu * f[2]) if f[2] > 0 else math.inf
+                rows.append([r.case.name, label, leg, *[f"{v:.6f}" for v in rep.feet[:, i]],
+                             *[f"{v:.4f}" for v in f], _fmt(ratio, 6)])
+    return _csv(rows)
+
+
+def sweep_table(model: StanceModel, spec: SweepSpec, rows) -> str:
+    out = [["speed_m_s", "from_deg", "objective", "nominal_value", "best_value", "gain", "saving",
+            "nominal_friction_usage", "best_friction_usage", "nominal_tipover_margin_m", "best_tipover_margin_m",
+            "runs", "seconds", "height_m", "roll_deg", "pitch_deg"]]
+    for r in rows:
+        b = r.best.report if r.best else None
+        out.append([f"{r.speed:g}", f"{_from_deg(r.direction_deg):g}", spec.objective, _fmt(r.nominal_value, 8),
+                    _fmt(r.value, 8), _fmt(r.gain, 8), _fmt(r.saving, 6), _fmt(r.nominal.friction_usage, 6),
+                    _fmt(b.friction_usage if b else math.nan, 6), _fmt(r.nominal.tipover_margin, 6),
+                    _fmt(b.tipover_margin if b else math.nan, 6), len(r.runs), f"{r.seconds:.3f}",
+                    f"{b.stance.height:.4f}" if b else "", f"{b.stance.roll / DEG:.3f}" if b else "",
+                    f"{b.stance.pitch / DEG:.3f}" if b else ""])
+    return _csv(out)
+
+
+def _from_deg(towards_deg: float) -> float:
+    """The bearing [deg, 0..360) a current comes from, given the heading it flows towards."""
+    return round((towards_deg - 180.0) % 360.0, 9) % 360.0
+
+
+def summary_markdown(problem: StanceProblem, model: StanceModel, results: list[CaseResult], sweep_rows,
+                     sweep_seconds: float, files: list[str], seconds: float) -> str:
+    c = problem.conditions
+    lines = [f"# {problem.name}: the whole {problem.robot.name} standing in a current", "",
+             problem.description.strip(), "",
+             f"Friction coefficient {c.friction:g}; holding torques within {c.torque_margin:g} of the actuator "
+             f"limits; at least {c.min_normal_force:g} N on every foot; body height {problem.height_bounds[0]:g}-"
+             f"{problem.height_bounds[1]:g} m, |roll| <= {problem.attitude_bounds_deg[0]:g} deg, |pitch| <= "
+             f"{problem.attitude_bounds_deg[1]:g} deg, the body's bottom {problem.body_clearance:g} m above the "
+             f"seabed. Nominal stance: feet {problem.reach:g} m out from the hips, body origin "
+             f"{problem.height:g} m above the seabed, level.", "",
+             "Friction usage = |horizontal reaction| / (mu x normal reaction) (the robot slides at 1); tip-over "
+             "margin = distance [m] from the centre of pressure to the nearest edge of the support polygon "
+             "(it tips at 0); holding ratio = worst |tau| / torque limit over all joints with the feet loaded.",
+             ""]
+    if results:
+        lines += ["## Cases", "", "| case | current | objective | stance | drag force [N] | overturning [N m] | "
+                  "friction usage | tip-over margin [m] | holding ratio | height [m] | roll, pitch [deg] |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|"]
+        for r in results:
+            cur = f"{r.case.speed:g} m/s from {r.case.from_deg:g}°"
+            for label, rep in (("nominal", r.nominal), ("best", r.best.report if r.best else None)):
+                if rep is None:
+                    lines.append(f"| {r.case.name} | {cur} | {r.case.objective} | best | no run converged "
+                                 f"({', '.join(sorted({x['status'] for x in r.optimisation.runs}))}) |||||||")
+                    continue
+                s = rep.stance
+                lines.append(f"| {r.case.name} | {cur} | {r.case.objective} | {label} | {_fmt(rep.drag_force)} | "
+                             f"{_fmt(rep.overturning_moment)} | {_fmt(rep.friction_usage, 3)} | "
+                             f"{_fmt(rep.tipover_margin, 3)} | {_fmt(rep.worst_ratio, 3)} | {s.height:.3f} | "
+                             f"{s.roll / DEG:.1f}, {s.pitch / DEG:.1f} |")
+        lines.append("")
+        for r in results:
+            o = r.optimisation
+            ok = sum(1 for x in o.runs if x["success"] and x["feasible"])
+            its = [x.get("iterations") for x in o.runs if x.get("iterations") is not None]
+            lines.append(f"- {r.case.name}: {len(o.runs)} IPOPT starts, {ok} feasible, {len(o.optima)} distinct "
+                         f"local optima, {o.seconds:.2f} s" + (f", median {int(np.median(its))} iterations" if its
+                                                               else ""))
+        lines.append("")
+    if sweep_rows:
+        spec = problem.sweep
+        unit = UNITS[spec.objective]
+        lines += [f"## Current sweep: {spec.objective}", "",
+                  f"{len(sweep_rows)} conditions with optimisation in {sweep_seconds:.1f} s (each warm-started "
+                  "from the previous condition's best and from the nominal stance).", "",
+                  f"| speed [m/s] | from [deg] | nominal [{unit}] | best [{unit}] | saving | friction usage "
+                  "nominal -> best | tip-over margin [m] nominal -> best | height, roll, pitch |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for r in sweep_rows:
+            b = r.best.report if r.best else None
+            lines.append(f"| {r.speed:g} | {_from_deg(r.direction_deg):g} | {_fmt(r.nominal_value)} | "
+                         f"{_fmt(r.value)} | {_fmt(100 * r.saving, 3)} % | {_fmt(r.nominal.friction_usage, 3)} -> "
+                         f"{_fmt(b.friction_usage if b else math.nan, 3)} | {_fmt(r.nominal.tipover_margin, 3)} -> "
+                         f"{_fmt(b.tipover_margin if b else math.nan, 3)} | " +
+                         (f"{b.stance.height:.2f} m, {b.stance.roll / DEG:.1f}°, {b.stance.pitch / DEG:.1f}° |"
+                          if b else "- |"))
+        lines.append("")
+    lines += ["## Run", "", f"Everything in {seconds:.1f} s wall-clock on this shared machine.", "",
+              "Files: " + ", ".join(f"`{f}`" for f in files), ""]
+    return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class StanceRunReport:
+    problem: StanceProblem
+    cases: tuple[CaseResult, ...]
+    sweep: tuple
+    files: tuple[Path, ...]
+    seconds: float
+    sweep_seconds: float
+
+
+def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, progress: bool = True
+        ) -> StanceRunReport:
+    """Run a ``kind: stance`` problem; write ``cases.csv``, ``foot_forces.csv``, ``stance_<case>.png``,
+    ``sweep.csv``, ``sweep.png`` and ``summary.md`` to ``output_dir`` (atomically). The current sweep is
+    sequential by design (each condition warm-starts from the previous one), so ``workers`` is accepted for
+    a uniform command line and does not split it."""
+    problem = load_problem(problem_path)
+    out = Path(output_dir)
+    if out.exists() and not out.is_dir():
+        raise InputError(None, "--output", f"expected a folder, {out} is a file")
+    t0 = time.perf_counter()
+    model = StanceModel(problem.robot)
+    nominal = nominal_stance(model, problem.height, problem.reach)
+    n_sweep = len(problem.sweep.speeds) * len(problem.sweep.from_deg) if problem.sweep else 0
+    total = len(problem.cases) + n_sweep
+    results = solve_cases(problem, model, nominal, progress, 0, total, t0)
+    rows, sweep_seconds = [], 0.0
+    if problem.sweep is not None:
+        spec = problem.sweep
+        towards = [d + 180.0 for d in spec.from_deg]
+        t1 = time.perf_counter()
+        rows = stance_current_sweep(
+            model, spec.speeds, towards, nominal, spec.objective, conditions=problem.conditions,
+            progress=lambda k, n, row: _progress(f"sweep {row.speed:g} m/s from {_from_deg(row.direction_deg):g}°",
+                                                 len(problem.cases) + k, total, t0, progress),
+            **_options(problem))
+        sweep_seconds = time.perf_counter() - t1
+    seconds = time.perf_counter() - t0
+
+    from . import posture_plots  # matplotlib stays out of the core's imports
+
+    files: list[Path] = []
+    if results:
+        files.append(write_text_atomic(out / "cases.csv", cases_table(model, results)))
+        files.append(write_text_atomic(out / "foot_forces.csv", foot_forces_table(model, results)))
+        for r in results:
+            files.append(posture_plots.plot_stance(out / f"stance_{r.case.name}.png", model, r))
+    if rows:
+        files.append(write_text_atomic(out / "sweep.csv", sweep_table(model, problem.sweep, rows)))
+        files.append(posture_plots.plot_stance_sweep(out / "sweep.png", problem, rows))
+    names = [f.name for f in files] + ["summary.md"]
+    files.append(write_text_atomic(out / "summary.md", summary_markdown(problem, model, results, rows,
+                                                                         sweep_seconds, names, seconds)))
+    if progress:
+        print(f"postures: wrote {len(files)} files to {out}", file=sys.stderr, flush=True)
+    return StanceRunReport(problem, tuple(results), tuple(rows), tuple(files), seconds, sweep_seconds)

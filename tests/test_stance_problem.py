@@ -1,0 +1,132 @@
+"""The whole-robot stance study from YAML (crabster_plan.stance_problem): validation, mirrored currents,
+optimised against nominal, outputs and the command line."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from crabster_plan import stance_problem as sp
+from crabster_plan.cli import main
+from crabster_plan.errors import InputError
+from crabster_plan.stance import DEG, current_from, evaluate_stance, mirror_stance
+
+ROOT = Path(__file__).resolve().parents[1]
+ROBOT = (ROOT / "problems" / "robots" / "cr6000.yaml").as_posix()
+
+SMALL = """kind: stance
+name: small
+robot: ROBOT
+nominal: {height_m: 1.0, reach_m: 1.05}
+friction: 0.5
+bounds: {height_m: [0.6, 1.4], roll_deg: 15, pitch_deg: 15}
+cases:
+  - {name: left, speed_m_s: 0.5, from_deg: 90, objective: tipover_margin}
+  - {name: right, speed_m_s: 0.5, from_deg: 270, objective: tipover_margin}
+sweep: {objective: drag_force, speeds_m_s: [0.2, 0.4], from_deg: [0, 90]}
+"""
+
+
+def _write(tmp_path: Path, text: str = SMALL, name: str = "stance.yaml") -> Path:
+    p = tmp_path / name
+    p.write_text(text.replace("ROBOT", ROBOT), encoding="utf-8")
+    return p
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("stance")
+    return sp.run(_write(tmp), tmp / "out", progress=False), tmp / "out"
+
+
+def test_problem_is_validated(tmp_path):
+    p = sp.load_problem(_write(tmp_path))
+    assert [c.name for c in p.cases] == ["left", "right"]
+    assert p.sweep.speeds == (0.2, 0.4) and p.attitude_bounds_deg == (15.0, 15.0)
+    # from_deg is where the water comes from: 0 = from ahead, flowing towards -x
+    assert current_from(0.5, 0.0) == pytest.approx([-0.5, 0.0, 0.0], abs=1e-15)
+    assert current_from(0.5, 90.0) == pytest.approx([0.0, -0.5, 0.0], abs=1e-15)
+
+
+@pytest.mark.parametrize(("edit", "key", "expected"), [
+    (("friction: 0.5", "friction: -0.5"), "friction", "> 0"),
+    (("objective: tipover_margin}\n  - {name: right", "objective: tipover}\n  - {name: right"),
+     "cases[0].objective", "expected one of"),
+    (("height_m: [0.6, 1.4]", "height_m: [1.4, 0.6]"), "bounds.height_m", "lower < upper"),
+    (("nominal: {height_m: 1.0", "nominal: {height_m: 2.0"), "nominal.height_m", "within bounds"),
+    (("sweep: {objective", "sweep: {objectives"), "sweep.objectives", "unknown key"),
+    (("robot: ROBOT", "robot: ROBOT_missing.yaml"), "robot", "robot file not found"),
+])
+def test_bad_input_names_file_key_and_expectation(tmp_path, edit, key, expected):
+    assert edit[0] in SMALL
+    path = _write(tmp_path, SMALL.replace(edit[0], edit[1], 1))
+    with pytest.raises(InputError) as err:
+        sp.load_problem(path)
+    msg = str(err.value)
+    assert str(path) in msg and key in msg and expected in msg
+
+
+def test_a_leg_without_body_is_refused(tmp_path):
+    text = SMALL.replace("ROBOT", (ROOT / "problems" / "robots" / "cr6000_rear_leg.yaml").as_posix())
+    with pytest.raises(InputError, match="no body block"):
+        sp.load_problem(_write(tmp_path, text))
+
+
+def test_opposite_side_currents_mirror_the_best_stance(run):
+    report, _ = run
+    left, right = report.cases
+    model = sp.StanceModel(report.problem.robot)
+    a, b = left.best, right.best
+    assert a.value == pytest.approx(b.value, rel=1e-4)
+    assert left.nominal.tipover_margin == pytest.approx(right.nominal.tipover_margin, rel=1e-9)
+    assert a.stance.roll == pytest.approx(-b.stance.roll, abs=1e-3)
+    # the mirror image of the left case's best stance, evaluated in the right case's current, scores the same
+    m = evaluate_stance(model, mirror_stance(model, a.stance), right.conditions)
+    assert m.tipover_margin == pytest.approx(a.value, rel=1e-6)
+
+
+def test_best_is_better_than_nominal_and_feasible(run):
+    report, _ = run
+    for r in report.cases:
+        assert r.best.value >= r.nominal.tipover_margin  # maximised
+        rep = r.best.report
+        assert np.abs(rep.gaps).max() < 1e-6  # every foot on the seabed
+        assert rep.distribution_feasible and rep.foot_normal.min() >= 10.0 - 1e-6
+        assert np.all(rep.foot_tangential <= 0.5 * rep.foot_normal + 1e-6)
+        assert rep.worst_ratio <= 1.0 + 1e-6
+        assert np.sum(rep.foot_forces, axis=1) == pytest.approx(rep.reaction_force, rel=1e-8, abs=1e-6)
+        assert rep.stance.height >= 0.6 - 1e-9 and abs(rep.stance.roll) <= 15 * DEG + 1e-9
+    for row in report.sweep:
+        assert row.value <= row.nominal_value + 1e-9
+        assert 0.0 < row.saving < 1.0
+
+
+def test_outputs(run):
+    report, out = run
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["cases.csv", "foot_forces.csv", "stance_left.png", "stance_right.png", "summary.md",
+                     "sweep.csv", "sweep.png"]
+    rows = list(csv.DictReader((out / "cases.csv").open()))
+    best = next(r for r in rows if r["case"] == "left" and r["stance"] == "optimum 1")
+    assert float(best["tipover_margin_m"]) == pytest.approx(report.cases[0].best.value, rel=1e-7)
+    sweep = list(csv.DictReader((out / "sweep.csv").open()))
+    assert [(r["speed_m_s"], r["from_deg"]) for r in sweep] == [("0.2", "0"), ("0.2", "90"), ("0.4", "0"),
+                                                                ("0.4", "90")]
+    forces = list(csv.DictReader((out / "foot_forces.csv").open()))
+    assert len(forces) == 2 * 2 * 6
+    text = (out / "summary.md").read_text()
+    assert "| left | 0.5 m/s from 90° | tipover_margin | best |" in text
+    assert "4 conditions with optimisation in" in text
+
+
+def test_command_line(tmp_path, capsys):
+    path = _write(tmp_path)
+    assert main(["validate", str(path)]) == 0
+    assert "stance study small (cr6000, 6 legs): 2 cases, 4 sweep conditions" in capsys.readouterr().out
+    bad = _write(tmp_path, SMALL.replace("friction: 0.5", "friction: lots"), "bad.yaml")
+    assert main(["postures", str(bad), "-o", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "friction" in err[0] and "number" in err[0]
