@@ -1,4 +1,4 @@
-"""Drag-optimal postures of one leg from a YAML problem: searches, 2-D maps and current sweeps (issue 7).
+"""Drag-optimal postures of one leg from a YAML problem: searches, 1-D and 2-D sweeps, current sweeps (issue 7).
 
 The problem-file layer over :mod:`crabster_plan.posture_search` (which holds the quantities, the batched
 sweeps and the multi-start IPOPT): it validates a ``kind: leg_postures`` file, runs its jobs (optionally in
@@ -29,8 +29,8 @@ Problem file (every key validated, unknown keys rejected with a near-miss hint):
                       ``velocity_cases`` for unit velocity of each joint in turn
     searches          list of {name, quantity, velocities: [names] (drag_torque), seeds: {samples, best,
                       random}, foot: true | false (default true: use the problem's foot), fixed_deg}
-    maps              list of {name, quantity, velocity (drag_torque), axes: two of {joint, from_deg, to_deg,
-                      step_deg}, posture_deg (default: nominal)}
+    sweeps            list of {name, quantity, velocity (drag_torque), axes: one or two of {joint, from_deg,
+                      to_deg, step_deg}, posture_deg (default: nominal)}: a curve or a heat map
     currents          list of {name, quantity, speeds_m_s, directions_deg, foot: true | false}
 
 Quantities: those of :data:`crabster_plan.posture_search.QUANTITIES`.
@@ -92,7 +92,7 @@ class Search:
 
 
 @dataclass(frozen=True)
-class MapAxis:
+class Axis:
     joint: str
     from_deg: float
     to_deg: float
@@ -105,11 +105,11 @@ class MapAxis:
 
 
 @dataclass(frozen=True)
-class Map:
+class Sweep:
     name: str
     quantity: str
     velocity: str | None
-    axes: tuple[MapAxis, MapAxis]
+    axes: tuple[Axis, ...]
     posture: tuple[float, ...]  # [rad], the joints not swept
     flow: tuple[float, float, float]
 
@@ -137,7 +137,7 @@ class LegPostureProblem:
     foot: ps.FootConstraint | None
     velocities: tuple[Velocity, ...]
     searches: tuple[Search, ...]
-    maps: tuple[Map, ...]
+    sweeps: tuple[Sweep, ...]
     currents: tuple[Currents, ...]
 
     @property
@@ -258,7 +258,7 @@ def load_problem(path: str | Path) -> LegPostureProblem:
         vn.finish()
 
     flow = tuple(robot.fluid.current)
-    searches, maps, currents = [], [], []
+    searches, sweeps, currents = [], [], []
     names: list[str] = []
     for sn in node.children("searches", min_len=0) if node.has("searches") else []:
         sname = _name(sn, names)
@@ -281,24 +281,24 @@ def load_problem(path: str | Path) -> LegPostureProblem:
             raise sn.error("expected at least one seed besides the nominal posture (best or random > 0)", "seeds")
         searches.append(Search(sname, quantity, vels, samples, best, rand, use_foot and foot is not None,
                                tuple((joints[i], v) for i, v in enumerate(fixed) if not math.isnan(v)), sflow))
-    for mn in node.children("maps", min_len=0) if node.has("maps") else []:
+    for mn in node.children("sweeps", min_len=0) if node.has("sweeps") else []:
         mname = _name(mn, names)
         quantity = mn.string("quantity", choices=ps.QUANTITIES)
         vel = _velocity_refs(mn, "velocity", velocities, False) if quantity in VELOCITY_QUANTITIES else None
         axes = []
         for an in mn.children("axes"):
             j = an.string("joint", choices=joints)
-            ax = MapAxis(j, an.number("from_deg"), an.number("to_deg"), an.number("step_deg", positive=True))
+            ax = Axis(j, an.number("from_deg"), an.number("to_deg"), an.number("step_deg", positive=True))
             if ax.to_deg <= ax.from_deg:
                 raise an.error("expected to_deg > from_deg", "to_deg")
             an.finish()
             axes.append(ax)
-        if len(axes) != 2 or axes[0].joint == axes[1].joint:
-            raise mn.error("expected two axes over two different joints", "axes")
+        if len(axes) not in (1, 2) or (len(axes) == 2 and axes[0].joint == axes[1].joint):
+            raise mn.error("expected one axis, or two axes over two different joints", "axes")
         posture = _angles(mn, "posture_deg", joints, nominal)
         mflow = mn.vector("flow_m_s", 3, flow)
         mn.finish()
-        maps.append(Map(mname, quantity, vel, (axes[0], axes[1]), posture, mflow))
+        sweeps.append(Sweep(mname, quantity, vel, tuple(axes), posture, mflow))
     for cn in node.children("currents", min_len=0) if node.has("currents") else []:
         cname = _name(cn, names)
         quantity = cn.string("quantity", choices=FLOW_QUANTITIES)
@@ -308,10 +308,10 @@ def load_problem(path: str | Path) -> LegPostureProblem:
         cn.finish()
         currents.append(Currents(cname, quantity, speeds, dirs, use_foot and foot is not None))
     node.finish()
-    if not (searches or maps or currents):
-        raise InputError(str(path), "searches", "at least one of searches, maps or currents")
+    if not (searches or sweeps or currents):
+        raise InputError(str(path), "searches", "at least one of searches, sweeps or currents")
     return LegPostureProblem(name, description, str(path), robot, leg, quadrature, nominal, foot,
-                             tuple(velocities.values()), tuple(searches), tuple(maps), tuple(currents))
+                             tuple(velocities.values()), tuple(searches), tuple(sweeps), tuple(currents))
 
 
 def _numbers(node: Node, key: str, min_value: float | None) -> tuple[float, ...]:
@@ -349,10 +349,11 @@ class SearchCase:
 
 
 @dataclass
-class MapResult:
-    spec: Map
+class SweepOutcome:
+    spec: Sweep
     sweep: ps.SweepResult
     nominal_value: float
+    spec_joints: tuple[str, ...] = ()  # the leg's joints, for per-joint columns
 
 
 @dataclass
@@ -371,7 +372,7 @@ def jobs(problem: LegPostureProblem) -> list[tuple[str, int, str | None]]:
     out: list[tuple[str, int, str | None]] = []
     for i, s in enumerate(problem.searches):
         out += [("search", i, v) for v in (s.velocities or (None,))]
-    out += [("map", i, None) for i in range(len(problem.maps))]
+    out += [("sweep", i, None) for i in range(len(problem.sweeps))]
     out += [("current", i, None) for i in range(len(problem.currents))]
     return out
 
@@ -404,12 +405,12 @@ def run_job(problem: LegPostureProblem, job: tuple[str, int, str | None], model:
                           n_random=s.random, random_seed=i)
         nom = float(ps.evaluate(model, s.quantity, nominal, c)["value"][0])
         return SearchCase(s.name, s.quantity, vel, nom, sample_best, res)
-    if kind == "map":
-        m = problem.maps[i]
+    if kind == "sweep":
+        m = problem.sweeps[i]
         c = _conditions(problem, m.quantity, m.velocity, m.flow)
         sw = ps.sweep(model, m.quantity, {ax.joint: ax.grid for ax in m.axes}, np.array(m.posture), c)
         nom = float(ps.evaluate(model, m.quantity, nominal, c)["value"][0])
-        return MapResult(m, sw, nom)
+        return SweepOutcome(m, sw, nom, model.leg.joint_names)
     cur = problem.currents[i]
     t0 = time.perf_counter()
     cases = ps.current_sweep(model, cur.speeds, cur.directions_deg, nominal, cur.quantity,
@@ -488,9 +489,19 @@ def searches_table(problem: LegPostureProblem, cases: list[SearchCase]) -> str:
     return _csv(rows)
 
 
-def map_table(result: MapResult) -> str:
-    """The map as a matrix: first column the first axis [deg], header the second axis [deg]."""
+def sweep_table(result: SweepOutcome) -> str:
+    """A 1-D sweep as columns (angle [deg], value, and per joint the torques of ``drag_torque``/holding); a 2-D
+    sweep as a matrix: first column the first axis [deg], header the second axis [deg]."""
     sw = result.sweep
+    if len(sw.grids) == 1:
+        parts = {k: v for k, v in sw.parts.items() if v.ndim == 2}  # per-joint parts: (n, len(grid))
+        joints = result.spec_joints
+        head = [f"{sw.joints[0]}_deg", "value"] + [f"{k}_{j}" for k in parts for j in joints]
+        rows = [head]
+        for i, va in enumerate(sw.grids[0] / DEG):
+            rows.append([f"{va:g}", _g(float(sw.value[i]), 10)] + [_g(float(v[r, i]), 10) for v in parts.values()
+                                                                     for r in range(len(joints))])
+        return _csv(rows)
     a, b = (g / DEG for g in sw.grids)
     rows = [[f"{sw.joints[0]}_deg \\ {sw.joints[1]}_deg", *[f"{v:g}" for v in b]]]
     for i, va in enumerate(a):
@@ -519,7 +530,7 @@ def summary_markdown(problem: LegPostureProblem, results: list, files: list[str]
                      workers: int) -> str:
     joints = problem.joint_names
     cases = [r for r in results if isinstance(r, SearchCase)]
-    maps = [r for r in results if isinstance(r, MapResult)]
+    sweeps = [r for r in results if isinstance(r, SweepOutcome)]
     currents = [r for r in results if isinstance(r, CurrentResult)]
     nominal = ", ".join(f"{j} {v / DEG:g}" for j, v in zip(joints, problem.nominal, strict=True))
     lines = [f"# {problem.name}: drag-optimal postures of {problem.leg}", "",
@@ -556,15 +567,15 @@ def summary_markdown(problem: LegPostureProblem, results: list, files: list[str]
         statuses = sorted({r["status"] for c in cases for r in c.result.runs if not r["success"]})
         lines += ["", f"{total} IPOPT runs; {failed} ended without a feasible optimum and are left out of the tables "
                   f"(IPOPT status: {', '.join(statuses)})." if failed else f"{total} IPOPT runs, all converged.", ""]
-    if maps:
-        lines += ["## Maps", "", "| map | quantity | velocity | grid | least value | at [deg] | nominal | time |",
+    if sweeps:
+        lines += ["## Sweeps", "", "| sweep | quantity | velocity | grid | least value | at [deg] | nominal | time |",
                   "|---|---|---|---|---|---|---|---|"]
-        for m in maps:
+        for m in sweeps:
             sw = m.sweep
             k = np.unravel_index(np.argmin(sw.value), sw.value.shape)
-            at = ", ".join(f"{sw.joints[d]} {sw.grids[d][k[d]] / DEG:g}" for d in range(2))
+            at = ", ".join(f"{sw.joints[d]} {sw.grids[d][k[d]] / DEG:g}" for d in range(len(sw.grids)))
             lines.append(f"| {m.spec.name} | {m.spec.quantity} | {m.spec.velocity or '-'} | "
-                         f"{sw.value.shape[0]} x {sw.value.shape[1]} | {_g(float(sw.value[k]), 4)} | {at} | "
+                         f"{' x '.join(str(n) for n in sw.value.shape)} | {_g(float(sw.value[k]), 4)} | {at} | "
                          f"{_g(m.nominal_value, 4)} | {sw.seconds:.3f} s |")
         lines.append("")
     if currents:
@@ -584,8 +595,8 @@ def summary_markdown(problem: LegPostureProblem, results: list, files: list[str]
     for c in cases:
         lines.append(f"- search {c.search} / {c.velocity or '-'}: {c.result.seconds:.2f} s, "
                      f"{len(c.result.runs)} starts")
-    for m in maps:
-        lines.append(f"- map {m.spec.name}: {m.sweep.value.size:,} postures in {m.sweep.seconds:.3f} s")
+    for m in sweeps:
+        lines.append(f"- sweep {m.spec.name}: {m.sweep.value.size:,} postures in {m.sweep.seconds:.3f} s")
     for r in currents:
         lines.append(f"- currents {r.spec.name}: {len(r.cases)} conditions in {r.seconds:.2f} s")
     lines += ["", "Files: " + ", ".join(f"`{f}`" for f in files), ""]
@@ -623,10 +634,10 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
         files.append(write_text_atomic(out / "searches.csv", searches_table(problem, cases)))
         files.append(posture_plots.plot_leg_postures(out / "best_postures.png", model, problem, cases))
     for r in results:
-        if isinstance(r, MapResult):
-            files.append(write_text_atomic(out / f"{r.spec.name}.csv", map_table(r)))
+        if isinstance(r, SweepOutcome):
+            files.append(write_text_atomic(out / f"{r.spec.name}.csv", sweep_table(r)))
             marks = [c for c in cases if c.quantity == r.spec.quantity and c.velocity == r.spec.velocity]
-            files.append(posture_plots.plot_leg_map(out / f"{r.spec.name}.png", problem, r, marks))
+            files.append(posture_plots.plot_leg_sweep(out / f"{r.spec.name}.png", problem, r, marks))
     currents = [r for r in results if isinstance(r, CurrentResult)]
     if currents:
         files.append(write_text_atomic(out / "currents.csv", currents_table(problem, currents)))
@@ -643,4 +654,4 @@ def describe(problem: LegPostureProblem) -> str:
     n_cases = sum(max(1, len(s.velocities)) for s in problem.searches)
     n_cur = sum(len(c.speeds) * len(c.directions_deg) for c in problem.currents)
     return (f"leg posture benchmark {problem.name} ({problem.leg}, {len(problem.joint_names)} joints): "
-            f"{n_cases} search cases, {len(problem.maps)} maps, {n_cur} current conditions")
+            f"{n_cases} search cases, {len(problem.sweeps)} sweeps, {n_cur} current conditions")

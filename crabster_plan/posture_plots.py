@@ -15,7 +15,7 @@ import numpy as np
 from .plots import _save, plt  # the shared Agg setup and atomic PNG writer
 
 if TYPE_CHECKING:
-    from .leg_postures import CurrentResult, LegPostureProblem, MapResult, SearchCase
+    from .leg_postures import CurrentResult, LegPostureProblem, SearchCase, SweepOutcome
     from .model.leg_model import LegModel
 
 DEG = math.pi / 180.0
@@ -58,12 +58,15 @@ def plot_leg_postures(path: str | Path, model: LegModel, problem: LegPostureProb
     return _save(fig, Path(path))
 
 
-def plot_leg_map(path: str | Path, problem: LegPostureProblem, result: MapResult,
-                 optima: Sequence[SearchCase] = ()) -> Path:
-    """Heat map of the quantity over the two swept joints [deg], the map's least value (star), the nominal
-    posture (white circle) and the optimisers' local optima (triangles: their other joints may differ from the
-    map's, so they mark where the search ended, not a point of the map)."""
+def plot_leg_sweep(path: str | Path, problem: LegPostureProblem, result: SweepOutcome,
+                   optima: Sequence[SearchCase] = ()) -> Path:
+    """A 2-D sweep as a heat map of the quantity over the two swept joints [deg], with the map's least value
+    (star), the nominal posture (white circle) and the optimisers' local optima (triangles: their other joints
+    may differ from the map's, so they mark where the search ended, not a point of the map). A 1-D sweep as
+    the curve of the quantity (and, for torques, of each joint's share) against the swept angle."""
     sw = result.sweep
+    if len(sw.grids) == 1:
+        return _plot_leg_curve(Path(path), problem, result)
     a, b = (g / DEG for g in sw.grids)
     fig, ax = plt.subplots(figsize=(7.2, 6.0))
     step_a = a[1] - a[0] if len(a) > 1 else 1.0
@@ -95,6 +98,36 @@ def plot_leg_map(path: str | Path, problem: LegPostureProblem, result: MapResult
     ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, facecolor="0.8")
     fig.tight_layout()
     return _save(fig, Path(path))
+
+
+def _plot_leg_curve(path: Path, problem: LegPostureProblem, result: SweepOutcome) -> Path:
+    from .leg_postures import UNITS
+
+    sw = result.sweep
+    x = sw.grids[0] / DEG
+    unit = UNITS[result.spec.quantity]
+    fig, ax = plt.subplots(figsize=(8.0, 4.6))
+    ax.plot(x, sw.value, "-", color="black", lw=2.0, label=result.spec.quantity)
+    per_joint = next((v for k, v in sw.parts.items() if k in ("D", "tau") and v.ndim == 2), None)
+    if per_joint is not None:
+        for r, j in enumerate(problem.joint_names):
+            if np.any(per_joint[r] != 0):
+                ax.plot(x, per_joint[r], "-", lw=1.1, color=_COLOURS[r % len(_COLOURS)], label=f"{j} component")
+    k = int(np.argmin(sw.value))
+    ax.plot(x[k], sw.value[k], "*", color="white", mec="black", ms=14, label=f"least ({sw.value[k]:.3g})")
+    i0 = problem.joint_names.index(sw.joints[0])
+    ax.axvline(problem.nominal[i0] / DEG, color="0.5", ls="--", lw=1, label=f"nominal ({result.nominal_value:.3g})")
+    ax.axhline(0.0, color="black", lw=0.6)
+    ax.set_xlabel(f"{sw.joints[0]} [deg]")
+    ax.set_ylabel(result.spec.quantity + (f" [{unit}]" if unit else ""))
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    held = ", ".join(f"{j} = {v / DEG:g}°" for j, v in zip(problem.joint_names, result.spec.posture, strict=True)
+                     if j != sw.joints[0])
+    vel = f", {problem.velocity(result.spec.velocity).label}" if result.spec.velocity else ""
+    ax.set_title(f"{result.spec.name}: {result.spec.quantity}{vel}\n({held})", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
 
 
 def plot_leg_currents(path: str | Path, problem: LegPostureProblem, results: Sequence[CurrentResult]) -> Path:
@@ -215,5 +248,28 @@ def plot_stance_sweep(path: str | Path, problem, rows) -> Path:
     axes[1].axhline(1.0, color="black", lw=0.8)
     axes[2].axhline(0.0, color="black", lw=0.8)
     fig.suptitle(f"{problem.name}: stance optimised for {spec.objective} in a current", fontsize=11)
+    fig.tight_layout()
+    return _save(fig, Path(path))
+
+
+def plot_endurance(path: str | Path, problem, endurances) -> Path:
+    """The strongest current per bearing: nominal against optimised stance, bars [m/s]."""
+    from .stance_problem import _from_deg
+
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    labels = [f"from {_from_deg(e.direction_deg):g}°" for e in endurances]
+    x = np.arange(len(endurances))
+    ax.bar(x - 0.2, [e.nominal_speed for e in endurances], 0.4, color="0.6", label="nominal stance")
+    ax.bar(x + 0.2, [e.best_speed for e in endurances], 0.4, color="tab:red", label="optimised stance")
+    for i, e in enumerate(endurances):
+        ax.text(i + 0.2, e.best_speed, f"{e.best_speed:.2f}\n({e.limit})", ha="center", va="bottom", fontsize=7)
+        ax.text(i - 0.2, e.nominal_speed, f"{e.nominal_speed:.2f}", ha="center", va="bottom", fontsize=7)
+    ax.set_xticks(x, labels)
+    ax.set_ylabel("strongest current it stands in [m/s]")
+    ax.set_ylim(0, 1.25 * max(e.best_speed for e in endurances))
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize=8, loc="lower right")
+    ax.set_title(f"{problem.name}: the current the robot endures (friction {problem.conditions.friction:g})",
+                 fontsize=10)
     fig.tight_layout()
     return _save(fig, Path(path))

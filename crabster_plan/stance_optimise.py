@@ -372,5 +372,150 @@ def stance_current_sweep(model: StanceModel, speeds, directions_deg, nominal: St
     return rows
 
 
-__all__ = ["OBJECTIVES", "StanceNLP", "StanceOptimum", "StanceOptimisation", "SweepRow", "check_stance",
-           "default_seeds", "optimise_stance", "stance_current_sweep", "stance_nlp"]
+# --------------------------------------------------------------------------------------------------------
+# the strongest current a stance endures
+# --------------------------------------------------------------------------------------------------------
+@dataclass
+class Endurance:
+    """The strongest current from one direction that the robot stands in (``direction_deg``: the heading the
+    water flows towards). ``nominal_speed`` [m/s]: the nominal stance holds (a foot-force distribution inside
+    the friction cones with every normal force >= 0, and the holding torques within the margin) up to it;
+    ``nominal_limit`` what gives way beyond it. ``best_speed``: the optimiser still finds a feasible stance
+    (all of :func:`optimise_stance`'s constraints) up to it; ``best`` that stance, ``binding`` the constraints
+    active there (within 1e-3): they are what limits the robot. Both are found by bisection to ``tolerance``
+    [m/s]; a speed equal to ``max_speed`` means "at least"."""
+
+    direction_deg: float
+    nominal_speed: float
+    nominal_limit: str
+    best_speed: float
+    best: StanceOptimum | None
+    binding: list[str]
+    slack: dict[str, float]
+    limit: str
+    solves: int
+    seconds: float
+
+
+def stance_slack(report: StanceReport, c: StanceConditions) -> dict[str, float]:
+    """How far a stance is from each way of failing, as fractions (0 = at the limit): ``sliding``
+    ``1 - friction usage``; ``lifting a foot`` least normal force / mean normal force; ``torque``
+    ``1 - worst holding ratio / torque margin``."""
+    fn = report.foot_normal
+    return {"sliding": 1.0 - report.friction_usage,
+            "lifting a foot": float(fn.min() / fn.mean()) if fn.mean() > 0 else 0.0,
+            "torque": 1.0 - report.worst_ratio / c.torque_margin}
+
+
+def _nominal_holds(model: StanceModel, nominal: Stance, c: StanceConditions) -> tuple[bool, str]:
+    rep = evaluate_stance(model, nominal, c)
+    if rep.floats:
+        return False, "the robot floats (hydrodynamic lift exceeds the weight in water)"
+    if rep.friction_usage > 1.0:
+        return False, f"it slides (friction usage {rep.friction_usage:.3f})"
+    if rep.tipover_margin < 0.0:
+        return False, f"it tips (centre of pressure {-rep.tipover_margin:.3f} m outside the support polygon)"
+    if not rep.distribution_feasible:
+        return False, f"no foot-force distribution inside the friction cones ({rep.distribution_status})"
+    if rep.worst_ratio > c.torque_margin:
+        return False, f"{rep.worst_joint} cannot hold it (torque ratio {rep.worst_ratio:.3f})"
+    return True, ""
+
+
+def binding_constraints(model: StanceModel, report: StanceReport, c: StanceConditions, height_bounds,
+                        attitude_bounds_deg, tol: float = 1e-3) -> list[str]:
+    """The optimiser's constraints that are active (within ``tol``, relative where it has a scale) at a
+    stance: friction cones at ``mu``, normal forces at their floor (the foot is about to lift: tipping), torque
+    limits, and the height and attitude bounds."""
+    out = []
+    f = report.foot_forces
+    for i, leg in enumerate(model.leg_names):
+        if f[2, i] > 0 and np.hypot(f[0, i], f[1, i]) >= (1 - tol) * c.friction * f[2, i]:
+            out.append(f"friction cone of {leg}")
+        if f[2, i] <= c.min_normal_force * (1 + tol) + tol:
+            out.append(f"normal force floor of {leg} (the foot is about to lift)")
+    for k in np.flatnonzero(report.holding_ratio >= c.torque_margin - tol):
+        leg = next(j for j, s in enumerate(model.slices) if s.start <= k < s.stop)
+        out.append(f"torque limit of {model.leg_names[leg]}."
+                   f"{model.legs[leg].leg.joint_names[k - model.slices[leg].start]}")
+    s = report.stance
+    if s.height <= height_bounds[0] + tol or s.height >= height_bounds[1] - tol:
+        out.append(f"height bound ({s.height:.3f} m)")
+    for name, v, b in (("roll", s.roll, attitude_bounds_deg[0]), ("pitch", s.pitch, attitude_bounds_deg[1])):
+        if abs(v) >= b * DEG - tol:
+            out.append(f"{name} bound ({v / DEG:.1f} deg)")
+    return out
+
+
+def endurance(model: StanceModel, direction_deg: float, nominal: Stance, *, conditions: StanceConditions | None = None,
+              max_speed: float = 3.0, tolerance: float = 0.01, objective: str = "friction_usage",
+              **options) -> Endurance:
+    """The strongest current flowing towards ``direction_deg`` that the nominal stance and the best stance
+    endure (:class:`Endurance`). The optimised side solves ``objective`` (default: the least friction usage,
+    which keeps the stance away from sliding) at each bisection speed, warm-started from the last feasible
+    stance; ``options`` go to :func:`optimise_stance`."""
+    from dataclasses import replace
+
+    from .stance import current_vector
+
+    t0 = time.perf_counter()
+    base = StanceConditions() if conditions is None else conditions
+
+    def cond(v: float) -> StanceConditions:
+        return replace(base, current=tuple(current_vector(v, direction_deg)))
+
+    lo, hi = 0.0, max_speed
+    ok, why = _nominal_holds(model, nominal, cond(hi))
+    limit = ""
+    if ok:
+        lo = hi
+    else:
+        limit = why
+        while hi - lo > tolerance:
+            mid = 0.5 * (lo + hi)
+            ok, why = _nominal_holds(model, nominal, cond(mid))
+            if ok:
+                lo = mid
+            else:
+                hi, limit = mid, why
+    v_nom = lo
+
+    solves = 0
+    best, seeds = None, None
+
+    def attempt(v: float):
+        nonlocal solves
+        res = optimise_stance(model, cond(v), objective, seeds=seeds or [nominal], **options)
+        solves += len(res.runs)
+        return res.optima[0] if res.optima else None, res
+
+    lo = v_nom  # the nominal stance is feasible for the optimiser's constraints up to about v_nom
+    found, res = attempt(lo)
+    if found is not None:
+        best, seeds = found, [next(r["x"] for r in res.runs if r["report"] is found.report), nominal]
+    else:
+        lo = 0.0
+    hi = max_speed
+    found, res = attempt(hi)
+    if found is not None:
+        best, lo = found, hi
+    while hi - lo > tolerance:
+        mid = 0.5 * (lo + hi)
+        found, res = attempt(mid)
+        if found is not None:
+            best, lo = found, mid
+            seeds = [next(r["x"] for r in res.runs if r["report"] is found.report), nominal]
+        else:
+            hi = mid
+    hb = options.get("height_bounds", (0.6, 1.6))
+    ab = options.get("attitude_bounds_deg", (15.0, 15.0))
+    binding = binding_constraints(model, best.report, cond(lo), hb, ab) if best is not None else []
+    slack = stance_slack(best.report, cond(lo)) if best is not None else {}
+    first = min(slack, key=slack.get) if slack else "no feasible stance even in still water"
+    return Endurance(float(direction_deg), v_nom, limit or f"holds at {max_speed:g} m/s", lo, best, binding,
+                     slack, first, solves, time.perf_counter() - t0)
+
+
+__all__ = ["OBJECTIVES", "Endurance", "StanceNLP", "StanceOptimum", "StanceOptimisation", "SweepRow",
+           "binding_constraints", "check_stance", "default_seeds", "endurance", "optimise_stance", "stance_slack",
+           "stance_current_sweep", "stance_nlp"]

@@ -18,6 +18,11 @@ Problem file (every key validated, unknown keys rejected with a near-miss hint):
     bounds               {height_m: [lo, hi], roll_deg: max |roll|, pitch_deg: max |pitch|, body_clearance_m}
     cases                list of {name, speed_m_s, from_deg, objective}: one optimisation each, reported in full
     sweep                {objective, speeds_m_s, from_deg: [bearings]}: the current sweep (optional)
+    endurance            {from_deg: [bearings], max_speed_m_s (default 3), tolerance_m_s (default 0.01)}: the
+                         strongest current the nominal and the optimised stance stand in, per bearing (optional)
+
+``--workers N`` runs the sweep's bearings (each warm-started along its speeds) and the endurance bearings in
+N processes.
 
 ``from_deg`` is the bearing the current comes FROM in the body's horizontal plane: 0 = from ahead (the water
 flows towards -x), 90 = from the left (+y), 180 = from behind. Objectives:
@@ -41,7 +46,7 @@ from .errors import InputError
 from .robot import Robot, load_robot
 from .schema import Node, check_number, load_yaml
 from .stance import DEG, Stance, StanceConditions, StanceModel, current_from, evaluate_stance, nominal_stance
-from .stance_optimise import OBJECTIVES, StanceOptimisation, optimise_stance, stance_current_sweep
+from .stance_optimise import OBJECTIVES, StanceOptimisation, endurance, optimise_stance, stance_current_sweep
 
 UNITS = {"drag_force": "N", "overturning_moment": "N m", "tipover_margin": "m", "friction_usage": "",
          "holding_ratio": ""}
@@ -63,6 +68,13 @@ class SweepSpec:
 
 
 @dataclass(frozen=True)
+class EnduranceSpec:
+    from_deg: tuple[float, ...]
+    max_speed: float  # [m/s]
+    tolerance: float  # [m/s]
+
+
+@dataclass(frozen=True)
 class StanceProblem:
     name: str
     description: str
@@ -76,6 +88,7 @@ class StanceProblem:
     body_clearance: float
     cases: tuple[Case, ...]
     sweep: SweepSpec | None
+    endurance: EnduranceSpec | None = None
 
 
 def _numbers(node: Node, key: str, min_value: float | None = None) -> tuple[float, ...]:
@@ -137,17 +150,24 @@ def load_problem(path: str | Path) -> StanceProblem:
         sweep = SweepSpec(sn.string("objective", choices=OBJECTIVES), _numbers(sn, "speeds_m_s", 0.0),
                           _numbers(sn, "from_deg"))
         sn.finish()
+    endurance = None
+    if node.has("endurance"):
+        en = node.child("endurance")
+        endurance = EnduranceSpec(_numbers(en, "from_deg"), en.number("max_speed_m_s", 3.0, positive=True),
+                                  en.number("tolerance_m_s", 0.01, positive=True))
+        en.finish()
     node.finish()
-    if not cases and sweep is None:
-        raise InputError(str(path), "cases", "at least one case or a sweep")
+    if not cases and sweep is None and endurance is None:
+        raise InputError(str(path), "cases", "at least one of cases, sweep or endurance")
     return StanceProblem(name, description, str(path), robot, height, reach, cond, hb, ab, clear, tuple(cases),
-                         sweep)
+                         sweep, endurance)
 
 
 def describe(problem: StanceProblem) -> str:
     n = len(problem.sweep.speeds) * len(problem.sweep.from_deg) if problem.sweep else 0
+    e = len(problem.endurance.from_deg) if problem.endurance else 0
     return (f"stance study {problem.name} ({problem.robot.name}, {len(problem.robot.legs)} legs): "
-            f"{len(problem.cases)} cases, {n} sweep conditions")
+            f"{len(problem.cases)} cases, {n} sweep conditions, {e} endurance bearings")
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -262,13 +282,29 @@ def sweep_table(model: StanceModel, spec: SweepSpec, rows) -> str:
     return _csv(out)
 
 
+def endurance_table(model: StanceModel, endurances) -> str:
+    rows = [["from_deg", "nominal_speed_m_s", "nominal_limit", "best_speed_m_s", "gives_way_first", "slack_sliding",
+             "slack_lifting_a_foot", "slack_torque", "binding", "optimiser_runs", "seconds", "height_m", "roll_deg",
+             "pitch_deg", *_joint_columns(model)]]
+    for e in endurances:
+        b = e.best.report.stance if e.best else None
+        stance = ([f"{b.height:.4f}", f"{b.roll / DEG:.3f}", f"{b.pitch / DEG:.3f}", *[f"{v / DEG:.3f}" for v in b.q]]
+                  if b else [""] * (3 + model.n))
+        rows.append([f"{_from_deg(e.direction_deg):g}", f"{e.nominal_speed:.6f}", e.nominal_limit,
+                     f"{e.best_speed:.6f}", e.limit,
+                     *[f"{e.slack.get(k, math.nan):.6f}" for k in ("sliding", "lifting a foot", "torque")],
+                     "; ".join(e.binding), e.solves, f"{e.seconds:.2f}", *stance])
+    return _csv(rows)
+
+
 def _from_deg(towards_deg: float) -> float:
     """The bearing [deg, 0..360) a current comes from, given the heading it flows towards."""
     return round((towards_deg - 180.0) % 360.0, 9) % 360.0
 
 
 def summary_markdown(problem: StanceProblem, model: StanceModel, results: list[CaseResult], sweep_rows,
-                     sweep_seconds: float, files: list[str], seconds: float) -> str:
+                     sweep_seconds: float, files: list[str], seconds: float, endurances=(),
+                     endurance_seconds: float = 0.0, workers: int = 1) -> str:
     c = problem.conditions
     lines = [f"# {problem.name}: the whole {problem.robot.name} standing in a current", "",
              problem.description.strip(), "",
@@ -311,8 +347,9 @@ def summary_markdown(problem: StanceProblem, model: StanceModel, results: list[C
         spec = problem.sweep
         unit = UNITS[spec.objective]
         lines += [f"## Current sweep: {spec.objective}", "",
-                  f"{len(sweep_rows)} conditions with optimisation in {sweep_seconds:.1f} s (each warm-started "
-                  "from the previous condition's best and from the nominal stance).", "",
+                  f"{len(sweep_rows)} conditions with optimisation in {sweep_seconds:.1f} s of compute (summed over "
+                  "the conditions; per bearing the speeds run in order, each warm-started from the previous "
+                  "speed's best and from the nominal stance).", "",
                   f"| speed [m/s] | from [deg] | nominal [{unit}] | best [{unit}] | saving | friction usage "
                   "nominal -> best | tip-over margin [m] nominal -> best | height, roll, pitch |",
                   "|---|---|---|---|---|---|---|---|"]
@@ -325,7 +362,26 @@ def summary_markdown(problem: StanceProblem, model: StanceModel, results: list[C
                          (f"{b.stance.height:.2f} m, {b.stance.roll / DEG:.1f}°, {b.stance.pitch / DEG:.1f}° |"
                           if b else "- |"))
         lines.append("")
-    lines += ["## Run", "", f"Everything in {seconds:.1f} s wall-clock on this shared machine.", "",
+    if endurances:
+        e0 = problem.endurance
+        lines += ["## The strongest current it stands in", "",
+                  f"Bisection on the current speed to {e0.tolerance:g} m/s (up to {e0.max_speed:g} m/s) per bearing: "
+                  "the nominal stance holds while a foot-force distribution exists inside the friction cones "
+                  "and the torque limits; the optimised stance (least friction usage, all the optimiser's "
+                  f"constraints) is re-solved at every speed. {endurance_seconds:.1f} s of compute.", "",
+                  "| from [deg] | nominal holds to [m/s] | beyond it | optimised holds to [m/s] | gain | gives way "
+                  "first | slack at the limit (sliding, lifting a foot, torque) | stance at the limit |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for e in endurances:
+            b = e.best.report.stance if e.best else None
+            sl = ", ".join(f"{v:.3f}" for v in e.slack.values()) if e.slack else "-"
+            gain = f"{e.best_speed / e.nominal_speed:.2f} x" if e.nominal_speed > 0 else "-"
+            lines.append(f"| {_from_deg(e.direction_deg):g} | {e.nominal_speed:.3f} | {e.nominal_limit} | "
+                         f"{e.best_speed:.3f} | {gain} | {e.limit} | {sl} | " +
+                         (f"{b.height:.2f} m, roll {b.roll / DEG:.1f}°, pitch {b.pitch / DEG:.1f}° |" if b else "- |"))
+        lines.append("")
+    lines += ["## Run", "", f"Everything in {seconds:.1f} s wall-clock on this shared machine with {workers} "
+              "worker(s).", "",
               "Files: " + ", ".join(f"`{f}`" for f in files), ""]
     return "\n".join(lines)
 
@@ -338,14 +394,35 @@ class StanceRunReport:
     files: tuple[Path, ...]
     seconds: float
     sweep_seconds: float
+    endurance: tuple = ()
+
+
+def bearing_job(problem: StanceProblem, kind: str, from_deg: float, model: StanceModel | None = None,
+                nominal: Stance | None = None):
+    """One bearing of the sweep (its speeds in order, each warm-started from the previous) or of the
+    endurance study; independent of the other bearings, so they can run in any process."""
+    model = StanceModel(problem.robot) if model is None else model
+    nominal = nominal_stance(model, problem.height, problem.reach) if nominal is None else nominal
+    if kind == "sweep":
+        return stance_current_sweep(model, problem.sweep.speeds, [from_deg + 180.0], nominal,
+                                    problem.sweep.objective, conditions=problem.conditions, **_options(problem))
+    e = problem.endurance
+    return endurance(model, from_deg + 180.0, nominal, conditions=problem.conditions, max_speed=e.max_speed,
+                     tolerance=e.tolerance, **_options(problem))
+
+
+def _bearing_in_process(path: str, kind: str, from_deg: float):
+    return bearing_job(load_problem(path), kind, from_deg)
 
 
 def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, progress: bool = True
         ) -> StanceRunReport:
     """Run a ``kind: stance`` problem; write ``cases.csv``, ``foot_forces.csv``, ``stance_<case>.png``,
-    ``sweep.csv``, ``sweep.png`` and ``summary.md`` to ``output_dir`` (atomically). The current sweep is
-    sequential by design (each condition warm-starts from the previous one), so ``workers`` is accepted for
-    a uniform command line and does not split it."""
+    ``sweep.csv``, ``sweep.png``, ``endurance.csv``, ``endurance.png`` and ``summary.md`` to ``output_dir``
+    (atomically). ``workers > 1`` runs the sweep's and the endurance study's bearings in that many processes
+    (``spawn``); the numbers do not depend on it."""
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError(None, "--workers", f"expected a whole number >= 1, got {workers!r}")
     problem = load_problem(problem_path)
     out = Path(output_dir)
     if out.exists() and not out.is_dir():
@@ -353,20 +430,34 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
     t0 = time.perf_counter()
     model = StanceModel(problem.robot)
     nominal = nominal_stance(model, problem.height, problem.reach)
-    n_sweep = len(problem.sweep.speeds) * len(problem.sweep.from_deg) if problem.sweep else 0
-    total = len(problem.cases) + n_sweep
+    jobs = [("sweep", d) for d in (problem.sweep.from_deg if problem.sweep else ())]
+    jobs += [("endurance", d) for d in (problem.endurance.from_deg if problem.endurance else ())]
+    total = len(problem.cases) + len(jobs)
     results = solve_cases(problem, model, nominal, progress, 0, total, t0)
-    rows, sweep_seconds = [], 0.0
-    if problem.sweep is not None:
-        spec = problem.sweep
-        towards = [d + 180.0 for d in spec.from_deg]
-        t1 = time.perf_counter()
-        rows = stance_current_sweep(
-            model, spec.speeds, towards, nominal, spec.objective, conditions=problem.conditions,
-            progress=lambda k, n, row: _progress(f"sweep {row.speed:g} m/s from {_from_deg(row.direction_deg):g}°",
-                                                 len(problem.cases) + k, total, t0, progress),
-            **_options(problem))
-        sweep_seconds = time.perf_counter() - t1
+    done: dict[tuple[str, float], object] = {}
+
+    def finished(k: int, job, value) -> None:
+        done[job] = value
+        _progress(f"{job[0]} from {job[1]:g}°", len(problem.cases) + k, total, t0, progress)
+
+    if workers <= 1 or len(jobs) <= 1:
+        for k, job in enumerate(jobs, start=1):
+            finished(k, job, bearing_job(problem, *job, model=model, nominal=nominal))
+    else:
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+        from multiprocessing import get_context
+
+        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=get_context("spawn")) as pool:
+            futures = {pool.submit(_bearing_in_process, problem.file, *job): job for job in jobs}
+            for k, fut in enumerate(as_completed(futures), start=1):
+                finished(k, futures[fut], fut.result())
+    rows = []
+    if problem.sweep is not None:  # speed-major, bearings in the file's order, whatever ran first
+        by_bearing = {d: done[("sweep", d)] for d in problem.sweep.from_deg}
+        rows = [by_bearing[d][i] for i in range(len(problem.sweep.speeds)) for d in problem.sweep.from_deg]
+    # compute time summed over the conditions (in whichever process they ran): comparable for any --workers
+    sweep_seconds = sum(r.seconds for r in rows)
+    endurances = [done[("endurance", d)] for d in problem.endurance.from_deg] if problem.endurance else []
     seconds = time.perf_counter() - t0
 
     from . import posture_plots  # matplotlib stays out of the core's imports
@@ -380,9 +471,16 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
     if rows:
         files.append(write_text_atomic(out / "sweep.csv", sweep_table(model, problem.sweep, rows)))
         files.append(posture_plots.plot_stance_sweep(out / "sweep.png", problem, rows))
+    if endurances:
+        files.append(write_text_atomic(out / "endurance.csv", endurance_table(model, endurances)))
+        files.append(posture_plots.plot_endurance(out / "endurance.png", problem, endurances))
     names = [f.name for f in files] + ["summary.md"]
     files.append(write_text_atomic(out / "summary.md", summary_markdown(problem, model, results, rows,
-                                                                         sweep_seconds, names, seconds)))
+                                                                         sweep_seconds, names, seconds,
+                                                                         endurances,
+                                                                         sum(e.seconds for e in endurances),
+                                                                         workers)))
     if progress:
         print(f"postures: wrote {len(files)} files to {out}", file=sys.stderr, flush=True)
-    return StanceRunReport(problem, tuple(results), tuple(rows), tuple(files), seconds, sweep_seconds)
+    return StanceRunReport(problem, tuple(results), tuple(rows), tuple(files), seconds, sweep_seconds,
+                           tuple(endurances))

@@ -31,13 +31,17 @@ searches:
   - {name: free, quantity: drag_torque, foot: false, seeds: {samples: 512, best: 3, random: 2}}
   - {name: standing, quantity: drag_torque, seeds: {samples: 512, best: 3, random: 2}}
   - {name: hold, quantity: holding_torque, flow_m_s: FLOW, seeds: {samples: 512, best: 3, random: 2}}
-maps:
+sweeps:
   - name: pk
     quantity: drag_torque
     velocity: yaw_pitch
     axes:
       - {joint: hip_pitch, from_deg: -45, to_deg: 90, step_deg: 5}
       - {joint: knee, from_deg: -120, to_deg: 60, step_deg: 5}
+  - name: knee_line
+    quantity: drag_torque
+    velocity: yaw_pitch
+    axes: [{joint: knee, from_deg: -120, to_deg: 60, step_deg: 5}]
 currents:
   - {name: cur, quantity: holding_torque, speeds_m_s: [0.4], directions_deg: [135, 225]}
 """
@@ -74,16 +78,16 @@ def test_problem_is_validated_in_si(left):
     assert problem.searches[2].flow == (-0.3, 0.4, 0.0)
     assert problem.foot.kind == "equal"
     assert problem.foot.height == pytest.approx(float(ps.foot_height(problem.model(), np.array(problem.nominal))[0]))
-    assert [j[0] for j in lp.jobs(problem)] == ["search", "search", "search", "map", "current"]
+    assert [j[0] for j in lp.jobs(problem)] == ["search", "search", "search", "sweep", "sweep", "current"]
 
 
 @pytest.mark.parametrize(("edit", "key", "expected"), [
     (("knee: -45", "knees: -45"), "nominal_deg.knees", "no joint 'knees'"),
     (("knee: -45", "knee: -150"), "nominal_deg.knee", "outside its limits"),
-    (("velocity: yaw_pitch", "velocity: yaw"), "maps[0].velocity", "no velocity case 'yaw'"),
+    (("velocity: yaw_pitch", "velocity: yaw"), "sweeps[0].velocity", "no velocity case 'yaw'"),
     (("quantity: holding_torque, speeds", "quantity: drag_torque, speeds"), "currents[0].quantity",
      "expected one of"),
-    (("step_deg: 5}\n      - {joint: knee", "step_deg: -5}\n      - {joint: knee"), "maps[0].axes[0].step_deg",
+    (("step_deg: 5}\n      - {joint: knee", "step_deg: -5}\n      - {joint: knee"), "sweeps[0].axes[0].step_deg",
      "> 0"),
     (("name: hold,", "name: free,"), "searches[2].name", "appears twice"),
     (("seeds: {samples: 512, best: 3, random: 2}}\n  - {name: standing",
@@ -99,10 +103,19 @@ def test_bad_input_names_file_key_and_expectation(tmp_path, edit, key, expected)
     assert str(path) in msg and key in msg and expected in msg
 
 
+def test_a_line_of_the_map_equals_the_1d_sweep(left):
+    _, results = left
+    grid, line = (r for r in results if isinstance(r, lp.SweepOutcome))
+    assert grid.sweep.value.shape == (28, 37) and line.sweep.value.shape == (37,)
+    row = int(np.flatnonzero(np.isclose(grid.sweep.grids[0], 0.0))[0])  # hip_pitch = 0, the 1-D sweep's posture
+    np.testing.assert_allclose(grid.sweep.value[row], line.sweep.value, rtol=1e-12)
+    assert line.sweep.value.max() > 1.0
+
+
 def test_optimiser_is_no_worse_than_the_grid_and_meets_its_constraints(left):
     problem, results = left
     model = problem.model()
-    grid = _by(results, lp.MapResult)
+    grid = next(r for r in results if isinstance(r, lp.SweepOutcome) and len(r.sweep.grids) == 2)
     free = _by(results, lp.SearchCase, "free")
     standing = _by(results, lp.SearchCase, "standing")
     # the free search ranges over every joint, the map over two of them with the others at 0: a superset
@@ -150,8 +163,8 @@ def test_run_writes_tables_figures_and_summary(tmp_path, left):
     out = tmp_path / "out"
     assert main(["postures", str(path), "-o", str(out), "--workers", "2"]) == 0
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["best_postures.png", "currents.csv", "currents.png", "pk.csv", "pk.png", "searches.csv",
-                     "summary.md"]
+    assert names == ["best_postures.png", "currents.csv", "currents.png", "knee_line.csv", "knee_line.png", "pk.csv",
+                     "pk.png", "searches.csv", "summary.md"]
     rows = list(csv.DictReader((out / "searches.csv").open()))
     _, results = left
     standing = _by(results, lp.SearchCase, "standing")
@@ -160,7 +173,12 @@ def test_run_writes_tables_figures_and_summary(tmp_path, left):
     assert float(best["value"]) == pytest.approx(standing.best.value, rel=1e-8)
     pk = list(csv.reader((out / "pk.csv").open()))
     assert len(pk) == 1 + 28 and len(pk[0]) == 1 + 37
-    assert float(pk[1 + 9][1 + 24]) == pytest.approx(_by(results, lp.MapResult).sweep.value[9, 24], rel=1e-7)
+    grid = next(r for r in results if isinstance(r, lp.SweepOutcome) and len(r.sweep.grids) == 2)
+    assert float(pk[1 + 9][1 + 24]) == pytest.approx(grid.sweep.value[9, 24], rel=1e-7)
+    line = list(csv.DictReader((out / "knee_line.csv").open()))
+    assert len(line) == 37 and float(line[0]["knee_deg"]) == -120.0
+    d = np.array([float(line[5][f"D_{j}"]) for j in ("hip_yaw", "hip_pitch", "knee", "roll")])
+    assert np.linalg.norm(d) == pytest.approx(float(line[5]["value"]), rel=1e-8)  # value = |D|
     text = (out / "summary.md").read_text()
     assert "| standing | yaw_pitch | drag_torque [N m] |" in text and "jobs in" in text
     assert (out / "pk.png").read_bytes()[:4] == b"\x89PNG"
@@ -170,7 +188,7 @@ def test_validate_and_errors_from_the_command_line(tmp_path, capsys):
     path = _write(tmp_path, "left.yaml")
     assert main(["validate", str(path)]) == 0
     out = capsys.readouterr().out
-    assert "leg posture benchmark small (rear_left, 4 joints): 3 search cases, 1 maps, 2 current" in out
+    assert "leg posture benchmark small (rear_left, 4 joints): 3 search cases, 2 sweeps, 2 current" in out
     bad = _write(tmp_path, "bad.yaml", text=path.read_text().replace("leg: rear_left", "leg: rear_centre"))
     assert main(["postures", str(bad), "-o", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()

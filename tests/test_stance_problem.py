@@ -130,3 +130,40 @@ def test_command_line(tmp_path, capsys):
     assert main(["postures", str(bad), "-o", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "friction" in err[0] and "number" in err[0]
+
+
+def test_endurance_bisection_brackets_the_limit():
+    """The nominal stance holds at the reported speed and not one tolerance above it (checked with
+    evaluate_stance, independently of the bisection); the optimised stance holds at least as strong a current,
+    fails to be found just above, and the mirror bearing gives the same speeds."""
+    from dataclasses import replace
+
+    from crabster_plan.robot import load_robot
+    from crabster_plan.stance import StanceConditions, StanceModel, current_vector, nominal_stance
+    from crabster_plan.stance_optimise import endurance, optimise_stance
+
+    model = StanceModel(load_robot(ROBOT))
+    nominal = nominal_stance(model, 1.0, 1.05)
+    opts = {"height_bounds": (0.6, 1.4), "attitude_bounds_deg": (15.0, 15.0)}
+    tol = 0.03
+    a = endurance(model, 270.0, nominal, max_speed=1.5, tolerance=tol, **opts)  # from the left side
+    b = endurance(model, 90.0, nominal, max_speed=1.5, tolerance=tol, **opts)  # from the right side
+    assert 0.2 < a.nominal_speed < a.best_speed < 1.5
+    assert a.nominal_speed == pytest.approx(b.nominal_speed, abs=1e-12)
+    assert a.best_speed == pytest.approx(b.best_speed, abs=tol)
+
+    def at(v):
+        return StanceConditions(current=tuple(current_vector(v, 270.0)))
+
+    holds = evaluate_stance(model, nominal, at(a.nominal_speed))
+    beyond = evaluate_stance(model, nominal, at(a.nominal_speed + tol))
+    assert holds.friction_usage <= 1.0 and holds.distribution_feasible
+    assert beyond.friction_usage > 1.0 or not beyond.distribution_feasible
+    assert "slides" in a.nominal_limit
+    # the optimised limit: a feasible stance at best_speed, none from the same seeds a tolerance above
+    rep = a.best.report
+    assert rep.friction_usage <= 1.0 + 1e-9 and np.abs(rep.gaps).max() < 1e-6
+    assert a.limit in a.slack and a.slack[a.limit] == min(a.slack.values())
+    above = optimise_stance(model, replace(at(a.best_speed + tol)), "friction_usage", seeds=[nominal], **opts)
+    assert not above.optima
+    assert all(not r["success"] or r["violated"] for r in above.runs)

@@ -1,6 +1,6 @@
 # Drag-optimal postures of a CR6000 forward leg (6 DOF: walking leg and manipulator; issue 7): for unit
 # velocity of each joint in turn, the standing posture (foot at the nominal height) with the least
-# generalized drag torque |D(q, qd)| (eq. (20)); the worst case over all unit directions; a map over hip
+# generalized drag torque |D(q, qd)| (eq. (20)); the worst case over all unit directions; a sweep and a map over hip
 # pitch and knee; the posture that holds the leg with the least actuator torque in a current.
 #   crabster-plan postures problems/postures/cr6000_forward_leg.yaml -o results/postures/cr6000_forward_leg
 kind: leg_postures
@@ -17,7 +17,12 @@ velocity_cases: {unit_each: true}
 searches:
   - {name: drag, quantity: drag_torque, seeds: {samples: 4096, best: 4, random: 4}}
   - {name: worst_drag, quantity: worst_drag, seeds: {samples: 512, best: 2, random: 2}}
-maps:
+sweeps:
+  - name: sweep_knee_qd_knee
+    quantity: drag_torque
+    velocity: unit_knee
+    axes:
+      - {joint: knee, from_deg: -120, to_deg: 60, step_deg: 0.5}
   - name: map_pitch_knee_qd_hip_yaw
     quantity: drag_torque
     velocity: unit_hip_yaw

@@ -1,6 +1,6 @@
 # Drag-optimal postures of a CR6000 rear leg (issue 7): for unit velocity of each joint in turn, the posture
 # with the least generalized drag torque |D(q, qd)| (eq. (20)) while the foot stays at its standing height;
-# the worst case over all unit joint-velocity directions; maps over the hip pitch and knee; and the posture
+# the worst case over all unit joint-velocity directions; sweeps over the hip pitch and knee; and the posture
 # that holds the leg with the least actuator torque in a current.
 #   crabster-plan postures problems/postures/cr6000_rear_leg.yaml -o results/postures/cr6000_rear_leg
 kind: leg_postures
@@ -17,7 +17,12 @@ velocity_cases: {unit_each: true}
 searches:
   - {name: drag, quantity: drag_torque, seeds: {samples: 4096, best: 4, random: 4}}
   - {name: worst_drag, quantity: worst_drag, seeds: {samples: 512, best: 3, random: 2}}
-maps:
+sweeps:
+  - name: sweep_knee_qd_knee
+    quantity: drag_torque
+    velocity: unit_knee
+    axes:
+      - {joint: knee, from_deg: -120, to_deg: 60, step_deg: 0.5}
   - name: map_pitch_knee_qd_hip_yaw
     quantity: drag_torque
     velocity: unit_hip_yaw

@@ -23,3 +23,5 @@ sweep:
   objective: drag_force
   speeds_m_s: [0.1, 0.2, 0.3, 0.4, 0.5]
   from_deg: [0, 45, 90, 180]
+# the strongest current the nominal and the optimised stance stand in, from ahead and from the side
+endurance: {from_deg: [0, 90], max_speed_m_s: 3.0, tolerance_m_s: 0.005}
