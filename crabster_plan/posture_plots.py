@@ -273,3 +273,46 @@ def plot_endurance(path: str | Path, problem, endurances) -> Path:
                  fontsize=10)
     fig.tight_layout()
     return _save(fig, Path(path))
+
+
+def plot_stance_grid(path: str | Path, problem, result) -> Path:
+    """A grid of standing stances: the quantity against one parameter (curve) or two (heat map; white where
+    a foot cannot reach the seabed), with the nominal stance marked and the grid's best point."""
+    from .stance_problem import UNITS
+
+    spec = result.spec
+    unit = UNITS[spec.quantity]
+    label = spec.quantity + (f" [{unit}]" if unit else "")
+    sign = -1.0 if spec.quantity == "tipover_margin" else 1.0
+    nominal = {"height_m": problem.height, "reach_m": problem.reach, "roll_deg": 0.0, "pitch_deg": 0.0}
+    fig, ax = plt.subplots(figsize=(7.4, 5.4))
+    v = result.value
+    if len(spec.axes) == 1:
+        x = result.values[0]
+        ax.plot(x, v, "-o", ms=3, color="black")
+        ax.axvline(nominal[spec.axes[0].parameter], color="0.5", ls="--", label=f"nominal ({result.nominal_value:.3g})")
+        if np.isfinite(v).any():
+            k = int(np.nanargmin(sign * v))
+            ax.plot(x[k], v[k], "*", color="white", mec="black", ms=14, label=f"best on the grid ({v[k]:.3g})")
+        ax.set_xlabel(spec.axes[0].parameter)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    else:
+        a, b = result.values
+        da = a[1] - a[0] if len(a) > 1 else 1.0
+        db = b[1] - b[0] if len(b) > 1 else 1.0
+        extent = (a[0] - da / 2, a[-1] + da / 2, b[0] - db / 2, b[-1] + db / 2)
+        im = ax.imshow(v.T, origin="lower", extent=extent, aspect="auto", cmap="viridis", interpolation="nearest")
+        fig.colorbar(im, ax=ax, label=label)
+        ax.plot(nominal[spec.axes[0].parameter], nominal[spec.axes[1].parameter], "o", color="white", mec="black",
+                ms=8, label=f"nominal ({result.nominal_value:.3g})")
+        if np.isfinite(v).any():
+            k = np.unravel_index(np.nanargmin(sign * v), v.shape)
+            ax.plot(a[k[0]], b[k[1]], "*", color="white", mec="black", ms=14, label=f"best on the grid ({v[k]:.3g})")
+        ax.set_xlabel(spec.axes[0].parameter)
+        ax.set_ylabel(spec.axes[1].parameter)
+    ax.legend(fontsize=7, facecolor="0.85")
+    ax.set_title(f"{spec.name}: {spec.quantity}, {spec.speed:g} m/s from {spec.from_deg:g}°"
+                 + (f" ({result.unreachable} unreachable)" if result.unreachable else ""), fontsize=10)
+    fig.tight_layout()
+    return _save(fig, Path(path))

@@ -461,10 +461,12 @@ def reaction_numbers(F_R, M_R, h, mu):
 
 
 def evaluate_stance(model: StanceModel, stance: Stance, conditions: StanceConditions = StanceConditions(),
-                    foot_forces=None) -> StanceReport:
+                    foot_forces=None, forces: bool = True) -> StanceReport:
     """All the numbers of ``stance`` in ``conditions`` with the exact model (eps = 0). The foot forces are the
     least-squares distribution (:meth:`StanceModel.distribute`) unless ``foot_forces`` (3 x L) [N, world] are
-    given (status ``"given"``; feasible when they satisfy ``f_z >= 0`` and the cones to 1e-9 relative)."""
+    given (status ``"given"``; feasible when they satisfy ``f_z >= 0`` and the cones to 1e-9 relative).
+    ``forces=False`` skips the foot forces and the holding torques (NaN, status ``"not computed"``): the loads,
+    margins and usage do not need them, and sweeps over many stances are then much cheaper."""
     q = np.asarray(stance.q, float)
     cur = np.asarray(conditions.current, float)
     out = model.loads(q, stance.roll, stance.pitch, stance.height, cur, 0.0)
@@ -478,15 +480,18 @@ def evaluate_stance(model: StanceModel, stance: Stance, conditions: StanceCondit
     hull = convex_hull(P[:2])
     ring = P[:2, model.order]
     margin = polygon_margin(hull, cop) if not floats else -math.inf
-    if foot_forces is None:
+    if not forces:
+        f, status, feasible = np.full((3, model.L), math.nan), "not computed", False
+    elif foot_forces is None:
         f, status, feasible = model.distribute(P, FR, MR, mu)
     else:
         f = np.asarray(foot_forces, float).reshape(3, model.L)
         tol = 1e-9 * max(abs(FR[2]) / model.L, 1.0)
         status, feasible = "given", bool(np.all(f[2] >= -tol) and np.all(np.hypot(f[0], f[1]) <= mu * f[2] + tol))
-    tau = np.asarray(model.holding(q, stance.roll, stance.pitch, cur, f, 0.0)).ravel()
+    tau = np.asarray(model.holding(q, stance.roll, stance.pitch, cur, f, 0.0)).ravel() if forces else \
+        np.full(model.n, math.nan)
     ratio = np.abs(tau) / model.torque_limit
-    k = int(np.argmax(ratio))
+    k = int(np.argmax(ratio)) if forces else 0
     leg = next(i for i, s in enumerate(model.slices) if s.start <= k < s.stop)
     jname = f"{model.leg_names[leg]}.{model.legs[leg].leg.joint_names[k - model.slices[leg].start]}"
     fn, ft = f[2], np.hypot(f[0], f[1])

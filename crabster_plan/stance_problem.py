@@ -20,6 +20,9 @@ Problem file (every key validated, unknown keys rejected with a near-miss hint):
     sweep                {objective, speeds_m_s, from_deg: [bearings]}: the current sweep (optional)
     endurance            {from_deg: [bearings], max_speed_m_s (default 3), tolerance_m_s (default 0.01)}: the
                          strongest current the nominal and the optimised stance stand in, per bearing (optional)
+    grids                list of {name, speed_m_s, from_deg, quantity, axes: one or two of {parameter, from, to,
+                         step}}: the quantity over a grid of standing stances (no optimisation), ``parameter`` one
+                         of height_m, reach_m, roll_deg, pitch_deg of the nominal stance (the others as ``nominal``)
 
 ``--workers N`` runs the sweep's bearings (each warm-started along its speeds) and the endurance bearings in
 N processes.
@@ -67,6 +70,32 @@ class SweepSpec:
     from_deg: tuple[float, ...]
 
 
+GRID_PARAMETERS = ("height_m", "reach_m", "roll_deg", "pitch_deg")
+
+
+@dataclass(frozen=True)
+class GridAxis:
+    parameter: str
+    start: float
+    stop: float
+    step: float
+
+    @property
+    def values(self) -> np.ndarray:
+        return self.start + self.step * np.arange(round((self.stop - self.start) / self.step) + 1)
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """The quantity over a grid of nominal-type stances in one current (``from_deg``, ``speed`` [m/s])."""
+
+    name: str
+    speed: float
+    from_deg: float
+    quantity: str
+    axes: tuple[GridAxis, ...]
+
+
 @dataclass(frozen=True)
 class EnduranceSpec:
     from_deg: tuple[float, ...]
@@ -89,6 +118,7 @@ class StanceProblem:
     cases: tuple[Case, ...]
     sweep: SweepSpec | None
     endurance: EnduranceSpec | None = None
+    grids: tuple[GridSpec, ...] = ()
 
 
 def _numbers(node: Node, key: str, min_value: float | None = None) -> tuple[float, ...]:
@@ -156,18 +186,85 @@ def load_problem(path: str | Path) -> StanceProblem:
         endurance = EnduranceSpec(_numbers(en, "from_deg"), en.number("max_speed_m_s", 3.0, positive=True),
                                   en.number("tolerance_m_s", 0.01, positive=True))
         en.finish()
+    grids = []
+    for gn in node.children("grids", min_len=0) if node.has("grids") else []:
+        gname = gn.string("name")
+        if gname in names or gname in [g.name for g in grids]:
+            raise gn.error(f"names must be unique, {gname!r} appears twice", "name")
+        axes = []
+        for an in gn.children("axes"):
+            ax = GridAxis(an.string("parameter", choices=GRID_PARAMETERS), an.number("from"), an.number("to"),
+                          an.number("step", positive=True))
+            if ax.stop <= ax.start:
+                raise an.error("expected to > from", "to")
+            an.finish()
+            axes.append(ax)
+        if len(axes) not in (1, 2) or (len(axes) == 2 and axes[0].parameter == axes[1].parameter):
+            raise gn.error("expected one axis, or two axes over two different parameters", "axes")
+        grids.append(GridSpec(gname, gn.number("speed_m_s", min=0.0), gn.number("from_deg"),
+                              gn.string("quantity", choices=OBJECTIVES), tuple(axes)))
+        gn.finish()
     node.finish()
-    if not cases and sweep is None and endurance is None:
-        raise InputError(str(path), "cases", "at least one of cases, sweep or endurance")
+    if not cases and sweep is None and endurance is None and not grids:
+        raise InputError(str(path), "cases", "at least one of cases, sweep, endurance or grids")
     return StanceProblem(name, description, str(path), robot, height, reach, cond, hb, ab, clear, tuple(cases),
-                         sweep, endurance)
+                         sweep, endurance, tuple(grids))
 
 
 def describe(problem: StanceProblem) -> str:
     n = len(problem.sweep.speeds) * len(problem.sweep.from_deg) if problem.sweep else 0
     e = len(problem.endurance.from_deg) if problem.endurance else 0
     return (f"stance study {problem.name} ({problem.robot.name}, {len(problem.robot.legs)} legs): "
-            f"{len(problem.cases)} cases, {n} sweep conditions, {e} endurance bearings")
+            f"{len(problem.cases)} cases, {n} sweep conditions, {e} endurance bearings, {len(problem.grids)} grids")
+
+
+@dataclass
+class GridResult:
+    """``value`` has the grid's shape (NaN where the feet cannot reach the seabed); ``nominal_value`` at the
+    nominal stance; ``seconds`` of compute."""
+
+    spec: GridSpec
+    values: tuple[np.ndarray, ...]
+    value: np.ndarray
+    nominal_value: float
+    unreachable: int
+    seconds: float
+
+
+def solve_grid(problem: StanceProblem, spec: GridSpec, model: StanceModel, nominal: Stance) -> GridResult:
+    """Evaluate ``spec.quantity`` at every grid stance (inverse kinematics from the nominal posture, exact model)."""
+    t0 = time.perf_counter()
+    c = replace(problem.conditions, current=tuple(current_from(spec.speed, spec.from_deg)))
+    forces = spec.quantity == "holding_ratio"
+    base = {"height_m": problem.height, "reach_m": problem.reach, "roll_deg": 0.0, "pitch_deg": 0.0}
+    values = tuple(ax.values for ax in spec.axes)
+    out = np.full(tuple(len(v) for v in values), math.nan)
+    unreachable = 0
+    for idx in np.ndindex(out.shape):
+        p = dict(base)
+        for ax, v, i in zip(spec.axes, values, idx, strict=True):
+            p[ax.parameter] = float(v[i])
+        try:
+            st = nominal_stance(model, p["height_m"], p["reach_m"], p["roll_deg"] * DEG, p["pitch_deg"] * DEG,
+                                q_ref=nominal.q)
+        except InputError:  # a foot cannot reach the seabed there: not a stance
+            unreachable += 1
+            continue
+        out[idx] = evaluate_stance(model, st, c, forces=forces).objective(spec.quantity)
+    nom = evaluate_stance(model, nominal, c, forces=forces).objective(spec.quantity)
+    return GridResult(spec, values, out, nom, unreachable, time.perf_counter() - t0)
+
+
+def grid_table(result: GridResult) -> str:
+    axes = result.spec.axes
+    if len(axes) == 1:
+        rows = [[axes[0].parameter, result.spec.quantity]]
+        rows += [[f"{v:g}", _fmt(float(y), 10)] for v, y in zip(result.values[0], result.value, strict=True)]
+        return _csv(rows)
+    rows = [[f"{axes[0].parameter} \\ {axes[1].parameter}", *[f"{v:g}" for v in result.values[1]]]]
+    for v, line in zip(result.values[0], result.value, strict=True):
+        rows.append([f"{v:g}", *[_fmt(float(y), 10) for y in line]])
+    return _csv(rows)
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -304,7 +401,7 @@ def _from_deg(towards_deg: float) -> float:
 
 def summary_markdown(problem: StanceProblem, model: StanceModel, results: list[CaseResult], sweep_rows,
                      sweep_seconds: float, files: list[str], seconds: float, endurances=(),
-                     endurance_seconds: float = 0.0, workers: int = 1) -> str:
+                     endurance_seconds: float = 0.0, workers: int = 1, grids=()) -> str:
     c = problem.conditions
     lines = [f"# {problem.name}: the whole {problem.robot.name} standing in a current", "",
              problem.description.strip(), "",
@@ -362,6 +459,25 @@ def summary_markdown(problem: StanceProblem, model: StanceModel, results: list[C
                          (f"{b.stance.height:.2f} m, {b.stance.roll / DEG:.1f}°, {b.stance.pitch / DEG:.1f}° |"
                           if b else "- |"))
         lines.append("")
+    if grids:
+        lines += ["## Grids of standing stances", "",
+                  "The nominal stance's parameters varied, the feet put on the seabed by inverse kinematics, no "
+                  "optimisation.", "",
+                  "| grid | current | quantity | points | best | at | nominal | unreachable | time |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for g in grids:
+            v = g.value
+            sign = -1.0 if g.spec.quantity == "tipover_margin" else 1.0
+            finite = np.isfinite(v)
+            if finite.any():
+                k = np.unravel_index(np.nanargmin(sign * v), v.shape)
+                at = ", ".join(f"{ax.parameter} {g.values[d][k[d]]:g}" for d, ax in enumerate(g.spec.axes))
+                best = _fmt(float(v[k]))
+            else:
+                at, best = "-", "nan"
+            lines.append(f"| {g.spec.name} | {g.spec.speed:g} m/s from {g.spec.from_deg:g}° | {g.spec.quantity} | "
+                         f"{v.size} | {best} | {at} | {_fmt(g.nominal_value)} | {g.unreachable} | {g.seconds:.1f} s |")
+        lines.append("")
     if endurances:
         e0 = problem.endurance
         lines += ["## The strongest current it stands in", "",
@@ -395,6 +511,7 @@ class StanceRunReport:
     seconds: float
     sweep_seconds: float
     endurance: tuple = ()
+    grids: tuple = ()
 
 
 def bearing_job(problem: StanceProblem, kind: str, from_deg: float, model: StanceModel | None = None,
@@ -432,13 +549,17 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
     nominal = nominal_stance(model, problem.height, problem.reach)
     jobs = [("sweep", d) for d in (problem.sweep.from_deg if problem.sweep else ())]
     jobs += [("endurance", d) for d in (problem.endurance.from_deg if problem.endurance else ())]
-    total = len(problem.cases) + len(jobs)
+    total = len(problem.cases) + len(problem.grids) + len(jobs)
     results = solve_cases(problem, model, nominal, progress, 0, total, t0)
+    grids = []
+    for k, g in enumerate(problem.grids, start=1):
+        grids.append(solve_grid(problem, g, model, nominal))
+        _progress(f"grid {g.name}", len(problem.cases) + k, total, t0, progress)
     done: dict[tuple[str, float], object] = {}
 
     def finished(k: int, job, value) -> None:
         done[job] = value
-        _progress(f"{job[0]} from {job[1]:g}°", len(problem.cases) + k, total, t0, progress)
+        _progress(f"{job[0]} from {job[1]:g}°", len(problem.cases) + len(problem.grids) + k, total, t0, progress)
 
     if workers <= 1 or len(jobs) <= 1:
         for k, job in enumerate(jobs, start=1):
@@ -471,6 +592,9 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
     if rows:
         files.append(write_text_atomic(out / "sweep.csv", sweep_table(model, problem.sweep, rows)))
         files.append(posture_plots.plot_stance_sweep(out / "sweep.png", problem, rows))
+    for g in grids:
+        files.append(write_text_atomic(out / f"{g.spec.name}.csv", grid_table(g)))
+        files.append(posture_plots.plot_stance_grid(out / f"{g.spec.name}.png", problem, g))
     if endurances:
         files.append(write_text_atomic(out / "endurance.csv", endurance_table(model, endurances)))
         files.append(posture_plots.plot_endurance(out / "endurance.png", problem, endurances))
@@ -479,8 +603,8 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
                                                                          sweep_seconds, names, seconds,
                                                                          endurances,
                                                                          sum(e.seconds for e in endurances),
-                                                                         workers)))
+                                                                         workers, grids)))
     if progress:
         print(f"postures: wrote {len(files)} files to {out}", file=sys.stderr, flush=True)
     return StanceRunReport(problem, tuple(results), tuple(rows), tuple(files), seconds, sweep_seconds,
-                           tuple(endurances))
+                           tuple(endurances), tuple(grids))

@@ -167,3 +167,24 @@ def test_endurance_bisection_brackets_the_limit():
     above = optimise_stance(model, replace(at(a.best_speed + tol)), "friction_usage", seeds=[nominal], **opts)
     assert not above.optima
     assert all(not r["success"] or r["violated"] for r in above.runs)
+
+
+def test_grid_of_stances_passes_through_the_nominal_and_marks_unreachable(tmp_path):
+    text = SMALL.replace("sweep: {objective", """grids:
+  - name: g
+    speed_m_s: 0.5
+    from_deg: 90
+    quantity: friction_usage
+    axes: [{parameter: height_m, from: 0.9, to: 2.5, step: 0.1}]
+sweep: {objective""")
+    problem = sp.load_problem(_write(tmp_path, text))
+    model = sp.StanceModel(problem.robot)
+    nominal = sp.nominal_stance(model, problem.height, problem.reach)
+    g = sp.solve_grid(problem, problem.grids[0], model, nominal)
+    assert g.value.shape == (17,)
+    assert g.value[1] == pytest.approx(g.nominal_value, rel=1e-8)  # height 1.0 is the nominal stance
+    # a 2.5 m high body cannot put 1.05 m-reach feet on the seabed: those points are NaN and counted
+    assert g.unreachable >= 1 and np.isnan(g.value[-1]) and np.isfinite(g.value[:3]).all()
+    assert g.unreachable == int(np.isnan(g.value).sum())
+    table = sp.grid_table(g).splitlines()
+    assert table[0] == "height_m,friction_usage" and table[2].startswith("1,")

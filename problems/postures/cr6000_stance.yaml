@@ -25,3 +25,26 @@ sweep:
   from_deg: [0, 45, 90, 180]
 # the strongest current the nominal and the optimised stance stand in, from ahead and from the side
 endurance: {from_deg: [0, 90], max_speed_m_s: 3.0, tolerance_m_s: 0.005}
+# standing stances over a grid of body height and foot reach (feet on the seabed by inverse kinematics, no
+# optimisation): friction usage and tip-over margin in 0.5 m/s from the side
+grids:
+  - name: grid_height_reach_friction
+    speed_m_s: 0.5
+    from_deg: 90
+    quantity: friction_usage
+    axes:
+      - {parameter: height_m, from: 0.7, to: 1.3, step: 0.05}
+      - {parameter: reach_m, from: 0.8, to: 1.5, step: 0.05}
+  - name: grid_height_reach_tipover
+    speed_m_s: 0.5
+    from_deg: 90
+    quantity: tipover_margin
+    axes:
+      - {parameter: height_m, from: 0.7, to: 1.3, step: 0.05}
+      - {parameter: reach_m, from: 0.8, to: 1.5, step: 0.05}
+  - name: grid_pitch_friction_ahead
+    speed_m_s: 0.5
+    from_deg: 0
+    quantity: friction_usage
+    axes:
+      - {parameter: pitch_deg, from: -15, to: 15, step: 1}
