@@ -11,8 +11,9 @@ symbol         meaning
 =============  ===============================================================================================
 ``q``          joint positions [rad] (YAML and outputs: degrees), the leg's DH convention (MODEL.md §1)
 ``qd``         a velocity case's joint velocity [rad/s]; ``drag_torque`` is ``|D(q, qd)|`` [N m], eq. (20)
-``flow``       water velocity relative to the body, body frame [m/s]; a current case's azimuth is the
-               direction the water flows towards (from +x towards +y), so a current from ahead is 180 deg
+``flow``       water velocity relative to the body, body frame [m/s]; a current case's ``from_deg`` is the
+               bearing the water comes from in the body's x-y plane: 0 = from ahead (flowing towards -x),
+               90 = from the left (+y), as in the stance study
 ``saving``     ``1 - best / nominal``: what the best posture saves against the nominal one
 =============  ===============================================================================================
 
@@ -31,7 +32,7 @@ Problem file (every key validated, unknown keys rejected with a near-miss hint):
                       random}, foot: true | false (default true: use the problem's foot), fixed_deg}
     sweeps            list of {name, quantity, velocity (drag_torque), axes: one or two of {joint, from_deg,
                       to_deg, step_deg}, posture_deg (default: nominal)}: a curve or a heat map
-    currents          list of {name, quantity, speeds_m_s, directions_deg, foot: true | false}
+    currents          list of {name, quantity, speeds_m_s, from_deg: [bearings], foot: true | false}
 
 Quantities: those of :data:`crabster_plan.posture_search.QUANTITIES`.
 """
@@ -119,7 +120,7 @@ class Currents:
     name: str
     quantity: str
     speeds: tuple[float, ...]  # [m/s]
-    directions_deg: tuple[float, ...]
+    from_deg: tuple[float, ...]  # bearings the current comes from
     use_foot: bool
 
 
@@ -303,7 +304,7 @@ def load_problem(path: str | Path) -> LegPostureProblem:
         cname = _name(cn, names)
         quantity = cn.string("quantity", choices=FLOW_QUANTITIES)
         speeds = _numbers(cn, "speeds_m_s", 0.0)
-        dirs = _numbers(cn, "directions_deg", None)
+        dirs = _numbers(cn, "from_deg", None)
         use_foot = cn.boolean("foot", True)
         cn.finish()
         currents.append(Currents(cname, quantity, speeds, dirs, use_foot and foot is not None))
@@ -363,6 +364,11 @@ class CurrentResult:
     seconds: float
 
 
+def from_bearing(case: ps.CurrentCase) -> float:
+    """The bearing [deg, 0..360) a current case comes from (its ``direction_deg`` is where it flows to)."""
+    return round((case.direction_deg - 180.0) % 360.0, 9) % 360.0
+
+
 def _conditions(problem: LegPostureProblem, quantity: str, velocity: str | None, flow) -> ps.Conditions:
     qd = problem.velocity(velocity).qd if velocity is not None else None
     return ps.Conditions(flow=tuple(flow), gravity=GRAVITY, qd_dir=qd)
@@ -413,7 +419,8 @@ def run_job(problem: LegPostureProblem, job: tuple[str, int, str | None], model:
         return SweepOutcome(m, sw, nom, model.leg.joint_names)
     cur = problem.currents[i]
     t0 = time.perf_counter()
-    cases = ps.current_sweep(model, cur.speeds, cur.directions_deg, nominal, cur.quantity,
+    towards = [(d + 180.0) % 360.0 for d in cur.from_deg]  # posture_search: the heading it flows towards
+    cases = ps.current_sweep(model, cur.speeds, towards, nominal, cur.quantity,
                              foot=problem.foot if cur.use_foot else None)
     return CurrentResult(cur, cases, time.perf_counter() - t0)
 
@@ -511,12 +518,12 @@ def sweep_table(result: SweepOutcome) -> str:
 
 def currents_table(problem: LegPostureProblem, results: list[CurrentResult]) -> str:
     joints = problem.joint_names
-    rows = [["sweep", "quantity", "speed_m_s", "direction_deg", "nominal_value", "best_value", "saving",
+    rows = [["sweep", "quantity", "speed_m_s", "from_deg", "nominal_value", "best_value", "saving",
              "local_optima", "seconds", *[f"{j}_deg" for j in joints]]]
     for r in results:
         for c in r.cases:
             q = c.best.q if c.best is not None else [math.nan] * len(joints)
-            rows.append([r.spec.name, r.spec.quantity, f"{c.speed:g}", f"{c.direction_deg:g}", _g(c.nominal_value, 8),
+            rows.append([r.spec.name, r.spec.quantity, f"{c.speed:g}", f"{from_bearing(c):g}", _g(c.nominal_value, 8),
                          _g(c.best.value if c.best else math.nan, 8), _g(c.saving), len(c.optima),
                          f"{c.seconds:.3f}", *_deg(q)])
     return _csv(rows)
@@ -579,14 +586,14 @@ def summary_markdown(problem: LegPostureProblem, results: list, files: list[str]
                          f"{_g(m.nominal_value, 4)} | {sw.seconds:.3f} s |")
         lines.append("")
     if currents:
-        lines += ["## Currents", "", "Azimuth: the direction the water flows towards (180 deg = from ahead, "
-                  "90 = from the right side, towards +y).", "",
-                  "| sweep | quantity | speed [m/s] | azimuth [deg] | nominal | best | saving | best posture [deg] |",
+        lines += ["## Currents", "", "From: the bearing the current comes from (0 = ahead, 90 = the left side, "
+                  "body frame).", "",
+                  "| sweep | quantity | speed [m/s] | from [deg] | nominal | best | saving | best posture [deg] |",
                   "|---|---|---|---|---|---|---|---|"]
         for r in currents:
             for c in r.cases:
                 post = ", ".join(f"{v:.1f}" for v in np.asarray(c.best.q) / DEG) if c.best else "-"
-                lines.append(f"| {r.spec.name} | {r.spec.quantity} | {c.speed:g} | {c.direction_deg:g} | "
+                lines.append(f"| {r.spec.name} | {r.spec.quantity} | {c.speed:g} | {from_bearing(c):g} | "
                              f"{_g(c.nominal_value, 4)} | {_g(c.best.value if c.best else math.nan, 4)} | "
                              f"{100 * c.saving:.1f} % | {post} |")
         lines.append("")
@@ -652,6 +659,6 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
 def describe(problem: LegPostureProblem) -> str:
     """One line for ``crabster-plan validate``."""
     n_cases = sum(max(1, len(s.velocities)) for s in problem.searches)
-    n_cur = sum(len(c.speeds) * len(c.directions_deg) for c in problem.currents)
+    n_cur = sum(len(c.speeds) * len(c.from_deg) for c in problem.currents)
     return (f"leg posture benchmark {problem.name} ({problem.leg}, {len(problem.joint_names)} joints): "
             f"{n_cases} search cases, {len(problem.sweeps)} sweeps, {n_cur} current conditions")

@@ -132,20 +132,22 @@ def _plot_leg_curve(path: Path, problem: LegPostureProblem, result: SweepOutcome
 
 def plot_leg_currents(path: str | Path, problem: LegPostureProblem, results: Sequence[CurrentResult]) -> Path:
     """Per current sweep: the quantity at the nominal and at the best posture against current speed, one
-    line per azimuth, and the saving."""
+    line per bearing the current comes from, and the saving."""
     fig, axes = plt.subplots(len(results), 2, figsize=(11, 4.0 * len(results)), squeeze=False)
     from .leg_postures import UNITS
 
     for row, r in zip(axes, results, strict=True):
         unit = UNITS[r.spec.quantity]
-        for k, d in enumerate(r.spec.directions_deg):
-            cs = [c for c in r.cases if c.direction_deg == d]
+        from .leg_postures import from_bearing
+
+        for k, d in enumerate(r.spec.from_deg):
+            cs = [c for c in r.cases if abs(from_bearing(c) - d % 360.0) < 1e-9]
             v = [c.speed for c in cs]
             colour = _COLOURS[k % len(_COLOURS)]
-            row[0].plot(v, [c.nominal_value for c in cs], "--o", color=colour, ms=3, label=f"nominal, {d:g}°")
+            row[0].plot(v, [c.nominal_value for c in cs], "--o", color=colour, ms=3, label=f"nominal, from {d:g}°")
             row[0].plot(v, [c.best.value if c.best else np.nan for c in cs], "-s", color=colour, ms=3,
-                        label=f"best, {d:g}°")
-            row[1].plot(v, [100 * c.saving for c in cs], "-o", color=colour, ms=3, label=f"azimuth {d:g}°")
+                        label=f"best, from {d:g}°")
+            row[1].plot(v, [100 * c.saving for c in cs], "-o", color=colour, ms=3, label=f"from {d:g}°")
         row[0].set_ylabel(f"{r.spec.quantity}" + (f" [{unit}]" if unit else ""))
         row[1].set_ylabel("saving against nominal [%]")
         for ax in row:

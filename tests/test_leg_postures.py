@@ -43,7 +43,7 @@ sweeps:
     velocity: yaw_pitch
     axes: [{joint: knee, from_deg: -120, to_deg: 60, step_deg: 5}]
 currents:
-  - {name: cur, quantity: holding_torque, speeds_m_s: [0.4], directions_deg: [135, 225]}
+  - {name: cur, quantity: holding_torque, speeds_m_s: [0.4], from_deg: [315, 45]}
 """
 
 
@@ -152,8 +152,10 @@ def test_mirrored_legs_give_mirrored_optima(tmp_path, left):
     reflected = ps.evaluate(model_r, "holding_torque", a.best.q * mirror,
                             ps.Conditions(flow=(-0.3, -0.4, 0.0)))["value"][0]
     assert reflected == pytest.approx(a.best.value, rel=1e-9)
-    # a current from the opposite side (azimuth 135 <-> 225 deg) mirrors the best posture of one leg
+    # a current from the opposite side (from 315 <-> 45 deg, flowing towards 135 <-> 225) mirrors the best
+    # posture of one leg
     cur = _by(results_l, lp.CurrentResult).cases
+    assert sorted(lp.from_bearing(c) for c in cur) == [45.0, 315.0]
     c135, c225 = (next(c for c in cur if c.direction_deg == d) for d in (135.0, 225.0))
     assert c135.best.value == pytest.approx(c225.best.value, rel=1e-5)
 

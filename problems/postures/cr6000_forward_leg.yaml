@@ -33,4 +33,4 @@ currents:
   - name: holding
     quantity: holding_torque
     speeds_m_s: [0.0, 0.25, 0.5, 0.75, 1.0]
-    directions_deg: [180, 90]
+    from_deg: [0, 90]      # from ahead and from the left side
