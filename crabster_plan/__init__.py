@@ -12,6 +12,11 @@ Public API (the command line is a thin layer over it)::
     traj = Trajectory(sol.t, sol.q, sol.qd, sol.qdd, problem.leg.joint_names)
     report = verify(problem, traj)                         # exact model, fine grid, re-simulation
     export(problem, traj, report, "out/", solution=sol)
+
+    whole = StanceModel(load_robot("problems/robots/cr6000.yaml"))   # six legs and the body
+    stance = nominal_stance(whole, height=1.0, reach=1.05)
+    report = evaluate_stance(whole, stance, StanceConditions(current=tuple(current_from(0.5, 0.0))))
+    best = optimise_stance(whole, StanceConditions(current=(-0.5, 0, 0)), "tipover_margin").best
 """
 
 __version__ = "0.1.0"
@@ -23,9 +28,13 @@ from .model.leg_model import FLUID_OUTPUTS, LegModel  # noqa: E402
 from .planner import Solution, SolveError, Transcription, solve  # noqa: E402
 from .problem import PlanProblem, load_problem  # noqa: E402
 from .robot import Robot, load_robot  # noqa: E402
+from .stance import StanceConditions, StanceModel, current_from, evaluate_stance, nominal_stance  # noqa: E402
+from .stance_optimise import optimise_stance  # noqa: E402
 from .trajectory import Trajectory  # noqa: E402
 from .verify import Verification, verify  # noqa: E402
 
 __all__ = ["CrabsterError", "InputError", "LegModel", "Quadrature", "QUADRATURES", "RECOMMENDED",
            "FLUID_OUTPUTS", "Robot", "load_robot", "PlanProblem", "load_problem", "Transcription", "Solution",
-           "SolveError", "solve", "Trajectory", "Verification", "verify", "export", "__version__"]
+           "SolveError", "solve", "Trajectory", "Verification", "verify", "export", "StanceModel",
+           "StanceConditions", "current_from", "evaluate_stance", "nominal_stance", "optimise_stance",
+           "__version__"]
