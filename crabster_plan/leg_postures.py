@@ -1,4 +1,4 @@
-"""Drag-optimal postures of one leg from a YAML problem: searches, 2-D maps and current sweeps (issue 7).
+"""Drag-optimal postures of one leg from a YAML problem: searches, 1-D and 2-D sweeps, current sweeps (issue 7).
 
 The problem-file layer over :mod:`crabster_plan.posture_search` (which holds the quantities, the batched
 sweeps and the multi-start IPOPT): it validates a ``kind: leg_postures`` file, runs its jobs (optionally in
@@ -11,8 +11,9 @@ symbol         meaning
 =============  ===============================================================================================
 ``q``          joint positions [rad] (YAML and outputs: degrees), the leg's DH convention (MODEL.md §1)
 ``qd``         a velocity case's joint velocity [rad/s]; ``drag_torque`` is ``|D(q, qd)|`` [N m], eq. (20)
-``flow``       water velocity relative to the body, body frame [m/s]; a current case's azimuth is the
-               direction the water flows towards (from +x towards +y), so a current from ahead is 180 deg
+``flow``       water velocity relative to the body, body frame [m/s]; a current case's ``from_deg`` is the
+               bearing the water comes from in the body's x-y plane: 0 = from ahead (flowing towards -x),
+               90 = from the left (+y), as in the stance study
 ``saving``     ``1 - best / nominal``: what the best posture saves against the nominal one
 =============  ===============================================================================================
 
@@ -29,9 +30,9 @@ Problem file (every key validated, unknown keys rejected with a near-miss hint):
                       ``velocity_cases`` for unit velocity of each joint in turn
     searches          list of {name, quantity, velocities: [names] (drag_torque), seeds: {samples, best,
                       random}, foot: true | false (default true: use the problem's foot), fixed_deg}
-    maps              list of {name, quantity, velocity (drag_torque), axes: two of {joint, from_deg, to_deg,
-                      step_deg}, posture_deg (default: nominal)}
-    currents          list of {name, quantity, speeds_m_s, directions_deg, foot: true | false}
+    sweeps            list of {name, quantity, velocity (drag_torque), axes: one or two of {joint, from_deg,
+                      to_deg, step_deg}, posture_deg (default: nominal)}: a curve or a heat map
+    currents          list of {name, quantity, speeds_m_s, from_deg: [bearings], foot: true | false}
 
 Quantities: those of :data:`crabster_plan.posture_search.QUANTITIES`.
 """
@@ -92,7 +93,7 @@ class Search:
 
 
 @dataclass(frozen=True)
-class MapAxis:
+class Axis:
     joint: str
     from_deg: float
     to_deg: float
@@ -105,11 +106,11 @@ class MapAxis:
 
 
 @dataclass(frozen=True)
-class Map:
+class Sweep:
     name: str
     quantity: str
     velocity: str | None
-    axes: tuple[MapAxis, MapAxis]
+    axes: tuple[Axis, ...]
     posture: tuple[float, ...]  # [rad], the joints not swept
     flow: tuple[float, float, float]
 
@@ -119,7 +120,7 @@ class Currents:
     name: str
     quantity: str
     speeds: tuple[float, ...]  # [m/s]
-    directions_deg: tuple[float, ...]
+    from_deg: tuple[float, ...]  # bearings the current comes from
     use_foot: bool
 
 
@@ -137,7 +138,7 @@ class LegPostureProblem:
     foot: ps.FootConstraint | None
     velocities: tuple[Velocity, ...]
     searches: tuple[Search, ...]
-    maps: tuple[Map, ...]
+    sweeps: tuple[Sweep, ...]
     currents: tuple[Currents, ...]
 
     @property
@@ -258,7 +259,7 @@ def load_problem(path: str | Path) -> LegPostureProblem:
         vn.finish()
 
     flow = tuple(robot.fluid.current)
-    searches, maps, currents = [], [], []
+    searches, sweeps, currents = [], [], []
     names: list[str] = []
     for sn in node.children("searches", min_len=0) if node.has("searches") else []:
         sname = _name(sn, names)
@@ -281,37 +282,37 @@ def load_problem(path: str | Path) -> LegPostureProblem:
             raise sn.error("expected at least one seed besides the nominal posture (best or random > 0)", "seeds")
         searches.append(Search(sname, quantity, vels, samples, best, rand, use_foot and foot is not None,
                                tuple((joints[i], v) for i, v in enumerate(fixed) if not math.isnan(v)), sflow))
-    for mn in node.children("maps", min_len=0) if node.has("maps") else []:
+    for mn in node.children("sweeps", min_len=0) if node.has("sweeps") else []:
         mname = _name(mn, names)
         quantity = mn.string("quantity", choices=ps.QUANTITIES)
         vel = _velocity_refs(mn, "velocity", velocities, False) if quantity in VELOCITY_QUANTITIES else None
         axes = []
         for an in mn.children("axes"):
             j = an.string("joint", choices=joints)
-            ax = MapAxis(j, an.number("from_deg"), an.number("to_deg"), an.number("step_deg", positive=True))
+            ax = Axis(j, an.number("from_deg"), an.number("to_deg"), an.number("step_deg", positive=True))
             if ax.to_deg <= ax.from_deg:
                 raise an.error("expected to_deg > from_deg", "to_deg")
             an.finish()
             axes.append(ax)
-        if len(axes) != 2 or axes[0].joint == axes[1].joint:
-            raise mn.error("expected two axes over two different joints", "axes")
+        if len(axes) not in (1, 2) or (len(axes) == 2 and axes[0].joint == axes[1].joint):
+            raise mn.error("expected one axis, or two axes over two different joints", "axes")
         posture = _angles(mn, "posture_deg", joints, nominal)
         mflow = mn.vector("flow_m_s", 3, flow)
         mn.finish()
-        maps.append(Map(mname, quantity, vel, (axes[0], axes[1]), posture, mflow))
+        sweeps.append(Sweep(mname, quantity, vel, tuple(axes), posture, mflow))
     for cn in node.children("currents", min_len=0) if node.has("currents") else []:
         cname = _name(cn, names)
         quantity = cn.string("quantity", choices=FLOW_QUANTITIES)
         speeds = _numbers(cn, "speeds_m_s", 0.0)
-        dirs = _numbers(cn, "directions_deg", None)
+        dirs = _numbers(cn, "from_deg", None)
         use_foot = cn.boolean("foot", True)
         cn.finish()
         currents.append(Currents(cname, quantity, speeds, dirs, use_foot and foot is not None))
     node.finish()
-    if not (searches or maps or currents):
-        raise InputError(str(path), "searches", "at least one of searches, maps or currents")
+    if not (searches or sweeps or currents):
+        raise InputError(str(path), "searches", "at least one of searches, sweeps or currents")
     return LegPostureProblem(name, description, str(path), robot, leg, quadrature, nominal, foot,
-                             tuple(velocities.values()), tuple(searches), tuple(maps), tuple(currents))
+                             tuple(velocities.values()), tuple(searches), tuple(sweeps), tuple(currents))
 
 
 def _numbers(node: Node, key: str, min_value: float | None) -> tuple[float, ...]:
@@ -349,10 +350,11 @@ class SearchCase:
 
 
 @dataclass
-class MapResult:
-    spec: Map
+class SweepOutcome:
+    spec: Sweep
     sweep: ps.SweepResult
     nominal_value: float
+    spec_joints: tuple[str, ...] = ()  # the leg's joints, for per-joint columns
 
 
 @dataclass
@@ -360,6 +362,11 @@ class CurrentResult:
     spec: Currents
     cases: list[ps.CurrentCase]
     seconds: float
+
+
+def from_bearing(case: ps.CurrentCase) -> float:
+    """The bearing [deg, 0..360) a current case comes from (its ``direction_deg`` is where it flows to)."""
+    return round((case.direction_deg - 180.0) % 360.0, 9) % 360.0
 
 
 def _conditions(problem: LegPostureProblem, quantity: str, velocity: str | None, flow) -> ps.Conditions:
@@ -371,7 +378,7 @@ def jobs(problem: LegPostureProblem) -> list[tuple[str, int, str | None]]:
     out: list[tuple[str, int, str | None]] = []
     for i, s in enumerate(problem.searches):
         out += [("search", i, v) for v in (s.velocities or (None,))]
-    out += [("map", i, None) for i in range(len(problem.maps))]
+    out += [("sweep", i, None) for i in range(len(problem.sweeps))]
     out += [("current", i, None) for i in range(len(problem.currents))]
     return out
 
@@ -404,15 +411,16 @@ def run_job(problem: LegPostureProblem, job: tuple[str, int, str | None], model:
                           n_random=s.random, random_seed=i)
         nom = float(ps.evaluate(model, s.quantity, nominal, c)["value"][0])
         return SearchCase(s.name, s.quantity, vel, nom, sample_best, res)
-    if kind == "map":
-        m = problem.maps[i]
+    if kind == "sweep":
+        m = problem.sweeps[i]
         c = _conditions(problem, m.quantity, m.velocity, m.flow)
         sw = ps.sweep(model, m.quantity, {ax.joint: ax.grid for ax in m.axes}, np.array(m.posture), c)
         nom = float(ps.evaluate(model, m.quantity, nominal, c)["value"][0])
-        return MapResult(m, sw, nom)
+        return SweepOutcome(m, sw, nom, model.leg.joint_names)
     cur = problem.currents[i]
     t0 = time.perf_counter()
-    cases = ps.current_sweep(model, cur.speeds, cur.directions_deg, nominal, cur.quantity,
+    towards = [(d + 180.0) % 360.0 for d in cur.from_deg]  # posture_search: the heading it flows towards
+    cases = ps.current_sweep(model, cur.speeds, towards, nominal, cur.quantity,
                              foot=problem.foot if cur.use_foot else None)
     return CurrentResult(cur, cases, time.perf_counter() - t0)
 
@@ -488,9 +496,19 @@ def searches_table(problem: LegPostureProblem, cases: list[SearchCase]) -> str:
     return _csv(rows)
 
 
-def map_table(result: MapResult) -> str:
-    """The map as a matrix: first column the first axis [deg], header the second axis [deg]."""
+def sweep_table(result: SweepOutcome) -> str:
+    """A 1-D sweep as columns (angle [deg], value, and per joint the torques of ``drag_torque``/holding); a 2-D
+    sweep as a matrix: first column the first axis [deg], header the second axis [deg]."""
     sw = result.sweep
+    if len(sw.grids) == 1:
+        parts = {k: v for k, v in sw.parts.items() if v.ndim == 2}  # per-joint parts: (n, len(grid))
+        joints = result.spec_joints
+        head = [f"{sw.joints[0]}_deg", "value"] + [f"{k}_{j}" for k in parts for j in joints]
+        rows = [head]
+        for i, va in enumerate(sw.grids[0] / DEG):
+            rows.append([f"{va:g}", _g(float(sw.value[i]), 10)] + [_g(float(v[r, i]), 10) for v in parts.values()
+                                                                     for r in range(len(joints))])
+        return _csv(rows)
     a, b = (g / DEG for g in sw.grids)
     rows = [[f"{sw.joints[0]}_deg \\ {sw.joints[1]}_deg", *[f"{v:g}" for v in b]]]
     for i, va in enumerate(a):
@@ -500,12 +518,12 @@ def map_table(result: MapResult) -> str:
 
 def currents_table(problem: LegPostureProblem, results: list[CurrentResult]) -> str:
     joints = problem.joint_names
-    rows = [["sweep", "quantity", "speed_m_s", "direction_deg", "nominal_value", "best_value", "saving",
+    rows = [["sweep", "quantity", "speed_m_s", "from_deg", "nominal_value", "best_value", "saving",
              "local_optima", "seconds", *[f"{j}_deg" for j in joints]]]
     for r in results:
         for c in r.cases:
             q = c.best.q if c.best is not None else [math.nan] * len(joints)
-            rows.append([r.spec.name, r.spec.quantity, f"{c.speed:g}", f"{c.direction_deg:g}", _g(c.nominal_value, 8),
+            rows.append([r.spec.name, r.spec.quantity, f"{c.speed:g}", f"{from_bearing(c):g}", _g(c.nominal_value, 8),
                          _g(c.best.value if c.best else math.nan, 8), _g(c.saving), len(c.optima),
                          f"{c.seconds:.3f}", *_deg(q)])
     return _csv(rows)
@@ -519,7 +537,7 @@ def summary_markdown(problem: LegPostureProblem, results: list, files: list[str]
                      workers: int) -> str:
     joints = problem.joint_names
     cases = [r for r in results if isinstance(r, SearchCase)]
-    maps = [r for r in results if isinstance(r, MapResult)]
+    sweeps = [r for r in results if isinstance(r, SweepOutcome)]
     currents = [r for r in results if isinstance(r, CurrentResult)]
     nominal = ", ".join(f"{j} {v / DEG:g}" for j, v in zip(joints, problem.nominal, strict=True))
     lines = [f"# {problem.name}: drag-optimal postures of {problem.leg}", "",
@@ -556,26 +574,26 @@ def summary_markdown(problem: LegPostureProblem, results: list, files: list[str]
         statuses = sorted({r["status"] for c in cases for r in c.result.runs if not r["success"]})
         lines += ["", f"{total} IPOPT runs; {failed} ended without a feasible optimum and are left out of the tables "
                   f"(IPOPT status: {', '.join(statuses)})." if failed else f"{total} IPOPT runs, all converged.", ""]
-    if maps:
-        lines += ["## Maps", "", "| map | quantity | velocity | grid | least value | at [deg] | nominal | time |",
+    if sweeps:
+        lines += ["## Sweeps", "", "| sweep | quantity | velocity | grid | least value | at [deg] | nominal | time |",
                   "|---|---|---|---|---|---|---|---|"]
-        for m in maps:
+        for m in sweeps:
             sw = m.sweep
             k = np.unravel_index(np.argmin(sw.value), sw.value.shape)
-            at = ", ".join(f"{sw.joints[d]} {sw.grids[d][k[d]] / DEG:g}" for d in range(2))
+            at = ", ".join(f"{sw.joints[d]} {sw.grids[d][k[d]] / DEG:g}" for d in range(len(sw.grids)))
             lines.append(f"| {m.spec.name} | {m.spec.quantity} | {m.spec.velocity or '-'} | "
-                         f"{sw.value.shape[0]} x {sw.value.shape[1]} | {_g(float(sw.value[k]), 4)} | {at} | "
+                         f"{' x '.join(str(n) for n in sw.value.shape)} | {_g(float(sw.value[k]), 4)} | {at} | "
                          f"{_g(m.nominal_value, 4)} | {sw.seconds:.3f} s |")
         lines.append("")
     if currents:
-        lines += ["## Currents", "", "Azimuth: the direction the water flows towards (180 deg = from ahead, "
-                  "90 = from the right side, towards +y).", "",
-                  "| sweep | quantity | speed [m/s] | azimuth [deg] | nominal | best | saving | best posture [deg] |",
+        lines += ["## Currents", "", "From: the bearing the current comes from (0 = ahead, 90 = the left side, "
+                  "body frame).", "",
+                  "| sweep | quantity | speed [m/s] | from [deg] | nominal | best | saving | best posture [deg] |",
                   "|---|---|---|---|---|---|---|---|"]
         for r in currents:
             for c in r.cases:
                 post = ", ".join(f"{v:.1f}" for v in np.asarray(c.best.q) / DEG) if c.best else "-"
-                lines.append(f"| {r.spec.name} | {r.spec.quantity} | {c.speed:g} | {c.direction_deg:g} | "
+                lines.append(f"| {r.spec.name} | {r.spec.quantity} | {c.speed:g} | {from_bearing(c):g} | "
                              f"{_g(c.nominal_value, 4)} | {_g(c.best.value if c.best else math.nan, 4)} | "
                              f"{100 * c.saving:.1f} % | {post} |")
         lines.append("")
@@ -584,8 +602,8 @@ def summary_markdown(problem: LegPostureProblem, results: list, files: list[str]
     for c in cases:
         lines.append(f"- search {c.search} / {c.velocity or '-'}: {c.result.seconds:.2f} s, "
                      f"{len(c.result.runs)} starts")
-    for m in maps:
-        lines.append(f"- map {m.spec.name}: {m.sweep.value.size:,} postures in {m.sweep.seconds:.3f} s")
+    for m in sweeps:
+        lines.append(f"- sweep {m.spec.name}: {m.sweep.value.size:,} postures in {m.sweep.seconds:.3f} s")
     for r in currents:
         lines.append(f"- currents {r.spec.name}: {len(r.cases)} conditions in {r.seconds:.2f} s")
     lines += ["", "Files: " + ", ".join(f"`{f}`" for f in files), ""]
@@ -623,10 +641,10 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
         files.append(write_text_atomic(out / "searches.csv", searches_table(problem, cases)))
         files.append(posture_plots.plot_leg_postures(out / "best_postures.png", model, problem, cases))
     for r in results:
-        if isinstance(r, MapResult):
-            files.append(write_text_atomic(out / f"{r.spec.name}.csv", map_table(r)))
+        if isinstance(r, SweepOutcome):
+            files.append(write_text_atomic(out / f"{r.spec.name}.csv", sweep_table(r)))
             marks = [c for c in cases if c.quantity == r.spec.quantity and c.velocity == r.spec.velocity]
-            files.append(posture_plots.plot_leg_map(out / f"{r.spec.name}.png", problem, r, marks))
+            files.append(posture_plots.plot_leg_sweep(out / f"{r.spec.name}.png", problem, r, marks))
     currents = [r for r in results if isinstance(r, CurrentResult)]
     if currents:
         files.append(write_text_atomic(out / "currents.csv", currents_table(problem, currents)))
@@ -641,6 +659,6 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
 def describe(problem: LegPostureProblem) -> str:
     """One line for ``crabster-plan validate``."""
     n_cases = sum(max(1, len(s.velocities)) for s in problem.searches)
-    n_cur = sum(len(c.speeds) * len(c.directions_deg) for c in problem.currents)
+    n_cur = sum(len(c.speeds) * len(c.from_deg) for c in problem.currents)
     return (f"leg posture benchmark {problem.name} ({problem.leg}, {len(problem.joint_names)} joints): "
-            f"{n_cases} search cases, {len(problem.maps)} maps, {n_cur} current conditions")
+            f"{n_cases} search cases, {len(problem.sweeps)} sweeps, {n_cur} current conditions")
