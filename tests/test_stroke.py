@@ -381,3 +381,21 @@ def test_cli_infeasible_stroke_reports_ipopt_status_exit_3(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert any("IPOPT returned" in line and str(path) in line for line in err)
     assert not (out / "impossible").exists()
+
+
+def test_failed_verification_is_exported_as_unverified(tmp_path, capsys, monkeypatch):
+    """A stroke that fails verification is written under an UNVERIFIED name only, and the command exits 3."""
+    import crabster_plan.stroke as stroke
+
+    def failing(*args, **kwargs):
+        return stroke.StrokeVerification(False, ("torque reaches 1.5 x its limit",), {})
+
+    monkeypatch.setattr(stroke, "verify_stroke", failing)
+    out = tmp_path / "o"
+    assert main(["stroke", str(REAR), "-o", str(out), "--intervals", "10", "--no-retime", "--no-plots",
+                 "--quiet"]) == 3
+    folder = out / "rear_leg_stroke"
+    assert (folder / "stroke_UNVERIFIED.csv").exists()
+    assert not (folder / "stroke.csv").exists()
+    assert json.loads((folder / "stroke.json").read_text())["verified"] is False
+    assert "fails verification" in capsys.readouterr().err
