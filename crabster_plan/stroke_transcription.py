@@ -30,7 +30,7 @@ The OCP, section by section (MODEL.md §1, §5, §7; the planner's structure, :m
 
 Leg functions are built on each leg file's *canonical* leg (base at the body origin, unrotated), with the
 base pose as a parameter: flow and gravity are rotated into the leg base frame, the wrench back into the body
-frame. Legs of one file (the CR6000's four 4-DOF legs) thus share one model and one compiled graph shape.
+frame. Legs of one file (the CR6000's four 4-DOF legs) thus share one model graph.
 
 Stated simplifications (free surge): the legs' joint torques are computed with the body frame treated as
 inertial (the body's surge acceleration is ~1e-2 g for the shipped strokes), and the legs' momentum relative
