@@ -121,6 +121,7 @@ class StrokeEvaluation:
     torque_ratio: dict  # leg -> (n,) peak |tau| / limit
     speed_ratio: dict
     body_force: np.ndarray  # 3 x K body drag [N] (zeros without a body)
+    body_clearance: dict = field(default_factory=dict)  # leg -> (K,) [m] least max_i(|p_i| - h_i) of its points
 
     @property
     def cost_of_transport(self) -> float:
@@ -141,6 +142,7 @@ class ExactModels:
         self.models = StrokeModels(problem, RECOMMENDED)
         self._incidence: dict[str, ca.Function | None] = {}
         self._lowest: dict[str, ca.Function] = {}
+        self._body_points: dict[str, ca.Function] = {}
 
     @cached_property
     def m_eff(self) -> float:
@@ -178,6 +180,20 @@ class ExactModels:
         if name not in self._incidence:
             self._incidence[name] = paddle_incidence(self.models.of[name].leg)
         return self._incidence[name]
+
+    def body_points(self, name: str) -> ca.Function:
+        """``points(q) -> 3 x m`` [m, body frame]: the leg's points that must keep out of the body."""
+        from .stroke_transcription import body_point_indices
+
+        if name not in self._body_points:
+            model = self.models.of[name]
+            sl = self.problem.stroke_leg(name)
+            R, pb = base_pose(sl.leg)
+            q = ca.SX.sym("q", model.n)
+            pts = leg_points_body(model, q, "all")[:, body_point_indices(model.leg)]
+            P = ca.mtimes(ca.DM(R), pts) + ca.repmat(ca.DM(pb), 1, pts.shape[1])
+            self._body_points[name] = ca.Function("body_points", [q], [P])
+        return self._body_points[name]
 
     def lowest(self, name: str) -> ca.Function:
         if name not in self._lowest:
@@ -218,7 +234,7 @@ def evaluate(problem: StrokeProblem, motion: StrokeMotion, exact: ExactModels | 
     p = problem
     ex = exact or ExactModels(p)
     t, U = motion.t, motion.U
-    force, moment, tau, power, inc, height, peak, tr, sr = {}, {}, {}, {}, {}, {}, {}, {}, {}
+    force, moment, tau, power, inc, height, peak, tr, sr, clear = {}, {}, {}, {}, {}, {}, {}, {}, {}, {}
     total = np.zeros((3, t.size))
     for sl in p.legs:
         k = sl.name
@@ -234,6 +250,12 @@ def evaluate(problem: StrokeProblem, motion: StrokeMotion, exact: ExactModels | 
                   else np.full(t.size, np.nan))
         low = ex.lowest(k)
         height[k] = np.asarray(low.map(t.size)(q)).ravel()
+        if p.body_clearance is not None:
+            from .model.body import box_depth
+
+            pts = ex.body_points(k)
+            clear[k] = np.array([-float(np.max(box_depth(np.asarray(pts(q[:, i])), p.robot.body)))
+                                 for i in range(t.size)])
         peak[k] = np.max(np.abs(T), axis=1)
         tb = p.torque_bounds[k]
         vb = p.velocity_bounds[k]
@@ -251,7 +273,7 @@ def evaluate(problem: StrokeProblem, motion: StrokeMotion, exact: ExactModels | 
                             height=height, total_force=total, total_power=total_power, mean_force=mean_force,
                             mean_power=float(period_mean(t, total_power)), mean_speed=float(period_mean(t, U)),
                             mean_thrust=float(mean_force @ d), peak_torque=peak, torque_ratio=tr, speed_ratio=sr,
-                            body_force=body_force)
+                            body_force=body_force, body_clearance=clear)
 
 
 # ---- the body's surge, re-integrated ----------------------------------------------------------------------------
@@ -321,7 +343,8 @@ class StrokeVerification:
 def verify_stroke(problem: StrokeProblem, sol: StrokeSolution, ev: StrokeEvaluation,
                   ex: ExactModels | None = None) -> StrokeVerification:
     """Check the exact-model evaluation of a solution: periodicity and defects (solver tolerance), torque and
-    speed limits (``1 + limit_tol``), joint limits, seabed clearance (1 mm), the power budget (1 %), and with
+    speed limits (``1 + limit_tol``), joint limits, seabed and body clearance (1 mm; the body's box tested
+    exactly, not through the NLP's smooth norm), the power budget (1 %), and with
     free surge the body speed re-integrated over one period against the collocation's (within 2 % of the
     mean speed or 5 mm/s)."""
     p = problem
@@ -356,6 +379,12 @@ def verify_stroke(problem: StrokeProblem, sol: StrokeSolution, ev: StrokeEvaluat
         if low < p.seabed_z + p.clearance - 1e-3:
             reasons.append(f"a leg point comes to {low - p.seabed_z:.4f} m above the seabed (clearance "
                            f"{p.clearance:g} m)")
+    if p.body_clearance is not None and ev.body_clearance:
+        near = min(float(np.min(c)) for c in ev.body_clearance.values())
+        fig["body_clearance_m"] = near
+        if near < p.body_clearance - 1e-3:
+            reasons.append(f"a leg point comes to {near:.4f} m from the body's box (clearance {p.body_clearance:g} m"
+                           + ("; inside it)" if near < 0 else ")"))
     if p.power_budget is not None:
         fig["mean_power_W"] = ev.mean_power
         if ev.mean_power > p.power_budget * 1.01:

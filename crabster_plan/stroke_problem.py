@@ -101,6 +101,8 @@ class StrokeProblem:
     limit_tol: float = 1e-3
     samples_per_interval: int = 8
     gridpoints: int = 600
+    body_clearance: float | None = None  # [m] leg points (from the second link on) outside the body's box + this
+    speed_margin: float = 1.0  # fraction of the joint speed limits the NLP enforces (verified against the limits)
 
     @property
     def free_period(self) -> bool:
@@ -219,7 +221,7 @@ def load_stroke_problem(path: str | Path) -> StrokeProblem:
         raise ob.error("mean_speed_m_s applies to cost_of_transport", "mean_speed_m_s")
     ob.finish()
 
-    margin = 1.0
+    margin, speed_margin = 1.0, 1.0
     vel, tq, qb = {}, {}, {}
     for sl in legs:
         leg = sl.leg
@@ -231,11 +233,19 @@ def load_stroke_problem(path: str | Path) -> StrokeProblem:
     bn = node.child("bounds", None)
     if bn is not None:
         margin = bn.number("torque_margin", 1.0, positive=True, max=1.0)
+        speed_margin = bn.number("speed_margin", 1.0, positive=True, max=1.0)
         bn.finish()
 
     seabed_z, clearance, band, vmax = None, 0.0, None, None
+    body_clearance = None
     cn = node.child("constraints", None)
     if cn is not None:
+        bc = cn.child("body", None)
+        if bc is not None:
+            if robot.body is None:
+                raise bc.error(f"{robot.file} has no body block (size_m, ...) to keep the legs out of", "clearance_m")
+            body_clearance = bc.number("clearance_m", 0.0, min=0.0)
+            bc.finish()
         sb = cn.child("seabed", None)
         if sb is not None:
             seabed_z = sb.number("z_m")
@@ -285,7 +295,8 @@ def load_stroke_problem(path: str | Path) -> StrokeProblem:
         torque_bounds=tq, q_bounds=qb,
         seabed_z=seabed_z, clearance=clearance, near_seabed_band=band, near_seabed_speed=vmax, scheme=scheme,
         intervals=intervals, eps=eps, quadrature=quad, guess=guess, ipopt=ipopt, limit_tol=ltol,
-        samples_per_interval=spi, gridpoints=grid)
+        samples_per_interval=spi, gridpoints=grid, body_clearance=body_clearance,
+        speed_margin=speed_margin)
 
 
 def _legs(node: Node, robot: Robot) -> tuple[StrokeLeg, ...]:

@@ -174,7 +174,7 @@ def point_functions(problem: StrokeProblem, models: StrokeModels) -> tuple[ca.Fu
         U = par.get(P, "speed")
         vel = U * d
     flow = par.get(P, "current") - vel  # water relative to the body, body frame (MODEL.md §1)
-    F_tot, taus, heights, nearbed, Fs, Ms = ca.SX.zeros(3), [], [], [], [], []
+    F_tot, taus, heights, nearbed, gaps, Fs, Ms = ca.SX.zeros(3), [], [], [], [], [], []
     P_el = P_act = acc = 0
     for sl in p.legs:
         model = models.of[sl.name]
@@ -196,6 +196,8 @@ def point_functions(problem: StrokeProblem, models: StrokeModels) -> tuple[ca.Fu
         P_el = P_el + electrical_power(sl.leg, tau, qd)
         P_act = P_act + ca.dot(tau, qd)
         acc = acc + ca.sumsqr(w[o + 2 * n:o + 3 * n])
+        if p.body_clearance is not None:
+            gaps.append(_body_gaps(model, R, pb, q, p.robot.body, p.body_clearance))
         if p.seabed_z is not None:
             z, vz = _heights(model, R, pb, q, qd)
             heights.append(z)
@@ -205,7 +207,7 @@ def point_functions(problem: StrokeProblem, models: StrokeModels) -> tuple[ca.Fu
                 # smooth step: 1 inside the band, 0 above it (width band/10), so the row is differentiable
                 step = 0.5 * (1 - ca.tanh((h - band) / (0.1 * band)))
                 nearbed.append(vz * vz * step / par.get(P, "vmax") ** 2)
-    y = [*taus, *heights, *nearbed]
+    y = [*taus, *heights, *nearbed, *gaps]
     if lay.surge is not None:
         from .model.body import BodyModel
 
@@ -217,11 +219,37 @@ def point_functions(problem: StrokeProblem, models: StrokeModels) -> tuple[ca.Fu
     c = ca.vertcat(F_tot, P_el, U, P_act)
     y, l, c = ca.cse([y, l, c]) if hasattr(ca, "cse") else (y, l, c)
     tag = "_".join(sorted({m.tag for m in models.of.values()}))
-    shape = f"{len(p.legs)}legs_{p.motion}_{p.seabed_z is not None}_{p.near_seabed_band is not None}"
+    shape = (f"{len(p.legs)}legs_{p.motion}_{p.seabed_z is not None}_{p.near_seabed_band is not None}"
+             f"{'_body' if p.body_clearance is not None else ''}")
     stage = ca.Function(f"stroke_stage_{tag}_{shape}", [w, P], [y, l, c], ["w", "par"], ["y", "l", "c"])
     report = ca.Function("stroke_report", [w, P], [ca.horzcat(*Fs), ca.horzcat(*Ms), ca.vertcat(*taus)],
                          ["w", "par"], ["force", "moment", "tau_ratio"])
     return stage, report, par
+
+
+def body_point_indices(leg: Leg) -> list[int]:
+    """Columns of ``leg_points_body(..., "all")`` that must keep out of the body: every frame origin and
+    segment end from the second link on (the first link, the coxa, is mounted on the body)."""
+    n = leg.dof
+    idx = list(range(1, n))  # frame origins 2..n (column 0 is frame 1, the coxa's end)
+    col = n
+    for j, joint in enumerate(leg.joints, start=1):
+        for _seg in joint.segments:
+            if j >= 2:
+                idx += [col, col + 1]
+            col += 2
+    return idx
+
+
+def _body_gaps(model: LegModel, R, pb, q, body, margin: float):
+    """:func:`~crabster_plan.model.body.body_gap` of the leg's points from the second link on (body frame)."""
+    from .model.body import body_gap
+
+    qq, Rs, ps = ca.SX.sym("q", model.n), ca.SX.sym("R", 3, 3), ca.SX.sym("p", 3)
+    pts = leg_points_body(model, qq, "all")[:, body_point_indices(model.leg)]
+    P = ca.mtimes(Rs, pts) + ca.repmat(ps, 1, pts.shape[1])
+    f = ca.Function("body_gaps", [qq, Rs, ps], [body_gap(P, body, margin)])
+    return f(q, R, pb)
 
 
 def _heights(model: LegModel, R, pb, q, qd):
@@ -346,15 +374,19 @@ class StrokeTranscription:
             rows_tau += [row + i for i in range(sl.leg.dof) if np.isfinite(tb[i])]
             row += sl.leg.dof
         n_tau = row
+        n_gap = sum(len(body_point_indices(sl.leg)) for sl in p.legs) if p.body_clearance is not None else 0
         n_h = 0
         if p.seabed_z is not None:
-            n_h = (ny - n_tau - (1 if self.lay.surge is not None else 0))
+            n_h = (ny - n_tau - n_gap - (1 if self.lay.surge is not None else 0))
             n_h = n_h // 2 if p.near_seabed_band is not None else n_h
         groups = [("torque", rows_tau, -1.0, 1.0)]
         if p.seabed_z is not None:
             groups.append(("seabed", list(range(n_tau, n_tau + n_h)), p.seabed_z + p.clearance, BIG))
             if p.near_seabed_band is not None:
                 groups.append(("near-bed speed", list(range(n_tau + n_h, n_tau + 2 * n_h)), -BIG, 1.0))
+        if p.body_clearance is not None:
+            first = n_tau + n_h * (2 if p.near_seabed_band is not None else 1)
+            groups.append(("body clearance", list(range(first, first + n_gap)), 0.0, BIG))
         if self.lay.surge is not None:
             groups.append(("surge dynamics", [ny - 1], 0.0, 0.0))
         for label, rows, lb, ub in groups:
@@ -449,7 +481,7 @@ class StrokeTranscription:
                 # speed bounds between the points too: the exported quintic interpolant's rate at the middle of
                 # each step, 1.875 dq/dt - 0.4375 (qd0 + qd1) + dt/32 (qdd1 - qdd0), linear in the variables
                 # (followers are sign-mapped shifts: the same speeds)
-                vb = p.velocity_bounds[sl.name]
+                vb = p.velocity_bounds[sl.name] * p.speed_margin
                 rows = [i for i in range(n) if np.isfinite(vb[i])]
                 if rows:
                     dt = ca.repmat(ca.DM(np.diff(self.scheme.times(N, 1.0))).T * T, len(rows), 1)
@@ -558,7 +590,7 @@ class StrokeTranscription:
         for sl in p.legs:
             o, n = lay.offsets[sl.name], sl.leg.dof
             lq, uq = p.q_bounds[sl.name]
-            vb = p.velocity_bounds[sl.name]
+            vb = p.velocity_bounds[sl.name] * p.speed_margin
             lo[o:o + n] = np.where(np.isfinite(lq), lq / self.q_s[sl.name], -BIG)[:, None]
             hi[o:o + n] = np.where(np.isfinite(uq), uq / self.q_s[sl.name], BIG)[:, None]
             lo[o + n:o + 2 * n] = np.where(np.isfinite(vb), -vb / self.v_s[sl.name], -BIG)[:, None]
@@ -686,7 +718,7 @@ class StrokeTranscription:
                 parts.append(f"{label} (violated by up to {np.max(viol[seg]):.3g})")
             elif size and label == "torque" and np.any(np.abs(g[seg]) > 1 - 1e-4):
                 parts.append("torque limits")
-            elif size and label in ("seabed", "mean electrical power budget") and \
+            elif size and label in ("seabed", "body clearance", "mean electrical power budget") and \
                     np.any(np.isclose(g[seg], self.lbg[seg], atol=1e-6) | np.isclose(g[seg], self.ubg[seg], atol=1e-6)):
                 parts.append(label)
         binding = "; ".join(parts) if parts else "no single constraint stands out"

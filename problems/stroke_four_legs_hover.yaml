@@ -20,7 +20,11 @@ objective:
   direction: [1, 0, 0]
   force_N: [24.2156, 0, 300]
   components: [x, z]  # the mirrored pairs cancel the lateral force exactly: matching y would be degenerate
+# the NLP holds joint speeds to 98 % of their limits at and between its points, so that the interpolated stroke
+# stays inside 100 % everywhere (checked on a fine grid by the verification)
+bounds: {speed_margin: 0.98}
 constraints:
+  body: {clearance_m: 0.05}   # every leg point from the femur on stays 5 cm outside the body's 2.4 x 2.0 x 1.0 m box
   seabed:
     z_m: -1.8
     clearance_m: 0.3

@@ -20,6 +20,7 @@ objective:
   kind: cost_of_transport
   mean_speed_m_s: 0.25
 constraints:
+  body: {clearance_m: 0.05}   # every leg point from the femur on stays 5 cm outside the body's 2.4 x 2.0 x 1.0 m box
   seabed:
     z_m: -1.8
     clearance_m: 0.3

@@ -232,6 +232,47 @@ def test_free_swimming_thrust_equals_body_drag(four_run):
     assert surge_mass(p) == pytest.approx(body.mass + body.added_mass[0] + legs)
 
 
+def test_legs_keep_out_of_the_body(four_run):
+    """The shipped free-swimming stroke keeps every leg point from the femur on 5 cm outside the body's box: the
+    NLP's smooth norm is checked here with the exact box test on the exported interpolant's fine grid."""
+    from crabster_plan.model.body import box_depth
+    from crabster_plan.stroke_transcription import body_point_indices
+
+    p, sol, ex, ev = four_run
+    assert p.body_clearance == 0.05
+    body = p.robot.body
+    for sl in p.legs:
+        pts = ex.body_points(sl.name)
+        assert pts.size2_out(0) == len(body_point_indices(sl.leg)) == 3 + 2 * 3  # frames 2-4, 3 segments
+        q = ev.motion.q[sl.name]
+        depth = max(float(np.max(box_depth(np.asarray(pts(q[:, i])), body, 0.05))) for i in range(q.shape[1]))
+        assert depth <= 1e-3
+        assert float(np.min(ev.body_clearance[sl.name])) == pytest.approx(0.05 - depth, abs=1e-9)  # same test
+    assert verify_stroke(p, sol, ev, ex).figures["body_clearance_m"] >= 0.05 - 1e-3
+
+
+def test_body_gap_is_a_conservative_smooth_box_test():
+    """body_gap >= 0 implies outside the grown box (random points), is exact on the face centres' scale
+    3^(1/16), and its CasADi form equals its numpy form."""
+    import casadi as ca
+
+    from crabster_plan.model.body import GAP_POWER, body_gap, box_depth
+
+    body = load_robot(PROBLEMS / "robots" / "cr6000.yaml").body
+    rng = np.random.default_rng(3)
+    P = rng.uniform(-2.0, 2.0, (3, 20000))
+    g = body_gap(P, body, 0.05)
+    d = box_depth(P, body, 0.05)
+    assert np.all(d[g >= 0] <= 1e-12)  # never inside when the smooth test says outside
+    assert np.mean(g >= 0) > 0.5 * np.mean(d <= 0)  # and not uselessly conservative
+    corner = (0.5 * np.asarray(body.size) + 0.05).reshape(3, 1)
+    assert body_gap(corner, body, 0.05)[0] == pytest.approx(0.0, abs=1e-12)  # the box corner: exactly on it
+    face = np.array([[0.0], [(0.5 * body.size[1] + 0.05) * 3 ** (1 / GAP_POWER)], [0.0]])
+    assert body_gap(face, body, 0.05)[0] == pytest.approx(0.0, abs=1e-12)
+    S = ca.DM(P[:, :50])
+    np.testing.assert_allclose(np.asarray(body_gap(S, body, 0.05)).ravel(), g[:50], rtol=1e-12)
+
+
 def test_mirrored_legs_give_mirrored_forces(four_run):
     p, _sol, _ex, ev = four_run
     for a, b in (("middle_left", "middle_right"), ("rear_left", "rear_right")):
@@ -399,3 +440,17 @@ def test_failed_verification_is_exported_as_unverified(tmp_path, capsys, monkeyp
     assert not (folder / "stroke.csv").exists()
     assert json.loads((folder / "stroke.json").read_text())["verified"] is False
     assert "fails verification" in capsys.readouterr().err
+
+
+def test_speed_margin_holds_the_nlp_inside_a_fraction_of_the_speed_limits(tmp_path):
+    text = REAR.read_text().replace("transcription:", "bounds: {speed_margin: 0.6}\ntranscription:")
+    path = tmp_path / "stroke_rear_leg.yaml"
+    path.write_text(text.replace("robot: robots/", f"robot: {PROBLEMS / 'robots'}/"), encoding="utf-8")
+    p = dataclasses.replace(load_stroke_problem(path), intervals=20)
+    assert p.speed_margin == 0.6
+    sol = StrokeTranscription(p).solve(progress=False)
+    vb = p.velocity_bounds["rear"]
+    finite = np.isfinite(vb)
+    ratio = np.max(np.abs(sol.qd["rear"][finite]), axis=1) / vb[finite]
+    assert np.max(ratio) <= 0.6 + 1e-8
+    assert np.max(ratio) > 0.59  # it binds: the unconstrained stroke runs faster than 60 % somewhere

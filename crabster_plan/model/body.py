@@ -22,6 +22,7 @@ symbol     meaning
 
 from __future__ import annotations
 
+import math
 from functools import cached_property
 
 import casadi as ca
@@ -73,3 +74,31 @@ class BodyModel:
 
 def _tag(robot: Robot) -> str:
     return "".join(c if c.isalnum() else "_" for c in robot.name)
+
+
+# ---- keeping the legs out of the body -------------------------------------------------------------------------
+GAP_POWER = 16  # exponent of the smooth box norm: its corner overshoot 3^(1/16) = 1.071 is covered exactly
+
+
+def body_gap(points, body: Body, margin: float):
+    """Smooth clearance of points (3 x m, body frame [m]) from the body's box grown by ``margin`` [m]:
+    ``log(|| (p - c) / h ||_k / 3^(1/k))`` per point, ``k`` = :data:`GAP_POWER`, ``h`` the grown half sizes,
+    ``c`` the box centre (the body origin). ``>= 0`` guarantees that the point is outside the grown box, because
+    ``||x||_k <= 3^(1/k) ||x||_inf``; the logarithm keeps the row's scale near 1 whatever k is. Works on numbers
+    and on CasADi expressions (one value per point, as a column)."""
+    h = 0.5 * np.asarray(body.size, float) + margin
+    k = GAP_POWER
+    if isinstance(points, (ca.SX, ca.MX, ca.DM)):
+        P = points
+        s = sum((P[i, :] / h[i]) ** k for i in range(3))
+        return (ca.log(s) / k - math.log(3.0) / k).T
+    P = np.asarray(points, float)
+    s = sum((P[i] / h[i]) ** k for i in range(3))
+    return np.log(s) / k - math.log(3.0) / k
+
+
+def box_depth(points, body: Body, margin: float = 0.0) -> np.ndarray:
+    """How deep each point (3 x m, body frame) lies inside the body's box grown by ``margin`` [m]: ``min_i (h_i -
+    |p_i|)``, positive inside, the exact (non-smooth) test that :func:`body_gap` is conservative for."""
+    h = (0.5 * np.asarray(body.size, float) + margin).reshape(3, 1)
+    return np.min(h - np.abs(np.asarray(points, float)), axis=0)
