@@ -39,8 +39,6 @@ Quantities: those of :data:`crabster_plan.posture_search.QUANTITIES`.
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 import re
 import sys
@@ -57,8 +55,9 @@ from .atomic import write_text_atomic
 from .errors import InputError
 from .model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature
 from .model.leg_model import GRAVITY, LegModel
-from .robot import Robot, load_robot
+from .robot import Robot
 from .schema import Node, load_yaml
+from .study_io import check_run_args, csv_text, fmt, numbers, problem_leg, problem_robot, progress_line
 
 DEG = math.pi / 180.0
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
@@ -202,17 +201,8 @@ def load_problem(path: str | Path) -> LegPostureProblem:
     node.string("kind", choices=("leg_postures",))
     name = node.string("name")
     description = node.string("description", "")
-    robot_path = path.parent / node.string("robot")
-    if not robot_path.is_file():
-        raise node.error(f"robot file not found: {robot_path} (paths are relative to the problem file)", "robot")
-    robot = load_robot(robot_path)
-    legs = tuple(lg.name for lg in robot.legs)
-    if node.has("leg"):
-        leg = node.string("leg", choices=legs)
-    elif len(legs) == 1:
-        leg = legs[0]
-    else:
-        raise node.error(f"the robot has several legs ({', '.join(legs)}); name one", "leg")
+    robot = problem_robot(node, path)
+    leg = problem_leg(node, robot)
     leg_obj = robot.leg(leg)
     joints = leg_obj.joint_names
     quadrature = RECOMMENDED
@@ -303,8 +293,8 @@ def load_problem(path: str | Path) -> LegPostureProblem:
     for cn in node.children("currents", min_len=0) if node.has("currents") else []:
         cname = _name(cn, names)
         quantity = cn.string("quantity", choices=FLOW_QUANTITIES)
-        speeds = _numbers(cn, "speeds_m_s", 0.0)
-        dirs = _numbers(cn, "from_deg", None)
+        speeds = numbers(cn, "speeds_m_s", 0.0)
+        dirs = numbers(cn, "from_deg")
         use_foot = cn.boolean("foot", True)
         cn.finish()
         currents.append(Currents(cname, quantity, speeds, dirs, use_foot and foot is not None))
@@ -313,16 +303,6 @@ def load_problem(path: str | Path) -> LegPostureProblem:
         raise InputError(str(path), "searches", "at least one of searches, sweeps or currents")
     return LegPostureProblem(name, description, str(path), robot, leg, quadrature, nominal, foot,
                              tuple(velocities.values()), tuple(searches), tuple(sweeps), tuple(currents))
-
-
-def _numbers(node: Node, key: str, min_value: float | None) -> tuple[float, ...]:
-    raw = node.raw(key)
-    if not isinstance(raw, list) or not raw:
-        raise node.error("expected a non-empty list of numbers", key)
-    from .schema import check_number
-
-    return tuple(check_number(v, node.file, f"{node.key_path(key)}[{i}]", min=min_value)
-                 for i, v in enumerate(raw))
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -434,12 +414,6 @@ def _label(job) -> str:
     return f"{kind} {i}" + (f" / {vel}" if vel else "")
 
 
-def progress_line(k: int, total: int, label: str, seconds: float, width: int = 24) -> str:
-    """A text progress bar, e.g. ``[#########...............]  3/8  search 0 / unit_q1  1.2 s``."""
-    fill = round(width * k / total) if total else width
-    return f"[{'#' * fill}{'.' * (width - fill)}] {k:>{len(str(total))}}/{total}  {label}  {seconds:.1f} s"
-
-
 def solve_all(problem: LegPostureProblem, workers: int = 1, progress: bool = True) -> list:
     """Run every job; ``workers > 1`` spreads them over that many processes (``spawn``; each process loads
     the compiled functions from the disk cache). Progress goes to stderr."""
@@ -469,16 +443,6 @@ def solve_all(problem: LegPostureProblem, workers: int = 1, progress: bool = Tru
 # --------------------------------------------------------------------------------------------------------
 # tables and summary
 # --------------------------------------------------------------------------------------------------------
-def _g(x: float, digits: int = 6) -> str:
-    return "nan" if x is None or not np.isfinite(x) else f"{x:.{digits}g}"
-
-
-def _csv(rows: list[list]) -> str:
-    buf = io.StringIO()
-    csv.writer(buf, lineterminator="\n").writerows(rows)
-    return buf.getvalue()
-
-
 def _deg(q) -> list[str]:
     return [f"{v / DEG:.3f}" for v in np.asarray(q, float)]
 
@@ -490,10 +454,10 @@ def searches_table(problem: LegPostureProblem, cases: list[SearchCase]) -> str:
              "foot_z_m", "ipopt_status", *[f"{j}_deg" for j in joints]]]
     for c in cases:
         for r, o in enumerate(c.result.optima, start=1):
-            rows.append([c.search, c.quantity, c.velocity or "", r, _g(o.value, 10), _g(c.nominal_value, 10),
-                         _g(1 - o.value / c.nominal_value if c.nominal_value > ZERO else math.nan), o.hits,
+            rows.append([c.search, c.quantity, c.velocity or "", r, fmt(o.value, 10), fmt(c.nominal_value, 10),
+                         fmt(1 - o.value / c.nominal_value if c.nominal_value > ZERO else math.nan), o.hits,
                          f"{o.foot_z:.6f}", o.status, *_deg(o.q)])
-    return _csv(rows)
+    return csv_text(rows)
 
 
 def sweep_table(result: SweepOutcome) -> str:
@@ -506,14 +470,14 @@ def sweep_table(result: SweepOutcome) -> str:
         head = [f"{sw.joints[0]}_deg", "value"] + [f"{k}_{j}" for k in parts for j in joints]
         rows = [head]
         for i, va in enumerate(sw.grids[0] / DEG):
-            rows.append([f"{va:g}", _g(float(sw.value[i]), 10)] + [_g(float(v[r, i]), 10) for v in parts.values()
+            rows.append([f"{va:g}", fmt(float(sw.value[i]), 10)] + [fmt(float(v[r, i]), 10) for v in parts.values()
                                                                      for r in range(len(joints))])
-        return _csv(rows)
+        return csv_text(rows)
     a, b = (g / DEG for g in sw.grids)
     rows = [[f"{sw.joints[0]}_deg \\ {sw.joints[1]}_deg", *[f"{v:g}" for v in b]]]
     for i, va in enumerate(a):
-        rows.append([f"{va:g}", *[_g(v, 8) for v in sw.value[i]]])
-    return _csv(rows)
+        rows.append([f"{va:g}", *[fmt(v, 8) for v in sw.value[i]]])
+    return csv_text(rows)
 
 
 def currents_table(problem: LegPostureProblem, results: list[CurrentResult]) -> str:
@@ -523,10 +487,10 @@ def currents_table(problem: LegPostureProblem, results: list[CurrentResult]) -> 
     for r in results:
         for c in r.cases:
             q = c.best.q if c.best is not None else [math.nan] * len(joints)
-            rows.append([r.spec.name, r.spec.quantity, f"{c.speed:g}", f"{from_bearing(c):g}", _g(c.nominal_value, 8),
-                         _g(c.best.value if c.best else math.nan, 8), _g(c.saving), len(c.optima),
+            rows.append([r.spec.name, r.spec.quantity, f"{c.speed:g}", f"{from_bearing(c):g}", fmt(c.nominal_value, 8),
+                         fmt(c.best.value if c.best else math.nan, 8), fmt(c.saving), len(c.optima),
                          f"{c.seconds:.3f}", *_deg(q)])
-    return _csv(rows)
+    return csv_text(rows)
 
 
 UNITS = {"drag_torque": "N m", "worst_drag": "N m", "holding_torque": "N m", "holding_ratio": "",
@@ -562,8 +526,8 @@ def summary_markdown(problem: LegPostureProblem, results: list, files: list[str]
             unit = UNITS[c.quantity]
             post = ", ".join(f"{v:.1f}" for v in np.asarray(b.q) / DEG) if b else "none converged"
             saving = f"{100 * c.saving:.1f} %" if np.isfinite(c.saving) else "n/a (zero)"
-            lines.append(f"| {c.search} | {c.velocity or '-'} | {c.quantity} [{unit}] | {_g(c.nominal_value, 4)} | "
-                         f"{_g(b.value if b else math.nan, 4)} | {saving} | {_g(c.sample_best, 4)} | "
+            lines.append(f"| {c.search} | {c.velocity or '-'} | {c.quantity} [{unit}] | {fmt(c.nominal_value, 4)} | "
+                         f"{fmt(b.value if b else math.nan, 4)} | {saving} | {fmt(c.sample_best, 4)} | "
                          f"{len(c.result.optima)} | {post} |")
         zero = [c.velocity for c in cases if c.velocity and c.nominal_value <= ZERO]
         if zero:
@@ -582,8 +546,8 @@ def summary_markdown(problem: LegPostureProblem, results: list, files: list[str]
             k = np.unravel_index(np.argmin(sw.value), sw.value.shape)
             at = ", ".join(f"{sw.joints[d]} {sw.grids[d][k[d]] / DEG:g}" for d in range(len(sw.grids)))
             lines.append(f"| {m.spec.name} | {m.spec.quantity} | {m.spec.velocity or '-'} | "
-                         f"{' x '.join(str(n) for n in sw.value.shape)} | {_g(float(sw.value[k]), 4)} | {at} | "
-                         f"{_g(m.nominal_value, 4)} | {sw.seconds:.3f} s |")
+                         f"{' x '.join(str(n) for n in sw.value.shape)} | {fmt(float(sw.value[k]), 4)} | {at} | "
+                         f"{fmt(m.nominal_value, 4)} | {sw.seconds:.3f} s |")
         lines.append("")
     if currents:
         lines += ["## Currents", "", "From: the bearing the current comes from (0 = ahead, 90 = the left side, "
@@ -594,7 +558,7 @@ def summary_markdown(problem: LegPostureProblem, results: list, files: list[str]
             for c in r.cases:
                 post = ", ".join(f"{v:.1f}" for v in np.asarray(c.best.q) / DEG) if c.best else "-"
                 lines.append(f"| {r.spec.name} | {r.spec.quantity} | {c.speed:g} | {from_bearing(c):g} | "
-                             f"{_g(c.nominal_value, 4)} | {_g(c.best.value if c.best else math.nan, 4)} | "
+                             f"{fmt(c.nominal_value, 4)} | {fmt(c.best.value if c.best else math.nan, 4)} | "
                              f"{100 * c.saving:.1f} % | {post} |")
         lines.append("")
     lines += ["## Run", "", f"{len(results)} jobs in {seconds:.2f} s wall-clock with {workers} worker(s) "
@@ -624,10 +588,8 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
     ``searches.csv`` (every local optimum), ``<map>.csv`` and ``<map>.png`` (heat map with the optima),
     ``currents.csv`` and ``currents.png``, ``best_postures.png`` (the leg drawn in its best postures) and
     ``summary.md``."""
+    out = check_run_args(workers, output_dir)
     problem = load_problem(problem_path)
-    out = Path(output_dir)
-    if out.exists() and not out.is_dir():
-        raise InputError(None, "--output", f"expected a folder, {out} is a file")
     t0 = time.perf_counter()
     results = solve_all(problem, workers, progress)
     seconds = time.perf_counter() - t0

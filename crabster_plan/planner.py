@@ -183,6 +183,21 @@ def inverse_kinematics(model: LegModel, target, q_ref: np.ndarray, lower: np.nda
 
 
 # ----------------------------------------------------------------------------------------------------------
+def ipopt_options(user: dict, label: str, nx: int, ng: int, verbose: bool, progress: bool
+                  ) -> tuple[dict, ca.Callback | None]:
+    """IPOPT options of the collocation NLPs (tolerance 1e-8, adaptive barrier, the problem file's options on
+    top) and, for a quiet run with progress, the live-line iteration callback (keep it alive while solving)."""
+    opts = {"print_time": False, "ipopt.print_level": 5 if verbose else 0, "ipopt.sb": "yes",
+            "ipopt.tol": 1e-8, "ipopt.max_iter": 1000, "ipopt.mu_strategy": "adaptive"}
+    for k, v in user.items():
+        opts[f"ipopt.{k}"] = v
+    cb = None
+    if progress and not verbose:
+        cb = _Progress(nx, ng, label)
+        opts["iteration_callback"] = cb
+    return opts, cb
+
+
 class _Progress(ca.Callback):
     """IPOPT iterations summarised on one live line (stderr)."""
 
@@ -462,14 +477,7 @@ class Transcription:
         """Solve with IPOPT. Raises :class:`SolveError` (status, binding constraints) on failure."""
         p = self.problem
         x0 = self.initial_guess(warm)
-        opts = {"print_time": False, "ipopt.print_level": 5 if verbose else 0, "ipopt.sb": "yes",
-                "ipopt.tol": 1e-8, "ipopt.max_iter": 1000, "ipopt.mu_strategy": "adaptive"}
-        for k, v in p.ipopt.items():
-            opts[f"ipopt.{k}"] = v
-        cb = None
-        if progress and not verbose:
-            cb = _Progress(self.x.shape[0], self.lbg.size, p.name)
-            opts["iteration_callback"] = cb
+        opts, cb = ipopt_options(p.ipopt, p.name, self.x.shape[0], self.lbg.size, verbose, progress)
         opts.update(self.derivatives)
         solver = ca.nlpsol("plan", "ipopt", self.nlp, opts)
         t0 = time.perf_counter()

@@ -45,8 +45,6 @@ evaluating the model on a 1/1000-step grid around it, which separates the model'
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 import re
 import sys
@@ -62,8 +60,9 @@ from .atomic import write_atomic, write_text_atomic
 from .errors import InputError
 from .model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature
 from .model.leg_model import LegModel
-from .robot import Robot, load_robot
+from .robot import Robot
 from .schema import Node, _suggest, load_yaml
+from .study_io import check_run_args, csv_text, problem_leg, problem_robot
 
 DEG = math.pi / 180.0
 QUANTITIES = ("tau_fluid", "tau_drag", "tau_lift", "D")
@@ -238,18 +237,8 @@ def load_problem(path: str | Path) -> PostureProblem:
     node.string("kind", "postures", choices=("postures",))  # lets a reader of problems/*.yaml dispatch
     name = node.string("name")
     description = node.string("description", "")
-    robot_path = path.parent / node.string("robot")
-    if not robot_path.is_file():
-        raise node.error(f"robot file not found: {robot_path} (paths are relative to the problem file)",
-                         "robot")
-    robot = load_robot(robot_path)
-    legs = tuple(lg.name for lg in robot.legs)
-    if node.has("leg"):
-        leg = node.string("leg", choices=legs)
-    elif len(legs) == 1:
-        leg = legs[0]
-    else:
-        raise node.error(f"the robot has several legs ({', '.join(legs)}); name one", "leg")
+    robot = problem_robot(node, path)
+    leg = problem_leg(node, robot)
     leg_obj = robot.leg(leg)
     joints = leg_obj.joint_names
     quantity = node.string("quantity", "tau_fluid", choices=QUANTITIES)
@@ -857,12 +846,6 @@ def _g(x: float, digits: int = 10) -> str:
     return "" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x + 0.0:.{digits}g}"
 
 
-def _csv_text(rows: list[list[str]]) -> str:
-    buf = io.StringIO()
-    csv.writer(buf, lineterminator="\n").writerows(rows)
-    return buf.getvalue()
-
-
 def sweep_table(result: SweepResult, quantity: str) -> str:
     """CSV of a 1-D sweep: ``angle_deg`` [deg] of the swept joint, then ``<quantity>_<joint>__<case>`` [N m]
     for each velocity case and joint."""
@@ -873,7 +856,7 @@ def sweep_table(result: SweepResult, quantity: str) -> str:
     for k, t in enumerate(theta):
         rows.append([_g(t, 8)] + [_g(result.tau[ci, j, k]) for ci in range(len(result.sweep.velocities))
                                   for j in range(len(result.joints))])
-    return _csv_text(rows)
+    return csv_text(rows)
 
 
 def feature_table(result: SweepResult) -> str:
@@ -889,7 +872,7 @@ def feature_table(result: SweepResult) -> str:
         rows = [["velocity", "joint", "feature"] + [f"{a.joint}_deg" for a in axes] + ["value", "note"]]
         rows += [[f.velocity, f.joint, f.kind] + [_g(a, 8) for a in f.angles_deg] + [_g(f.value), f.note]
                  for f in result.features]
-    return _csv_text(rows)
+    return csv_text(rows)
 
 
 def _write_npz(path: Path, result: SweepResult, quantity: str) -> Path:
@@ -1175,12 +1158,8 @@ def run_postures(problem_path: str | Path, output_dir: str | Path, workers: int 
     ``<name>.png`` and, with ``save_npz``, ``<name>.npz``; and ``summary.md``. ``workers > 1`` solves sweeps
     in parallel processes.
     """
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise InputError(None, "--workers", f"expected a whole number >= 1, got {workers!r}")
+    out = check_run_args(workers, output_dir)
     problem = load_problem(problem_path)
-    out = Path(output_dir)
-    if out.exists() and not out.is_dir():
-        raise InputError(None, "--output", f"expected a folder, {out} is a file")
     results = solve_all(problem, workers, progress)
     checks = check_claims(problem, results, progress=progress and len(problem.sweeps) > 1)
     slices = map_slices(results)

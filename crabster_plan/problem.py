@@ -108,6 +108,27 @@ def _waypoint(node: Node, leg: Leg, via: bool = False) -> Waypoint:
     return Waypoint(q=q, foot=foot, time=time, time_fraction=frac)
 
 
+def parse_solver(node: Node) -> tuple[float, Quadrature, dict]:
+    """The ``solver`` block of an optimisation problem file: speed smoothing ``eps`` [m/s] (default 0.01), the
+    NLP's strip quadrature (default :data:`NLP_QUADRATURE`) and IPOPT options passed through."""
+    sv = node.child("solver", None)
+    eps, quad, ipopt = 0.01, NLP_QUADRATURE, {}
+    if sv is not None:
+        eps = sv.number("smoothing_eps_m_s", eps, positive=True)
+        qn = sv.child("quadrature", None)
+        if qn is not None:
+            quad = Quadrature(qn.string("method", NLP_QUADRATURE.method, choices=QUADRATURES),
+                              qn.integer("n", NLP_QUADRATURE.n, min=1))
+            qn.finish()
+        ip = sv.raw("ipopt", {})
+        if not isinstance(ip, dict) or not all(isinstance(v, str | int | float) and not isinstance(v, bool)
+                                               for v in ip.values()):
+            raise sv.error("expected a mapping of IPOPT option names to numbers or strings", "ipopt")
+        ipopt = dict(ip)
+        sv.finish()
+    return eps, quad, ipopt
+
+
 def load_problem(path: str | Path) -> PlanProblem:
     """Read and validate a planning problem; errors name the file, the key path and what was expected."""
     path = Path(path)
@@ -235,21 +256,7 @@ def load_problem(path: str | Path) -> PlanProblem:
             raise InputError(str(path), key, f"expected an interior knot time (a multiple of T/N = {step} with "
                              f"{intervals} intervals)")
 
-    sv = node.child("solver", None)
-    eps, quad, ipopt = 0.01, NLP_QUADRATURE, {}
-    if sv is not None:
-        eps = sv.number("smoothing_eps_m_s", eps, positive=True)
-        qn = sv.child("quadrature", None)
-        if qn is not None:
-            quad = Quadrature(qn.string("method", NLP_QUADRATURE.method, choices=QUADRATURES),
-                              qn.integer("n", NLP_QUADRATURE.n, min=1))
-            qn.finish()
-        ip = sv.raw("ipopt", {})
-        if not isinstance(ip, dict) or not all(isinstance(v, str | int | float) and not isinstance(v, bool)
-                                               for v in ip.values()):
-            raise sv.error("expected a mapping of IPOPT option names to numbers or strings", "ipopt")
-        ipopt = dict(ip)
-        sv.finish()
+    eps, quad, ipopt = parse_solver(node)
 
     vf = node.child("verify", None)
     drift, horizon, ltol, spi = 0.5 * DEG, 0.1, 1e-3, 8

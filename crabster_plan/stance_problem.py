@@ -34,8 +34,6 @@ flows towards -x), 90 = from the left (+y), 180 = from behind. Objectives:
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 import sys
 import time
@@ -46,10 +44,16 @@ import numpy as np
 
 from .atomic import write_text_atomic
 from .errors import InputError
-from .robot import Robot, load_robot
-from .schema import Node, check_number, load_yaml
+from .robot import Robot
+from .schema import Node, load_yaml
 from .stance import DEG, Stance, StanceConditions, StanceModel, current_from, evaluate_stance, nominal_stance
 from .stance_optimise import OBJECTIVES, StanceOptimisation, endurance, optimise_stance, stance_current_sweep
+from .study_io import check_run_args, csv_text, fmt, numbers, problem_robot, progress_line
+
+
+def _fmt(x: float | None, digits: int = 4) -> str:
+    return fmt(x, digits)
+
 
 UNITS = {"drag_force": "N", "overturning_moment": "N m", "tipover_margin": "m", "friction_usage": "",
          "holding_ratio": ""}
@@ -121,13 +125,6 @@ class StanceProblem:
     grids: tuple[GridSpec, ...] = ()
 
 
-def _numbers(node: Node, key: str, min_value: float | None = None) -> tuple[float, ...]:
-    raw = node.raw(key)
-    if not isinstance(raw, list) or not raw:
-        raise node.error("expected a non-empty list of numbers", key)
-    return tuple(check_number(v, node.file, f"{node.key_path(key)}[{i}]", min=min_value) for i, v in enumerate(raw))
-
-
 def load_problem(path: str | Path) -> StanceProblem:
     """Read and validate a ``kind: stance`` file. Raises :class:`InputError` naming file, key and expectation."""
     path = Path(path)
@@ -135,15 +132,12 @@ def load_problem(path: str | Path) -> StanceProblem:
     node.string("kind", choices=("stance",))
     name = node.string("name")
     description = node.string("description", "")
-    robot_path = path.parent / node.string("robot")
-    if not robot_path.is_file():
-        raise node.error(f"robot file not found: {robot_path} (paths are relative to the problem file)", "robot")
-    robot = load_robot(robot_path)
+    robot = problem_robot(node, path)
     if robot.body is None:
-        raise node.error(f"{robot_path} has no body block; a stance needs the body's mass, buoyancy and drag",
+        raise node.error(f"{robot.file} has no body block; a stance needs the body's mass, buoyancy and drag",
                          "robot")
     if len(robot.legs) < 3:
-        raise node.error(f"a stance needs at least 3 legs, {robot_path} has {len(robot.legs)}", "robot")
+        raise node.error(f"a stance needs at least 3 legs, {robot.file} has {len(robot.legs)}", "robot")
     height, reach = 1.0, 1.05
     if node.has("nominal"):
         nn = node.child("nominal")
@@ -177,13 +171,13 @@ def load_problem(path: str | Path) -> StanceProblem:
     sweep = None
     if node.has("sweep"):
         sn = node.child("sweep")
-        sweep = SweepSpec(sn.string("objective", choices=OBJECTIVES), _numbers(sn, "speeds_m_s", 0.0),
-                          _numbers(sn, "from_deg"))
+        sweep = SweepSpec(sn.string("objective", choices=OBJECTIVES), numbers(sn, "speeds_m_s", 0.0),
+                          numbers(sn, "from_deg"))
         sn.finish()
     endurance = None
     if node.has("endurance"):
         en = node.child("endurance")
-        endurance = EnduranceSpec(_numbers(en, "from_deg"), en.number("max_speed_m_s", 3.0, positive=True),
+        endurance = EnduranceSpec(numbers(en, "from_deg"), en.number("max_speed_m_s", 3.0, positive=True),
                                   en.number("tolerance_m_s", 0.01, positive=True))
         en.finish()
     grids = []
@@ -260,11 +254,11 @@ def grid_table(result: GridResult) -> str:
     if len(axes) == 1:
         rows = [[axes[0].parameter, result.spec.quantity]]
         rows += [[f"{v:g}", _fmt(float(y), 10)] for v, y in zip(result.values[0], result.value, strict=True)]
-        return _csv(rows)
+        return csv_text(rows)
     rows = [[f"{axes[0].parameter} \\ {axes[1].parameter}", *[f"{v:g}" for v in result.values[1]]]]
     for v, line in zip(result.values[0], result.value, strict=True):
         rows.append([f"{v:g}", *[_fmt(float(y), 10) for y in line]])
-    return _csv(rows)
+    return csv_text(rows)
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -289,8 +283,6 @@ def _options(problem: StanceProblem) -> dict:
 
 def _progress(label: str, k: int, total: int, t0: float, show: bool) -> None:
     if show:
-        from .leg_postures import progress_line
-
         print(progress_line(k, total, label, time.perf_counter() - t0), file=sys.stderr, flush=True)
 
 
@@ -306,16 +298,6 @@ def solve_cases(problem: StanceProblem, model: StanceModel, nominal: Stance, pro
         out.append(CaseResult(case, c, nom, res))
         _progress(f"case {case.name}", start + k, total, t0, progress)
     return out
-
-
-def _fmt(x: float, digits: int = 4) -> str:
-    return "nan" if x is None or not np.isfinite(x) else f"{x:.{digits}g}"
-
-
-def _csv(rows: list[list]) -> str:
-    buf = io.StringIO()
-    csv.writer(buf, lineterminator="\n").writerows(rows)
-    return buf.getvalue()
 
 
 REPORT_COLUMNS = ("drag_force_N", "overturning_moment_N_m", "friction_usage", "tipover_margin_m",
@@ -345,7 +327,7 @@ def cases_table(model: StanceModel, results: list[CaseResult]) -> str:
         for k, o in enumerate(r.optimisation.optima, start=1):
             rows.append([c.name, f"{c.speed:g}", f"{c.from_deg:g}", c.objective, f"optimum {k}", _fmt(o.value, 8),
                          o.status, o.hits, *_report_values(o.report), *[f"{v / DEG:.3f}" for v in o.stance.q]])
-    return _csv(rows)
+    return csv_text(rows)
 
 
 def foot_forces_table(model: StanceModel, results: list[CaseResult]) -> str:
@@ -361,7 +343,7 @@ def foot_forces_table(model: StanceModel, results: list[CaseResult]) -> str:
                 ratio = rep.foot_tangential[i] / (mu * f[2]) if f[2] > 0 else math.inf
                 rows.append([r.case.name, label, leg, *[f"{v:.6f}" for v in rep.feet[:, i]],
                              *[f"{v:.4f}" for v in f], _fmt(ratio, 6)])
-    return _csv(rows)
+    return csv_text(rows)
 
 
 def sweep_table(model: StanceModel, spec: SweepSpec, rows) -> str:
@@ -376,7 +358,7 @@ def sweep_table(model: StanceModel, spec: SweepSpec, rows) -> str:
                     _fmt(b.tipover_margin if b else math.nan, 6), len(r.runs), f"{r.seconds:.3f}",
                     f"{b.stance.height:.4f}" if b else "", f"{b.stance.roll / DEG:.3f}" if b else "",
                     f"{b.stance.pitch / DEG:.3f}" if b else ""])
-    return _csv(out)
+    return csv_text(out)
 
 
 def endurance_table(model: StanceModel, endurances) -> str:
@@ -391,7 +373,7 @@ def endurance_table(model: StanceModel, endurances) -> str:
                      f"{e.best_speed:.6f}", e.limit,
                      *[f"{e.slack.get(k, math.nan):.6f}" for k in ("sliding", "lifting a foot", "torque")],
                      "; ".join(e.binding), e.solves, f"{e.seconds:.2f}", *stance])
-    return _csv(rows)
+    return csv_text(rows)
 
 
 def _from_deg(towards_deg: float) -> float:
@@ -538,12 +520,8 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
     ``sweep.csv``, ``sweep.png``, ``endurance.csv``, ``endurance.png`` and ``summary.md`` to ``output_dir``
     (atomically). ``workers > 1`` runs the sweep's and the endurance study's bearings in that many processes
     (``spawn``); the numbers do not depend on it."""
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise InputError(None, "--workers", f"expected a whole number >= 1, got {workers!r}")
+    out = check_run_args(workers, output_dir)
     problem = load_problem(problem_path)
-    out = Path(output_dir)
-    if out.exists() and not out.is_dir():
-        raise InputError(None, "--output", f"expected a folder, {out} is a file")
     t0 = time.perf_counter()
     model = StanceModel(problem.robot)
     nominal = nominal_stance(model, problem.height, problem.reach)

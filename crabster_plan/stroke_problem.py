@@ -32,8 +32,8 @@ import numpy as np
 
 from .collocation import SCHEMES
 from .errors import InputError
-from .model.hydrodynamics import QUADRATURES, Quadrature
-from .problem import G0, NLP_QUADRATURE
+from .model.hydrodynamics import Quadrature
+from .problem import G0, parse_solver
 from .robot import DEG, Fluid, Leg, Robot, load_robot, rpy_matrix
 from .schema import Node, load_yaml
 
@@ -258,21 +258,7 @@ def load_stroke_problem(path: str | Path) -> StrokeProblem:
             sb.finish()
         cn.finish()
 
-    sv = node.child("solver", None)
-    eps, quad, ipopt = 0.01, NLP_QUADRATURE, {}
-    if sv is not None:
-        eps = sv.number("smoothing_eps_m_s", eps, positive=True)
-        qn = sv.child("quadrature", None)
-        if qn is not None:
-            quad = Quadrature(qn.string("method", NLP_QUADRATURE.method, choices=QUADRATURES),
-                              qn.integer("n", NLP_QUADRATURE.n, min=1))
-            qn.finish()
-        ip = sv.raw("ipopt", {})
-        if not isinstance(ip, dict) or not all(isinstance(v, str | int | float) and not isinstance(v, bool)
-                                               for v in ip.values()):
-            raise sv.error("expected a mapping of IPOPT option names to numbers or strings", "ipopt")
-        ipopt = dict(ip)
-        sv.finish()
+    eps, quad, ipopt = parse_solver(node)
 
     guess = _guess(node, legs)
     vf = node.child("verify", None)

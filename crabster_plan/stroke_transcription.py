@@ -55,7 +55,7 @@ from .collocation import Scheme, make_scheme
 from .compiled import compile_library
 from .model.actuators import electrical_power
 from .model.leg_model import LegModel
-from .planner import THREADS, SolveError, _Progress, leg_points_body
+from .planner import THREADS, SolveError, ipopt_options, leg_points_body
 from .robot import Leg
 from .stroke_problem import StrokeProblem
 
@@ -652,14 +652,7 @@ class StrokeTranscription:
         benchmark's reference)."""
         p = self.problem
         x0 = self.initial_guess(warm)
-        opts = {"print_time": False, "ipopt.print_level": 5 if verbose else 0, "ipopt.sb": "yes",
-                "ipopt.tol": 1e-8, "ipopt.max_iter": 1000, "ipopt.mu_strategy": "adaptive"}
-        for k, v in p.ipopt.items():
-            opts[f"ipopt.{k}"] = v
-        cb = None
-        if progress and not verbose:
-            cb = _Progress(self.x.shape[0], self.lbg.size, p.name)
-            opts["iteration_callback"] = cb
+        opts, cb = ipopt_options(p.ipopt, p.name, self.x.shape[0], self.lbg.size, verbose, progress)
         if derivatives == "compiled":
             opts.update(self.derivatives)
             nlp = self.nlp
