@@ -7,6 +7,7 @@ solver options, verification tolerances and outputs. See ``problems/rear_leg_swi
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -108,6 +109,26 @@ def _waypoint(node: Node, leg: Leg, via: bool = False) -> Waypoint:
     return Waypoint(q=q, foot=foot, time=time, time_fraction=frac)
 
 
+def parse_environment(node: Node, robot: Robot) -> tuple[Robot, tuple[float, float, float]]:
+    """The ``fluid`` block (density, current; overrides the robot file's) and the ``body`` block (attitude
+    ``rpy_deg``, ``gravity_m_s2``) of an optimisation problem file: the robot with its fluid replaced and
+    gravity in the body frame [m/s^2] (MODEL.md §1, §6)."""
+    fl = node.child("fluid", None)
+    if fl is not None:
+        robot = dataclasses.replace(robot, fluid=Fluid(fl.number("density_kg_m3", robot.fluid.density, positive=True),
+                                                       fl.vector("current_m_s", 3, robot.fluid.current)))
+        fl.finish()
+    gravity = (0.0, 0.0, -G0)
+    body = node.child("body", None)
+    if body is not None:
+        rpy = body.vector("rpy_deg", 3, (0.0, 0.0, 0.0))
+        g = body.number("gravity_m_s2", G0, min=0.0)
+        R = rpy_matrix(*(a * DEG for a in rpy))  # world <- body
+        gravity = tuple(float(v) for v in R.T @ np.array([0.0, 0.0, -g]))
+        body.finish()
+    return robot, gravity
+
+
 def parse_solver(node: Node) -> tuple[float, Quadrature, dict]:
     """The ``solver`` block of an optimisation problem file: speed smoothing ``eps`` [m/s] (default 0.01), the
     NLP's strip quadrature (default :data:`NLP_QUADRATURE`) and IPOPT options passed through."""
@@ -149,20 +170,7 @@ def load_problem(path: str | Path) -> PlanProblem:
         raise node.error(exc.expected, "leg") from None
     n = leg.dof
 
-    fl = node.child("fluid", None)
-    if fl is not None:
-        robot = Robot(robot.name, robot.legs, Fluid(fl.number("density_kg_m3", robot.fluid.density, positive=True),
-                                                    fl.vector("current_m_s", 3, robot.fluid.current)),
-                      robot.source, robot.description, robot.file)
-        fl.finish()
-    body = node.child("body", None)
-    gravity = (0.0, 0.0, -G0)
-    if body is not None:
-        rpy = body.vector("rpy_deg", 3, (0.0, 0.0, 0.0))
-        g = body.number("gravity_m_s2", G0, min=0.0)
-        R = rpy_matrix(*(a * DEG for a in rpy))  # world <- body
-        gravity = tuple(float(v) for v in R.T @ np.array([0.0, 0.0, -g]))
-        body.finish()
+    robot, gravity = parse_environment(node, robot)
 
     task = node.child("task")
     start = _waypoint(task.child("start"), leg)

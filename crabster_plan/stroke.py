@@ -181,28 +181,29 @@ class ExactModels:
             self._incidence[name] = paddle_incidence(self.models.of[name].leg)
         return self._incidence[name]
 
+    def _placed_points(self, name: str, columns=None) -> tuple[ca.SX, ca.SX]:
+        """``(q, P)``: the leg's points (``leg_points_body(..., "all")``, optionally some ``columns``) placed
+        in the body frame by the leg's base pose, as an expression of the symbol ``q``."""
+        model = self.models.of[name]
+        R, pb = base_pose(self.problem.stroke_leg(name).leg)
+        q = ca.SX.sym("q", model.n)
+        pts = leg_points_body(model, q, "all")
+        pts = pts if columns is None else pts[:, columns]
+        return q, ca.mtimes(ca.DM(R), pts) + ca.repmat(ca.DM(pb), 1, pts.shape[1])
+
     def body_points(self, name: str) -> ca.Function:
         """``points(q) -> 3 x m`` [m, body frame]: the leg's points that must keep out of the body."""
         from .stroke_transcription import body_point_indices
 
         if name not in self._body_points:
-            model = self.models.of[name]
-            sl = self.problem.stroke_leg(name)
-            R, pb = base_pose(sl.leg)
-            q = ca.SX.sym("q", model.n)
-            pts = leg_points_body(model, q, "all")[:, body_point_indices(model.leg)]
-            P = ca.mtimes(ca.DM(R), pts) + ca.repmat(ca.DM(pb), 1, pts.shape[1])
+            q, P = self._placed_points(name, body_point_indices(self.models.of[name].leg))
             self._body_points[name] = ca.Function("body_points", [q], [P])
         return self._body_points[name]
 
     def lowest(self, name: str) -> ca.Function:
         if name not in self._lowest:
-            model = self.models.of[name]
-            sl = self.problem.stroke_leg(name)
-            R, pb = base_pose(sl.leg)
-            q = ca.SX.sym("q", model.n)
-            pts = ca.mtimes(ca.DM(R), leg_points_body(model, q, "all"))
-            self._lowest[name] = ca.Function("lowest", [q], [ca.mmin(pts[2, :]) + pb[2]])
+            q, P = self._placed_points(name)
+            self._lowest[name] = ca.Function("lowest", [q], [ca.mmin(P[2, :])])
         return self._lowest[name]
 
 

@@ -23,7 +23,6 @@ Symbols: ``T`` period [s], ``N`` intervals, ``U`` body speed [m/s], ``d`` unit t
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,8 +32,8 @@ import numpy as np
 from .collocation import SCHEMES
 from .errors import InputError
 from .model.hydrodynamics import Quadrature
-from .problem import G0, parse_solver
-from .robot import DEG, Fluid, Leg, Robot, load_robot, rpy_matrix
+from .problem import parse_environment, parse_solver
+from .robot import DEG, Leg, Robot, load_robot
 from .schema import Node, load_yaml
 
 OBJECTIVES = ("max_thrust", "cost_of_transport", "match_force")
@@ -131,19 +130,7 @@ def load_stroke_problem(path: str | Path) -> StrokeProblem:
     node.string("description", "")
     robot = load_robot(path.parent / node.string("robot"))
 
-    fl = node.child("fluid", None)
-    if fl is not None:
-        robot = dataclasses.replace(robot, fluid=Fluid(fl.number("density_kg_m3", robot.fluid.density, positive=True),
-                                                       fl.vector("current_m_s", 3, robot.fluid.current)))
-        fl.finish()
-    gravity = (0.0, 0.0, -G0)
-    bd = node.child("body", None)
-    if bd is not None:
-        rpy = bd.vector("rpy_deg", 3, (0.0, 0.0, 0.0))
-        g = bd.number("gravity_m_s2", G0, min=0.0)
-        R = rpy_matrix(*(a * DEG for a in rpy))  # world <- body
-        gravity = tuple(float(v) for v in R.T @ np.array([0.0, 0.0, -g]))
-        bd.finish()
+    robot, gravity = parse_environment(node, robot)
 
     legs = _legs(node, robot)
     tr = node.child("transcription", None)
