@@ -21,17 +21,17 @@ Public API (the command line is a thin layer over it)::
 
 __version__ = "0.1.0"
 
-from .errors import CrabsterError, InputError  # noqa: E402
-from .export import export  # noqa: E402
-from .model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature  # noqa: E402
-from .model.leg_model import FLUID_OUTPUTS, LegModel  # noqa: E402
-from .planner import Solution, SolveError, Transcription, solve  # noqa: E402
-from .problem import PlanProblem, load_problem  # noqa: E402
-from .robot import Robot, load_robot  # noqa: E402
-from .stance import StanceConditions, StanceModel, current_from, evaluate_stance, nominal_stance  # noqa: E402
-from .stance_optimise import optimise_stance  # noqa: E402
-from .trajectory import Trajectory  # noqa: E402
-from .verify import Verification, verify  # noqa: E402
+from crabster_plan.io.errors import CrabsterError, InputError  # noqa: E402
+from crabster_plan.plan.export import export  # noqa: E402
+from crabster_plan.model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature  # noqa: E402
+from crabster_plan.model.leg_model import FLUID_OUTPUTS, LegModel  # noqa: E402
+from crabster_plan.plan.transcription import Solution, SolveError, Transcription, solve  # noqa: E402
+from crabster_plan.plan.problem import PlanProblem, load_problem  # noqa: E402
+from crabster_plan.model.robot import Robot, load_robot  # noqa: E402
+from crabster_plan.posture.stance import StanceConditions, StanceModel, current_from, evaluate_stance, nominal_stance  # noqa: E402
+from crabster_plan.posture.stance_optimise import optimise_stance  # noqa: E402
+from crabster_plan.motion.trajectory import Trajectory  # noqa: E402
+from crabster_plan.plan.verify import Verification, verify  # noqa: E402
 
 __all__ = ["CrabsterError", "InputError", "LegModel", "Quadrature", "QUADRATURES", "RECOMMENDED",
            "FLUID_OUTPUTS", "Robot", "load_robot", "PlanProblem", "load_problem", "Transcription", "Solution",

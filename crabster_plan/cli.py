@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import CrabsterError, InputError
+from crabster_plan.io.errors import CrabsterError, InputError
 
 DEG = math.pi / 180.0
 
@@ -90,9 +90,9 @@ def _choose_leg(robot, name: str | None):
 
 
 def _load_model(args):
-    from .model.hydrodynamics import QUADRATURES, Quadrature
-    from .model.leg_model import LegModel
-    from .robot import load_robot
+    from crabster_plan.model.hydrodynamics import QUADRATURES, Quadrature
+    from crabster_plan.model.leg_model import LegModel
+    from crabster_plan.model.robot import load_robot
 
     robot = load_robot(args.robot)
     leg = _choose_leg(robot, args.leg)
@@ -104,7 +104,7 @@ def _load_model(args):
 
 
 def cmd_torque(args) -> int:
-    from .model.leg_model import FLUID_OUTPUTS
+    from crabster_plan.model.leg_model import FLUID_OUTPUTS
 
     robot, leg, model = _load_model(args)
     n = leg.dof
@@ -151,7 +151,7 @@ def cmd_torque(args) -> int:
 
 
 def cmd_dynamics(args) -> int:
-    from .model.leg_model import GRAVITY, TERM_OUTPUTS
+    from crabster_plan.model.leg_model import GRAVITY, TERM_OUTPUTS
 
     robot, leg, model = _load_model(args)
     n = leg.dof
@@ -181,8 +181,8 @@ def cmd_dynamics(args) -> int:
 
 
 def cmd_mjcf(args) -> int:
-    from .mjcf import export_mjcf
-    from .robot import load_robot
+    from crabster_plan.model.mjcf import export_mjcf
+    from crabster_plan.model.robot import load_robot
 
     robot = load_robot(args.robot)
     legs = [robot.leg(args.leg).name] if args.leg else None
@@ -197,7 +197,7 @@ def cmd_mjcf(args) -> int:
 
 
 def cmd_solve(args) -> int:
-    from .pipeline import run_solve
+    from crabster_plan.plan.run import run_solve
 
     if args.dt is not None and not (args.dt > 0 and math.isfinite(args.dt)):
         raise InputError(None, "--dt", f"expected a positive time step in seconds, got {args.dt}")
@@ -210,7 +210,7 @@ def cmd_solve(args) -> int:
 def _read_path(source: str, leg, rad: bool) -> np.ndarray:
     """Joint-space waypoints (n x K) [rad] from a solve folder / NPZ, an exported CSV (``q_<joint>_rad``
     columns) or a waypoint CSV (columns ``q1..qn``, degrees unless ``--rad``)."""
-    from .export import load_warm_start
+    from crabster_plan.plan.export import load_warm_start
 
     p = Path(source)
     if p.is_dir() or p.suffix == ".npz":
@@ -233,11 +233,11 @@ def _read_path(source: str, leg, rad: bool) -> np.ndarray:
 
 
 def cmd_retime(args) -> int:
-    from .model.hydrodynamics import RECOMMENDED
-    from .model.leg_model import GRAVITY, LegModel
-    from .pipeline import VerificationError, _path_knots, retime_path
-    from .robot import load_robot
-    from .trajectory import Trajectory
+    from crabster_plan.model.hydrodynamics import RECOMMENDED
+    from crabster_plan.model.leg_model import GRAVITY, LegModel
+    from crabster_plan.plan.run import VerificationError, _path_knots, retime_path
+    from crabster_plan.model.robot import load_robot
+    from crabster_plan.motion.trajectory import Trajectory
 
     robot = load_robot(args.robot)
     leg = _choose_leg(robot, args.leg)
@@ -259,9 +259,9 @@ def cmd_retime(args) -> int:
 
 
 def cmd_validate(args) -> int:
-    from . import postures
-    from .problem import describe, load_problem
-    from .schema import load_yaml
+    from crabster_plan.posture import scara as postures
+    from crabster_plan.plan.problem import describe, load_problem
+    from crabster_plan.io.schema import load_yaml
 
     for path in args.problems:
         data = load_yaml(path)
@@ -270,7 +270,7 @@ def cmd_validate(args) -> int:
             pp = postures.load_problem(path)
             print(f"{path}: ok: posture study {pp.name} ({len(pp.sweeps)} sweeps)")
         elif kind == "stroke":
-            from .stroke_problem import describe_stroke, load_stroke_problem
+            from crabster_plan.stroke.problem import describe_stroke, load_stroke_problem
 
             print(describe_stroke(load_stroke_problem(path)))
         elif kind in POSTURE_KINDS:
@@ -281,11 +281,11 @@ def cmd_validate(args) -> int:
 
 
 def cmd_plot(args) -> int:
-    from .export import load_warm_start
-    from .pipeline import write_plots
-    from .problem import load_problem
-    from .trajectory import Trajectory
-    from .verify import verify
+    from crabster_plan.plan.export import load_warm_start
+    from crabster_plan.plan.run import write_plots
+    from crabster_plan.plan.problem import load_problem
+    from crabster_plan.motion.trajectory import Trajectory
+    from crabster_plan.plan.verify import verify
 
     folder = Path(args.folder)
     meta_path = folder / "solution.json"
@@ -303,7 +303,7 @@ def cmd_plot(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from .pipeline import compare
+    from crabster_plan.plan.run import compare
 
     compare(args.problems, args.output, progress=not args.quiet)
     return 0
@@ -319,21 +319,21 @@ def _posture_module(kind: str):
 
 
 def cmd_postures(args) -> int:
-    from .schema import load_yaml
+    from crabster_plan.io.schema import load_yaml
 
     data = load_yaml(args.problem)
     kind = data.get("kind", "postures") if isinstance(data, dict) else "postures"
     if kind in POSTURE_KINDS:
         _posture_module(kind).run(args.problem, args.output, workers=args.workers)
         return 0
-    from .postures import run_postures
+    from crabster_plan.posture.scara import run_postures
 
     run_postures(args.problem, args.output, workers=args.workers)
     return 0
 
 
 def cmd_stroke(args) -> int:
-    from .stroke import run_strokes
+    from crabster_plan.stroke.run import run_strokes
 
     run_strokes(args.problems, args.output, plots=not args.no_plots, retime=not args.no_retime,
                 progress=not args.quiet, intervals=args.intervals)
@@ -353,7 +353,7 @@ def _stroke_parser(sub) -> None:
 
 
 def cmd_bench(args) -> int:
-    from .bench import run_bench
+    from crabster_plan.bench.core import run_bench
 
     run_bench(args.what, Path(args.output), repeats=args.repeats, quick=args.quick)
     return 0

@@ -7,7 +7,7 @@ numbers and that the target lines are there.
 
 from __future__ import annotations
 
-from crabster_plan.bench import BASELINE_STRIPS, QUADRATURES, RECOMMENDED_LABEL, run_bench
+from crabster_plan.bench.core import BASELINE_STRIPS, QUADRATURES, RECOMMENDED_LABEL, run_bench
 
 ROBOT_NAMES = ("scara_paper", "cr6000_rear_leg", "cr6000_forward_leg")
 
@@ -78,7 +78,7 @@ def test_unknown_benchmark_is_rejected(tmp_path):
 
 
 def test_bench_solve_quick(tmp_path):
-    from crabster_plan.bench import SCALING_INTERVALS_QUICK
+    from crabster_plan.bench.core import SCALING_INTERVALS_QUICK
 
     path = run_bench("solve", tmp_path, repeats=1, quick=True)
     assert path == tmp_path / "bench_solve.md"

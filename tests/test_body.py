@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from crabster_plan.errors import InputError
+from crabster_plan.io.errors import InputError
 from crabster_plan.model.body import BodyModel
 from crabster_plan.model.kinematics import forward_kinematics
 from crabster_plan.model.leg_model import GRAVITY, LegModel
-from crabster_plan.robot import load_robot
+from crabster_plan.model.robot import load_robot
 
 ROBOTS = Path(__file__).resolve().parents[1] / "problems" / "robots"
 

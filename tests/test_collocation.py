@@ -1,4 +1,4 @@
-"""Collocation schemes (:mod:`crabster_plan.collocation`) against closed forms and polynomial exactness.
+"""Collocation schemes (:mod:`crabster_plan.ocp.collocation`) against closed forms and polynomial exactness.
 
 References are independent of the implementation: tabulated Radau IIA nodes and weights, exact integrals and
 derivatives of monomials and random polynomials, and the degree of polynomial each scheme represents exactly
@@ -16,7 +16,7 @@ import pytest
 from numpy.polynomial import Polynomial
 from numpy.polynomial import polynomial as P
 
-from crabster_plan.collocation import (
+from crabster_plan.ocp.collocation import (
     SCHEMES,
     hermite_simpson,
     lagrange_coefficients,

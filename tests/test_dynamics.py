@@ -29,7 +29,7 @@ import yaml
 from crabster_plan import InputError, LegModel, load_robot
 from crabster_plan.cli import main
 from crabster_plan.model.inertia import section_added_mass
-from crabster_plan.robot import rpy_matrix
+from crabster_plan.model.robot import rpy_matrix
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOTS = ROOT / "problems" / "robots"

@@ -2,7 +2,7 @@
 
 Every expected number comes from something that shares no code with the model under test: a closed form
 worked by hand (with exact fractions where the numbers are rational), an independent numpy integration,
-the numpy midpoint-strip baseline (:mod:`crabster_plan.baseline`, 40000 strips per segment), or a
+the numpy midpoint-strip baseline (:mod:`crabster_plan.model.reference`, 40000 strips per segment), or a
 physical property (homogeneity, power, invariance, symmetry).
 
 Conventions (MODEL.md §1, §4): ``flow`` is the water velocity relative to the body, in the body frame; a
@@ -23,9 +23,9 @@ import pytest
 import yaml
 
 from crabster_plan import RECOMMENDED, LegModel, Quadrature
-from crabster_plan.baseline import fluid_torque_strips
+from crabster_plan.model.reference import fluid_torque_strips
 from crabster_plan.model.hydrodynamics import speed_moments
-from crabster_plan.robot import Joint
+from crabster_plan.model.robot import Joint
 
 OUT = ("tau_drag", "tau_lift", "tau_fluid", "D", "force_body", "moment_body")
 SCARA = "scara_paper.yaml"
@@ -518,7 +518,7 @@ def test_flat_plate_force_normal_to_plate(build):
 # ========================================================================================================
 
 def _node_cases():
-    from crabster_plan.robot import Coefficient
+    from crabster_plan.model.robot import Coefficient
 
     cases = {}
     for n, period in ((5, 180.0), (7, 180.0), (6, 180.0), (4, 180.0), (9, 360.0), (8, 360.0)):

@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 from crabster_plan.model.kinematics import forward_kinematics, link_twists, wrenches_to_torques
-from crabster_plan.robot import Joint, Leg
+from crabster_plan.model.robot import Joint, Leg
 
 # --------------------------------------------------------------------------------------------------------
 # independent numpy kinematics

@@ -1,4 +1,4 @@
-"""The leg posture benchmark from YAML (crabster_plan.leg_postures): validation, symmetry, optimiser vs grid,
+"""The leg posture benchmark from YAML (crabster_plan.posture.leg): validation, symmetry, optimiser vs grid,
 outputs and the command line."""
 
 from __future__ import annotations
@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from crabster_plan import leg_postures as lp
-from crabster_plan import posture_search as ps
+from crabster_plan.posture import leg as lp
+from crabster_plan.posture import search as ps
 from crabster_plan.cli import main
-from crabster_plan.errors import InputError
+from crabster_plan.io.errors import InputError
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOT = (ROOT / "problems" / "robots" / "cr6000.yaml").as_posix()

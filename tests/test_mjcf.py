@@ -1,6 +1,6 @@
 """Rigid-body dynamics against two independent implementations, and the MJCF export.
 
-- MuJoCo: both CR6000 legs and the whole robot are exported with :func:`crabster_plan.mjcf.to_mjcf`, loaded,
+- MuJoCo: both CR6000 legs and the whole robot are exported with :func:`crabster_plan.model.mjcf.to_mjcf`, loaded,
   and on random states MuJoCo's ``mj_fullM`` and ``qfrc_bias`` are compared with our rigid ``M(q)`` and with
   ``inverse_dynamics(q, qd, 0)`` in vacuum (``C qd + G``), level and tilted gravity; centres of mass too.
 - A classic recursive Newton-Euler written here in numpy (Luh-Walker-Paul, base frame, link data from
@@ -22,7 +22,7 @@ import yaml
 
 from crabster_plan import LegModel, load_robot
 from crabster_plan.cli import main
-from crabster_plan.mjcf import export_mjcf, to_mjcf
+from crabster_plan.model.mjcf import export_mjcf, to_mjcf
 from crabster_plan.model.inertia import link_inertia
 
 ROOT = Path(__file__).resolve().parents[1]

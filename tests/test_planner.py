@@ -31,12 +31,12 @@ import pytest
 import yaml
 
 from crabster_plan.cli import main
-from crabster_plan.collocation import hermite_simpson
-from crabster_plan.errors import InputError
-from crabster_plan.pipeline import run_solve, trajectory_of
-from crabster_plan.planner import SolveError, Transcription
-from crabster_plan.problem import ObjectiveTerm, load_problem
-from crabster_plan.verify import verify
+from crabster_plan.ocp.collocation import hermite_simpson
+from crabster_plan.io.errors import InputError
+from crabster_plan.plan.run import run_solve, trajectory_of
+from crabster_plan.plan.transcription import SolveError, Transcription
+from crabster_plan.plan.problem import ObjectiveTerm, load_problem
+from crabster_plan.plan.verify import verify
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = ROOT / "problems"
@@ -271,7 +271,7 @@ def test_schemes_agree_on_the_rear_leg_swing_as_the_mesh_refines(monkeypatch):
     # tolerances above must see it (measured 0.10 deg, 3.6 deg/s from the reference at 40 intervals)
     hs = hermite_simpson()
     wrong = dataclasses.replace(hs, beta=np.array([[1 / 6, 4 / 6, 1 / 6], [1 / 6, 0.0, -1 / 6]]))
-    monkeypatch.setattr("crabster_plan.planner.make_scheme", lambda name, degree=None: wrong)
+    monkeypatch.setattr("crabster_plan.plan.transcription.make_scheme", lambda name, degree=None: wrong)
     wq, wv = dev(solve_rear("hermite_simpson", None, 40))
     assert wq > 2 * TOL[40][0] or wv > 2 * TOL[40][1], (wq, wv)
 

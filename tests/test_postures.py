@@ -2,7 +2,7 @@
 agrees with the 1-D sweeps, bad problem files fail with a clear message, and the CLI writes every output.
 
 Reference numbers come from outside the code under test: closed forms of strip theory for the paper's SCARA
-(three unit links, rho C_D d = 1) and the plain numpy strip loop of :mod:`crabster_plan.baseline`.
+(three unit links, rho C_D d = 1) and the plain numpy strip loop of :mod:`crabster_plan.model.reference`.
 """
 
 from __future__ import annotations
@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 import yaml
 
-from crabster_plan.baseline import fluid_torque_strips
+from crabster_plan.model.reference import fluid_torque_strips
 from crabster_plan.cli import main
-from crabster_plan.errors import InputError
-from crabster_plan.postures import (
+from crabster_plan.io.errors import InputError
+from crabster_plan.posture.scara import (
     check_claims,
     curve_features,
     load_problem,
@@ -29,7 +29,7 @@ from crabster_plan.postures import (
     run_postures,
     solve_sweep,
 )
-from crabster_plan.robot import load_robot
+from crabster_plan.model.robot import load_robot
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEM = ROOT / "problems" / "scara_paper.yaml"

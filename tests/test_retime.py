@@ -1,4 +1,4 @@
-"""TOPP-RA retiming with the exact underwater torque model (crabster_plan.retime; MODEL.md §8-9).
+"""TOPP-RA retiming with the exact underwater torque model (crabster_plan.motion.retime; MODEL.md §8-9).
 
 References are independent of toppra and of the code under test:
 
@@ -23,9 +23,9 @@ import numpy as np
 import pytest
 
 from crabster_plan import LegModel, load_robot
-from crabster_plan.errors import CrabsterError
-from crabster_plan.retime import RetimedTrajectory, RetimeError, canonical_coefficients, joint_path, retime
-from crabster_plan.trajectory import Trajectory
+from crabster_plan.io.errors import CrabsterError
+from crabster_plan.motion.retime import RetimedTrajectory, RetimeError, canonical_coefficients, joint_path, retime
+from crabster_plan.motion.trajectory import Trajectory
 
 L, D, RHO, CD, MASS, TAU, THETA = 1.0, 0.1, 1000.0, 1.2, 10.0, 50.0, 1.0
 NO_GRAVITY = (0.0, 0.0, 0.0)
@@ -201,7 +201,7 @@ def test_agrees_with_toppra_stock_torque_constraint_and_desired_duration(rear):
     import toppra.algorithm as ta
     import toppra.constraint as tc
 
-    from crabster_plan.retime import ArrayConstraint, RetimeLimits, torque_rows
+    from crabster_plan.motion.retime import ArrayConstraint, RetimeLimits, torque_rows
 
     knots = np.radians([[-20.0, 0.0, 25.0], [10.0, 30.0, 5.0], [-40.0, -20.0, -50.0], [0.0, 60.0, 90.0]])
     g, N = np.array([0.0, 0.0, -9.80665]), 300
@@ -243,7 +243,7 @@ def test_current_iteration_converges_and_the_check_passes(rear):
     assert np.nanmax(res.speed_ratio) <= 1 + 1e-3
     assert res.duration != pytest.approx(still.duration, rel=1e-3)  # the current matters
     # the excess used in the last solve is the current's drag along the final profile
-    from crabster_plan.retime import current_excess
+    from crabster_plan.motion.retime import current_excess
 
     e = current_excess(rear, res.trajectory.path, res.s, res.sd, (0.3, 0.1, 0.0))
     assert np.max(np.abs(e - res.excess)) <= 0.01 * np.max(np.abs(res.excess))

@@ -23,7 +23,7 @@ import pytest
 import yaml
 
 from crabster_plan.cli import main
-from crabster_plan.robot import load_robot
+from crabster_plan.model.robot import load_robot
 
 ROOT = Path(__file__).resolve().parents[1]
 REAR = str(ROOT / "problems" / "robots" / "cr6000_rear_leg.yaml")
@@ -181,7 +181,7 @@ def test_bad_input_is_one_line_without_traceback(tmp_path, solved, case):
 
 # ---- (d) benchmark smoke run (never asserts speed) -----------------------------------------------------------
 def test_bench_retime_quick_smoke(tmp_path):
-    from crabster_plan.bench_retime import bench_retime
+    from crabster_plan.bench.retime import bench_retime
 
     path = bench_retime(tmp_path, SimpleNamespace(repeats=1, quick=True))
     assert path == tmp_path / "bench_retime.md"

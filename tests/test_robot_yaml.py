@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 import yaml
 
-from crabster_plan.errors import InputError
-from crabster_plan.robot import load_robot
+from crabster_plan.io.errors import InputError
+from crabster_plan.model.robot import load_robot
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOTS = ROOT / "problems" / "robots"

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from crabster_plan import LegModel, load_robot
-from crabster_plan.simulate import METHODS, simulate
+from crabster_plan.motion.simulate import METHODS, simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 REAR = ROOT / "problems" / "robots" / "cr6000_rear_leg.yaml"

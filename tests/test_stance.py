@@ -1,4 +1,4 @@
-"""The whole robot standing in a current (crabster_plan.stance, crabster_plan.stance_optimise).
+"""The whole robot standing in a current (crabster_plan.posture.stance, crabster_plan.posture.stance_optimise).
 
 Independent checks: the loads against per-leg numeric calls of the leg and body models rotated with the
 robot file's own ``rpy_matrix``; the weight in water against the summed masses and volumes; hand-made
@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 
 from crabster_plan.model.hydrodynamics import Quadrature
-from crabster_plan.planner import foot_position
-from crabster_plan.robot import load_robot, rpy_matrix
-from crabster_plan.stance import (
+from crabster_plan.plan.transcription import foot_position
+from crabster_plan.model.robot import load_robot, rpy_matrix
+from crabster_plan.posture.stance import (
     AT_REST,
     DEG,
     G0,
@@ -36,7 +36,7 @@ from crabster_plan.stance import (
     polygon_margin,
     reaction_numbers,
 )
-from crabster_plan.stance_optimise import OBJECTIVES, optimise_stance, stance_current_sweep
+from crabster_plan.posture.stance_optimise import OBJECTIVES, optimise_stance, stance_current_sweep
 
 ROBOT = Path(__file__).resolve().parents[1] / "problems" / "robots" / "cr6000.yaml"
 MIRROR_MOMENT = np.array([-1.0, 1.0, -1.0])  # a moment (axial vector) mirrors as -M m

@@ -1,4 +1,4 @@
-"""The whole-robot stance study from YAML (crabster_plan.stance_problem): validation, mirrored currents,
+"""The whole-robot stance study from YAML (crabster_plan.posture.stance_problem): validation, mirrored currents,
 optimised against nominal, outputs and the command line."""
 
 from __future__ import annotations
@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from crabster_plan import stance_problem as sp
+from crabster_plan.posture import stance_problem as sp
 from crabster_plan.cli import main
-from crabster_plan.errors import InputError
-from crabster_plan.stance import DEG, current_from, evaluate_stance, mirror_stance
+from crabster_plan.io.errors import InputError
+from crabster_plan.posture.stance import DEG, current_from, evaluate_stance, mirror_stance
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOT = (ROOT / "problems" / "robots" / "cr6000.yaml").as_posix()
@@ -138,9 +138,9 @@ def test_endurance_bisection_brackets_the_limit():
     fails to be found just above, and the mirror bearing gives the same speeds."""
     from dataclasses import replace
 
-    from crabster_plan.robot import load_robot
-    from crabster_plan.stance import StanceConditions, StanceModel, current_vector, nominal_stance
-    from crabster_plan.stance_optimise import endurance, optimise_stance
+    from crabster_plan.model.robot import load_robot
+    from crabster_plan.posture.stance import StanceConditions, StanceModel, current_vector, nominal_stance
+    from crabster_plan.posture.stance_optimise import endurance, optimise_stance
 
     model = StanceModel(load_robot(ROBOT))
     nominal = nominal_stance(model, 1.0, 1.05)

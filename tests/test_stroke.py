@@ -24,9 +24,9 @@ import yaml
 
 from crabster_plan import LegModel, load_robot
 from crabster_plan.cli import main
-from crabster_plan.errors import InputError
+from crabster_plan.io.errors import InputError
 from crabster_plan.model.kinematics import forward_kinematics
-from crabster_plan.stroke import (
+from crabster_plan.stroke.run import (
     ExactModels,
     StrokeMotion,
     baseline_stroke,
@@ -37,8 +37,8 @@ from crabster_plan.stroke import (
     retime_stroke,
     verify_stroke,
 )
-from crabster_plan.stroke_problem import load_stroke_problem
-from crabster_plan.stroke_transcription import StrokeTranscription, canonical_leg, surge_mass
+from crabster_plan.stroke.problem import load_stroke_problem
+from crabster_plan.stroke.transcription import StrokeTranscription, canonical_leg, surge_mass
 
 ROOT = Path(__file__).resolve().parent.parent
 PROBLEMS = ROOT / "problems"
@@ -236,7 +236,7 @@ def test_legs_keep_out_of_the_body(four_run):
     """The shipped free-swimming stroke keeps every leg point from the femur on 5 cm outside the body's box: the
     NLP's smooth norm is checked here with the exact box test on the exported interpolant's fine grid."""
     from crabster_plan.model.body import box_depth
-    from crabster_plan.stroke_transcription import body_point_indices
+    from crabster_plan.stroke.transcription import body_point_indices
 
     p, sol, ex, ev = four_run
     assert p.body_clearance == 0.05
@@ -426,7 +426,7 @@ def test_cli_infeasible_stroke_reports_ipopt_status_exit_3(tmp_path, capsys):
 
 def test_failed_verification_is_exported_as_unverified(tmp_path, capsys, monkeypatch):
     """A stroke that fails verification is written under an UNVERIFIED name only, and the command exits 3."""
-    import crabster_plan.stroke as stroke
+    import crabster_plan.stroke.run as stroke
 
     def failing(*args, **kwargs):
         return stroke.StrokeVerification(False, ("torque reaches 1.5 x its limit",), {})

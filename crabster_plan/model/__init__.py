@@ -1,1 +1,1 @@
-"""The physics of M(q) qdd + C(q, qd) qd + D(q, qd) + G(q) = tau, one module per term (MODEL.md)."""
+"""The physics: robot description, environment, kinematics, hydrodynamics, inertia, dynamics, actuators, body, compiled-function cache. Imports only io."""

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..robot import Leg
+from crabster_plan.model.robot import Leg
 
 
 def actuator_arrays(leg: Leg) -> dict[str, np.ndarray]:

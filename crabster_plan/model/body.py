@@ -28,8 +28,8 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from ..errors import InputError
-from ..robot import Body, Robot
+from crabster_plan.io.errors import InputError
+from crabster_plan.model.robot import Body, Robot
 
 
 class BodyModel:

@@ -23,7 +23,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..robot import Leg
+from crabster_plan.model.robot import Leg
 from .inertia import LinkInertia
 from .kinematics import Frames, link_twists, wrenches_to_torques
 

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..robot import Leg, Segment
+from crabster_plan.model.robot import Leg, Segment
 from .kinematics import forward_kinematics, link_twists, wrenches_to_torques
 from .sections import coefficient
 

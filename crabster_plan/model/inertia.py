@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..robot import Joint, Segment
+from crabster_plan.model.robot import Joint, Segment
 
 
 def skew(r) -> np.ndarray:

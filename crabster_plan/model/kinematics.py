@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from ..robot import Leg
+from crabster_plan.model.robot import Leg
 
 
 def dh_transform(theta, d, a, alpha) -> ca.SX:

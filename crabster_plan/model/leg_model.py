@@ -2,7 +2,7 @@
 
 Every consumer (command line, posture study, benchmarks, later the NLP and TOPP-RA) calls these functions;
 none re-derives an equation. Each function exists as an SX ``ca.Function`` (for building bigger graphs),
-a compiled native version (:func:`~crabster_plan.compiled.compile_function`) and a batched evaluator over
+a compiled native version (:func:`~crabster_plan.model.compiled.compile_function`) and a batched evaluator over
 many states.
 """
 
@@ -13,8 +13,8 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from ..compiled import Batched, compile_function
-from ..robot import Leg, Robot
+from crabster_plan.model.compiled import Batched, compile_function
+from crabster_plan.model.robot import Leg, Robot
 from . import dynamics as dyn
 from .hydrodynamics import RECOMMENDED, Quadrature, leg_hydrodynamics
 from .inertia import LinkInertia, link_inertia

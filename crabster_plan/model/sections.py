@@ -17,7 +17,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..robot import Coefficient
+from crabster_plan.model.robot import Coefficient
 
 
 @lru_cache(maxsize=256)

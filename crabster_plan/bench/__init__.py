@@ -1,0 +1,1 @@
+"""Speed benchmarks, written to results/: one harness, one module per task."""

@@ -1,0 +1,541 @@
+"""Robot description: YAML -> validated, frozen dataclasses (MODEL.md §1-2, §6, §10).
+
+Units are converted here and only here: every field below is SI (m, kg, rad, s). The YAML names carry
+their units (``a_m``, ``alpha_deg``); angles in degrees become radians on reading.
+
+A robot file holds a fluid and one or more legs. A leg is a base pose in the body frame and a chain of
+joints in standard Denavit-Hartenberg form (MODEL.md §1)::
+
+    A_i = Rz(theta_i + q_i) Tz(d_i + q_i [prismatic]) Tx(a_i) Rx(alpha_i)
+
+Each joint carries the link it moves. A link is zero or more straight slender *segments*, each given by its
+two end points in the link's own frame, a cross-section and hydrodynamic coefficient models (MODEL.md §2).
+A leg entry may instead name another robot file (``file:``) whose single leg it places at its own base pose,
+which is how the whole CR6000 reuses its leg files.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from crabster_plan.io.errors import InputError
+from crabster_plan.io.schema import Node, load_yaml
+
+DEG = math.pi / 180.0
+AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+
+
+@dataclass(frozen=True)
+class Coefficient:
+    """A 2-D section coefficient as a function of the angle of attack sigma (MODEL.md §4).
+
+    ``model`` is one of
+      - ``constant``: ``value``;
+      - ``cylinder``: a circular cylinder at subcritical Reynolds number, ``value`` (default 1.2);
+      - ``flat_plate``: thin plate / thin ellipse, ``C_D = C_N sin^2 sigma``, ``C_L = C_N sin sigma cos sigma``
+        with ``C_N = value`` (default 1.98, Hoerner's normal-force coefficient of a flat plate);
+      - ``table``: a periodic table, ``sigma`` [rad] and ``values``, period ``period`` [rad], interpolated by a
+        trigonometric series (smooth and periodic; exact at equally spaced nodes).
+    """
+
+    model: str
+    value: float = 0.0
+    sigma: tuple[float, ...] = ()
+    values: tuple[float, ...] = ()
+    period: float = math.pi
+
+
+@dataclass(frozen=True)
+class Section:
+    """A cross-section of a slender segment (MODEL.md §2, §6).
+
+    shape ``circle`` has ``major = minor = d``. ``ellipse`` (and ``flat``, a thin rectangle treated as an
+    ellipse for added mass) have major/minor axes [m]. ``major_axis`` is the unit major-axis direction in
+    the link frame (already rotated by ``sigma_0`` about the segment axis, eq. (21)).
+    """
+
+    shape: str
+    major: float
+    minor: float
+    major_axis: tuple[float, float, float]
+    drag: Coefficient
+    lift: Coefficient | None
+    drag_width: float  # d_ref for C_D [m] (the paper's d_p)
+    lift_width: float  # d_ref for C_L [m] (the paper's d_m)
+    added_mass_coefficient: float = 1.0
+
+    @property
+    def circular(self) -> bool:
+        return self.shape == "circle"
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A straight slender segment from ``start`` to ``end`` [m], both in its link's frame."""
+
+    start: tuple[float, float, float]
+    end: tuple[float, float, float]
+    section: Section
+
+    @property
+    def length(self) -> float:
+        return float(np.linalg.norm(np.subtract(self.end, self.start)))
+
+    @property
+    def axis(self) -> np.ndarray:
+        d = np.subtract(self.end, self.start)
+        return d / np.linalg.norm(d)
+
+
+@dataclass(frozen=True)
+class Inertia:
+    """Rigid-body data of a link, in the link frame: mass [kg], centre of mass [m], inertia about the centre
+    of mass [kg m^2] (3x3, row major), volume [m^3] and centre of buoyancy [m] (``None``: from segments)."""
+
+    mass: float
+    com: tuple[float, float, float]
+    inertia: tuple[tuple[float, float, float], ...]
+    volume: float | None = None
+    cob: tuple[float, float, float] | None = None
+
+
+@dataclass(frozen=True)
+class Limits:
+    lower: float | None = None  # [rad] or [m]
+    upper: float | None = None
+    velocity: float | None = None  # [rad/s] or [m/s]
+    torque: float | None = None  # [N m] or [N]
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """A motor through a gear (MODEL.md §9). Motor-side values; SI units.
+
+    ``gear_ratio`` G (motor turns per joint turn), ``efficiency`` eta of the gear, motor ``peak_torque`` and
+    ``continuous_torque`` [N m], ``stall_torque`` [N m] of the torque-speed line (default: the peak torque),
+    ``no_load_speed`` [rad/s], and optionally ``torque_constant`` k_t [N m/A] and ``resistance`` R [ohm]
+    of the winding for current and copper loss.
+    """
+
+    gear_ratio: float
+    efficiency: float
+    peak_torque: float
+    continuous_torque: float
+    no_load_speed: float
+    stall_torque: float
+    torque_constant: float | None = None
+    resistance: float | None = None
+
+    @property
+    def joint_peak_torque(self) -> float:
+        """``G eta tau_peak`` [N m]."""
+        return self.gear_ratio * self.efficiency * self.peak_torque
+
+    @property
+    def joint_stall_torque(self) -> float:
+        return self.gear_ratio * self.efficiency * self.stall_torque
+
+    @property
+    def joint_continuous_torque(self) -> float:
+        return self.gear_ratio * self.efficiency * self.continuous_torque
+
+    @property
+    def joint_no_load_speed(self) -> float:
+        """``omega_nl / G`` [rad/s]."""
+        return self.no_load_speed / self.gear_ratio
+
+
+@dataclass(frozen=True)
+class Joint:
+    """One DH row and the link it moves. ``theta``/``alpha`` [rad], ``d``/``a`` [m]."""
+
+    name: str
+    type: str  # "revolute" | "prismatic"
+    theta: float
+    d: float
+    a: float
+    alpha: float
+    segments: tuple[Segment, ...]
+    inertia: Inertia | None = None
+    material_density: float | None = None  # [kg/m^3], derive mass from segments when no inertia is given
+    limits: Limits = field(default_factory=Limits)
+    actuator: Actuator | None = None
+
+    @property
+    def torque_limit(self) -> float | None:
+        """Joint torque bound [N m]: the tighter of ``limits.torque`` and the actuator's peak."""
+        vals = [v for v in (self.limits.torque, self.actuator.joint_peak_torque if self.actuator else None)
+                if v is not None]
+        return min(vals) if vals else None
+
+    @property
+    def velocity_limit(self) -> float | None:
+        """Joint speed bound [rad/s]: the tighter of ``limits.velocity`` and the no-load speed."""
+        vals = [v for v in (self.limits.velocity, self.actuator.joint_no_load_speed if self.actuator else None)
+                if v is not None]
+        return min(vals) if vals else None
+
+
+@dataclass(frozen=True)
+class Leg:
+    """A serial leg. ``base_xyz`` [m] and ``base_rotation`` (3x3, body <- leg base) place it on the body."""
+
+    name: str
+    joints: tuple[Joint, ...]
+    base_xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    base_rotation: tuple[tuple[float, ...], ...] = ((1.0, 0, 0), (0, 1.0, 0), (0, 0, 1.0))
+
+    @property
+    def dof(self) -> int:
+        return len(self.joints)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return tuple(j.name for j in self.joints)
+
+
+@dataclass(frozen=True)
+class Body:
+    """The robot's body (the frame the legs hang from), body frame, SI.
+
+    ``mass`` [kg] at ``com`` [m]; ``volume`` [m^3] displaced (buoyancy ``rho V g`` at ``cob``); ``size`` [m]
+    the box lengths along body x, y, z that give the projected areas ``A_x = size_y size_z`` (and so on);
+    ``drag_coefficients`` per body axis on those areas; ``added_mass`` [kg] per body axis for translation;
+    the drag acts at ``centre_of_pressure`` [m]. The drag model is the quadratic, axis-by-axis one of
+    marine vehicles (:mod:`crabster_plan.model.body`).
+    """
+
+    mass: float
+    com: tuple[float, float, float]
+    volume: float
+    cob: tuple[float, float, float]
+    size: tuple[float, float, float]
+    drag_coefficients: tuple[float, float, float]
+    added_mass: tuple[float, float, float]
+    centre_of_pressure: tuple[float, float, float]
+
+    @property
+    def areas(self) -> tuple[float, float, float]:
+        """Projected areas [m^2] normal to body x, y and z."""
+        a, b, c = self.size
+        return (b * c, a * c, a * b)
+
+
+@dataclass(frozen=True)
+class Fluid:
+    density: float = 1025.0  # [kg/m^3]
+    current: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [m/s], world frame
+
+
+@dataclass(frozen=True)
+class Robot:
+    name: str
+    legs: tuple[Leg, ...]
+    fluid: Fluid
+    source: str = ""
+    description: str = ""
+    file: str | None = None
+    body: Body | None = None
+
+    def leg(self, name: str | None = None) -> Leg:
+        """The leg called ``name``; without a name, the only leg (error if the robot has several)."""
+        if name is None:
+            if len(self.legs) != 1:
+                names = ", ".join(leg.name for leg in self.legs)
+                raise InputError(self.file, "legs", f"the robot has several legs ({names}); name one")
+            return self.legs[0]
+        for leg in self.legs:
+            if leg.name == name:
+                return leg
+        names = ", ".join(leg.name for leg in self.legs)
+        raise InputError(self.file, "legs", f"no leg called {name!r}; the legs are {names}")
+
+
+# --------------------------------------------------------------------------------------------------------
+# parsing
+# --------------------------------------------------------------------------------------------------------
+
+def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """``Rz(yaw) Ry(pitch) Rx(roll)`` [rad]: fixed-axis x-y-z roll-pitch-yaw."""
+    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
+                              math.cos(yaw), math.sin(yaw))
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
+def load_robot(path: str | Path) -> Robot:
+    """Read and validate a robot file. Raises :class:`InputError` naming file, key path and expectation."""
+    path = Path(path)
+    node = Node(load_yaml(path), str(path))
+    return _parse_robot(node, path, depth=0)
+
+
+def _parse_robot(node: Node, path: Path, depth: int) -> Robot:
+    name = node.string("name")
+    source = node.string("source", "")
+    description = node.string("description", "")
+    fluid_node = node.child("fluid", None)
+    fluid = Fluid()
+    if fluid_node is not None:
+        fluid = Fluid(density=fluid_node.number("density_kg_m3", 1025.0, positive=True),
+                      current=fluid_node.vector("current_m_s", 3, (0.0, 0.0, 0.0)))
+        fluid_node.finish()
+    body_node = node.child("body", None)
+    body = _parse_body(body_node) if body_node is not None else None
+    legs = []
+    for leg_node in node.children("legs"):
+        legs.append(_parse_leg(leg_node, path, depth))
+    names = [leg.name for leg in legs]
+    for i, n in enumerate(names):
+        if n in names[:i]:
+            raise node.error(f"leg names must be unique, {n!r} appears twice", f"legs[{i}].name")
+    node.finish()
+    return Robot(name=name, legs=tuple(legs), fluid=fluid, source=source, description=description,
+                 file=str(path), body=body)
+
+
+def _parse_body(node: Node) -> Body:
+    size = node.vector("size_m", 3, positive=True)
+    centre = node.vector("centre_of_pressure_m", 3, (0.0, 0.0, 0.0))
+    com = node.vector("centre_of_mass_m", 3, (0.0, 0.0, 0.0))
+    body = Body(mass=node.number("mass_kg", positive=True), com=com,
+                volume=node.number("volume_m3", 0.0, min=0.0),
+                cob=node.vector("centre_of_buoyancy_m", 3, com),
+                size=size, drag_coefficients=node.vector("drag_coefficients", 3, min=0.0),
+                added_mass=node.vector("added_mass_kg", 3, (0.0, 0.0, 0.0), min=0.0),
+                centre_of_pressure=centre)
+    node.finish()
+    return body
+
+
+def _parse_base(node: Node) -> tuple[tuple[float, float, float], tuple[tuple[float, ...], ...]]:
+    base = node.child("base", None)
+    if base is None:
+        return (0.0, 0.0, 0.0), tuple(map(tuple, np.eye(3)))
+    xyz = base.vector("xyz_m", 3, (0.0, 0.0, 0.0))
+    rpy = base.vector("rpy_deg", 3, (0.0, 0.0, 0.0))
+    base.finish()
+    R = rpy_matrix(*(a * DEG for a in rpy))
+    return xyz, tuple(map(tuple, R))
+
+
+def _parse_leg(node: Node, path: Path, depth: int) -> Leg:
+    if node.has("file"):
+        if depth > 0:
+            raise node.error("a leg included from another file cannot include a file itself", "file")
+        ref = path.parent / node.string("file")
+        inner = _parse_robot(Node(load_yaml(ref), str(ref)), ref, depth + 1)
+        if len(inner.legs) != 1:
+            raise node.error(f"{ref} must hold exactly one leg, it holds {len(inner.legs)}", "file")
+        xyz, R = _parse_base(node)
+        name = node.string("name", inner.legs[0].name)
+        node.finish()
+        return Leg(name=name, joints=inner.legs[0].joints, base_xyz=xyz, base_rotation=R)
+    name = node.string("name")
+    xyz, R = _parse_base(node)
+    joints = tuple(_parse_joint(j) for j in node.children("joints"))
+    jn = [j.name for j in joints]
+    for i, n in enumerate(jn):
+        if n in jn[:i]:
+            raise node.error(f"joint names must be unique within a leg, {n!r} appears twice",
+                             f"joints[{i}].name")
+    node.finish()
+    return Leg(name=name, joints=joints, base_xyz=xyz, base_rotation=R)
+
+
+def _parse_joint(node: Node) -> Joint:
+    name = node.string("name")
+    jtype = node.string("type", "revolute", choices=("revolute", "prismatic"))
+    dh = node.child("dh")
+    if not isinstance(dh.data, dict) or len(dh.data) == 0:
+        raise node.error("expected a DH row with theta_deg, d_m, a_m, alpha_deg", "dh")
+    theta = dh.number("theta_deg", 0.0) * DEG
+    d = dh.number("d_m", 0.0)
+    a = dh.number("a_m", 0.0, min=0.0)
+    alpha = dh.number("alpha_deg", 0.0) * DEG
+    dh.finish()
+    link = node.child("link")
+    segments = tuple(_parse_segment(s) for s in link.children("segments", min_len=0))
+    inertia = None
+    material_density = link.number("material_density_kg_m3", None, positive=True) if link.has(
+        "material_density_kg_m3") else None
+    if link.has("mass_kg"):
+        inertia = _parse_inertia(link)
+    elif link.has("com_m") or link.has("inertia_kg_m2"):
+        raise link.error("com_m and inertia_kg_m2 need mass_kg", "mass_kg")
+    if inertia is not None and material_density is not None:
+        raise link.error("give either mass_kg (with com_m, inertia_kg_m2) or material_density_kg_m3, not both",
+                         "material_density_kg_m3")
+    volume = link.number("volume_m3", None, min=0.0) if link.has("volume_m3") else None
+    cob = link.vector("cob_m", 3) if link.has("cob_m") else None
+    if inertia is not None and (volume is not None or cob is not None):
+        inertia = Inertia(inertia.mass, inertia.com, inertia.inertia, volume, cob)
+    elif volume is not None or cob is not None:
+        # no rigid-body data: the mass comes from material_density (or is zero); volume and centre of
+        # buoyancy override the segment solids
+        inertia = Inertia(0.0, (0.0, 0.0, 0.0), ((0.0,) * 3,) * 3, volume, cob)
+    link.finish()
+    limits = _parse_limits(node.child("limits", None), jtype)
+    act_node = node.child("actuator", None)
+    actuator = _parse_actuator(act_node) if act_node is not None else None
+    node.finish()
+    return Joint(name=name, type=jtype, theta=theta, d=d, a=a, alpha=alpha, segments=segments,
+                 inertia=inertia, material_density=material_density, limits=limits, actuator=actuator)
+
+
+def _parse_inertia(link: Node) -> Inertia:
+    mass = link.number("mass_kg", min=0.0)
+    com = link.vector("com_m", 3, (0.0, 0.0, 0.0))
+    raw = link.raw("inertia_kg_m2", [0.0, 0.0, 0.0])
+    key = link.key_path("inertia_kg_m2")
+    if isinstance(raw, list) and len(raw) == 3 and not isinstance(raw[0], list):
+        vals = link.vector("inertia_kg_m2", 3, min=0.0)
+        I = np.diag(vals)
+    elif isinstance(raw, list) and len(raw) == 6:
+        ixx, iyy, izz, ixy, ixz, iyz = link.vector("inertia_kg_m2", 6)
+        I = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    else:
+        raise InputError(link.file, key, "expected [Ixx, Iyy, Izz] or [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] in kg m^2 "
+                         f"about the centre of mass, got {raw!r}")
+    eig = np.linalg.eigvalsh(I)
+    tol = 1e-12 * max(1.0, float(np.max(np.abs(eig))))
+    if eig[0] < -tol:
+        raise InputError(link.file, key, f"inertia tensor must be positive semi-definite, eigenvalues {eig}")
+    a, b, c = sorted(eig)
+    if a + b < c - tol:
+        raise InputError(link.file, key, f"principal moments {a:g}, {b:g}, {c:g} violate the triangle "
+                         "inequality (no physical body has them)")
+    return Inertia(mass=mass, com=com, inertia=tuple(map(tuple, I)))
+
+
+def _parse_limits(node: Node | None, jtype: str) -> Limits:
+    if node is None:
+        return Limits()
+    ang = jtype == "revolute"
+    scale = DEG if ang else 1.0
+    unit = "deg" if ang else "m"
+    lower = node.number(f"lower_{unit}", None) if node.has(f"lower_{unit}") else None
+    upper = node.number(f"upper_{unit}", None) if node.has(f"upper_{unit}") else None
+    vel = node.number(f"velocity_{unit}_s", None, positive=True) if node.has(f"velocity_{unit}_s") else None
+    tq_key = "torque_N_m" if ang else "force_N"
+    tq = node.number(tq_key, None, positive=True) if node.has(tq_key) else None
+    if lower is not None and upper is not None and lower >= upper:
+        raise node.error(f"expected lower < upper, got {lower:g} >= {upper:g}", f"upper_{unit}")
+    node.finish()
+    return Limits(lower=None if lower is None else lower * scale, upper=None if upper is None else upper * scale,
+                  velocity=None if vel is None else vel * scale, torque=tq)
+
+
+RPM = 2 * math.pi / 60.0
+
+
+def _parse_actuator(node: Node) -> Actuator:
+    peak = node.number("motor_peak_torque_N_m", positive=True)
+    cont = node.number("motor_continuous_torque_N_m", positive=True)
+    if cont > peak:
+        raise node.error(f"expected continuous torque <= peak torque ({peak:g}), got {cont:g}",
+                         "motor_continuous_torque_N_m")
+    stall = node.number("motor_stall_torque_N_m", peak, positive=True)
+    if stall < peak:
+        raise node.error(f"expected stall torque >= peak torque ({peak:g}), got {stall:g}", "motor_stall_torque_N_m")
+    kt = node.number("torque_constant_N_m_A", None, positive=True) if node.has("torque_constant_N_m_A") else None
+    R = node.number("winding_resistance_ohm", None, positive=True) if node.has("winding_resistance_ohm") else None
+    act = Actuator(gear_ratio=node.number("gear_ratio", positive=True),
+                   efficiency=node.number("efficiency", 1.0, positive=True, max=1.0),
+                   peak_torque=peak, continuous_torque=cont,
+                   no_load_speed=node.number("motor_no_load_speed_rpm", positive=True) * RPM,
+                   stall_torque=stall, torque_constant=kt, resistance=R)
+    node.finish()
+    return act
+
+
+def _parse_coefficient(node: Node, default_model: str) -> Coefficient:
+    model = node.string("model", default_model, choices=("constant", "cylinder", "flat_plate", "table"))
+    if model == "constant":
+        c = Coefficient("constant", value=node.number("C", min=0.0))
+    elif model == "cylinder":
+        c = Coefficient("constant", value=node.number("C", 1.2, min=0.0))
+    elif model == "flat_plate":
+        c = Coefficient("flat_plate", value=node.number("C_N", 1.98, min=0.0))
+    else:
+        sig = node.raw("sigma_deg")
+        vals = node.raw("C")
+        if not isinstance(sig, list) or not isinstance(vals, list) or len(sig) != len(vals) or len(sig) < 3:
+            raise node.error("expected lists sigma_deg and C of the same length (at least 3)", "C")
+        n = len(sig)
+        sigma = node.vector("sigma_deg", n)
+        values = node.vector("C", n)
+        period = node.number("period_deg", 180.0, positive=True)
+        ratio = 360.0 / period
+        if abs(ratio - round(ratio)) > 1e-9:
+            raise node.error(f"expected 360/period to be a whole number, got {period:g}", "period_deg")
+        if any(b <= a for a, b in zip(sigma, sigma[1:], strict=False)) or sigma[-1] - sigma[0] >= period:
+            raise node.error(f"expected increasing angles within one period of {period:g} deg", "sigma_deg")
+        c = Coefficient("table", sigma=tuple(s * DEG for s in sigma), values=values, period=period * DEG)
+    node.finish()
+    return c
+
+
+def _parse_segment(node: Node) -> Segment:
+    start = node.vector("from_m", 3)
+    end = node.vector("to_m", 3)
+    length = math.dist(start, end)
+    if length <= 1e-9:
+        raise node.error(f"expected a segment of positive length, from_m and to_m are {length:g} m apart", "to_m")
+    axis = np.subtract(end, start) / length
+    sec = node.child("section")
+    shape = sec.string("shape", choices=("circle", "ellipse", "flat"))
+    if shape == "circle":
+        major = minor = sec.number("diameter_m", positive=True)
+    else:
+        major = sec.number("major_m", positive=True)
+        minor = sec.number("minor_m", positive=True)
+        if minor > major:
+            raise sec.error(f"expected minor_m <= major_m, got {minor:g} > {major:g}", "minor_m")
+    ref_name = sec.string("major_ref", _default_ref(axis), choices=("x", "y", "z"))
+    sigma0 = sec.number("sigma0_deg", 0.0) * DEG
+    ref = np.array(AXES[ref_name])
+    ref_n = ref - axis * (axis @ ref)
+    if np.linalg.norm(ref_n) < 1e-6:
+        raise sec.error(f"the reference axis {ref_name} is parallel to the segment axis; choose another",
+                        "major_ref")
+    ref_n /= np.linalg.norm(ref_n)
+    # Rodrigues rotation of the reference direction by sigma_0 about the segment axis (eq. (21)).
+    m = ref_n * math.cos(sigma0) + np.cross(axis, ref_n) * math.sin(sigma0)
+    ca_ = sec.number("added_mass_coefficient", 1.0, min=0.0)
+    sec.finish()
+
+    drag_node = node.child("drag", None)
+    if drag_node is None:
+        if shape != "circle":
+            raise node.error("a non-circular section needs a drag model (e.g. model: flat_plate)", "drag")
+        drag = Coefficient("constant", value=1.2)
+        drag_width = major
+    else:
+        drag_width = drag_node.number("d_ref_m", major, positive=True)
+        drag = _parse_coefficient(drag_node, "cylinder" if shape == "circle" else "flat_plate")
+    lift = None
+    lift_width = major
+    lift_node = node.child("lift", None)
+    if lift_node is not None:
+        if shape == "circle":
+            raise lift_node.error("a circular section has no lift by symmetry; remove lift")
+        lift_width = lift_node.number("d_ref_m", major, positive=True)
+        lift = _parse_coefficient(lift_node, "flat_plate")
+    if shape == "circle" and drag.model not in ("constant",):
+        raise node.error("a circular section has a constant C_D (model: constant or cylinder)", "drag.model")
+    node.finish()
+    section = Section(shape=shape, major=major, minor=minor, major_axis=tuple(float(v) for v in m), drag=drag,
+                      lift=lift, drag_width=drag_width, lift_width=lift_width, added_mass_coefficient=ca_)
+    return Segment(start=start, end=end, section=section)
+
+
+def _default_ref(axis: np.ndarray) -> str:
+    # The paper measures sigma_0 from y_j for a link along x_j (eq. (21)); for a segment along z_j (the
+    # roll-joint case, eq. (24)) y_j is normal to it as well. Only a segment along y needs another axis.
+    return "z" if abs(axis[1]) > 0.9 else "y"

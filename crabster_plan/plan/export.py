@@ -1,0 +1,187 @@
+"""Export of a planned (and verified) trajectory: CSV, NPZ and JSON metadata, all written atomically.
+
+Files in the output folder (``<name>`` the problem's name):
+
+``trajectory.csv``   time and, per named joint, ``q [rad]``, ``qd [rad/s]``, ``qdd [rad/s^2]``, ``tau [N m]`` and
+                     its breakdown (drag, lift, inertial ``M qdd + C qd``, gravity-buoyancy), plus the power the
+                     water takes, at the controller rate (``dt``) or on the verification grid
+``trajectory.npz``   the same arrays, and the collocation points (``knot_*``) for warm starts
+``solution.json``    metadata: problem file and its SHA-256, package versions, solver status, iterations,
+                     objective and its terms, timings, verification figures, pass/fail
+
+A trajectory that fails verification is written as ``trajectory_UNVERIFIED.csv`` / ``.npz`` with
+``"verified": false`` in the JSON, so nothing downstream can take it for a good one.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+
+from crabster_plan.io.atomic import write_atomic, write_text_atomic
+from crabster_plan.model.compiled import version_info
+from crabster_plan.model.actuators import electrical_power, has_copper_model, motor_current
+from crabster_plan.model.hydrodynamics import RECOMMENDED
+from crabster_plan.model.leg_model import TERM_OUTPUTS, LegModel
+from crabster_plan.plan.problem import PlanProblem
+from crabster_plan.motion.trajectory import Trajectory
+from crabster_plan.plan.verify import Verification
+
+
+def sample_outputs(problem: PlanProblem, traj: Trajectory, model: LegModel | None = None
+                   ) -> dict[str, np.ndarray]:
+    """Arrays of the export on the trajectory's own samples: q, qd, qdd and the torque terms (exact model)."""
+    model = model or LegModel(problem.robot, problem.leg, RECOMMENDED)
+    return model_outputs(model, traj, problem.robot.fluid.current, problem.gravity_body)
+
+
+def model_outputs(model: LegModel, traj: Trajectory, flow, gravity) -> dict[str, np.ndarray]:
+    """q, qd, qdd, tau and its breakdown (exact model, ``eps = 0``), the power the water takes and, where the
+    actuators give a winding model, the motor currents and the electrical power."""
+    flow = np.asarray(flow, float)
+    g = np.asarray(gravity, float)
+    out = dict(zip(TERM_OUTPUTS, model.batched("dynamics_terms")(traj.q, traj.qd, traj.qdd, flow, g, 0.0),
+                   strict=True))
+    return _arrays(model.leg, traj, out)
+
+
+def verification_outputs(problem: PlanProblem, verification: Verification) -> dict[str, np.ndarray]:
+    """The same arrays on the verification grid, from the terms the verification already evaluated."""
+    v = verification
+    return _arrays(problem.leg, Trajectory(v.t, v.q, v.qd, v.qdd, problem.leg.joint_names), v.terms)
+
+
+def _arrays(leg, traj: Trajectory, out: dict) -> dict[str, np.ndarray]:
+    arrays = {"t": traj.t, "q": traj.q, "qd": traj.qd, "qdd": traj.qdd, "tau": out["tau"],
+              "tau_drag": -out["tau_drag"], "tau_lift": -out["tau_lift"],  # shares of tau (= D split)
+              "tau_inertial": out["inertial"] + out["coriolis"], "tau_gravity_buoyancy": out["G"],
+              "water_power": np.sum(traj.qd * out["D"], axis=0)}
+    if has_copper_model(leg):
+        arrays["current"] = motor_current(leg, out["tau"])
+        arrays["electrical_power"] = np.asarray(electrical_power(leg, out["tau"], traj.qd), float)
+    return arrays
+
+
+def csv_text(names: tuple[str, ...], arrays: dict[str, np.ndarray]) -> str:
+    cols = [("time_s", arrays["t"][None, :])]
+    units = {"q": "rad", "qd": "rad_s", "qdd": "rad_s2", "tau": "N_m", "tau_drag": "N_m", "tau_lift": "N_m",
+             "tau_inertial": "N_m", "tau_gravity_buoyancy": "N_m"}
+    header = ["time_s"]
+    for key, unit in units.items():
+        header += [f"{key}_{nm}_{unit}" for nm in names]
+        cols.append((key, arrays[key]))
+    header.append("water_power_W")
+    cols.append(("water_power_W", arrays["water_power"][None, :]))
+    if "current" in arrays:
+        header += [f"current_{nm}_A" for nm in names] + ["electrical_power_W"]
+        cols += [("current", arrays["current"]), ("electrical_power", arrays["electrical_power"][None, :])]
+    data = np.vstack([c for _, c in cols]).T
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    for row in data:
+        w.writerow([f"{v:.10g}" for v in row])
+    return buf.getvalue()
+
+
+def export(problem: PlanProblem, traj: Trajectory, verification: Verification, out_dir: str | Path,
+           dt: float | None = None, solution=None, extra: dict | None = None) -> dict[str, Path]:
+    """Write the trajectory (resampled every ``dt`` [s] if given, else the problem's ``output.dt_s``, else the
+    verification grid) and its metadata into ``out_dir``; returns the paths written."""
+    out = Path(out_dir)
+    dt = dt if dt is not None else problem.dt
+    if dt is not None:
+        samples = traj.resample(dt)
+        arrays = sample_outputs(problem, samples)
+    else:
+        arrays = verification_outputs(problem, verification)
+        samples = Trajectory(arrays["t"], arrays["q"], arrays["qd"], arrays["qdd"], traj.joint_names)
+    stem = "trajectory" if verification.passed else "trajectory_UNVERIFIED"
+    paths = {"csv": write_text_atomic(out / f"{stem}.csv", csv_text(traj.joint_names, arrays))}
+    npz = {k: v for k, v in arrays.items()}
+    npz.update({"knot_t": traj.t, "knot_q": traj.q, "knot_qd": traj.qd, "knot_qdd": traj.qdd,
+                "joint_names": np.array(traj.joint_names)})
+
+    def write_npz(p: Path) -> None:
+        with open(p, "wb") as fh:
+            np.savez(fh, **npz)
+
+    paths["npz"] = write_atomic(out / f"{stem}.npz", write_npz)
+    meta = {"problem": problem.name, "problem_file": problem.file, "problem_sha256": problem.file_sha256,
+            "robot": problem.robot.name, "leg": problem.leg.name, "joints": list(traj.joint_names),
+            "versions": {**version_info(), "crabster_plan": _version()}, "verified": verification.passed,
+            "export_dt_s": dt, "samples": int(samples.t.size), "duration_s": traj.duration,
+            "verification": verification.summary()}
+    if solution is not None:
+        meta["solver"] = {"status": solution.status, "success": solution.success,
+                          "iterations": solution.iterations, "objective": solution.objective,
+                          "terms_nlp_model": solution.terms, "build_time_s": solution.build_time,
+                          "solve_time_s": solution.solve_time, "scheme": solution.scheme.name,
+                          "intervals": problem.intervals, "nlp_quadrature": problem.quadrature.label,
+                          "smoothing_eps_m_s": problem.eps}
+    if extra:
+        meta.update(extra)
+    paths["json"] = write_text_atomic(out / "solution.json", json.dumps(meta, indent=2, default=_jsonable) + "\n")
+    return paths
+
+
+def export_retimed(model: LegModel, result, flow, gravity, out_dir: str | Path, dt: float | None = None,
+                   meta: dict | None = None) -> dict[str, Path]:
+    """Write a retimed trajectory (:class:`crabster_plan.motion.retime.RetimeResult`) like :func:`export`:
+    ``retimed.csv``/``.npz`` (``retimed_UNVERIFIED.*`` when its check fails) and ``retimed.json``."""
+    out = Path(out_dir)
+    traj = result.trajectory
+    samples = traj.resample(dt) if dt else Trajectory(traj.t, traj.q, traj.qd, traj.qdd, traj.joint_names)
+    arrays = model_outputs(model, samples, flow, gravity)
+    stem = "retimed" if result.valid else "retimed_UNVERIFIED"
+    paths = {"csv": write_text_atomic(out / f"{stem}.csv", csv_text(traj.joint_names, arrays))}
+    npz = dict(arrays)
+    npz.update({"path_s": result.s, "path_sd": result.sd, "path_sdd": result.sdd,
+                "joint_names": np.array(traj.joint_names)})
+
+    def write_npz(p: Path) -> None:
+        with open(p, "wb") as fh:
+            np.savez(fh, **npz)
+
+    paths["npz"] = write_atomic(out / f"{stem}.npz", write_npz)
+    info = {"robot": model.robot.name, "leg": model.leg.name, "joints": list(traj.joint_names),
+            "versions": {**version_info(), "crabster_plan": _version()}, "verified": bool(result.valid),
+            "export_dt_s": dt, "samples": int(samples.t.size), "retime": result.summary(),
+            "durations_per_iteration_s": list(result.durations)}
+    if meta:
+        info.update(meta)
+    paths["json"] = write_text_atomic(out / "retimed.json", json.dumps(info, indent=2, default=_jsonable) + "\n")
+    return paths
+
+
+def _version() -> str:
+    from . import __version__
+
+    return __version__
+
+
+def _jsonable(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, np.generic):
+        return o.item()
+    raise TypeError(type(o))
+
+
+def load_warm_start(path: str | Path) -> dict[str, np.ndarray]:
+    """Collocation points of a previous export (its NPZ, or its folder) for :meth:`Transcription.solve`."""
+    p = Path(path)
+    if p.is_dir():
+        cands = [p / "trajectory.npz", p / "trajectory_UNVERIFIED.npz"]
+        p = next((c for c in cands if c.exists()), cands[0])
+    from crabster_plan.io.errors import InputError
+
+    try:
+        with np.load(p) as z:
+            return {"t": z["knot_t"], "q": z["knot_q"], "qd": z["knot_qd"], "qdd": z["knot_qdd"]}
+    except (OSError, KeyError, ValueError) as exc:
+        raise InputError(str(p), None, f"expected a trajectory NPZ written by crabster-plan solve ({exc})") from None

@@ -1,0 +1,302 @@
+"""Planning problems: YAML -> validated, frozen :class:`PlanProblem` (units converted here only).
+
+A problem names a robot file and a leg, may override the fluid, sets the body attitude (hence the gravity
+direction in the body frame), and describes the task, bounds, path constraints, objective, transcription,
+solver options, verification tolerances and outputs. See ``problems/rear_leg_swing.yaml`` for every key.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from crabster_plan.ocp.collocation import SCHEMES
+from crabster_plan.io.errors import InputError
+from crabster_plan.model.hydrodynamics import QUADRATURES, Quadrature
+from crabster_plan.model.robot import DEG, Fluid, Leg, Robot, load_robot, rpy_matrix
+from crabster_plan.io.schema import Node, load_yaml
+
+OBJECTIVE_TERMS = ("drag_energy", "effort", "electrical_energy", "time", "acceleration")
+# The NLP's strip quadrature: with the speed smoothed (eps > 0) the integrand is smooth and 3 Gauss points per
+# segment keep the Hessian small; every solution is then verified with the exact model (RECOMMENDED, eps = 0).
+NLP_QUADRATURE = Quadrature("gauss", 3)
+G0 = 9.80665
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """A posture ``q`` [rad] or a foot position ``foot`` [m, body frame] (exactly one is set)."""
+
+    q: tuple[float, ...] | None = None
+    foot: tuple[float, float, float] | None = None
+    time: float | None = None  # [s] for via points; fraction of the duration when free: ``time_fraction``
+    time_fraction: float | None = None
+
+
+@dataclass(frozen=True)
+class ObjectiveTerm:
+    name: str
+    weight: float
+
+
+@dataclass(frozen=True)
+class PlanProblem:
+    file: str
+    file_sha256: str
+    name: str
+    robot: Robot
+    leg: Leg
+    gravity_body: tuple[float, float, float]  # [m/s^2]
+    start: Waypoint
+    goal: Waypoint
+    rest_to_rest: bool
+    via: tuple[Waypoint, ...]
+    duration: float | None  # fixed [s]
+    duration_bounds: tuple[float, float] | None  # free [s]
+    q_bounds: tuple[np.ndarray, np.ndarray]  # [rad], +-inf where unbounded
+    velocity_bounds: np.ndarray  # [rad/s] (inf where unbounded)
+    torque_bounds: np.ndarray  # [N m] (inf where unbounded)
+    torque_margin: float  # fraction of torque_bounds the NLP enforces at its points (verification uses 1)
+    seabed_z: float | None  # [m, body frame]
+    clearance: float
+    clearance_points: str  # "all" | "foot"
+    objective: tuple[ObjectiveTerm, ...]
+    scheme: str
+    degree: int | None
+    intervals: int
+    eps: float  # [m/s] speed smoothing in the NLP
+    quadrature: Quadrature  # of the NLP; verification uses crabster_plan.RECOMMENDED
+    ipopt: dict = field(default_factory=dict)
+    state_drift_tol: float = 0.5 * DEG  # [rad], over restart windows of drift_horizon
+    drift_horizon: float = 0.1  # [s]
+    limit_tol: float = 1e-3  # relative
+    samples_per_interval: int = 8
+    dt: float | None = None  # [s] export resampling
+
+    @property
+    def n(self) -> int:
+        return self.leg.dof
+
+    @property
+    def free_time(self) -> bool:
+        return self.duration is None
+
+
+def _joint_vector(node: Node, key: str, n: int, scale, **kw) -> np.ndarray:
+    return np.array(node.vector(key, n, **kw)) * scale
+
+
+def _waypoint(node: Node, leg: Leg, via: bool = False) -> Waypoint:
+    n = leg.dof
+    has_q, has_foot = node.has("q_deg"), node.has("foot_m")
+    if has_q == has_foot:
+        raise node.error("expected exactly one of q_deg (joint angles) or foot_m (foot position, body frame)")
+    # q_deg: degrees for revolute joints, metres for prismatic ones
+    scale = np.array([DEG if j.type == "revolute" else 1.0 for j in leg.joints])
+    q = tuple(_joint_vector(node, "q_deg", n, scale)) if has_q else None
+    foot = node.vector("foot_m", 3) if has_foot else None
+    time = frac = None
+    if via:
+        if node.has("time_s") == node.has("time_fraction"):
+            raise node.error("a via point needs exactly one of time_s or time_fraction")
+        time = node.number("time_s", positive=True) if node.has("time_s") else None
+        frac = node.number("time_fraction", min=0.0, max=1.0) if node.has("time_fraction") else None
+    node.finish()
+    return Waypoint(q=q, foot=foot, time=time, time_fraction=frac)
+
+
+def parse_environment(node: Node, robot: Robot) -> tuple[Robot, tuple[float, float, float]]:
+    """The ``fluid`` block (density, current; overrides the robot file's) and the ``body`` block (attitude
+    ``rpy_deg``, ``gravity_m_s2``) of an optimisation problem file: the robot with its fluid replaced and
+    gravity in the body frame [m/s^2] (MODEL.md §1, §6)."""
+    fl = node.child("fluid", None)
+    if fl is not None:
+        robot = dataclasses.replace(robot, fluid=Fluid(fl.number("density_kg_m3", robot.fluid.density, positive=True),
+                                                       fl.vector("current_m_s", 3, robot.fluid.current)))
+        fl.finish()
+    gravity = (0.0, 0.0, -G0)
+    body = node.child("body", None)
+    if body is not None:
+        rpy = body.vector("rpy_deg", 3, (0.0, 0.0, 0.0))
+        g = body.number("gravity_m_s2", G0, min=0.0)
+        R = rpy_matrix(*(a * DEG for a in rpy))  # world <- body
+        gravity = tuple(float(v) for v in R.T @ np.array([0.0, 0.0, -g]))
+        body.finish()
+    return robot, gravity
+
+
+def parse_solver(node: Node) -> tuple[float, Quadrature, dict]:
+    """The ``solver`` block of an optimisation problem file: speed smoothing ``eps`` [m/s] (default 0.01), the
+    NLP's strip quadrature (default :data:`NLP_QUADRATURE`) and IPOPT options passed through."""
+    sv = node.child("solver", None)
+    eps, quad, ipopt = 0.01, NLP_QUADRATURE, {}
+    if sv is not None:
+        eps = sv.number("smoothing_eps_m_s", eps, positive=True)
+        qn = sv.child("quadrature", None)
+        if qn is not None:
+            quad = Quadrature(qn.string("method", NLP_QUADRATURE.method, choices=QUADRATURES),
+                              qn.integer("n", NLP_QUADRATURE.n, min=1))
+            qn.finish()
+        ip = sv.raw("ipopt", {})
+        if not isinstance(ip, dict) or not all(isinstance(v, str | int | float) and not isinstance(v, bool)
+                                               for v in ip.values()):
+            raise sv.error("expected a mapping of IPOPT option names to numbers or strings", "ipopt")
+        ipopt = dict(ip)
+        sv.finish()
+    return eps, quad, ipopt
+
+
+def load_problem(path: str | Path) -> PlanProblem:
+    """Read and validate a planning problem; errors name the file, the key path and what was expected."""
+    path = Path(path)
+    raw_text = path.read_bytes() if path.exists() else b""
+    node = Node(load_yaml(path), str(path))
+    name = node.string("name")
+    node.string("description", "")
+    robot_rel = node.string("robot")
+    robot_path = path.parent / robot_rel
+    robot = load_robot(robot_path)
+    leg_name = node.string("leg", None) if node.has("leg") else None
+    if leg_name is None and len(robot.legs) > 1:
+        raise node.error(f"the robot has several legs ({', '.join(lg.name for lg in robot.legs)}); name one",
+                         "leg")
+    try:
+        leg = robot.leg(leg_name)
+    except InputError as exc:
+        raise node.error(exc.expected, "leg") from None
+    n = leg.dof
+
+    robot, gravity = parse_environment(node, robot)
+
+    task = node.child("task")
+    start = _waypoint(task.child("start"), leg)
+    goal = _waypoint(task.child("goal"), leg)
+    rest = task.boolean("rest_to_rest", True)
+    via = tuple(_waypoint(v, leg, via=True) for v in task.children("via", min_len=0)) if task.has("via") else ()
+    duration = bounds = None
+    if task.has("duration_s") == task.has("duration"):
+        raise task.error("expected exactly one of duration_s (fixed) or duration: {min_s, max_s} (free)")
+    if task.has("duration_s"):
+        duration = task.number("duration_s", positive=True)
+    else:
+        d = task.child("duration")
+        lo, hi = d.number("min_s", positive=True), d.number("max_s", positive=True)
+        if lo >= hi:
+            raise d.error(f"expected min_s < max_s, got {lo:g} >= {hi:g}", "max_s")
+        bounds = (lo, hi)
+        d.finish()
+    for i, v in enumerate(via):
+        if v.time is not None and duration is None:
+            raise task.error("with a free duration, give via points as time_fraction", f"via[{i}]")
+        if v.time is not None and duration is not None and v.time >= duration:
+            raise task.error(f"expected a time before the end ({duration:g} s)", f"via[{i}].time_s")
+    task.finish()
+
+    lower = np.array([j.limits.lower if j.limits.lower is not None else -np.inf for j in leg.joints])
+    upper = np.array([j.limits.upper if j.limits.upper is not None else np.inf for j in leg.joints])
+    vel = np.array([j.velocity_limit if j.velocity_limit is not None else np.inf for j in leg.joints])
+    tq = np.array([j.torque_limit if j.torque_limit is not None else np.inf for j in leg.joints])
+    bn = node.child("bounds", None)
+    margin = 1.0
+    if bn is not None:
+        margin = bn.number("torque_margin", 1.0, positive=True, max=1.0)
+        if not bn.boolean("joint_limits", True):
+            lower, upper = np.full(n, -np.inf), np.full(n, np.inf)
+        if not bn.boolean("actuator_limits", True):
+            vel, tq = np.full(n, np.inf), np.full(n, np.inf)
+        if bn.has("velocity_deg_s"):
+            sc = np.array([DEG if j.type == "revolute" else 1.0 for j in leg.joints])
+            vel = np.minimum(vel, _joint_vector(bn, "velocity_deg_s", n, sc, positive=True))
+        if bn.has("torque_N_m"):
+            tq = np.minimum(tq, _joint_vector(bn, "torque_N_m", n, 1.0, positive=True))
+        bn.finish()
+    for i, w in enumerate((start, goal, *via)):
+        if w.q is None:
+            continue
+        where = "task.start.q_deg" if i == 0 else "task.goal.q_deg" if i == 1 else f"task.via[{i - 2}].q_deg"
+        bad = [k for k in range(n) if not lower[k] - 1e-12 <= w.q[k] <= upper[k] + 1e-12]
+        if bad:
+            k = bad[0]
+            raise InputError(str(path), where, f"joint {leg.joints[k].name} at {w.q[k] / DEG:g} deg is outside "
+                             f"its limits [{lower[k] / DEG:g}, {upper[k] / DEG:g}] deg")
+
+    seabed_z, clearance, points = None, 0.0, "all"
+    cn = node.child("constraints", None)
+    if cn is not None:
+        sb = cn.child("seabed", None)
+        if sb is not None:
+            seabed_z = sb.number("z_m")
+            clearance = sb.number("clearance_m", 0.0, min=0.0)
+            points = sb.string("points", "all", choices=("all", "foot"))
+            sb.finish()
+        cn.finish()
+
+    terms = []
+    for t in node.children("objective"):
+        terms.append(ObjectiveTerm(t.string("term", choices=OBJECTIVE_TERMS), t.number("weight", 1.0, min=0.0)))
+        t.finish()
+    if any(t.name == "time" for t in terms) and duration is not None:
+        raise node.error("a time objective needs a free duration (task.duration: {min_s, max_s})", "objective")
+    if all(t.weight == 0 for t in terms):
+        raise node.error("expected at least one objective term with a positive weight", "objective")
+
+    tr = node.child("transcription", None)
+    scheme, degree, intervals = "hermite_simpson", None, 50
+    if tr is not None:
+        scheme = tr.string("scheme", scheme, choices=tuple(SCHEMES))
+        if tr.has("degree") and scheme != "radau":
+            raise tr.error(f"degree applies to the radau scheme only, not {scheme}", "degree")
+        degree = tr.integer("degree", 3, min=1) if scheme == "radau" else None
+        intervals = tr.integer("intervals", intervals, min=2)
+        tr.finish()
+    for i, v in enumerate(via):
+        if v.q is None:
+            raise InputError(str(path), f"task.via[{i}]", "via points take q_deg (postures) only")
+        frac = v.time / duration if v.time is not None else v.time_fraction
+        k = frac * intervals
+        if abs(k - round(k)) > 1e-6 or round(k) in (0, intervals):
+            key = f"task.via[{i}]." + ("time_s" if v.time is not None else "time_fraction")
+            step = f"{duration / intervals:g} s" if v.time is not None else f"1/{intervals}"
+            raise InputError(str(path), key, f"expected an interior knot time (a multiple of T/N = {step} with "
+                             f"{intervals} intervals)")
+
+    eps, quad, ipopt = parse_solver(node)
+
+    vf = node.child("verify", None)
+    drift, horizon, ltol, spi = 0.5 * DEG, 0.1, 1e-3, 8
+    if vf is not None:
+        drift = vf.number("state_drift_deg", 0.5, positive=True) * DEG
+        horizon = vf.number("drift_horizon_s", 0.1, positive=True)
+        ltol = vf.number("limit_tolerance", 1e-3, min=0.0)
+        spi = vf.integer("samples_per_interval", 8, min=1)
+        vf.finish()
+    out = node.child("output", None)
+    dt = None
+    if out is not None:
+        dt = out.number("dt_s", None, positive=True) if out.has("dt_s") else None
+        out.finish()
+    node.finish()
+    return PlanProblem(file=str(path), file_sha256=hashlib.sha256(raw_text).hexdigest(), name=name, robot=robot,
+                       leg=leg, gravity_body=gravity, start=start, goal=goal, rest_to_rest=rest, via=via,
+                       duration=duration, duration_bounds=bounds, q_bounds=(lower, upper), velocity_bounds=vel,
+                       torque_bounds=tq, torque_margin=margin, seabed_z=seabed_z, clearance=clearance,
+                       clearance_points=points,
+                       objective=tuple(terms), scheme=scheme, degree=degree, intervals=intervals, eps=eps,
+                       quadrature=quad, ipopt=ipopt, state_drift_tol=drift, drift_horizon=horizon, limit_tol=ltol,
+                       samples_per_interval=spi, dt=dt)
+
+
+def describe(p: PlanProblem) -> str:
+    """One line per aspect, for ``crabster-plan validate``."""
+    dur = f"{p.duration:g} s" if p.duration is not None else f"free in [{p.duration_bounds[0]:g}, " \
+        f"{p.duration_bounds[1]:g}] s"
+    obj = " + ".join(f"{t.weight:g}*{t.name}" for t in p.objective)
+    sch = p.scheme + (f"(degree {p.degree})" if p.degree else "")
+    return (f"{p.file}: ok: {p.name}: robot {p.robot.name}, leg {p.leg.name} ({p.n} DOF), duration {dur}, "
+            f"objective {obj}, {sch} with {p.intervals} intervals")
+
+

@@ -1,0 +1,197 @@
+"""The planning chain as the command line runs it: problem -> solve -> verify -> export -> plots.
+
+Outputs are written only after the solver succeeded (a failure leaves an existing output folder as it
+was) and each file atomically; a trajectory that fails verification is exported under an UNVERIFIED name
+and reported with exit code 3.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from crabster_plan.io.errors import CrabsterError
+from crabster_plan.plan.export import export, load_warm_start, verification_outputs
+from crabster_plan.model.hydrodynamics import RECOMMENDED
+from crabster_plan.model.leg_model import LegModel
+from crabster_plan.plan.transcription import Solution, SolveError, Transcription, leg_points_body
+from crabster_plan.plan.problem import ObjectiveTerm, PlanProblem, load_problem
+from crabster_plan.motion.trajectory import Trajectory, quintic_rest_to_rest
+from crabster_plan.plan.verify import Verification, verify
+
+
+class VerificationError(CrabsterError):
+    exit_code = 3
+
+
+def trajectory_of(sol: Solution) -> Trajectory:
+    return Trajectory(sol.t, sol.q, sol.qd, sol.qdd, sol.problem.leg.joint_names)
+
+
+def leg_postures(problem: PlanProblem, traj: Trajectory, count: int = 9) -> tuple[np.ndarray, np.ndarray]:
+    """Frame origins (count, 3, n+1) [m, body frame] of the leg at ``count`` evenly spaced times."""
+    model = LegModel(problem.robot, problem.leg, RECOMMENDED)
+    q = ca.SX.sym("q", model.n)
+    f = ca.Function("origins", [q], [leg_points_body(model, q, "frames")])
+    times = np.linspace(traj.t[0], traj.t[-1], count)
+    qs, _, _ = traj.sample(times)
+    return np.array([np.asarray(f(qs[:, k])) for k in range(count)]), times
+
+
+def write_plots(problem: PlanProblem, traj: Trajectory, verification: Verification, out_dir: Path) -> list[Path]:
+    from crabster_plan.plan.plots import plot_stick_strip, plot_trajectory
+
+    arrays = verification_outputs(problem, verification)
+    paths = plot_trajectory(out_dir, arrays, traj.joint_names, problem.name, knot_t=traj.t,
+                            limits={"torque": problem.torque_bounds, "velocity": problem.velocity_bounds})
+    pts, times = leg_postures(problem, traj)
+    paths.append(plot_stick_strip(out_dir / "postures.png", pts, times, problem.name, problem.seabed_z))
+    return paths
+
+
+def has_actuators(problem: PlanProblem) -> bool:
+    return all(j.actuator is not None for j in problem.leg.joints)
+
+
+def retime_path(model: LegModel, knots_q: np.ndarray, flow, gravity, out_dir: Path, duration: float | None,
+                gridpoints: int, dt: float | None, envelope: bool = True, plots: bool = True,
+                meta: dict | None = None):
+    """Retime the path through ``knots_q`` (n x K) with TOPP-RA and the exact model; export and plot it."""
+    from crabster_plan.plan.export import export_retimed
+    from crabster_plan.motion.retime import retime
+
+    res = retime(model, knots_q, flow=flow, gravity=gravity, duration=duration, gridpoints=gridpoints,
+                 envelope=envelope)
+    export_retimed(model, res, flow, gravity, out_dir, dt=dt, meta=meta)
+    if plots:
+        from crabster_plan.plan.plots import plot_retime
+
+        plot_retime(out_dir, res, model)
+    s = res.summary()
+    print(f"  retimed ({gridpoints} grid points): {res.duration:.4g} s (fastest {res.minimum_duration:.4g} s); "
+          f"worst ratios torque {s['worst_torque_ratio']:.4f}, speed {s['worst_speed_ratio']:.4f}"
+          + (f", envelope {s['worst_envelope_ratio']:.4f}" if s["worst_envelope_ratio"] is not None else "")
+          + ("" if res.valid else f"; FAILED: {'; '.join(res.reasons)}"))
+    return res
+
+
+def _path_knots(traj: Trajectory) -> np.ndarray:
+    """Distinct postures along a trajectory (a path must not repeat a point)."""
+    q = traj.q
+    keep = [0] + [k for k in range(1, q.shape[1]) if np.max(np.abs(q[:, k] - q[:, k - 1])) > 1e-9]
+    return q[:, keep]
+
+
+def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose: bool = False,
+              warm: str | None = None, plots: bool = True, progress: bool = True, retime: bool = True,
+              gridpoints: int = 1000) -> tuple[Solution, Verification]:
+    """Solve, verify and export one problem file; raises :class:`SolveError` or :class:`VerificationError`
+    (the latter after writing the UNVERIFIED export). When every joint has an actuator model, the planned
+    path is also retimed for the actuators (TOPP-RA, same duration) into ``retimed.*``."""
+    problem = load_problem(problem_path)
+    tr = Transcription(problem)
+    ws = load_warm_start(warm) if warm else None
+    sol = tr.solve(warm=ws, verbose=verbose, progress=progress)
+    traj = trajectory_of(sol)
+    ver = verify(problem, traj, max_defect=sol.max_defect)
+    out = Path(out_dir)
+    export(problem, traj, ver, out, dt=dt, solution=sol)
+    if plots:
+        write_plots(problem, traj, ver, out)
+    _report(problem, sol, ver, out)
+    if retime and has_actuators(problem):
+        model = LegModel(problem.robot, problem.leg, RECOMMENDED)
+        res = retime_path(model, _path_knots(traj), problem.robot.fluid.current, problem.gravity_body, out,
+                          duration=sol.duration, gridpoints=gridpoints, dt=dt if dt is not None else problem.dt,
+                          plots=plots, meta={"problem_file": problem.file, "problem_sha256": problem.file_sha256})
+        if not res.valid:
+            raise VerificationError(f"{problem.file}: the retimed trajectory breaks a limit: "
+                                    f"{'; '.join(res.reasons)}; exported as {out / 'retimed_UNVERIFIED.csv'}")
+    if not ver.passed:
+        raise VerificationError(f"{problem.file}: the solution fails verification: {'; '.join(ver.reasons)}; "
+                                 f"exported as {out / 'trajectory_UNVERIFIED.csv'}")
+    return sol, ver
+
+
+def _report(problem: PlanProblem, sol: Solution, ver: Verification, out: Path) -> None:
+    s = ver.summary()
+    print(f"{problem.name}: {sol.status} in {sol.iterations} iterations, {sol.solve_time:.3f} s "
+          f"(build {sol.build_time:.2f} s); objective {sol.objective:.6g}")
+    print(f"  exact model: drag energy {ver.drag_energy:.4g} J, electrical energy {ver.electrical_energy:.4g} J, "
+          f"peak torque {', '.join(f'{v:.4g}' for v in ver.peak_torque)} N m")
+    print(f"  verification: {'passed' if ver.passed else 'FAILED'}; worst torque ratio "
+          f"{s['worst_torque_ratio']:.4f}, speed ratio {s['worst_speed_ratio']:.4f}, state drift "
+          f"{np.degrees(ver.state_drift):.3g} deg within {problem.drift_horizon:g} s (whole horizon open loop "
+          f"{np.degrees(ver.open_loop_drift):.3g} deg), max defect {sol.max_defect:.2e}")
+    print(f"  wrote {out}/")
+
+
+# ---- comparison against the naive baseline and minimum effort -------------------------------------------
+def compare(problem_paths: list[str], out_dir: str, progress: bool = True) -> Path:
+    """For each problem: its own objective (drag-optimal), minimum effort, and the quintic joint
+    interpolation a user would otherwise run, with the same start, goal and time; all verified with the
+    exact model. Writes ``comparison.md``, ``comparison.csv`` and ``comparison.png``."""
+    from crabster_plan.io.atomic import write_text_atomic
+    from crabster_plan.plan.plots import plot_comparison
+
+    rows = []
+    for path in problem_paths:
+        problem = load_problem(path)
+        if problem.free_time:
+            raise CrabsterError(f"{path}: comparison needs a fixed duration")
+        variants = [("drag-optimal (as in the file)", problem),
+                    ("minimum effort", dataclasses.replace(problem, objective=(ObjectiveTerm("effort", 1.0),)))]
+        for label, pb in variants:
+            tr = Transcription(pb)
+            sol = tr.solve(progress=progress)
+            ver = verify(pb, trajectory_of(sol), max_defect=sol.max_defect)
+            rows.append(_row(problem, label, ver, sol.solve_time, sol.iterations))
+            if label.startswith("drag"):
+                q0, q1 = tr.q_start, tr.q_goal
+        base = quintic_rest_to_rest(q0, q1, problem.duration, 8 * problem.intervals + 1, problem.leg.joint_names)
+        ver = verify(problem, base)
+        rows.append(_row(problem, "quintic joint interpolation (baseline)", ver, None, None))
+    lines = ["# Drag-optimal planning against the naive baseline and minimum effort", "",
+             "Same start, goal and duration per problem; every plan evaluated with the exact model (eps = 0, "
+             f"{RECOMMENDED.label} quadrature) on a fine grid. Regenerate with `crabster-plan compare "
+             + " ".join(problem_paths) + f" -o {out_dir}`.", "",
+             "| problem | plan | drag energy [J] | saving vs baseline | electrical energy [J] | peak torque [N m] "
+             "| peak / limit | verified | solve [s] | iterations |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        base = next(b for b in rows if b["problem"] == r["problem"] and "baseline" in b["plan"])
+        saving = 1 - r["drag_energy_J"] / base["drag_energy_J"]
+        lines.append(f"| {r['problem']} | {r['plan']} | {r['drag_energy_J']:.4g} | {100 * saving:.1f} % | "
+                     f"{r['electrical_energy_J']:.4g} | {', '.join(f'{v:.4g}' for v in r['peak_torque'])} | "
+                     f"{r['peak_torque_ratio']:.3f} | {'yes' if r['verified'] else 'NO: ' + r['why']} | "
+                     f"{_fmt(r['solve_s'], '.3f')} | "
+                     f"{'' if r['iterations'] is None else r['iterations']} |")
+    out = Path(out_dir)
+    write_text_atomic(out / "comparison.md", "\n".join(lines) + "\n")
+    csv_lines = ["problem,plan,drag_energy_J,electrical_energy_J,peak_torque_ratio,verified"]
+    csv_lines += [f"{r['problem']},{r['plan']},{r['drag_energy_J']:.10g},{r['electrical_energy_J']:.10g},"
+                  f"{r['peak_torque_ratio']:.10g},{r['verified']}" for r in rows]
+    write_text_atomic(out / "comparison.csv", "\n".join(csv_lines) + "\n")
+    plot_comparison(out / "comparison.png", rows, "drag-optimal vs minimum effort vs quintic baseline")
+    if progress:
+        print(f"wrote {out}/comparison.md", file=sys.stderr)
+    return out / "comparison.md"
+
+
+def _fmt(v, spec: str) -> str:
+    return "" if v is None else format(v, spec)
+
+
+def _row(problem: PlanProblem, plan: str, ver: Verification, solve_s, iterations) -> dict:
+    tb = problem.torque_bounds
+    ratio = float(np.nanmax(np.where(np.isfinite(tb), ver.peak_torque / tb, np.nan)))
+    return {"problem": problem.name, "plan": plan, "drag_energy_J": ver.drag_energy,
+            "electrical_energy_J": ver.electrical_energy, "peak_torque": ver.peak_torque.tolist(),
+            "peak_torque_ratio": ratio, "verified": ver.passed, "why": "; ".join(ver.reasons),
+            "solve_s": solve_s, "iterations": iterations}
+
+
+__all__ = ["SolveError", "VerificationError", "compare", "run_solve", "leg_points_body"]

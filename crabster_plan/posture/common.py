@@ -1,0 +1,67 @@
+"""What the posture studies (``kind: postures``, ``leg_postures``, ``stance``) share at their edges: reading the
+robot and leg a problem file names, checking a run's arguments, CSV text, number formatting and the text
+progress bar. No physics here."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from pathlib import Path
+
+from crabster_plan.io.errors import InputError
+from crabster_plan.model.robot import Robot, load_robot
+from crabster_plan.io.schema import Node, check_number
+
+
+def problem_robot(node: Node, path: Path) -> Robot:
+    """The robot file named by ``robot`` (relative to the problem file ``path``), loaded and validated."""
+    robot_path = path.parent / node.string("robot")
+    if not robot_path.is_file():
+        raise node.error(f"robot file not found: {robot_path} (paths are relative to the problem file)", "robot")
+    return load_robot(robot_path)
+
+
+def problem_leg(node: Node, robot: Robot) -> str:
+    """The leg named by ``leg``; optional when the robot has one leg."""
+    legs = tuple(lg.name for lg in robot.legs)
+    if node.has("leg"):
+        return node.string("leg", choices=legs)
+    if len(legs) == 1:
+        return legs[0]
+    raise node.error(f"the robot has several legs ({', '.join(legs)}); name one", "leg")
+
+
+def numbers(node: Node, key: str, min_value: float | None = None) -> tuple[float, ...]:
+    """A non-empty list of numbers under ``key``, each validated (``min_value`` optional)."""
+    raw = node.raw(key)
+    if not isinstance(raw, list) or not raw:
+        raise node.error("expected a non-empty list of numbers", key)
+    return tuple(check_number(v, node.file, f"{node.key_path(key)}[{i}]", min=min_value) for i, v in enumerate(raw))
+
+
+def check_run_args(workers: object, output_dir: str | Path) -> Path:
+    """``workers`` a whole number >= 1 and ``output_dir`` not an existing file; returns the folder."""
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError(None, "--workers", f"expected a whole number >= 1, got {workers!r}")
+    out = Path(output_dir)
+    if out.exists() and not out.is_dir():
+        raise InputError(None, "--output", f"expected a folder, {out} is a file")
+    return out
+
+
+def csv_text(rows: list[list]) -> str:
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerows(rows)
+    return buf.getvalue()
+
+
+def fmt(x: float | None, digits: int = 6) -> str:
+    """``x`` to ``digits`` significant digits; ``nan`` for None, NaN or infinity."""
+    return "nan" if x is None or not math.isfinite(x) else f"{x:.{digits}g}"
+
+
+def progress_line(k: int, total: int, label: str, seconds: float, width: int = 24) -> str:
+    """A text progress bar, e.g. ``[#########...............]  3/8  search 0 / unit_q1  1.2 s``."""
+    fill = round(width * k / total) if total else width
+    return f"[{'#' * fill}{'.' * (width - fill)}] {k:>{len(str(total))}}/{total}  {label}  {seconds:.1f} s"

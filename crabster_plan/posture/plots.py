@@ -1,0 +1,320 @@
+"""Figures of the posture benchmark (issue 7): leg maps, best postures, current sweeps, whole-robot stances.
+
+matplotlib lives here and in :mod:`crabster_plan.plan.plots` only; figures are written atomically as PNG.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from crabster_plan.plan.plots import _save, plt  # the shared Agg setup and atomic PNG writer
+
+if TYPE_CHECKING:
+    from crabster_plan.posture.leg import CurrentResult, LegPostureProblem, SearchCase, SweepOutcome
+    from crabster_plan.model.leg_model import LegModel
+
+DEG = math.pi / 180.0
+_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive")
+
+
+def _chain(model: LegModel, q) -> np.ndarray:
+    """Frame origins (3 x n+1) in the leg base frame [m]."""
+    return np.asarray(model.frames(np.asarray(q, float))[0], float)
+
+
+def plot_leg_postures(path: str | Path, model: LegModel, problem: LegPostureProblem,
+                      cases: Sequence[SearchCase]) -> Path:
+    """The leg in its nominal posture (grey) and, per search case, its best posture; side view (leg base x-z)
+    and top view (x-y), leg base frame [m]. The value of each and its saving are in the legend."""
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5.2))
+    P0 = _chain(model, problem.nominal)
+    for ax, (i, j) in zip(axes, ((0, 2), (0, 1)), strict=True):
+        ax.plot(P0[i], P0[j], "-o", color="0.6", lw=3, ms=4, label="nominal", zorder=1)
+    for k, c in enumerate(cases):
+        if c.best is None or not np.isfinite(c.saving):  # nothing to show where the quantity is zero anyway
+            continue
+        P = _chain(model, c.best.q)
+        colour = _COLOURS[k % len(_COLOURS)]
+        label = f"{c.search}{' / ' + c.velocity if c.velocity else ''}: {c.best.value:.3g} ({100 * c.saving:.0f} %)"
+        for ax, (i, j) in zip(axes, ((0, 2), (0, 1)), strict=True):
+            ax.plot(P[i], P[j], "-o", color=colour, lw=1.6, ms=3, label=label if ax is axes[0] else None)
+    if problem.foot is not None:
+        z = problem.foot.height - problem.robot.leg(problem.leg).base_xyz[2]
+        axes[0].axhline(z, color="saddlebrown", lw=1.5, ls="--", label="foot height")
+    for ax, (a, b), title in zip(axes, (("x", "z"), ("x", "y")), ("side view", "top view"), strict=True):
+        ax.set_xlabel(f"{a} leg base frame [m]")
+        ax.set_ylabel(f"{b} leg base frame [m]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+        ax.set_title(title, fontsize=10)
+    axes[0].legend(fontsize=7, loc="upper center", bbox_to_anchor=(1.1, -0.12), ncol=2)
+    fig.suptitle(f"{problem.name}: best postures of {problem.leg} (value, saving against nominal)", fontsize=11)
+    fig.tight_layout()
+    return _save(fig, Path(path))
+
+
+def plot_leg_sweep(path: str | Path, problem: LegPostureProblem, result: SweepOutcome,
+                   optima: Sequence[SearchCase] = ()) -> Path:
+    """A 2-D sweep as a heat map of the quantity over the two swept joints [deg], with the map's least value
+    (star), the nominal posture (white circle) and the optimisers' local optima (triangles: their other joints
+    may differ from the map's, so they mark where the search ended, not a point of the map). A 1-D sweep as
+    the curve of the quantity (and, for torques, of each joint's share) against the swept angle."""
+    sw = result.sweep
+    if len(sw.grids) == 1:
+        return _plot_leg_curve(Path(path), problem, result)
+    a, b = (g / DEG for g in sw.grids)
+    fig, ax = plt.subplots(figsize=(7.2, 6.0))
+    step_a = a[1] - a[0] if len(a) > 1 else 1.0
+    step_b = b[1] - b[0] if len(b) > 1 else 1.0
+    extent = (a[0] - step_a / 2, a[-1] + step_a / 2, b[0] - step_b / 2, b[-1] + step_b / 2)
+    im = ax.imshow(sw.value.T, origin="lower", extent=extent, aspect="auto", cmap="viridis", interpolation="nearest")
+    from crabster_plan.posture.leg import UNITS
+
+    unit = UNITS[result.spec.quantity]
+    fig.colorbar(im, ax=ax, label=f"{result.spec.quantity}" + (f" [{unit}]" if unit else ""))
+    k = np.unravel_index(np.argmin(sw.value), sw.value.shape)
+    ax.plot(a[k[0]], b[k[1]], "*", color="white", mec="black", ms=15, label=f"least on the map ({sw.value[k]:.3g})")
+    i0, i1 = (problem.joint_names.index(j) for j in sw.joints)
+    ax.plot(problem.nominal[i0] / DEG, problem.nominal[i1] / DEG, "o", color="white", mec="black", ms=8,
+            label=f"nominal ({result.nominal_value:.3g})")
+    for c in optima:
+        for r, o in enumerate(c.result.optima):
+            ax.plot(o.q[i0] / DEG, o.q[i1] / DEG, "^" if r == 0 else "v", color="tab:red" if r == 0 else "tab:orange",
+                    mec="black", ms=9 if r == 0 else 6, label=(f"search best ({o.value:.3g})" if r == 0 else
+                                                               ("other local optima" if r == 1 else None)))
+    ax.set_xlabel(f"{sw.joints[0]} [deg]")
+    ax.set_ylabel(f"{sw.joints[1]} [deg]")
+    ax.set_xlim(extent[0], extent[1])
+    ax.set_ylim(extent[2], extent[3])
+    held = ", ".join(f"{j} = {v / DEG:g}°" for j, v in zip(problem.joint_names, result.spec.posture, strict=True)
+                     if j not in sw.joints)
+    vel = f", {problem.velocity(result.spec.velocity).label}" if result.spec.velocity else ""
+    ax.set_title(f"{result.spec.name}: {result.spec.quantity}{vel}\n({held})", fontsize=10)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, facecolor="0.8")
+    fig.tight_layout()
+    return _save(fig, Path(path))
+
+
+def _plot_leg_curve(path: Path, problem: LegPostureProblem, result: SweepOutcome) -> Path:
+    from crabster_plan.posture.leg import UNITS
+
+    sw = result.sweep
+    x = sw.grids[0] / DEG
+    unit = UNITS[result.spec.quantity]
+    fig, ax = plt.subplots(figsize=(8.0, 4.6))
+    ax.plot(x, sw.value, "-", color="black", lw=2.0, label=result.spec.quantity)
+    per_joint = next((v for k, v in sw.parts.items() if k in ("D", "tau") and v.ndim == 2), None)
+    if per_joint is not None:
+        for r, j in enumerate(problem.joint_names):
+            if np.any(per_joint[r] != 0):
+                ax.plot(x, per_joint[r], "-", lw=1.1, color=_COLOURS[r % len(_COLOURS)], label=f"{j} component")
+    k = int(np.argmin(sw.value))
+    ax.plot(x[k], sw.value[k], "*", color="white", mec="black", ms=14, label=f"least ({sw.value[k]:.3g})")
+    i0 = problem.joint_names.index(sw.joints[0])
+    ax.axvline(problem.nominal[i0] / DEG, color="0.5", ls="--", lw=1, label=f"nominal ({result.nominal_value:.3g})")
+    ax.axhline(0.0, color="black", lw=0.6)
+    ax.set_xlabel(f"{sw.joints[0]} [deg]")
+    ax.set_ylabel(result.spec.quantity + (f" [{unit}]" if unit else ""))
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    held = ", ".join(f"{j} = {v / DEG:g}°" for j, v in zip(problem.joint_names, result.spec.posture, strict=True)
+                     if j != sw.joints[0])
+    vel = f", {problem.velocity(result.spec.velocity).label}" if result.spec.velocity else ""
+    ax.set_title(f"{result.spec.name}: {result.spec.quantity}{vel}\n({held})", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_leg_currents(path: str | Path, problem: LegPostureProblem, results: Sequence[CurrentResult]) -> Path:
+    """Per current sweep: the quantity at the nominal and at the best posture against current speed, one
+    line per bearing the current comes from, and the saving."""
+    fig, axes = plt.subplots(len(results), 2, figsize=(11, 4.0 * len(results)), squeeze=False)
+    from crabster_plan.posture.leg import UNITS
+
+    for row, r in zip(axes, results, strict=True):
+        unit = UNITS[r.spec.quantity]
+        from crabster_plan.posture.leg import from_bearing
+
+        for k, d in enumerate(r.spec.from_deg):
+            cs = [c for c in r.cases if abs(from_bearing(c) - d % 360.0) < 1e-9]
+            v = [c.speed for c in cs]
+            colour = _COLOURS[k % len(_COLOURS)]
+            row[0].plot(v, [c.nominal_value for c in cs], "--o", color=colour, ms=3, label=f"nominal, from {d:g}°")
+            row[0].plot(v, [c.best.value if c.best else np.nan for c in cs], "-s", color=colour, ms=3,
+                        label=f"best, from {d:g}°")
+            row[1].plot(v, [100 * c.saving for c in cs], "-o", color=colour, ms=3, label=f"from {d:g}°")
+        row[0].set_ylabel(f"{r.spec.quantity}" + (f" [{unit}]" if unit else ""))
+        row[1].set_ylabel("saving against nominal [%]")
+        for ax in row:
+            ax.set_xlabel("current speed [m/s]")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7)
+        row[0].set_title(f"{r.spec.name}", fontsize=10)
+    fig.suptitle(f"{problem.name}: best posture of {problem.leg} in a current", fontsize=11)
+    fig.tight_layout()
+    return _save(fig, Path(path))
+
+
+# ---- the whole robot standing ------------------------------------------------------------------------------
+def _robot_world(model, stance) -> tuple[list[np.ndarray], np.ndarray]:
+    """Each leg's chain (3 x n+1) and the body's 8 corners (3 x 8), world frame [m] (stance module frames)."""
+    from crabster_plan.posture.stance import attitude
+
+    R = attitude(stance.roll, stance.pitch)
+    q = np.asarray(stance.q, float)
+    chains = []
+    for sl, m in zip(model.slices, model.legs, strict=True):
+        P = np.asarray(m.frames(q[sl])[0], float)
+        P = np.array(m.leg.base_xyz).reshape(3, 1) + np.array(m.leg.base_rotation) @ P
+        chains.append(R @ P)
+    a, b, c = (s / 2 for s in model.robot.body.size)
+    corners = np.array([[x, y, z] for x in (-a, a) for y in (-b, b) for z in (-c, c)]).T
+    return chains, R @ corners
+
+
+def plot_stance(path: str | Path, model, result) -> Path:
+    """A stance case: top view (world x-y) with the support polygons, the centres of pressure of the nominal
+    (grey) and best (colour) stances and the current; side (x-z) and front (y-z) views with the seabed."""
+    fig, axes = plt.subplots(1, 3, figsize=(16, 5.4), gridspec_kw={"width_ratios": [1.25, 1, 1]})
+    best = result.best
+    reps = [("nominal", result.nominal, "0.6")] + ([("best", best.report, "tab:red")] if best else [])
+    for label, rep, colour in reps:
+        chains, corners = _robot_world(model, rep.stance)
+        lw = 2.6 if label == "nominal" else 1.6
+        for ax, (i, j) in zip(axes, ((0, 1), (0, 2), (1, 2)), strict=True):
+            for P in chains:
+                ax.plot(P[i], P[j], "-", color=colour, lw=lw, alpha=0.85)
+            hull = np.array([[corners[i].min(), corners[j].min()], [corners[i].max(), corners[j].max()]])
+            ax.add_patch(plt.Rectangle(hull[0], *(hull[1] - hull[0]), fill=False, ec=colour, lw=1.0, ls="--"))
+        poly = rep.support_polygon
+        ring = np.concatenate([poly, poly[:, :1]], axis=1)
+        axes[0].plot(ring[0], ring[1], "-", color=colour, lw=1.0)
+        axes[0].fill(poly[0], poly[1], color=colour, alpha=0.08)
+        if np.all(np.isfinite(rep.centre_of_pressure)):
+            axes[0].plot(*rep.centre_of_pressure, "X", color=colour, mec="black", ms=10,
+                         label=f"{label}: CoP, margin {rep.tipover_margin:.3f} m, friction usage "
+                               f"{rep.friction_usage:.2f}")
+        for ax in axes[1:]:
+            ax.axhline(-rep.stance.height, color="saddlebrown" if label == "best" else "0.7", lw=1.5)
+    cur = np.asarray(result.conditions.current, float)
+    if np.linalg.norm(cur[:2]) > 0:
+        d = cur[:2] / np.linalg.norm(cur[:2])
+        start = -2.2 * d
+        axes[0].annotate("", xy=start + 0.8 * d, xytext=start, arrowprops={"arrowstyle": "->", "lw": 2,
+                                                                           "color": "tab:blue"})
+        axes[0].text(*(start - 0.15 * d), f"{result.case.speed:g} m/s", color="tab:blue", ha="center")
+    for ax, (a, b), title in zip(axes, (("x", "y"), ("x", "z"), ("y", "z")), ("top", "side", "front"), strict=True):
+        ax.set_xlabel(f"{a} world [m]")
+        ax.set_ylabel(f"{b} world [m]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+        ax.set_title(f"{title} view", fontsize=10)
+    axes[0].legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12))
+    value = f"{best.value:.4g}" if best else "no feasible optimum"
+    fig.suptitle(f"{result.case.name}: {result.case.speed:g} m/s from {result.case.from_deg:g}°, "
+                 f"{result.case.objective} nominal {result.nominal.objective(result.case.objective):.4g} -> "
+                 f"best {value} (grey: nominal, red: best)", fontsize=11)
+    fig.tight_layout()
+    return _save(fig, Path(path))
+
+
+def plot_stance_sweep(path: str | Path, problem, rows) -> Path:
+    """The current sweep: the objective, the friction usage and the tip-over margin of the nominal (dashed)
+    and best (solid) stances against current speed, one colour per bearing."""
+    from crabster_plan.posture.stance_problem import UNITS, _from_deg
+
+    spec = problem.sweep
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.4))
+    for k, f in enumerate(spec.from_deg):
+        rs = [r for r in rows if abs(_from_deg(r.direction_deg) - f % 360.0) < 1e-9]
+        v = [r.speed for r in rs]
+        colour = _COLOURS[k % len(_COLOURS)]
+        series = ((lambda r: r.nominal_value, lambda r: r.value),
+                  (lambda r: r.nominal.friction_usage, lambda r: r.best.report.friction_usage if r.best else np.nan),
+                  (lambda r: r.nominal.tipover_margin, lambda r: r.best.report.tipover_margin if r.best else np.nan))
+        for ax, (nom, best) in zip(axes, series, strict=True):
+            ax.plot(v, [nom(r) for r in rs], "--o", color=colour, ms=3, label=f"nominal, from {f:g}°")
+            ax.plot(v, [best(r) for r in rs], "-s", color=colour, ms=3, label=f"best, from {f:g}°")
+    unit = UNITS[spec.objective]
+    for ax, label in zip(axes, (f"{spec.objective}" + (f" [{unit}]" if unit else ""), "friction usage",
+                                "tip-over margin [m]"), strict=True):
+        ax.set_xlabel("current speed [m/s]")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    axes[1].axhline(1.0, color="black", lw=0.8)
+    axes[2].axhline(0.0, color="black", lw=0.8)
+    fig.suptitle(f"{problem.name}: stance optimised for {spec.objective} in a current", fontsize=11)
+    fig.tight_layout()
+    return _save(fig, Path(path))
+
+
+def plot_endurance(path: str | Path, problem, endurances) -> Path:
+    """The strongest current per bearing: nominal against optimised stance, bars [m/s]."""
+    from crabster_plan.posture.stance_problem import _from_deg
+
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    labels = [f"from {_from_deg(e.direction_deg):g}°" for e in endurances]
+    x = np.arange(len(endurances))
+    ax.bar(x - 0.2, [e.nominal_speed for e in endurances], 0.4, color="0.6", label="nominal stance")
+    ax.bar(x + 0.2, [e.best_speed for e in endurances], 0.4, color="tab:red", label="optimised stance")
+    for i, e in enumerate(endurances):
+        ax.text(i + 0.2, e.best_speed, f"{e.best_speed:.2f}\n({e.limit})", ha="center", va="bottom", fontsize=7)
+        ax.text(i - 0.2, e.nominal_speed, f"{e.nominal_speed:.2f}", ha="center", va="bottom", fontsize=7)
+    ax.set_xticks(x, labels)
+    ax.set_ylabel("strongest current it stands in [m/s]")
+    ax.set_ylim(0, 1.25 * max(e.best_speed for e in endurances))
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize=8, loc="lower right")
+    ax.set_title(f"{problem.name}: the current the robot endures (friction {problem.conditions.friction:g})",
+                 fontsize=10)
+    fig.tight_layout()
+    return _save(fig, Path(path))
+
+
+def plot_stance_grid(path: str | Path, problem, result) -> Path:
+    """A grid of standing stances: the quantity against one parameter (curve) or two (heat map; white where
+    a foot cannot reach the seabed), with the nominal stance marked and the grid's best point."""
+    from crabster_plan.posture.stance_problem import UNITS
+
+    spec = result.spec
+    unit = UNITS[spec.quantity]
+    label = spec.quantity + (f" [{unit}]" if unit else "")
+    sign = -1.0 if spec.quantity == "tipover_margin" else 1.0
+    nominal = {"height_m": problem.height, "reach_m": problem.reach, "roll_deg": 0.0, "pitch_deg": 0.0}
+    fig, ax = plt.subplots(figsize=(7.4, 5.4))
+    v = result.value
+    if len(spec.axes) == 1:
+        x = result.values[0]
+        ax.plot(x, v, "-o", ms=3, color="black")
+        ax.axvline(nominal[spec.axes[0].parameter], color="0.5", ls="--", label=f"nominal ({result.nominal_value:.3g})")
+        if np.isfinite(v).any():
+            k = int(np.nanargmin(sign * v))
+            ax.plot(x[k], v[k], "*", color="white", mec="black", ms=14, label=f"best on the grid ({v[k]:.3g})")
+        ax.set_xlabel(spec.axes[0].parameter)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    else:
+        a, b = result.values
+        da = a[1] - a[0] if len(a) > 1 else 1.0
+        db = b[1] - b[0] if len(b) > 1 else 1.0
+        extent = (a[0] - da / 2, a[-1] + da / 2, b[0] - db / 2, b[-1] + db / 2)
+        im = ax.imshow(v.T, origin="lower", extent=extent, aspect="auto", cmap="viridis", interpolation="nearest")
+        fig.colorbar(im, ax=ax, label=label)
+        ax.plot(nominal[spec.axes[0].parameter], nominal[spec.axes[1].parameter], "o", color="white", mec="black",
+                ms=8, label=f"nominal ({result.nominal_value:.3g})")
+        if np.isfinite(v).any():
+            k = np.unravel_index(np.nanargmin(sign * v), v.shape)
+            ax.plot(a[k[0]], b[k[1]], "*", color="white", mec="black", ms=14, label=f"best on the grid ({v[k]:.3g})")
+        ax.set_xlabel(spec.axes[0].parameter)
+        ax.set_ylabel(spec.axes[1].parameter)
+    ax.legend(fontsize=7, facecolor="0.85")
+    ax.set_title(f"{spec.name}: {spec.quantity}, {spec.speed:g} m/s from {spec.from_deg:g}°"
+                 + (f" ({result.unreachable} unreachable)" if result.unreachable else ""), fontsize=10)
+    fig.tight_layout()
+    return _save(fig, Path(path))

@@ -1,0 +1,588 @@
+"""The whole robot standing in a current, from a YAML problem (``kind: stance``; issue 7).
+
+The problem-file layer over :mod:`crabster_plan.posture.stance` (loads, foot forces, friction and tip-over margins)
+and :mod:`crabster_plan.posture.stance_optimise` (multi-start IPOPT over all legs' postures, body attitude and height
+with the foot forces as variables): it validates the file, optimises each named case against the nominal
+stance, runs the current sweep, and writes CSV tables, PNG figures and ``summary.md``.
+
+Problem file (every key validated, unknown keys rejected with a near-miss hint)::
+
+    kind                 stance
+    name, description    strings (description optional)
+    robot                a robot file with a ``body`` block, relative to this file
+    nominal              {height_m (default 1.0), reach_m (default 1.05)}: every foot ``reach_m`` out from its hip
+                         on the seabed ``height_m`` below the body origin (:func:`~crabster_plan.posture.stance.nominal_stance`)
+    friction             foot-seabed friction coefficient mu (default 0.5)
+    torque_margin        admissible |tau| / torque limit of the holding torques (default 1.0)
+    min_normal_force_N   least normal force per foot (default 10 N)
+    bounds               {height_m: [lo, hi], roll_deg: max |roll|, pitch_deg: max |pitch|, body_clearance_m}
+    cases                list of {name, speed_m_s, from_deg, objective}: one optimisation each, reported in full
+    sweep                {objective, speeds_m_s, from_deg: [bearings]}: the current sweep (optional)
+    endurance            {from_deg: [bearings], max_speed_m_s (default 3), tolerance_m_s (default 0.01)}: the
+                         strongest current the nominal and the optimised stance stand in, per bearing (optional)
+    grids                list of {name, speed_m_s, from_deg, quantity, axes: one or two of {parameter, from, to,
+                         step}}: the quantity over a grid of standing stances (no optimisation), ``parameter`` one
+                         of height_m, reach_m, roll_deg, pitch_deg of the nominal stance (the others as ``nominal``)
+
+``--workers N`` runs the sweep's bearings (each warm-started along its speeds) and the endurance bearings in
+N processes.
+
+``from_deg`` is the bearing the current comes FROM in the body's horizontal plane: 0 = from ahead (the water
+flows towards -x), 90 = from the left (+y), 180 = from behind. Objectives:
+:data:`~crabster_plan.posture.stance_optimise.OBJECTIVES` (``tipover_margin`` is maximised, the others minimised).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from crabster_plan.io.atomic import write_text_atomic
+from crabster_plan.io.errors import InputError
+from crabster_plan.model.robot import Robot
+from crabster_plan.io.schema import Node, load_yaml
+from crabster_plan.posture.stance import DEG, Stance, StanceConditions, StanceModel, current_from, evaluate_stance, nominal_stance
+from crabster_plan.posture.stance_optimise import OBJECTIVES, StanceOptimisation, endurance, optimise_stance, stance_current_sweep
+from crabster_plan.posture.common import check_run_args, csv_text, fmt, numbers, problem_robot, progress_line
+
+
+def _fmt(x: float | None, digits: int = 4) -> str:
+    return fmt(x, digits)
+
+
+UNITS = {"drag_force": "N", "overturning_moment": "N m", "tipover_margin": "m", "friction_usage": "",
+         "holding_ratio": ""}
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    speed: float  # [m/s]
+    from_deg: float
+    objective: str
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    objective: str
+    speeds: tuple[float, ...]
+    from_deg: tuple[float, ...]
+
+
+GRID_PARAMETERS = ("height_m", "reach_m", "roll_deg", "pitch_deg")
+
+
+@dataclass(frozen=True)
+class GridAxis:
+    parameter: str
+    start: float
+    stop: float
+    step: float
+
+    @property
+    def values(self) -> np.ndarray:
+        return self.start + self.step * np.arange(round((self.stop - self.start) / self.step) + 1)
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """The quantity over a grid of nominal-type stances in one current (``from_deg``, ``speed`` [m/s])."""
+
+    name: str
+    speed: float
+    from_deg: float
+    quantity: str
+    axes: tuple[GridAxis, ...]
+
+
+@dataclass(frozen=True)
+class EnduranceSpec:
+    from_deg: tuple[float, ...]
+    max_speed: float  # [m/s]
+    tolerance: float  # [m/s]
+
+
+@dataclass(frozen=True)
+class StanceProblem:
+    name: str
+    description: str
+    file: str
+    robot: Robot
+    height: float
+    reach: float
+    conditions: StanceConditions  # its current is set per case
+    height_bounds: tuple[float, float]
+    attitude_bounds_deg: tuple[float, float]
+    body_clearance: float
+    cases: tuple[Case, ...]
+    sweep: SweepSpec | None
+    endurance: EnduranceSpec | None = None
+    grids: tuple[GridSpec, ...] = ()
+
+
+def load_problem(path: str | Path) -> StanceProblem:
+    """Read and validate a ``kind: stance`` file. Raises :class:`InputError` naming file, key and expectation."""
+    path = Path(path)
+    node = Node(load_yaml(path), str(path))
+    node.string("kind", choices=("stance",))
+    name = node.string("name")
+    description = node.string("description", "")
+    robot = problem_robot(node, path)
+    if robot.body is None:
+        raise node.error(f"{robot.file} has no body block; a stance needs the body's mass, buoyancy and drag",
+                         "robot")
+    if len(robot.legs) < 3:
+        raise node.error(f"a stance needs at least 3 legs, {robot.file} has {len(robot.legs)}", "robot")
+    height, reach = 1.0, 1.05
+    if node.has("nominal"):
+        nn = node.child("nominal")
+        height = nn.number("height_m", height, positive=True)
+        reach = nn.number("reach_m", reach, positive=True)
+        nn.finish()
+    cond = StanceConditions(friction=node.number("friction", 0.5, positive=True),
+                            torque_margin=node.number("torque_margin", 1.0, positive=True),
+                            min_normal_force=node.number("min_normal_force_N", 10.0, min=0.0))
+    hb, ab, clear = (0.6, 1.6), (15.0, 15.0), 0.1
+    if node.has("bounds"):
+        bn = node.child("bounds")
+        hb = bn.vector("height_m", 2, hb, positive=True)
+        if hb[1] <= hb[0]:
+            raise bn.error(f"expected [lower, upper] with lower < upper, got {list(hb)}", "height_m")
+        ab = (bn.number("roll_deg", ab[0], min=0.0, max=45.0), bn.number("pitch_deg", ab[1], min=0.0, max=45.0))
+        clear = bn.number("body_clearance_m", clear, min=0.0)
+        bn.finish()
+    if not hb[0] <= height <= hb[1]:
+        raise node.error(f"expected the nominal height within bounds.height_m {list(hb)}, got {height}",
+                         "nominal.height_m")
+    cases, names = [], []
+    for cn in node.children("cases", min_len=0) if node.has("cases") else []:
+        cname = cn.string("name")
+        if cname in names:
+            raise cn.error(f"case names must be unique, {cname!r} appears twice", "name")
+        names.append(cname)
+        cases.append(Case(cname, cn.number("speed_m_s", min=0.0), cn.number("from_deg"),
+                          cn.string("objective", "tipover_margin", choices=OBJECTIVES)))
+        cn.finish()
+    sweep = None
+    if node.has("sweep"):
+        sn = node.child("sweep")
+        sweep = SweepSpec(sn.string("objective", choices=OBJECTIVES), numbers(sn, "speeds_m_s", 0.0),
+                          numbers(sn, "from_deg"))
+        sn.finish()
+    endurance = None
+    if node.has("endurance"):
+        en = node.child("endurance")
+        endurance = EnduranceSpec(numbers(en, "from_deg"), en.number("max_speed_m_s", 3.0, positive=True),
+                                  en.number("tolerance_m_s", 0.01, positive=True))
+        en.finish()
+    grids = []
+    for gn in node.children("grids", min_len=0) if node.has("grids") else []:
+        gname = gn.string("name")
+        if gname in names or gname in [g.name for g in grids]:
+            raise gn.error(f"names must be unique, {gname!r} appears twice", "name")
+        axes = []
+        for an in gn.children("axes"):
+            ax = GridAxis(an.string("parameter", choices=GRID_PARAMETERS), an.number("from"), an.number("to"),
+                          an.number("step", positive=True))
+            if ax.stop <= ax.start:
+                raise an.error("expected to > from", "to")
+            an.finish()
+            axes.append(ax)
+        if len(axes) not in (1, 2) or (len(axes) == 2 and axes[0].parameter == axes[1].parameter):
+            raise gn.error("expected one axis, or two axes over two different parameters", "axes")
+        grids.append(GridSpec(gname, gn.number("speed_m_s", min=0.0), gn.number("from_deg"),
+                              gn.string("quantity", choices=OBJECTIVES), tuple(axes)))
+        gn.finish()
+    node.finish()
+    if not cases and sweep is None and endurance is None and not grids:
+        raise InputError(str(path), "cases", "at least one of cases, sweep, endurance or grids")
+    return StanceProblem(name, description, str(path), robot, height, reach, cond, hb, ab, clear, tuple(cases),
+                         sweep, endurance, tuple(grids))
+
+
+def describe(problem: StanceProblem) -> str:
+    n = len(problem.sweep.speeds) * len(problem.sweep.from_deg) if problem.sweep else 0
+    e = len(problem.endurance.from_deg) if problem.endurance else 0
+    return (f"stance study {problem.name} ({problem.robot.name}, {len(problem.robot.legs)} legs): "
+            f"{len(problem.cases)} cases, {n} sweep conditions, {e} endurance bearings, {len(problem.grids)} grids")
+
+
+@dataclass
+class GridResult:
+    """``value`` has the grid's shape (NaN where the feet cannot reach the seabed); ``nominal_value`` at the
+    nominal stance; ``seconds`` of compute."""
+
+    spec: GridSpec
+    values: tuple[np.ndarray, ...]
+    value: np.ndarray
+    nominal_value: float
+    unreachable: int
+    seconds: float
+
+
+def solve_grid(problem: StanceProblem, spec: GridSpec, model: StanceModel, nominal: Stance) -> GridResult:
+    """Evaluate ``spec.quantity`` at every grid stance (inverse kinematics from the nominal posture, exact model)."""
+    t0 = time.perf_counter()
+    c = replace(problem.conditions, current=tuple(current_from(spec.speed, spec.from_deg)))
+    forces = spec.quantity == "holding_ratio"
+    base = {"height_m": problem.height, "reach_m": problem.reach, "roll_deg": 0.0, "pitch_deg": 0.0}
+    values = tuple(ax.values for ax in spec.axes)
+    out = np.full(tuple(len(v) for v in values), math.nan)
+    unreachable = 0
+    for idx in np.ndindex(out.shape):
+        p = dict(base)
+        for ax, v, i in zip(spec.axes, values, idx, strict=True):
+            p[ax.parameter] = float(v[i])
+        try:
+            st = nominal_stance(model, p["height_m"], p["reach_m"], p["roll_deg"] * DEG, p["pitch_deg"] * DEG,
+                                q_ref=nominal.q)
+        except InputError:  # a foot cannot reach the seabed there: not a stance
+            unreachable += 1
+            continue
+        out[idx] = evaluate_stance(model, st, c, forces=forces).objective(spec.quantity)
+    nom = evaluate_stance(model, nominal, c, forces=forces).objective(spec.quantity)
+    return GridResult(spec, values, out, nom, unreachable, time.perf_counter() - t0)
+
+
+def grid_table(result: GridResult) -> str:
+    axes = result.spec.axes
+    if len(axes) == 1:
+        rows = [[axes[0].parameter, result.spec.quantity]]
+        rows += [[f"{v:g}", _fmt(float(y), 10)] for v, y in zip(result.values[0], result.value, strict=True)]
+        return csv_text(rows)
+    rows = [[f"{axes[0].parameter} \\ {axes[1].parameter}", *[f"{v:g}" for v in result.values[1]]]]
+    for v, line in zip(result.values[0], result.value, strict=True):
+        rows.append([f"{v:g}", *[_fmt(float(y), 10) for y in line]])
+    return csv_text(rows)
+
+
+# --------------------------------------------------------------------------------------------------------
+# running
+# --------------------------------------------------------------------------------------------------------
+@dataclass
+class CaseResult:
+    case: Case
+    conditions: StanceConditions
+    nominal: object  # StanceReport
+    optimisation: StanceOptimisation
+
+    @property
+    def best(self):
+        return self.optimisation.optima[0] if self.optimisation.optima else None
+
+
+def _options(problem: StanceProblem) -> dict:
+    return {"height_bounds": problem.height_bounds, "attitude_bounds_deg": problem.attitude_bounds_deg,
+            "body_clearance": problem.body_clearance}
+
+
+def _progress(label: str, k: int, total: int, t0: float, show: bool) -> None:
+    if show:
+        print(progress_line(k, total, label, time.perf_counter() - t0), file=sys.stderr, flush=True)
+
+
+def solve_cases(problem: StanceProblem, model: StanceModel, nominal: Stance, progress: bool = True,
+                start: int = 0, total: int | None = None, t0: float | None = None) -> list[CaseResult]:
+    out = []
+    t0 = time.perf_counter() if t0 is None else t0
+    total = len(problem.cases) if total is None else total
+    for k, case in enumerate(problem.cases, start=1):
+        c = replace(problem.conditions, current=tuple(current_from(case.speed, case.from_deg)))
+        nom = evaluate_stance(model, nominal, c)
+        res = optimise_stance(model, c, case.objective, **_options(problem))
+        out.append(CaseResult(case, c, nom, res))
+        _progress(f"case {case.name}", start + k, total, t0, progress)
+    return out
+
+
+REPORT_COLUMNS = ("drag_force_N", "overturning_moment_N_m", "friction_usage", "tipover_margin_m",
+                  "holding_ratio", "worst_joint", "height_m", "roll_deg", "pitch_deg")
+
+
+def _report_values(r) -> list[str]:
+    s = r.stance
+    return [_fmt(r.drag_force, 8), _fmt(r.overturning_moment, 8), _fmt(r.friction_usage, 8),
+            _fmt(r.tipover_margin, 8), _fmt(r.worst_ratio, 8), r.worst_joint, f"{s.height:.6f}",
+            f"{s.roll / DEG:.4f}", f"{s.pitch / DEG:.4f}"]
+
+
+def _joint_columns(model: StanceModel) -> list[str]:
+    return [f"{leg}.{j}_deg" for leg, m in zip(model.leg_names, model.legs, strict=True) for j in m.leg.joint_names]
+
+
+def cases_table(model: StanceModel, results: list[CaseResult]) -> str:
+    """Per case, the nominal stance and every distinct local optimum (rank 1 = best)."""
+    rows = [["case", "speed_m_s", "from_deg", "objective", "stance", "value", "ipopt_status", "seed_hits",
+             *REPORT_COLUMNS, *_joint_columns(model)]]
+    for r in results:
+        c = r.case
+        rows.append([c.name, f"{c.speed:g}", f"{c.from_deg:g}", c.objective, "nominal",
+                     _fmt(r.nominal.objective(c.objective), 8), "", "", *_report_values(r.nominal),
+                     *[f"{v / DEG:.3f}" for v in r.nominal.stance.q]])
+        for k, o in enumerate(r.optimisation.optima, start=1):
+            rows.append([c.name, f"{c.speed:g}", f"{c.from_deg:g}", c.objective, f"optimum {k}", _fmt(o.value, 8),
+                         o.status, o.hits, *_report_values(o.report), *[f"{v / DEG:.3f}" for v in o.stance.q]])
+    return csv_text(rows)
+
+
+def foot_forces_table(model: StanceModel, results: list[CaseResult]) -> str:
+    rows = [["case", "stance", "leg", "foot_x_m", "foot_y_m", "foot_z_m", "f_x_N", "f_y_N", "f_z_N",
+             "tangential_over_mu_normal"]]
+    for r in results:
+        mu = r.conditions.friction
+        for label, rep in (("nominal", r.nominal), ("best", r.best.report if r.best else None)):
+            if rep is None:
+                continue
+            for i, leg in enumerate(model.leg_names):
+                f = rep.foot_forces[:, i]
+                ratio = rep.foot_tangential[i] / (mu * f[2]) if f[2] > 0 else math.inf
+                rows.append([r.case.name, label, leg, *[f"{v:.6f}" for v in rep.feet[:, i]],
+                             *[f"{v:.4f}" for v in f], _fmt(ratio, 6)])
+    return csv_text(rows)
+
+
+def sweep_table(model: StanceModel, spec: SweepSpec, rows) -> str:
+    out = [["speed_m_s", "from_deg", "objective", "nominal_value", "best_value", "gain", "saving",
+            "nominal_friction_usage", "best_friction_usage", "nominal_tipover_margin_m", "best_tipover_margin_m",
+            "runs", "seconds", "height_m", "roll_deg", "pitch_deg"]]
+    for r in rows:
+        b = r.best.report if r.best else None
+        out.append([f"{r.speed:g}", f"{_from_deg(r.direction_deg):g}", spec.objective, _fmt(r.nominal_value, 8),
+                    _fmt(r.value, 8), _fmt(r.gain, 8), _fmt(r.saving, 6), _fmt(r.nominal.friction_usage, 6),
+                    _fmt(b.friction_usage if b else math.nan, 6), _fmt(r.nominal.tipover_margin, 6),
+                    _fmt(b.tipover_margin if b else math.nan, 6), len(r.runs), f"{r.seconds:.3f}",
+                    f"{b.stance.height:.4f}" if b else "", f"{b.stance.roll / DEG:.3f}" if b else "",
+                    f"{b.stance.pitch / DEG:.3f}" if b else ""])
+    return csv_text(out)
+
+
+def endurance_table(model: StanceModel, endurances) -> str:
+    rows = [["from_deg", "nominal_speed_m_s", "nominal_limit", "best_speed_m_s", "gives_way_first", "slack_sliding",
+             "slack_lifting_a_foot", "slack_torque", "binding", "optimiser_runs", "seconds", "height_m", "roll_deg",
+             "pitch_deg", *_joint_columns(model)]]
+    for e in endurances:
+        b = e.best.report.stance if e.best else None
+        stance = ([f"{b.height:.4f}", f"{b.roll / DEG:.3f}", f"{b.pitch / DEG:.3f}", *[f"{v / DEG:.3f}" for v in b.q]]
+                  if b else [""] * (3 + model.n))
+        rows.append([f"{_from_deg(e.direction_deg):g}", f"{e.nominal_speed:.6f}", e.nominal_limit,
+                     f"{e.best_speed:.6f}", e.limit,
+                     *[f"{e.slack.get(k, math.nan):.6f}" for k in ("sliding", "lifting a foot", "torque")],
+                     "; ".join(e.binding), e.solves, f"{e.seconds:.2f}", *stance])
+    return csv_text(rows)
+
+
+def _from_deg(towards_deg: float) -> float:
+    """The bearing [deg, 0..360) a current comes from, given the heading it flows towards."""
+    return round((towards_deg - 180.0) % 360.0, 9) % 360.0
+
+
+def summary_markdown(problem: StanceProblem, model: StanceModel, results: list[CaseResult], sweep_rows,
+                     sweep_seconds: float, files: list[str], seconds: float, endurances=(),
+                     endurance_seconds: float = 0.0, workers: int = 1, grids=()) -> str:
+    c = problem.conditions
+    lines = [f"# {problem.name}: the whole {problem.robot.name} standing in a current", "",
+             problem.description.strip(), "",
+             f"Friction coefficient {c.friction:g}; holding torques within {c.torque_margin:g} of the actuator "
+             f"limits; at least {c.min_normal_force:g} N on every foot; body height {problem.height_bounds[0]:g}-"
+             f"{problem.height_bounds[1]:g} m, |roll| <= {problem.attitude_bounds_deg[0]:g} deg, |pitch| <= "
+             f"{problem.attitude_bounds_deg[1]:g} deg, the body's bottom {problem.body_clearance:g} m above the "
+             f"seabed. Nominal stance: feet {problem.reach:g} m out from the hips, body origin "
+             f"{problem.height:g} m above the seabed, level.", "",
+             "Friction usage = |horizontal reaction| / (mu x normal reaction) (the robot slides at 1); tip-over "
+             "margin = distance [m] from the centre of pressure to the nearest edge of the support polygon "
+             "(it tips at 0); holding ratio = worst |tau| / torque limit over all joints with the feet loaded.",
+             ""]
+    if results:
+        lines += ["## Cases", "", "| case | current | objective | stance | drag force [N] | overturning [N m] | "
+                  "friction usage | tip-over margin [m] | holding ratio | height [m] | roll, pitch [deg] |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|"]
+        for r in results:
+            cur = f"{r.case.speed:g} m/s from {r.case.from_deg:g}°"
+            for label, rep in (("nominal", r.nominal), ("best", r.best.report if r.best else None)):
+                if rep is None:
+                    lines.append(f"| {r.case.name} | {cur} | {r.case.objective} | best | no run converged "
+                                 f"({', '.join(sorted({x['status'] for x in r.optimisation.runs}))}) |||||||")
+                    continue
+                s = rep.stance
+                lines.append(f"| {r.case.name} | {cur} | {r.case.objective} | {label} | {_fmt(rep.drag_force)} | "
+                             f"{_fmt(rep.overturning_moment)} | {_fmt(rep.friction_usage, 3)} | "
+                             f"{_fmt(rep.tipover_margin, 3)} | {_fmt(rep.worst_ratio, 3)} | {s.height:.3f} | "
+                             f"{s.roll / DEG:.1f}, {s.pitch / DEG:.1f} |")
+        lines.append("")
+        for r in results:
+            o = r.optimisation
+            ok = sum(1 for x in o.runs if x["success"] and x["feasible"])
+            its = [x.get("iterations") for x in o.runs if x.get("iterations") is not None]
+            lines.append(f"- {r.case.name}: {len(o.runs)} IPOPT starts, {ok} feasible, {len(o.optima)} distinct "
+                         f"local optima, {o.seconds:.2f} s" + (f", median {int(np.median(its))} iterations" if its
+                                                               else ""))
+        lines.append("")
+    if sweep_rows:
+        spec = problem.sweep
+        unit = UNITS[spec.objective]
+        lines += [f"## Current sweep: {spec.objective}", "",
+                  f"{len(sweep_rows)} conditions with optimisation in {sweep_seconds:.1f} s of compute (summed over "
+                  "the conditions; per bearing the speeds run in order, each warm-started from the previous "
+                  "speed's best and from the nominal stance).", "",
+                  f"| speed [m/s] | from [deg] | nominal [{unit}] | best [{unit}] | saving | friction usage "
+                  "nominal -> best | tip-over margin [m] nominal -> best | height, roll, pitch |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for r in sweep_rows:
+            b = r.best.report if r.best else None
+            lines.append(f"| {r.speed:g} | {_from_deg(r.direction_deg):g} | {_fmt(r.nominal_value)} | "
+                         f"{_fmt(r.value)} | {_fmt(100 * r.saving, 3)} % | {_fmt(r.nominal.friction_usage, 3)} -> "
+                         f"{_fmt(b.friction_usage if b else math.nan, 3)} | {_fmt(r.nominal.tipover_margin, 3)} -> "
+                         f"{_fmt(b.tipover_margin if b else math.nan, 3)} | " +
+                         (f"{b.stance.height:.2f} m, {b.stance.roll / DEG:.1f}°, {b.stance.pitch / DEG:.1f}° |"
+                          if b else "- |"))
+        lines.append("")
+    if grids:
+        lines += ["## Grids of standing stances", "",
+                  "The nominal stance's parameters varied, the feet put on the seabed by inverse kinematics, no "
+                  "optimisation.", "",
+                  "| grid | current | quantity | points | best | at | nominal | unreachable | time |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for g in grids:
+            v = g.value
+            sign = -1.0 if g.spec.quantity == "tipover_margin" else 1.0
+            finite = np.isfinite(v)
+            if finite.any():
+                k = np.unravel_index(np.nanargmin(sign * v), v.shape)
+                at = ", ".join(f"{ax.parameter} {g.values[d][k[d]]:g}" for d, ax in enumerate(g.spec.axes))
+                best = _fmt(float(v[k]))
+            else:
+                at, best = "-", "nan"
+            lines.append(f"| {g.spec.name} | {g.spec.speed:g} m/s from {g.spec.from_deg:g}° | {g.spec.quantity} | "
+                         f"{v.size} | {best} | {at} | {_fmt(g.nominal_value)} | {g.unreachable} | {g.seconds:.1f} s |")
+        lines.append("")
+    if endurances:
+        e0 = problem.endurance
+        lines += ["## The strongest current it stands in", "",
+                  f"Bisection on the current speed to {e0.tolerance:g} m/s (up to {e0.max_speed:g} m/s) per bearing: "
+                  "the nominal stance holds while a foot-force distribution exists inside the friction cones "
+                  "and the torque limits; the optimised stance (least friction usage, all the optimiser's "
+                  f"constraints) is re-solved at every speed. {endurance_seconds:.1f} s of compute.", "",
+                  "| from [deg] | nominal holds to [m/s] | beyond it | optimised holds to [m/s] | gain | gives way "
+                  "first | slack at the limit (sliding, lifting a foot, torque) | stance at the limit |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for e in endurances:
+            b = e.best.report.stance if e.best else None
+            sl = ", ".join(f"{v:.3f}" for v in e.slack.values()) if e.slack else "-"
+            gain = f"{e.best_speed / e.nominal_speed:.2f} x" if e.nominal_speed > 0 else "-"
+            lines.append(f"| {_from_deg(e.direction_deg):g} | {e.nominal_speed:.3f} | {e.nominal_limit} | "
+                         f"{e.best_speed:.3f} | {gain} | {e.limit} | {sl} | " +
+                         (f"{b.height:.2f} m, roll {b.roll / DEG:.1f}°, pitch {b.pitch / DEG:.1f}° |" if b else "- |"))
+        lines.append("")
+    lines += ["## Run", "", f"Everything in {seconds:.1f} s wall-clock on this shared machine with {workers} "
+              "worker(s).", "",
+              "Files: " + ", ".join(f"`{f}`" for f in files), ""]
+    return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class StanceRunReport:
+    problem: StanceProblem
+    cases: tuple[CaseResult, ...]
+    sweep: tuple
+    files: tuple[Path, ...]
+    seconds: float
+    sweep_seconds: float
+    endurance: tuple = ()
+    grids: tuple = ()
+
+
+def bearing_job(problem: StanceProblem, kind: str, from_deg: float, model: StanceModel | None = None,
+                nominal: Stance | None = None):
+    """One bearing of the sweep (its speeds in order, each warm-started from the previous) or of the
+    endurance study; independent of the other bearings, so they can run in any process."""
+    model = StanceModel(problem.robot) if model is None else model
+    nominal = nominal_stance(model, problem.height, problem.reach) if nominal is None else nominal
+    if kind == "sweep":
+        return stance_current_sweep(model, problem.sweep.speeds, [from_deg + 180.0], nominal,
+                                    problem.sweep.objective, conditions=problem.conditions, **_options(problem))
+    e = problem.endurance
+    return endurance(model, from_deg + 180.0, nominal, conditions=problem.conditions, max_speed=e.max_speed,
+                     tolerance=e.tolerance, **_options(problem))
+
+
+def _bearing_in_process(path: str, kind: str, from_deg: float):
+    return bearing_job(load_problem(path), kind, from_deg)
+
+
+def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, progress: bool = True
+        ) -> StanceRunReport:
+    """Run a ``kind: stance`` problem; write ``cases.csv``, ``foot_forces.csv``, ``stance_<case>.png``,
+    ``sweep.csv``, ``sweep.png``, ``endurance.csv``, ``endurance.png`` and ``summary.md`` to ``output_dir``
+    (atomically). ``workers > 1`` runs the sweep's and the endurance study's bearings in that many processes
+    (``spawn``); the numbers do not depend on it."""
+    out = check_run_args(workers, output_dir)
+    problem = load_problem(problem_path)
+    t0 = time.perf_counter()
+    model = StanceModel(problem.robot)
+    nominal = nominal_stance(model, problem.height, problem.reach)
+    jobs = [("sweep", d) for d in (problem.sweep.from_deg if problem.sweep else ())]
+    jobs += [("endurance", d) for d in (problem.endurance.from_deg if problem.endurance else ())]
+    total = len(problem.cases) + len(problem.grids) + len(jobs)
+    results = solve_cases(problem, model, nominal, progress, 0, total, t0)
+    grids = []
+    for k, g in enumerate(problem.grids, start=1):
+        grids.append(solve_grid(problem, g, model, nominal))
+        _progress(f"grid {g.name}", len(problem.cases) + k, total, t0, progress)
+    done: dict[tuple[str, float], object] = {}
+
+    def finished(k: int, job, value) -> None:
+        done[job] = value
+        _progress(f"{job[0]} from {job[1]:g}°", len(problem.cases) + len(problem.grids) + k, total, t0, progress)
+
+    if workers <= 1 or len(jobs) <= 1:
+        for k, job in enumerate(jobs, start=1):
+            finished(k, job, bearing_job(problem, *job, model=model, nominal=nominal))
+    else:
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+        from multiprocessing import get_context
+
+        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=get_context("spawn")) as pool:
+            futures = {pool.submit(_bearing_in_process, problem.file, *job): job for job in jobs}
+            for k, fut in enumerate(as_completed(futures), start=1):
+                finished(k, futures[fut], fut.result())
+    rows = []
+    if problem.sweep is not None:  # speed-major, bearings in the file's order, whatever ran first
+        by_bearing = {d: done[("sweep", d)] for d in problem.sweep.from_deg}
+        rows = [by_bearing[d][i] for i in range(len(problem.sweep.speeds)) for d in problem.sweep.from_deg]
+    # compute time summed over the conditions (in whichever process they ran): comparable for any --workers
+    sweep_seconds = sum(r.seconds for r in rows)
+    endurances = [done[("endurance", d)] for d in problem.endurance.from_deg] if problem.endurance else []
+    seconds = time.perf_counter() - t0
+
+    from crabster_plan.posture import plots as posture_plots  # matplotlib stays out of the core's imports
+
+    files: list[Path] = []
+    if results:
+        files.append(write_text_atomic(out / "cases.csv", cases_table(model, results)))
+        files.append(write_text_atomic(out / "foot_forces.csv", foot_forces_table(model, results)))
+        for r in results:
+            files.append(posture_plots.plot_stance(out / f"stance_{r.case.name}.png", model, r))
+    if rows:
+        files.append(write_text_atomic(out / "sweep.csv", sweep_table(model, problem.sweep, rows)))
+        files.append(posture_plots.plot_stance_sweep(out / "sweep.png", problem, rows))
+    for g in grids:
+        files.append(write_text_atomic(out / f"{g.spec.name}.csv", grid_table(g)))
+        files.append(posture_plots.plot_stance_grid(out / f"{g.spec.name}.png", problem, g))
+    if endurances:
+        files.append(write_text_atomic(out / "endurance.csv", endurance_table(model, endurances)))
+        files.append(posture_plots.plot_endurance(out / "endurance.png", problem, endurances))
+    names = [f.name for f in files] + ["summary.md"]
+    files.append(write_text_atomic(out / "summary.md", summary_markdown(problem, model, results, rows,
+                                                                         sweep_seconds, names, seconds,
+                                                                         endurances,
+                                                                         sum(e.seconds for e in endurances),
+                                                                         workers, grids)))
+    if progress:
+        print(f"postures: wrote {len(files)} files to {out}", file=sys.stderr, flush=True)
+    return StanceRunReport(problem, tuple(results), tuple(rows), tuple(files), seconds, sweep_seconds,
+                           tuple(endurances), tuple(grids))

@@ -1,0 +1,171 @@
+"""Figures of a swimming stroke: thrust over the period, the paddle's angle of attack, joints, postures.
+
+matplotlib stays here (and in :mod:`.plots`); every figure is written atomically as PNG.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from crabster_plan.plan.transcription import leg_points_body
+from crabster_plan.plan.plots import _save, plot_stick_strip, plt
+from crabster_plan.stroke.transcription import base_pose
+
+
+def plot_stroke(out_dir: Path, problem, ev, baseline=None, exact=None) -> list[Path]:
+    """``thrust.png``, ``angle_of_attack.png``, ``joints.png``, ``postures.png`` (the first reference leg) and
+    ``posture_strip.png`` (all legs at eight phases) into ``out_dir``."""
+    out = Path(out_dir)
+    paths = [plot_thrust(out / "thrust.png", problem, ev, baseline),
+             plot_incidence(out / "angle_of_attack.png", problem, ev, baseline),
+             plot_joints(out / "joints.png", problem, ev)]
+    if exact is not None:
+        chains = leg_chains(problem, ev, exact)
+        ref = problem.references[0]
+        idx = np.linspace(0, ev.motion.t.size - 1, 9).round().astype(int)
+        pts = np.array([chains[ref.name][k] for k in idx])
+        paths.append(plot_stick_strip(out / "postures.png", pts, ev.motion.t[idx], f"{problem.name} ({ref.name})",
+                                      problem.seabed_z))
+        paths.append(plot_posture_strip(out / "posture_strip.png", problem, ev, chains))
+    return paths
+
+
+def leg_chains(problem, ev, exact) -> dict:
+    """Per leg, the frame origins (K, 3, n + 1) [m, body frame] at every sample of the period."""
+    out = {}
+    for sl in problem.legs:
+        model = exact.models.of[sl.name]
+        R, pb = base_pose(sl.leg)
+        q = ca.SX.sym("q", model.n)
+        f = ca.Function("origins", [q], [ca.mtimes(ca.DM(R), leg_points_body(model, q, "frames"))])
+        Q = ev.motion.q[sl.name]
+        out[sl.name] = np.array([np.asarray(f(Q[:, k])) + pb[:, None] for k in range(Q.shape[1])])
+    return out
+
+
+def plot_posture_strip(path: Path, problem, ev, chains: dict, count: int = 8) -> Path:
+    """A strip of the whole stroke: every paddling leg at ``count`` phases of one period, top view (x-y) above,
+    side view (x-z) below, body frame, with the body's outline and the seabed; the colour of each leg is its
+    thrust at that instant (blue pulling back, red pushing)."""
+    t = ev.motion.t
+    idx = np.linspace(0, t.size - 1, count + 1).round().astype(int)[:-1]
+    fig, axes = plt.subplots(2, count, figsize=(2.1 * count, 5.2), squeeze=False)
+    allp = np.concatenate([P.transpose(1, 0, 2).reshape(3, -1) for P in chains.values()], axis=1)
+    lo, hi = allp.min(axis=1) - 0.2, allp.max(axis=1) + 0.2
+    body_size = getattr(getattr(problem.robot, "body", None), "size", None)
+    if body_size is not None:
+        lo = np.minimum(lo, -np.asarray(body_size) / 2 - 0.1)
+        hi = np.maximum(hi, np.asarray(body_size) / 2 + 0.1)
+    if problem.seabed_z is not None:
+        lo[2] = min(lo[2], problem.seabed_z - 0.1)
+    d = np.array(problem.direction)
+    fmax = max(float(np.max(np.abs(d @ F))) for F in ev.force.values()) or 1.0
+    cmap = plt.get_cmap("coolwarm")
+    body = getattr(problem.robot, "body", None)
+    for c, k in enumerate(idx):
+        top, side = axes[0, c], axes[1, c]
+        if body is not None:
+            lx, ly, lz = body.size
+            top.add_patch(plt.Rectangle((-lx / 2, -ly / 2), lx, ly, fill=False, color="grey", lw=1))
+            side.add_patch(plt.Rectangle((-lx / 2, -lz / 2), lx, lz, fill=False, color="grey", lw=1))
+        for name, P in chains.items():
+            col = cmap(0.5 + 0.5 * float(d @ ev.force[name][:, k]) / fmax)
+            top.plot(P[k, 0], P[k, 1], "-o", color=col, ms=2, lw=2)
+            side.plot(P[k, 0], P[k, 2], "-o", color=col, ms=2, lw=2)
+        if problem.seabed_z is not None:
+            side.axhline(problem.seabed_z, color="saddlebrown", lw=2)
+        top.set_title(f"t = {t[k]:.2f} s", fontsize=9)
+        top.set_xlim(lo[0], hi[0])
+        top.set_ylim(lo[1], hi[1])
+        side.set_xlim(lo[0], hi[0])
+        side.set_ylim(lo[2], hi[2])
+        for ax in (top, side):
+            ax.set_aspect("equal", adjustable="box")
+            ax.grid(alpha=0.3)
+            ax.tick_params(labelsize=7)
+    axes[0, 0].set_ylabel("y [m] (top view)")
+    axes[1, 0].set_ylabel("z [m] (side view)")
+    sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(-fmax, fmax))
+    fig.colorbar(sm, ax=axes, label="leg thrust along d [N]", shrink=0.8)
+    fig.suptitle(f"{problem.name}: one period of the stroke (body frame)")
+    return _save(fig, path)
+
+
+def plot_thrust(path: Path, problem, ev, baseline=None) -> Path:
+    d = np.array(problem.direction)
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
+    t = ev.motion.t
+    for k, F in ev.force.items():
+        axes[0].plot(t, d @ F, lw=1.2, label=f"{k}")
+    axes[0].plot(t, d @ ev.total_force, "k", lw=2, label=f"total (mean {ev.mean_thrust:.1f} N)")
+    axes[0].axhline(ev.mean_thrust, color="k", ls=":", lw=1)
+    if baseline is not None:
+        axes[0].plot(baseline.motion.t, d @ baseline.total_force, color="grey", ls="--", lw=1.5,
+                     label=f"baseline total (mean {baseline.mean_thrust:.1f} N)")
+    axes[0].set_ylabel("thrust along d [N]")
+    axes[0].legend(fontsize=8, ncol=2)
+    axes[0].grid(alpha=0.3)
+    for i, a in enumerate("xyz"):
+        axes[1].plot(t, ev.total_force[i], lw=1.3, label=f"total F_{a} (mean {ev.mean_force[i]:.1f} N)")
+    axes[1].set_ylabel("hydrodynamic force on the legs [N, body frame]")
+    axes[1].set_xlabel("time in the period [s]")
+    axes[1].legend(fontsize=8)
+    axes[1].grid(alpha=0.3)
+    fig.suptitle(f"{problem.name}: thrust over one period (exact model)")
+    return _save(fig, path)
+
+
+def plot_incidence(path: Path, problem, ev, baseline=None) -> Path:
+    from crabster_plan.stroke.run import feathering_joints
+
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
+    t = ev.motion.t
+    for sl in problem.legs:
+        k = sl.name
+        axes[0].plot(t, np.degrees(ev.incidence[k]), lw=1.3, label=k)
+        for j in feathering_joints(sl.leg):
+            axes[1].plot(t, np.degrees(ev.motion.q[k][j]), lw=1.3, label=f"{k}.{sl.leg.joint_names[j]}")
+    if baseline is not None:
+        k0 = problem.legs[0].name
+        axes[0].plot(baseline.motion.t, np.degrees(baseline.incidence[k0]), color="grey", ls="--",
+                     label=f"baseline {k0}")
+    axes[0].set_ylabel("paddle incidence [deg]\n(90 broadside, 0 edge-on)")
+    axes[0].set_ylim(-5, 95)
+    axes[0].legend(fontsize=8, ncol=2)
+    axes[0].grid(alpha=0.3)
+    ax2 = axes[0].twinx()
+    d = np.array(problem.direction)
+    ax2.plot(t, d @ ev.force[problem.legs[0].name], color="k", lw=0.8, alpha=0.5)
+    ax2.set_ylabel(f"thrust of {problem.legs[0].name} [N] (thin)")
+    axes[1].set_ylabel("feathering (roll) joint [deg]")
+    axes[1].set_xlabel("time in the period [s]")
+    axes[1].legend(fontsize=8, ncol=2)
+    axes[1].grid(alpha=0.3)
+    fig.suptitle(f"{problem.name}: the paddle's angle of attack (exact model)")
+    return _save(fig, path)
+
+
+def plot_joints(path: Path, problem, ev) -> Path:
+    refs = problem.references
+    fig, axes = plt.subplots(len(refs), 2, figsize=(10, 3.4 * len(refs)), squeeze=False)
+    t = ev.motion.t
+    for r, sl in enumerate(refs):
+        k = sl.name
+        for j, nm in enumerate(sl.leg.joint_names):
+            axes[r, 0].plot(t, np.degrees(ev.motion.q[k][j]), label=nm)
+            lim = problem.torque_bounds[k][j]
+            axes[r, 1].plot(t, ev.tau[k][j] / lim if np.isfinite(lim) else ev.tau[k][j], label=nm)
+        axes[r, 0].set_ylabel(f"{k}: q [deg]")
+        axes[r, 1].set_ylabel(f"{k}: tau / limit")
+        axes[r, 1].axhline(1, color="r", ls=":", lw=1)
+        axes[r, 1].axhline(-1, color="r", ls=":", lw=1)
+        for ax in axes[r]:
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("time in the period [s]")
+    fig.suptitle(f"{problem.name}: joints over one period")
+    return _save(fig, path)

@@ -1,0 +1,355 @@
+"""Swimming-stroke problems: YAML -> validated, frozen :class:`StrokeProblem` (units converted here only).
+
+A stroke problem names a robot file and the legs that paddle, the period (fixed or free within bounds), how the
+body moves, the objective, the sediment-safety constraints, the transcription and the solver. Every periodic
+quantity is periodic in ``q``, ``qd`` and ``qdd`` (a C2 periodic motion). See ``problems/stroke_rear_leg.yaml``
+for every key.
+
+**Phase coupling.** A leg either has its own trajectory (a *reference* leg) or ``follows`` another one::
+
+    q_j(t) = S_j q_ref(t + phi_j T)        S_j = diag(signs_j),  0 <= phi_j < 1
+
+``signs`` maps the reference's joints to this leg's (``[-1, 1, 1, -1]`` is the mirror image of the
+CR6000's 4-DOF legs across the body's x-z plane: the yaw and roll joints turn the other way). ``phi_j N`` must
+be an integer, so that the shift maps collocation points onto collocation points and the coupling is exact.
+
+**Body motion** (``motion``), MODEL.md §1: ``prescribed`` -- the body swims steadily at ``speed_m_s`` along
+the thrust direction, the legs see ``flow = current - U d``; ``surge`` -- the body's forward speed ``U(t)``
+along body x is a periodic state with ``m_eff dU/dt = F_legs,x + F_body,x`` (the robot's ``body:`` block is
+required; see :mod:`.stroke_transcription` for the model and its stated simplifications).
+
+Symbols: ``T`` period [s], ``N`` intervals, ``U`` body speed [m/s], ``d`` unit thrust direction (body frame).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from crabster_plan.ocp.collocation import SCHEMES
+from crabster_plan.io.errors import InputError
+from crabster_plan.model.hydrodynamics import Quadrature
+from crabster_plan.plan.problem import parse_environment, parse_solver
+from crabster_plan.model.robot import DEG, Leg, Robot, load_robot
+from crabster_plan.io.schema import Node, load_yaml
+
+OBJECTIVES = ("max_thrust", "cost_of_transport", "match_force")
+MOTIONS = ("still", "prescribed", "surge")
+
+
+@dataclass(frozen=True)
+class StrokeLeg:
+    """One paddling leg. ``follows`` (name of a reference leg) with ``phase`` [fraction of T] and ``signs``
+    (per joint, +-1) makes it a shifted, sign-mapped copy; ``None`` gives it its own trajectory."""
+
+    leg: Leg
+    follows: str | None = None
+    phase: float = 0.0
+    signs: tuple[float, ...] | None = None
+
+    @property
+    def name(self) -> str:
+        return self.leg.name
+
+
+@dataclass(frozen=True)
+class Guess:
+    """Initial guess of each reference leg: ``q(t) = centre + amplitude sin(2 pi t / T + phase)`` [rad]."""
+
+    centre: dict  # leg name -> (n,) [rad]
+    amplitude: dict
+    phase: dict
+
+
+@dataclass(frozen=True)
+class StrokeProblem:
+    file: str
+    file_sha256: str
+    name: str
+    robot: Robot
+    legs: tuple[StrokeLeg, ...]
+    gravity_body: tuple[float, float, float]  # [m/s^2]
+    period: float | None  # fixed [s]
+    period_bounds: tuple[float, float] | None  # free [s]
+    motion: str  # "still" | "prescribed" | "surge"
+    speed: float  # [m/s] prescribed speed, or the initial guess of the mean surge speed
+    objective: str
+    direction: tuple[float, float, float]  # unit thrust direction, body frame
+    power_budget: float | None  # [W] mean electrical power
+    required_thrust: float | None  # [N] mean force along the direction (cost_of_transport)
+    mean_speed: float | None  # [m/s] cost_of_transport with surge
+    target_force: tuple[float, float, float] | None  # [N] match_force (None = auto: body drag, weight in water)
+    force_components: tuple[int, ...]  # body axes whose mean force is matched (a mirrored pair cancels y exactly)
+    torque_margin: float  # fraction of the joint torque limits the NLP enforces
+    velocity_bounds: dict  # leg name -> (n,) [rad/s]
+    torque_bounds: dict  # leg name -> (n,) [N m]
+    q_bounds: dict  # leg name -> ((n,), (n,)) [rad]
+    seabed_z: float | None  # [m, body frame]
+    clearance: float  # [m]
+    near_seabed_band: float | None  # [m] height above the seabed plane where the normal speed is bounded
+    near_seabed_speed: float | None  # [m/s]
+    scheme: str
+    intervals: int
+    eps: float  # [m/s]
+    quadrature: Quadrature
+    guess: Guess
+    ipopt: dict = field(default_factory=dict)
+    limit_tol: float = 1e-3
+    samples_per_interval: int = 8
+    gridpoints: int = 600
+    body_clearance: float | None = None  # [m] leg points (from the second link on) outside the body's box + this
+    speed_margin: float = 1.0  # fraction of the joint speed limits the NLP enforces (verified against the limits)
+
+    @property
+    def free_period(self) -> bool:
+        return self.period is None
+
+    @property
+    def references(self) -> tuple[StrokeLeg, ...]:
+        return tuple(sl for sl in self.legs if sl.follows is None)
+
+    def stroke_leg(self, name: str) -> StrokeLeg:
+        return next(sl for sl in self.legs if sl.name == name)
+
+
+def _angles(leg: Leg) -> np.ndarray:
+    return np.array([DEG if j.type == "revolute" else 1.0 for j in leg.joints])
+
+
+def load_stroke_problem(path: str | Path) -> StrokeProblem:
+    """Read and validate a stroke problem; errors name the file, the key path and what was expected."""
+    path = Path(path)
+    raw_text = path.read_bytes() if path.exists() else b""
+    node = Node(load_yaml(path), str(path))
+    if node.string("kind", "stroke", choices=("stroke",)) != "stroke":  # pragma: no cover (choices checks it)
+        raise node.error("expected kind: stroke", "kind")
+    name = node.string("name")
+    node.string("description", "")
+    robot = load_robot(path.parent / node.string("robot"))
+
+    robot, gravity = parse_environment(node, robot)
+
+    legs = _legs(node, robot)
+    tr = node.child("transcription", None)
+    scheme, intervals = "hermite_simpson", 40
+    if tr is not None:
+        scheme = tr.string("scheme", scheme, choices=tuple(s for s in SCHEMES if s != "radau"))
+        intervals = tr.integer("intervals", intervals, min=4)
+        tr.finish()
+    for i, sl in enumerate(legs):
+        k = sl.phase * intervals
+        if abs(k - round(k)) > 1e-9:
+            raise InputError(str(path), f"legs[{i}].phase", f"expected a multiple of 1/{intervals} (one interval "
+                             f"of the {intervals}-interval grid), got {sl.phase:g}")
+
+    pn = node.child("period")
+    period = bounds = None
+    if pn.has("period_s") == (pn.has("min_s") or pn.has("max_s")):
+        raise pn.error("expected either period_s (fixed) or min_s and max_s (free)")
+    if pn.has("period_s"):
+        period = pn.number("period_s", positive=True)
+    else:
+        lo, hi = pn.number("min_s", positive=True), pn.number("max_s", positive=True)
+        if lo >= hi:
+            raise pn.error(f"expected min_s < max_s, got {lo:g} >= {hi:g}", "max_s")
+        bounds = (lo, hi)
+    pn.finish()
+
+    mo = node.child("motion")
+    motion = mo.string("kind", choices=MOTIONS)
+    speed = 0.0
+    if motion == "prescribed":
+        speed = mo.number("speed_m_s", min=0.0)
+    elif motion == "surge":
+        speed = mo.number("initial_speed_m_s", 0.2, min=0.0)
+        if getattr(robot, "body", None) is None:
+            raise mo.error(f"body surge needs the robot's body block (mass, drag, added mass) in {robot.file}",
+                           "kind")
+    mo.finish()
+
+    ob = node.child("objective")
+    objective = ob.string("kind", choices=OBJECTIVES)
+    d = np.array(ob.vector("direction", 3, (1.0, 0.0, 0.0)))
+    if np.linalg.norm(d) < 1e-9:
+        raise ob.error("expected a non-zero direction", "direction")
+    d = d / np.linalg.norm(d)
+    if motion == "surge" and not np.allclose(d, (1.0, 0.0, 0.0)):
+        raise ob.error("with body surge the thrust direction is the body's x axis, [1, 0, 0]", "direction")
+    budget = ob.number("power_budget_W", positive=True) if ob.has("power_budget_W") else None
+    req = mean_speed = target = None
+    components = (0, 1, 2)
+    if objective == "cost_of_transport":
+        if motion == "surge":
+            mean_speed = ob.number("mean_speed_m_s", positive=True)
+        elif motion == "prescribed":
+            if speed <= 0:
+                raise mo.error("cost_of_transport needs a positive swimming speed", "speed_m_s")
+            if ob.has("required_thrust_N"):
+                req = ob.number("required_thrust_N", positive=True)
+            elif getattr(robot, "body", None) is None:
+                raise ob.error("expected required_thrust_N (the robot has no body block to take the drag from)",
+                               "required_thrust_N")
+        else:
+            raise ob.error("cost_of_transport needs the body to move (motion: prescribed or surge)", "kind")
+    elif objective == "match_force":
+        comps = ob.raw("components", ["x", "y", "z"])
+        if (not isinstance(comps, list) or not comps or any(c not in ("x", "y", "z") for c in comps)
+                or len(set(comps)) != len(comps)):
+            raise ob.error("expected a list of distinct axes among x, y, z", "components")
+        components = tuple("xyz".index(c) for c in comps)
+        if ob.has("force_N"):
+            target = ob.vector("force_N", 3)
+        elif getattr(robot, "body", None) is None:
+            raise ob.error("expected force_N (no body block to derive drag and weight in water from)", "force_N")
+    elif objective == "max_thrust" and ob.has("mean_speed_m_s"):
+        raise ob.error("mean_speed_m_s applies to cost_of_transport", "mean_speed_m_s")
+    ob.finish()
+
+    margin, speed_margin = 1.0, 1.0
+    vel, tq, qb = {}, {}, {}
+    for sl in legs:
+        leg = sl.leg
+        lower = np.array([j.limits.lower if j.limits.lower is not None else -np.inf for j in leg.joints])
+        upper = np.array([j.limits.upper if j.limits.upper is not None else np.inf for j in leg.joints])
+        qb[leg.name] = (lower, upper)
+        vel[leg.name] = np.array([j.velocity_limit if j.velocity_limit is not None else np.inf for j in leg.joints])
+        tq[leg.name] = np.array([j.torque_limit if j.torque_limit is not None else np.inf for j in leg.joints])
+    bn = node.child("bounds", None)
+    if bn is not None:
+        margin = bn.number("torque_margin", 1.0, positive=True, max=1.0)
+        speed_margin = bn.number("speed_margin", 1.0, positive=True, max=1.0)
+        bn.finish()
+
+    seabed_z, clearance, band, vmax = None, 0.0, None, None
+    body_clearance = None
+    cn = node.child("constraints", None)
+    if cn is not None:
+        bc = cn.child("body", None)
+        if bc is not None:
+            if robot.body is None:
+                raise bc.error(f"{robot.file} has no body block (size_m, ...) to keep the legs out of", "clearance_m")
+            body_clearance = bc.number("clearance_m", 0.0, min=0.0)
+            bc.finish()
+        sb = cn.child("seabed", None)
+        if sb is not None:
+            seabed_z = sb.number("z_m")
+            clearance = sb.number("clearance_m", 0.0, min=0.0)
+            ns = sb.child("near_bed_speed", None)
+            if ns is not None:
+                band = ns.number("band_m", positive=True)
+                vmax = ns.number("max_normal_speed_m_s", positive=True)
+                ns.finish()
+            sb.finish()
+        cn.finish()
+
+    eps, quad, ipopt = parse_solver(node)
+
+    guess = _guess(node, legs)
+    vf = node.child("verify", None)
+    ltol, spi = 1e-3, 8
+    if vf is not None:
+        ltol = vf.number("limit_tolerance", ltol, min=0.0)
+        spi = vf.integer("samples_per_interval", spi, min=1)
+        vf.finish()
+    rt = node.child("retime", None)
+    grid = 600
+    if rt is not None:
+        grid = rt.integer("gridpoints", grid, min=10)
+        rt.finish()
+    node.finish()
+    return StrokeProblem(
+        file=str(path), file_sha256=hashlib.sha256(raw_text).hexdigest(), name=name, robot=robot, legs=legs,
+        gravity_body=gravity, period=period, period_bounds=bounds, motion=motion, speed=speed, objective=objective,
+        direction=tuple(float(v) for v in d), power_budget=budget, required_thrust=req, mean_speed=mean_speed,
+        target_force=target, force_components=components, torque_margin=margin, velocity_bounds=vel,
+        torque_bounds=tq, q_bounds=qb,
+        seabed_z=seabed_z, clearance=clearance, near_seabed_band=band, near_seabed_speed=vmax, scheme=scheme,
+        intervals=intervals, eps=eps, quadrature=quad, guess=guess, ipopt=ipopt, limit_tol=ltol,
+        samples_per_interval=spi, gridpoints=grid, body_clearance=body_clearance,
+        speed_margin=speed_margin)
+
+
+def _legs(node: Node, robot: Robot) -> tuple[StrokeLeg, ...]:
+    out: list[StrokeLeg] = []
+    entries = node.children("legs")
+    names = [e.string("name") for e in entries]
+    for i, e in enumerate(entries):
+        try:
+            leg = robot.leg(names[i])
+        except InputError as exc:
+            raise e.error(exc.expected, "name") from None
+        if names[i] in names[:i]:
+            raise e.error(f"leg {names[i]!r} is listed twice", "name")
+        follows, phase, signs = None, 0.0, None
+        if e.has("follows"):
+            follows = e.string("follows", choices=[n for n in names if n != names[i]])
+            phase = e.number("phase", 0.0, min=0.0)
+            if phase >= 1.0:
+                raise e.error(f"expected a fraction of the period in [0, 1), got {phase:g}", "phase")
+            ref = robot.leg(follows)
+            if ref.dof != leg.dof:
+                raise e.error(f"leg {follows!r} has {ref.dof} joints, this one {leg.dof}", "follows")
+            signs = e.vector("signs", leg.dof, (1.0,) * leg.dof)
+            if any(s not in (-1.0, 1.0) for s in signs):
+                raise e.error("expected each sign to be 1 or -1", "signs")
+        elif e.has("phase") or e.has("signs"):
+            raise e.error("phase and signs need follows (the reference leg)", "phase" if e.has("phase") else "signs")
+        e.finish()
+        out.append(StrokeLeg(leg, follows, phase, signs))
+    for i, sl in enumerate(out):
+        if sl.follows is not None and next(o for o in out if o.name == sl.follows).follows is not None:
+            raise InputError(node.file, f"legs[{i}].follows", f"leg {sl.follows!r} follows another leg itself; "
+                             "name a reference leg (one without follows)")
+    return tuple(out)
+
+
+def _guess(node: Node, legs: tuple[StrokeLeg, ...]) -> Guess:
+    """``guess: {<leg>: {centre_deg, amplitude_deg, phase_deg}}`` for reference legs; default: the joint range
+    centres, 20 deg amplitude on the first joint, none on the others."""
+    centre, amp, phase = {}, {}, {}
+    gn = node.child("guess", None)
+    for sl in legs:
+        if sl.follows is not None:
+            continue
+        leg, n = sl.leg, sl.leg.dof
+        sc = _angles(leg)
+        lo = np.array([j.limits.lower if j.limits.lower is not None else 0.0 for j in leg.joints])
+        hi = np.array([j.limits.upper if j.limits.upper is not None else 0.0 for j in leg.joints])
+        c = (lo + hi) / 2
+        a = np.zeros(n)
+        a[0] = 20 * DEG
+        p = np.zeros(n)
+        if gn is not None and gn.has(leg.name):
+            g = gn.child(leg.name)
+            c = np.array(g.vector("centre_deg", n, tuple(c / sc))) * sc
+            a = np.array(g.vector("amplitude_deg", n, tuple(a / sc), min=0.0)) * sc
+            p = np.array(g.vector("phase_deg", n, tuple(p))) * DEG
+            g.finish()
+        centre[leg.name], amp[leg.name], phase[leg.name] = c, a, p
+    if gn is not None:
+        gn.finish()
+    return Guess(centre, amp, phase)
+
+
+def describe_stroke(p: StrokeProblem) -> str:
+    """One line for ``crabster-plan validate``."""
+    per = f"{p.period:g} s" if p.period is not None else f"free in [{p.period_bounds[0]:g}, {p.period_bounds[1]:g}] s"
+    legs = ", ".join(sl.name + (f" (follows {sl.follows} at {sl.phase:g} T)" if sl.follows else "") for sl in p.legs)
+    mot = {"still": "still water", "prescribed": f"swimming at {p.speed:g} m/s", "surge": "free surge"}[p.motion]
+    return (f"{p.file}: ok: {p.name}: robot {p.robot.name}, legs {legs}; period {per}; {mot}; objective "
+            f"{p.objective}; {p.scheme} with {p.intervals} intervals")
+
+
+def is_stroke_file(path: str | Path) -> bool:
+    """True when the YAML file declares ``kind: stroke``."""
+    try:
+        data = load_yaml(path)
+    except InputError:
+        return False
+    return isinstance(data, dict) and data.get("kind") == "stroke"
+
+
+__all__ = ["StrokeLeg", "StrokeProblem", "load_stroke_problem", "describe_stroke", "is_stroke_file"]
