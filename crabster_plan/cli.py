@@ -19,8 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from crabster_plan.io.errors import CrabsterError, InputError
-
-DEG = math.pi / 180.0
+from crabster_plan.model.constants import DEG
 
 
 def _parse_vector(text: str, option: str, n: int | None) -> np.ndarray:
@@ -151,7 +150,8 @@ def cmd_torque(args) -> int:
 
 
 def cmd_dynamics(args) -> int:
-    from crabster_plan.model.leg_model import GRAVITY, TERM_OUTPUTS
+    from crabster_plan.model.constants import GRAVITY
+    from crabster_plan.model.leg_model import TERM_OUTPUTS
 
     robot, leg, model = _load_model(args)
     n = leg.dof
@@ -233,11 +233,13 @@ def _read_path(source: str, leg, rad: bool) -> np.ndarray:
 
 
 def cmd_retime(args) -> int:
+    from crabster_plan.io.errors import VerificationError
+    from crabster_plan.model.constants import GRAVITY
     from crabster_plan.model.hydrodynamics import RECOMMENDED
-    from crabster_plan.model.leg_model import GRAVITY, LegModel
-    from crabster_plan.plan.run import VerificationError, _path_knots, retime_path
+    from crabster_plan.model.leg_model import LegModel
     from crabster_plan.model.robot import load_robot
     from crabster_plan.motion.trajectory import Trajectory
+    from crabster_plan.plan.run import _path_knots, retime_path
 
     robot = load_robot(args.robot)
     leg = _choose_leg(robot, args.leg)
@@ -259,9 +261,9 @@ def cmd_retime(args) -> int:
 
 
 def cmd_validate(args) -> int:
-    from crabster_plan.posture import scara as postures
-    from crabster_plan.plan.problem import describe, load_problem
     from crabster_plan.io.schema import load_yaml
+    from crabster_plan.plan.problem import describe, load_problem
+    from crabster_plan.posture import scara as postures
 
     for path in args.problems:
         data = load_yaml(path)
@@ -281,10 +283,10 @@ def cmd_validate(args) -> int:
 
 
 def cmd_plot(args) -> int:
-    from crabster_plan.plan.export import load_warm_start
-    from crabster_plan.plan.run import write_plots
-    from crabster_plan.plan.problem import load_problem
     from crabster_plan.motion.trajectory import Trajectory
+    from crabster_plan.plan.export import load_warm_start
+    from crabster_plan.plan.problem import load_problem
+    from crabster_plan.plan.run import write_plots
     from crabster_plan.plan.verify import verify
 
     folder = Path(args.folder)

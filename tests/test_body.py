@@ -10,8 +10,9 @@ import pytest
 
 from crabster_plan.io.errors import InputError
 from crabster_plan.model.body import BodyModel
+from crabster_plan.model.constants import GRAVITY
 from crabster_plan.model.kinematics import forward_kinematics
-from crabster_plan.model.leg_model import GRAVITY, LegModel
+from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.robot import load_robot
 
 ROBOTS = Path(__file__).resolve().parents[1] / "problems" / "robots"

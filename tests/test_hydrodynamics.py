@@ -23,8 +23,8 @@ import pytest
 import yaml
 
 from crabster_plan import RECOMMENDED, LegModel, Quadrature
-from crabster_plan.model.reference import fluid_torque_strips
 from crabster_plan.model.hydrodynamics import speed_moments
+from crabster_plan.model.reference import fluid_torque_strips
 from crabster_plan.model.robot import Joint
 
 OUT = ("tau_drag", "tau_lift", "tau_fluid", "D", "force_body", "moment_body")

@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from crabster_plan.posture import leg as lp
-from crabster_plan.posture import search as ps
 from crabster_plan.cli import main
 from crabster_plan.io.errors import InputError
+from crabster_plan.posture import leg as lp
+from crabster_plan.posture import search as ps
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOT = (ROOT / "problems" / "robots" / "cr6000.yaml").as_posix()

@@ -22,8 +22,8 @@ import yaml
 
 from crabster_plan import LegModel, load_robot
 from crabster_plan.cli import main
-from crabster_plan.model.mjcf import export_mjcf, to_mjcf
 from crabster_plan.model.inertia import link_inertia
+from crabster_plan.model.mjcf import export_mjcf, to_mjcf
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOTS = ROOT / "problems" / "robots"

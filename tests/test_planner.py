@@ -31,11 +31,11 @@ import pytest
 import yaml
 
 from crabster_plan.cli import main
+from crabster_plan.io.errors import InputError, SolveError
 from crabster_plan.ocp.collocation import hermite_simpson
-from crabster_plan.io.errors import InputError
-from crabster_plan.plan.run import run_solve, trajectory_of
-from crabster_plan.plan.transcription import SolveError, Transcription
 from crabster_plan.plan.problem import ObjectiveTerm, load_problem
+from crabster_plan.plan.run import run_solve, trajectory_of
+from crabster_plan.plan.transcription import Transcription
 from crabster_plan.plan.verify import verify
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from crabster_plan.posture import search as ps
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.robot import load_robot
+from crabster_plan.posture import search as ps
 
 ROBOTS = Path(__file__).resolve().parents[1] / "problems" / "robots"
 

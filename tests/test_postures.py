@@ -18,9 +18,10 @@ import numpy as np
 import pytest
 import yaml
 
-from crabster_plan.model.reference import fluid_torque_strips
 from crabster_plan.cli import main
 from crabster_plan.io.errors import InputError
+from crabster_plan.model.reference import fluid_torque_strips
+from crabster_plan.model.robot import load_robot
 from crabster_plan.posture.scara import (
     check_claims,
     curve_features,
@@ -29,7 +30,6 @@ from crabster_plan.posture.scara import (
     run_postures,
     solve_sweep,
 )
-from crabster_plan.model.robot import load_robot
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEM = ROOT / "problems" / "scara_paper.yaml"

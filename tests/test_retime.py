@@ -23,8 +23,8 @@ import numpy as np
 import pytest
 
 from crabster_plan import LegModel, load_robot
-from crabster_plan.io.errors import CrabsterError
-from crabster_plan.motion.retime import RetimedTrajectory, RetimeError, canonical_coefficients, joint_path, retime
+from crabster_plan.io.errors import CrabsterError, RetimeError
+from crabster_plan.motion.retime import RetimedTrajectory, canonical_coefficients, joint_path, retime
 from crabster_plan.motion.trajectory import Trajectory
 
 L, D, RHO, CD, MASS, TAU, THETA = 1.0, 0.1, 1000.0, 1.2, 10.0, 50.0, 1.0

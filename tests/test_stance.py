@@ -15,13 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from crabster_plan.model.constants import DEG, G0
 from crabster_plan.model.hydrodynamics import Quadrature
-from crabster_plan.plan.transcription import foot_position
+from crabster_plan.model.points import foot_position
 from crabster_plan.model.robot import load_robot, rpy_matrix
 from crabster_plan.posture.stance import (
     AT_REST,
-    DEG,
-    G0,
     Stance,
     StanceConditions,
     StanceModel,

@@ -9,10 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from crabster_plan.posture import stance_problem as sp
 from crabster_plan.cli import main
 from crabster_plan.io.errors import InputError
-from crabster_plan.posture.stance import DEG, current_from, evaluate_stance, mirror_stance
+from crabster_plan.model.constants import DEG
+from crabster_plan.posture import stance_problem as sp
+from crabster_plan.posture.stance import current_from, evaluate_stance, mirror_stance
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOT = (ROOT / "problems" / "robots" / "cr6000.yaml").as_posix()

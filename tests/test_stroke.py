@@ -26,6 +26,7 @@ from crabster_plan import LegModel, load_robot
 from crabster_plan.cli import main
 from crabster_plan.io.errors import InputError
 from crabster_plan.model.kinematics import forward_kinematics
+from crabster_plan.stroke.problem import load_stroke_problem
 from crabster_plan.stroke.run import (
     ExactModels,
     StrokeMotion,
@@ -37,7 +38,6 @@ from crabster_plan.stroke.run import (
     retime_stroke,
     verify_stroke,
 )
-from crabster_plan.stroke.problem import load_stroke_problem
 from crabster_plan.stroke.transcription import StrokeTranscription, canonical_leg, surge_mass
 
 ROOT = Path(__file__).resolve().parent.parent

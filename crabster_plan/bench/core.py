@@ -546,9 +546,10 @@ def _bench_dynamics(s: Settings) -> str:
     buoyancy) batched per state, against MuJoCo's ``mj_inverse`` on the exported MJCF in the same run."""
     import numpy as np
 
-    from crabster_plan.model.mjcf import to_mjcf
+    from crabster_plan.model.constants import GRAVITY
     from crabster_plan.model.hydrodynamics import Quadrature
-    from crabster_plan.model.leg_model import GRAVITY, LegModel
+    from crabster_plan.model.leg_model import LegModel
+    from crabster_plan.model.mjcf import to_mjcf
     from crabster_plan.model.robot import load_robot
 
     robot = load_robot(_robot_path(DYNAMICS_ROBOT))
@@ -717,7 +718,7 @@ class _NlpsolSpy:
 
 def _solve_once(tr: Any) -> tuple[float, Any, dict[str, Any]]:
     """Wall time of one ``tr.solve(progress=False)``, its Solution and the IPOPT statistics."""
-    from crabster_plan.plan.transcription import SolveError
+    from crabster_plan.io.errors import SolveError
 
     with _NlpsolSpy() as spy:
         t0 = time.perf_counter()
@@ -782,7 +783,7 @@ def _lowest_point(problem: Any, q: np.ndarray) -> float:
     import numpy as np
 
     from crabster_plan.model.leg_model import LegModel
-    from crabster_plan.plan.transcription import leg_points_body
+    from crabster_plan.model.points import leg_points_body
 
     model = LegModel(problem.robot, problem.leg, problem.quadrature)
     qs = ca.SX.sym("q", problem.n)
@@ -972,8 +973,8 @@ def bench_solve(output_dir: Path, s: Settings) -> Path:
 
     import casadi as ca
 
-    from crabster_plan.plan import transcription as planner
     from crabster_plan.model.compiled import version_info
+    from crabster_plan.plan import transcription as planner
     from crabster_plan.plan.problem import load_problem
 
     started = datetime.now().astimezone()

@@ -56,8 +56,9 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-from crabster_plan.io.atomic import write_text_atomic
 from crabster_plan.bench.core import _cpu_name, _table, _verdict  # one machine reading and one markdown style for all
+from crabster_plan.io.atomic import write_text_atomic
+from crabster_plan.model.constants import GRAVITY
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOT_FILE = "cr6000_forward_leg.yaml"
@@ -65,7 +66,6 @@ PROBLEM_FILE = "forward_leg_swing.yaml"
 KNOTS = 30
 BUMP_DEG = (0.0, 20.0, -20.0, 0.0, 15.0, 0.0)  # detour added at mid-path [deg]
 REF_ACCELERATION = 10.0  # [rad/s^2] reference case only
-GRAVITY = (0.0, 0.0, -9.80665)
 GRIDPOINTS, GRIDPOINTS_QUICK = 1000, 300
 SAMPLES_PER_INTERVAL = 20  # overshoot sampling
 
@@ -90,8 +90,8 @@ def bench_path(leg, knots: int = KNOTS):
     a smooth detour; raises if a knot leaves the joint limits."""
     import numpy as np
 
-    from crabster_plan.plan.problem import load_problem
     from crabster_plan.motion.trajectory import quintic_guess
+    from crabster_plan.plan.problem import load_problem
 
     problem = load_problem(_file("", PROBLEM_FILE))
     q0, q1 = np.array(problem.start.q), np.array(problem.goal.q)
@@ -150,8 +150,8 @@ def _bench(output_dir: Path, s) -> Path:
     from crabster_plan.model.compiled import Batched, version_info
     from crabster_plan.model.hydrodynamics import RECOMMENDED
     from crabster_plan.model.leg_model import LegModel
-    from crabster_plan.motion.retime import canonical_coefficients, joint_path, retime
     from crabster_plan.model.robot import load_robot
+    from crabster_plan.motion.retime import canonical_coefficients, joint_path, retime
 
     started = datetime.now().astimezone()
     load_start = os.getloadavg()

@@ -30,8 +30,8 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from crabster_plan.io.atomic import write_text_atomic
 from crabster_plan.bench.core import _cpu_name, _table, _verdict
+from crabster_plan.io.atomic import write_text_atomic
 
 CASES = (("stroke_rear_leg.yaml", "single 4-DOF leg, 60 intervals", 3.0),
          ("stroke_four_legs_surge.yaml", "four legs (16 joints) with body surge", 60.0))
@@ -48,8 +48,8 @@ def _root() -> Path:
 
 def bench_stroke(output_dir: Path, s) -> Path:
     """Run the benchmark with ``s.repeats`` timed solves per case (3 with ``s.quick``)."""
-    from crabster_plan.stroke.run import ExactModels, baseline_stroke, evaluate, motion_of_solution
     from crabster_plan.stroke.problem import load_stroke_problem
+    from crabster_plan.stroke.run import ExactModels, baseline_stroke, evaluate, motion_of_solution
     from crabster_plan.stroke.transcription import StrokeTranscription
 
     repeats = 3 if s.quick else s.repeats

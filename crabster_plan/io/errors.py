@@ -22,3 +22,34 @@ class InputError(CrabsterError):
         self.expected = expected
         where = ": ".join(p for p in (file, key) if p)
         super().__init__(f"{where}: {expected}" if where else expected)
+
+
+class SolveError(CrabsterError):
+    """The solver did not converge; carries IPOPT's status, the binding constraints (in the message) and the
+    last iterate as a solution object of the problem kind (or None)."""
+
+    exit_code = 3
+
+    def __init__(self, message: str, status: str, solution: object | None = None) -> None:
+        super().__init__(message)
+        self.status = status
+        self.solution = solution
+
+
+class VerificationError(CrabsterError):
+    """A trajectory (plan, retimed path, stroke) fails verification against the exact model; it was exported
+    only under an UNVERIFIED name."""
+
+    exit_code = 3
+
+
+class RetimeError(CrabsterError):
+    """The path cannot be time-parameterized (names the joint and the path position where possible)."""
+
+    exit_code = 3
+
+
+class SimulationError(CrabsterError):
+    """A forward simulation failed (the integrator stopped)."""
+
+    exit_code = 3

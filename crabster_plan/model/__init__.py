@@ -1,1 +1,3 @@
-"""The physics: robot description, environment, kinematics, hydrodynamics, inertia, dynamics, actuators, body, compiled-function cache. Imports only io."""
+"""The physics: robot description, environment, kinematics, hydrodynamics, inertia, dynamics, actuators, body,
+compiled-function cache. Imports only io.
+"""

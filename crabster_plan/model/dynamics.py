@@ -24,6 +24,7 @@ import casadi as ca
 import numpy as np
 
 from crabster_plan.model.robot import Leg
+
 from .inertia import LinkInertia
 from .kinematics import Frames, link_twists, wrenches_to_torques
 

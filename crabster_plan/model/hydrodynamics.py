@@ -34,6 +34,7 @@ import casadi as ca
 import numpy as np
 
 from crabster_plan.model.robot import Leg, Segment
+
 from .kinematics import forward_kinematics, link_twists, wrenches_to_torques
 from .sections import coefficient
 

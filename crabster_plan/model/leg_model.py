@@ -14,7 +14,9 @@ import casadi as ca
 import numpy as np
 
 from crabster_plan.model.compiled import Batched, compile_function
+from crabster_plan.model.constants import GRAVITY
 from crabster_plan.model.robot import Leg, Robot
+
 from . import dynamics as dyn
 from .hydrodynamics import RECOMMENDED, Quadrature, leg_hydrodynamics
 from .inertia import LinkInertia, link_inertia
@@ -23,7 +25,6 @@ from .kinematics import forward_kinematics
 FLUID_OUTPUTS = ("tau_drag", "tau_lift", "tau_fluid", "D", "force_body", "moment_body")
 TERM_OUTPUTS = ("tau", "inertial", "coriolis", "D", "G", "tau_drag", "tau_lift")
 POWER_OUTPUTS = ("actuator", "water", "kinetic_rate", "potential_rate")
-GRAVITY = (0.0, 0.0, -9.80665)  # [m/s^2], body frame of a level body
 
 
 class LegModel:

@@ -19,8 +19,8 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from crabster_plan.io.atomic import write_text_atomic
+from crabster_plan.model.constants import GRAVITY
 from crabster_plan.model.inertia import link_inertia
-from crabster_plan.model.leg_model import GRAVITY
 from crabster_plan.model.robot import Joint, Leg, Robot
 
 

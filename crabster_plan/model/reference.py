@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
-from crabster_plan.model.sections import coefficient
 from crabster_plan.model.robot import Leg
+from crabster_plan.model.sections import coefficient
 
 
 def _dh(theta: float, d: float, a: float, alpha: float) -> np.ndarray:

@@ -24,8 +24,8 @@ import numpy as np
 
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.schema import Node, load_yaml
+from crabster_plan.model.constants import DEG
 
-DEG = math.pi / 180.0
 AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 
 

@@ -63,18 +63,12 @@ import toppra
 import toppra.constraint as tc
 from toppra.solverwrapper.cy_seidel_solverwrapper import seidelWrapper
 
-from crabster_plan.io.errors import CrabsterError
+from crabster_plan.io.errors import RetimeError
 from crabster_plan.model.actuators import actuator_arrays, envelope_ratio
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.motion.trajectory import Trajectory
 
 _TINY_A = 1e-12  # |row coefficient of u| below which a row bounds x only (the controllable sets hold it)
-
-
-class RetimeError(CrabsterError):
-    """The path cannot be time-parameterized (names the joint and the path position where possible)."""
-
-    exit_code = 3
 
 
 # ---- path --------------------------------------------------------------------------------------------------

@@ -13,8 +13,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from crabster_plan.io.errors import CrabsterError
-from crabster_plan.model.leg_model import GRAVITY, LegModel
+from crabster_plan.io.errors import SimulationError
+from crabster_plan.model.constants import GRAVITY
+from crabster_plan.model.leg_model import LegModel
 
 METHODS = {
     # name: (CasADi plugin, options, description)
@@ -24,10 +25,6 @@ METHODS = {
                                     "collocation_scheme": "radau"},
                     "implicit Radau IIA collocation, 8 elements of order 4 per interval: stiff"),
 }
-
-
-class SimulationError(CrabsterError):
-    exit_code = 3
 
 
 @dataclass(frozen=True)

@@ -1,1 +1,3 @@
-"""Optimal-control machinery shared by every problem kind: collocation schemes, the NLP core, IPOPT options, shared YAML blocks. Imports io and model."""
+"""Optimal-control machinery shared by every problem kind: collocation schemes, the NLP core, IPOPT options, shared
+YAML blocks. Imports io and model.
+"""

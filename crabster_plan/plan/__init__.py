@@ -1,1 +1,3 @@
-"""Point-to-point plans of one leg (kind: plan): problem, transcription, verification, export; run is the only module that draws."""
+"""Point-to-point plans of one leg (kind: plan): problem, transcription, verification, export; run is the only module
+that draws.
+"""

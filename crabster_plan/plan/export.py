@@ -23,12 +23,13 @@ from pathlib import Path
 import numpy as np
 
 from crabster_plan.io.atomic import write_atomic, write_text_atomic
-from crabster_plan.model.compiled import version_info
+from crabster_plan.io.versions import package_version
 from crabster_plan.model.actuators import electrical_power, has_copper_model, motor_current
+from crabster_plan.model.compiled import version_info
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.leg_model import TERM_OUTPUTS, LegModel
-from crabster_plan.plan.problem import PlanProblem
 from crabster_plan.motion.trajectory import Trajectory
+from crabster_plan.plan.problem import PlanProblem
 from crabster_plan.plan.verify import Verification
 
 
@@ -113,7 +114,7 @@ def export(problem: PlanProblem, traj: Trajectory, verification: Verification, o
     paths["npz"] = write_atomic(out / f"{stem}.npz", write_npz)
     meta = {"problem": problem.name, "problem_file": problem.file, "problem_sha256": problem.file_sha256,
             "robot": problem.robot.name, "leg": problem.leg.name, "joints": list(traj.joint_names),
-            "versions": {**version_info(), "crabster_plan": _version()}, "verified": verification.passed,
+            "versions": {**version_info(), "crabster_plan": package_version()}, "verified": verification.passed,
             "export_dt_s": dt, "samples": int(samples.t.size), "duration_s": traj.duration,
             "verification": verification.summary()}
     if solution is not None:
@@ -149,19 +150,13 @@ def export_retimed(model: LegModel, result, flow, gravity, out_dir: str | Path, 
 
     paths["npz"] = write_atomic(out / f"{stem}.npz", write_npz)
     info = {"robot": model.robot.name, "leg": model.leg.name, "joints": list(traj.joint_names),
-            "versions": {**version_info(), "crabster_plan": _version()}, "verified": bool(result.valid),
+            "versions": {**version_info(), "crabster_plan": package_version()}, "verified": bool(result.valid),
             "export_dt_s": dt, "samples": int(samples.t.size), "retime": result.summary(),
             "durations_per_iteration_s": list(result.durations)}
     if meta:
         info.update(meta)
     paths["json"] = write_text_atomic(out / "retimed.json", json.dumps(info, indent=2, default=_jsonable) + "\n")
     return paths
-
-
-def _version() -> str:
-    from . import __version__
-
-    return __version__
 
 
 def _jsonable(o):

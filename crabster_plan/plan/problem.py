@@ -14,17 +14,15 @@ from pathlib import Path
 
 import numpy as np
 
-from crabster_plan.ocp.collocation import SCHEMES
 from crabster_plan.io.errors import InputError
-from crabster_plan.model.hydrodynamics import QUADRATURES, Quadrature
-from crabster_plan.model.robot import DEG, Fluid, Leg, Robot, load_robot, rpy_matrix
 from crabster_plan.io.schema import Node, load_yaml
+from crabster_plan.model.constants import DEG, G0
+from crabster_plan.model.hydrodynamics import Quadrature
+from crabster_plan.model.robot import Fluid, Leg, Robot, load_robot, rpy_matrix
+from crabster_plan.ocp.blocks import parse_solver
+from crabster_plan.ocp.collocation import SCHEMES
 
 OBJECTIVE_TERMS = ("drag_energy", "effort", "electrical_energy", "time", "acceleration")
-# The NLP's strip quadrature: with the speed smoothed (eps > 0) the integrand is smooth and 3 Gauss points per
-# segment keep the Hessian small; every solution is then verified with the exact model (RECOMMENDED, eps = 0).
-NLP_QUADRATURE = Quadrature("gauss", 3)
-G0 = 9.80665
 
 
 @dataclass(frozen=True)
@@ -127,27 +125,6 @@ def parse_environment(node: Node, robot: Robot) -> tuple[Robot, tuple[float, flo
         gravity = tuple(float(v) for v in R.T @ np.array([0.0, 0.0, -g]))
         body.finish()
     return robot, gravity
-
-
-def parse_solver(node: Node) -> tuple[float, Quadrature, dict]:
-    """The ``solver`` block of an optimisation problem file: speed smoothing ``eps`` [m/s] (default 0.01), the
-    NLP's strip quadrature (default :data:`NLP_QUADRATURE`) and IPOPT options passed through."""
-    sv = node.child("solver", None)
-    eps, quad, ipopt = 0.01, NLP_QUADRATURE, {}
-    if sv is not None:
-        eps = sv.number("smoothing_eps_m_s", eps, positive=True)
-        qn = sv.child("quadrature", None)
-        if qn is not None:
-            quad = Quadrature(qn.string("method", NLP_QUADRATURE.method, choices=QUADRATURES),
-                              qn.integer("n", NLP_QUADRATURE.n, min=1))
-            qn.finish()
-        ip = sv.raw("ipopt", {})
-        if not isinstance(ip, dict) or not all(isinstance(v, str | int | float) and not isinstance(v, bool)
-                                               for v in ip.values()):
-            raise sv.error("expected a mapping of IPOPT option names to numbers or strings", "ipopt")
-        ipopt = dict(ip)
-        sv.finish()
-    return eps, quad, ipopt
 
 
 def load_problem(path: str | Path) -> PlanProblem:

@@ -14,18 +14,15 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from crabster_plan.io.errors import CrabsterError
-from crabster_plan.plan.export import export, load_warm_start, verification_outputs
+from crabster_plan.io.errors import CrabsterError, SolveError, VerificationError
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.leg_model import LegModel
-from crabster_plan.plan.transcription import Solution, SolveError, Transcription, leg_points_body
-from crabster_plan.plan.problem import ObjectiveTerm, PlanProblem, load_problem
+from crabster_plan.model.points import leg_points_body
 from crabster_plan.motion.trajectory import Trajectory, quintic_rest_to_rest
+from crabster_plan.plan.export import export, load_warm_start, verification_outputs
+from crabster_plan.plan.problem import ObjectiveTerm, PlanProblem, load_problem
+from crabster_plan.plan.transcription import Solution, Transcription
 from crabster_plan.plan.verify import Verification, verify
-
-
-class VerificationError(CrabsterError):
-    exit_code = 3
 
 
 def trajectory_of(sol: Solution) -> Trajectory:
@@ -61,8 +58,8 @@ def retime_path(model: LegModel, knots_q: np.ndarray, flow, gravity, out_dir: Pa
                 gridpoints: int, dt: float | None, envelope: bool = True, plots: bool = True,
                 meta: dict | None = None):
     """Retime the path through ``knots_q`` (n x K) with TOPP-RA and the exact model; export and plot it."""
-    from crabster_plan.plan.export import export_retimed
     from crabster_plan.motion.retime import retime
+    from crabster_plan.plan.export import export_retimed
 
     res = retime(model, knots_q, flow=flow, gravity=gravity, duration=duration, gridpoints=gridpoints,
                  envelope=envelope)

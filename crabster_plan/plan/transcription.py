@@ -20,7 +20,6 @@ wrapped into one per-point function that is mapped over all points.
 from __future__ import annotations
 
 import math
-import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -28,31 +27,20 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from crabster_plan.ocp.collocation import Scheme, lagrange_coefficients, make_scheme
-from crabster_plan.model.compiled import compile_library
-from crabster_plan.io.errors import CrabsterError, InputError
+from crabster_plan.io.errors import SolveError
 from crabster_plan.model.actuators import electrical_power
+from crabster_plan.model.compiled import compile_library
 from crabster_plan.model.leg_model import LegModel
-from crabster_plan.plan.problem import PlanProblem, Waypoint
+from crabster_plan.model.points import inverse_kinematics, leg_points_body
 from crabster_plan.motion.trajectory import quintic_guess
+from crabster_plan.ocp.collocation import Scheme, lagrange_coefficients, make_scheme
+from crabster_plan.ocp.ipopt import THREADS, ipopt_options
+from crabster_plan.plan.problem import PlanProblem, Waypoint
 
-DEG = math.pi / 180.0
-THREADS = min(2, os.cpu_count() or 1)  # per-point derivative maps run on both cores
 # Weight of int |qdd / a_s|^2 dt / T0 added to every objective: joints that the objective hardly sees (the roll
 # joints, whose drag torque is zero) otherwise chatter between knots and midpoints; 1e-3 removes the chatter at
 # a cost of < 1 % drag energy on the shipped swings (and made the forward-leg plan pass verification).
 REGULARIZATION = 1e-3
-
-
-class SolveError(CrabsterError):
-    """The solver did not converge; carries IPOPT's status and the binding constraints."""
-
-    exit_code = 3
-
-    def __init__(self, message: str, status: str, solution: Solution | None = None) -> None:
-        super().__init__(message)
-        self.status = status
-        self.solution = solution
 
 
 @dataclass(frozen=True)
@@ -136,107 +124,6 @@ def stage_derivatives(stage: ca.Function) -> list[ca.Function]:
     # jac_<stage> lets CasADi differentiate the compiled stage where it still wants to (nlp_grad, once per solve)
     compiled = compile_library([stage, grad, jac, hess, stage.jacobian()], optimize="-O0", upgrade="-O1")
     return compiled[:4]
-
-
-def leg_points_body(model: LegModel, q, which: str = "all"):
-    """Body-frame positions (3 x m) of the foot (``which='foot'``: origin of the last frame), of the frame
-    origins from the base to the foot (``'frames'``, n + 1 points), or of every frame origin after the base
-    and every segment end point (``'all'``)."""
-    from crabster_plan.model.kinematics import forward_kinematics
-
-    fr = forward_kinematics(model.leg, q)
-    Rb = ca.DM(np.array(model.leg.base_rotation))
-    pb = ca.DM(np.array(model.leg.base_xyz))
-    pts = [fr.o[-1]]
-    if which == "frames":
-        pts = list(fr.o)
-    elif which == "all":
-        pts = list(fr.o[1:])
-        for j, joint in enumerate(model.leg.joints, start=1):
-            for seg in joint.segments:
-                for p in (seg.start, seg.end):
-                    pts.append(fr.o[j] + ca.mtimes(fr.R[j], ca.DM(p)))
-    P = ca.horzcat(*pts)
-    return ca.mtimes(Rb, P) + ca.repmat(pb, 1, P.shape[1])
-
-
-def foot_position(model: LegModel) -> ca.Function:
-    q = ca.SX.sym("q", model.n)
-    return ca.Function("foot", [q], [leg_points_body(model, q, "foot")[:, 0]], ["q"], ["foot"])
-
-
-# ----------------------------------------------------------------------------------------------------------
-def inverse_kinematics(model: LegModel, target, q_ref: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-                       where: str) -> np.ndarray:
-    """Posture [rad] closest to ``q_ref`` that puts the foot at ``target`` [m, body frame]."""
-    q = ca.MX.sym("q", model.n)
-    err = foot_position(model)(q) - ca.DM(target)
-    S = ca.nlpsol("ik", "ipopt", {"x": q, "f": ca.sumsqr(q - q_ref), "g": err},
-                  {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"})
-    lb = np.where(np.isfinite(lower), lower, -1e20)
-    ub = np.where(np.isfinite(upper), upper, 1e20)
-    r = S(x0=np.clip(q_ref, lb, ub), lbx=lb, ubx=ub, lbg=0, ubg=0)
-    if not S.stats()["success"] or float(ca.norm_inf(r["g"])) > 1e-6:
-        raise InputError(model.robot.file, where, f"the foot cannot reach {list(target)} m within the joint "
-                         f"limits (IPOPT: {S.stats()['return_status']})")
-    return np.asarray(r["x"]).ravel()
-
-
-# ----------------------------------------------------------------------------------------------------------
-def ipopt_options(user: dict, label: str, nx: int, ng: int, verbose: bool, progress: bool
-                  ) -> tuple[dict, ca.Callback | None]:
-    """IPOPT options of the collocation NLPs (tolerance 1e-8, adaptive barrier, the problem file's options on
-    top) and, for a quiet run with progress, the live-line iteration callback (keep it alive while solving)."""
-    opts = {"print_time": False, "ipopt.print_level": 5 if verbose else 0, "ipopt.sb": "yes",
-            "ipopt.tol": 1e-8, "ipopt.max_iter": 1000, "ipopt.mu_strategy": "adaptive"}
-    for k, v in user.items():
-        opts[f"ipopt.{k}"] = v
-    cb = None
-    if progress and not verbose:
-        cb = _Progress(nx, ng, label)
-        opts["iteration_callback"] = cb
-    return opts, cb
-
-
-class _Progress(ca.Callback):
-    """IPOPT iterations summarised on one live line (stderr)."""
-
-    def __init__(self, nx: int, ng: int, label: str, stream=sys.stderr) -> None:
-        ca.Callback.__init__(self)
-        self.nx, self.ng, self.label, self.stream, self.k = nx, ng, label, stream, 0
-        self.construct("progress", {"enable_fd": False})
-
-    def get_n_in(self):
-        return ca.nlpsol_n_out()
-
-    def get_n_out(self):
-        return 1
-
-    def get_name_in(self, i):
-        return ca.nlpsol_out(i)
-
-    def get_name_out(self, i):
-        return "ret"
-
-    def get_sparsity_in(self, i):
-        name = ca.nlpsol_out(i)
-        if name in ("f",):
-            return ca.Sparsity.scalar()
-        if name in ("x", "lam_x"):
-            return ca.Sparsity.dense(self.nx)
-        if name in ("g", "lam_g"):
-            return ca.Sparsity.dense(self.ng)
-        return ca.Sparsity(0, 0)
-
-    def eval(self, arg):
-        self.k += 1
-        # one live line on a terminal; in a log file only every 25th iteration
-        if self.stream.isatty():
-            self.stream.write(f"\r{self.label}: IPOPT iteration {self.k:4d}, objective {float(arg[1]):.6g}   ")
-        elif self.k % 25 == 0:
-            self.stream.write(f"{self.label}: IPOPT iteration {self.k:4d}, objective {float(arg[1]):.6g}\n")
-        self.stream.flush()
-        return [0]
 
 
 class Transcription:

@@ -22,12 +22,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from crabster_plan.io.errors import SimulationError
 from crabster_plan.model.actuators import electrical_power, envelope_ratio, motor_current
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.leg_model import TERM_OUTPUTS, LegModel
-from crabster_plan.plan.problem import PlanProblem
-from crabster_plan.motion.simulate import SimulationError, simulate
+from crabster_plan.motion.simulate import simulate
 from crabster_plan.motion.trajectory import Trajectory
+from crabster_plan.plan.problem import PlanProblem
 
 
 @dataclass(frozen=True)
@@ -140,7 +141,7 @@ def verify(problem: PlanProblem, traj: Trajectory, samples: int | None = None, m
     if problem.seabed_z is not None:
         import casadi as ca
 
-        from crabster_plan.plan.transcription import leg_points_body  # the same point set the NLP constrains
+        from crabster_plan.model.points import leg_points_body
 
         qq = ca.SX.sym("q", model.n)
         zf = ca.Function("z", [qq], [leg_points_body(model, qq, problem.clearance_points)[2, :]])

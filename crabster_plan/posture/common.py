@@ -10,8 +10,8 @@ import math
 from pathlib import Path
 
 from crabster_plan.io.errors import InputError
-from crabster_plan.model.robot import Robot, load_robot
 from crabster_plan.io.schema import Node, check_number
+from crabster_plan.model.robot import Robot, load_robot
 
 
 def problem_robot(node: Node, path: Path) -> Robot:

@@ -50,16 +50,24 @@ from pathlib import Path
 
 import numpy as np
 
-from crabster_plan.posture import search as ps
 from crabster_plan.io.atomic import write_text_atomic
 from crabster_plan.io.errors import InputError
-from crabster_plan.model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature
-from crabster_plan.model.leg_model import GRAVITY, LegModel
-from crabster_plan.model.robot import Robot
 from crabster_plan.io.schema import Node, load_yaml
-from crabster_plan.posture.common import check_run_args, csv_text, fmt, numbers, problem_leg, problem_robot, progress_line
+from crabster_plan.model.constants import DEG, GRAVITY
+from crabster_plan.model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature
+from crabster_plan.model.leg_model import LegModel
+from crabster_plan.model.robot import Robot
+from crabster_plan.posture import search as ps
+from crabster_plan.posture.common import (
+    check_run_args,
+    csv_text,
+    fmt,
+    numbers,
+    problem_leg,
+    problem_robot,
+    progress_line,
+)
 
-DEG = math.pi / 180.0
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
 VELOCITY_QUANTITIES = ("drag_torque",)
 ZERO = 1e-9  # a nominal value below this is zero (e.g. a roll joint turning a segment about its own axis)

@@ -5,20 +5,19 @@ matplotlib lives here and in :mod:`crabster_plan.plan.plots` only; figures are w
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from crabster_plan.model.constants import DEG
 from crabster_plan.plan.plots import _save, plt  # the shared Agg setup and atomic PNG writer
 
 if TYPE_CHECKING:
-    from crabster_plan.posture.leg import CurrentResult, LegPostureProblem, SearchCase, SweepOutcome
     from crabster_plan.model.leg_model import LegModel
+    from crabster_plan.posture.leg import CurrentResult, LegPostureProblem, SearchCase, SweepOutcome
 
-DEG = math.pi / 180.0
 _COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive")
 
 

@@ -58,13 +58,13 @@ import numpy as np
 
 from crabster_plan.io.atomic import write_atomic, write_text_atomic
 from crabster_plan.io.errors import InputError
+from crabster_plan.io.schema import Node, _suggest, load_yaml
+from crabster_plan.model.constants import DEG
 from crabster_plan.model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.robot import Robot
-from crabster_plan.io.schema import Node, _suggest, load_yaml
 from crabster_plan.posture.common import check_run_args, csv_text, problem_leg, problem_robot
 
-DEG = math.pi / 180.0
 QUANTITIES = ("tau_fluid", "tau_drag", "tau_lift", "D")
 FEATURES = ("sign_change", "min_abs", "max_abs", "constant")
 ANGLE_FEATURES = ("sign_change", "min_abs", "max_abs")

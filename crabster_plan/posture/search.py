@@ -39,10 +39,10 @@ import casadi as ca
 import numpy as np
 
 from crabster_plan.model.compiled import Batched, compile_function
-from crabster_plan.model.leg_model import GRAVITY, LegModel
-from crabster_plan.plan.transcription import foot_position, leg_points_body
+from crabster_plan.model.constants import DEG, GRAVITY
+from crabster_plan.model.leg_model import LegModel
+from crabster_plan.model.points import foot_position, leg_points_body
 
-DEG = math.pi / 180.0
 QUANTITIES = ("drag_torque", "worst_drag", "holding_torque", "holding_ratio", "current_force", "current_moment")
 MAX_BATCH = 1_000_000  # states per batched call in the worst-drag search
 _FOOT: dict[int, Batched] = {}

@@ -67,15 +67,14 @@ import casadi as ca
 import numpy as np
 
 from crabster_plan.model.body import BodyModel
+from crabster_plan.model.constants import DEG, G0
 from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.kinematics import forward_kinematics
 from crabster_plan.model.leg_model import LegModel
-from crabster_plan.plan.transcription import inverse_kinematics, leg_points_body
-from crabster_plan.posture.search import joint_bounds, torque_limits
+from crabster_plan.model.points import inverse_kinematics, leg_points_body
 from crabster_plan.model.robot import Robot
+from crabster_plan.posture.search import joint_bounds, torque_limits
 
-G0 = 9.80665  # [m/s^2] standard gravity, world -z
-DEG = math.pi / 180.0
 AT_REST = Quadrature("gauss", 1)  # exact at rest in a uniform flow (module docstring)
 LOAD_OUTPUTS = ("hydro_force", "hydro_moment", "weight_force", "weight_moment", "feet", "gaps")
 

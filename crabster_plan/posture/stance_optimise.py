@@ -36,7 +36,15 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from crabster_plan.posture.stance import DEG, Stance, StanceConditions, StanceModel, StanceReport, evaluate_stance, nominal_stance
+from crabster_plan.model.constants import DEG
+from crabster_plan.posture.stance import (
+    Stance,
+    StanceConditions,
+    StanceModel,
+    StanceReport,
+    evaluate_stance,
+    nominal_stance,
+)
 
 OBJECTIVES = ("drag_force", "overturning_moment", "tipover_margin", "friction_usage", "holding_ratio")
 _EPIGRAPH = ("tipover_margin", "holding_ratio")

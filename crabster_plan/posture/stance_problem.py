@@ -11,7 +11,8 @@ Problem file (every key validated, unknown keys rejected with a near-miss hint):
     name, description    strings (description optional)
     robot                a robot file with a ``body`` block, relative to this file
     nominal              {height_m (default 1.0), reach_m (default 1.05)}: every foot ``reach_m`` out from its hip
-                         on the seabed ``height_m`` below the body origin (:func:`~crabster_plan.posture.stance.nominal_stance`)
+                         on the seabed ``height_m`` below the body origin
+                         (:func:`~crabster_plan.posture.stance.nominal_stance`)
     friction             foot-seabed friction coefficient mu (default 0.5)
     torque_margin        admissible |tau| / torque limit of the holding torques (default 1.0)
     min_normal_force_N   least normal force per foot (default 10 N)
@@ -44,11 +45,25 @@ import numpy as np
 
 from crabster_plan.io.atomic import write_text_atomic
 from crabster_plan.io.errors import InputError
-from crabster_plan.model.robot import Robot
 from crabster_plan.io.schema import Node, load_yaml
-from crabster_plan.posture.stance import DEG, Stance, StanceConditions, StanceModel, current_from, evaluate_stance, nominal_stance
-from crabster_plan.posture.stance_optimise import OBJECTIVES, StanceOptimisation, endurance, optimise_stance, stance_current_sweep
+from crabster_plan.model.constants import DEG
+from crabster_plan.model.robot import Robot
 from crabster_plan.posture.common import check_run_args, csv_text, fmt, numbers, problem_robot, progress_line
+from crabster_plan.posture.stance import (
+    Stance,
+    StanceConditions,
+    StanceModel,
+    current_from,
+    evaluate_stance,
+    nominal_stance,
+)
+from crabster_plan.posture.stance_optimise import (
+    OBJECTIVES,
+    StanceOptimisation,
+    endurance,
+    optimise_stance,
+    stance_current_sweep,
+)
 
 
 def _fmt(x: float | None, digits: int = 4) -> str:

@@ -10,7 +10,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from crabster_plan.plan.transcription import leg_points_body
+from crabster_plan.model.points import leg_points_body
 from crabster_plan.plan.plots import _save, plot_stick_strip, plt
 from crabster_plan.stroke.transcription import base_pose
 

@@ -29,12 +29,14 @@ from pathlib import Path
 
 import numpy as np
 
-from crabster_plan.ocp.collocation import SCHEMES
 from crabster_plan.io.errors import InputError
-from crabster_plan.model.hydrodynamics import Quadrature
-from crabster_plan.plan.problem import parse_environment, parse_solver
-from crabster_plan.model.robot import DEG, Leg, Robot, load_robot
 from crabster_plan.io.schema import Node, load_yaml
+from crabster_plan.model.constants import DEG
+from crabster_plan.model.hydrodynamics import Quadrature
+from crabster_plan.model.robot import Leg, Robot, load_robot
+from crabster_plan.ocp.blocks import parse_solver
+from crabster_plan.ocp.collocation import SCHEMES
+from crabster_plan.plan.problem import parse_environment
 
 OBJECTIVES = ("max_thrust", "cost_of_transport", "match_force")
 MOTIONS = ("still", "prescribed", "surge")

@@ -43,19 +43,15 @@ import casadi as ca
 import numpy as np
 
 from crabster_plan.io.atomic import write_atomic, write_text_atomic
-from crabster_plan.model.compiled import version_info
-from crabster_plan.io.errors import CrabsterError
+from crabster_plan.io.errors import CrabsterError, SolveError, VerificationError
 from crabster_plan.model.actuators import electrical_power
+from crabster_plan.model.compiled import version_info
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.kinematics import forward_kinematics, link_twists
-from crabster_plan.plan.transcription import SolveError, leg_points_body
+from crabster_plan.model.points import leg_points_body
+from crabster_plan.motion.trajectory import Trajectory
 from crabster_plan.stroke.problem import StrokeProblem, load_stroke_problem
 from crabster_plan.stroke.transcription import StrokeModels, StrokeSolution, StrokeTranscription, base_pose, surge_mass
-from crabster_plan.motion.trajectory import Trajectory
-
-
-class StrokeVerificationError(CrabsterError):
-    exit_code = 3
 
 
 @dataclass(frozen=True)
@@ -486,7 +482,8 @@ class RetimedPeriod:
 
 def retime_stroke(problem: StrokeProblem, sol: StrokeSolution, exact: ExactModels | None = None,
                   gridpoints: int | None = None) -> list[RetimedPeriod]:
-    from crabster_plan.motion.retime import RetimeError, retime
+    from crabster_plan.io.errors import RetimeError
+    from crabster_plan.motion.retime import retime
 
     ex = exact or ExactModels(problem)
     out = []
@@ -629,7 +626,7 @@ def run_stroke(problem_path: str, out_dir: str | None, plots: bool = True, retim
                baseline: bool = True, verbose: bool = False, progress: bool = True, intervals: int | None = None
                ) -> StrokeRun:
     """Solve, evaluate, verify, compare with the baseline, retime, export and plot one stroke problem. Raises
-    :class:`~crabster_plan.plan.transcription.SolveError` or :class:`StrokeVerificationError` (after writing the
+    :class:`~crabster_plan.plan.transcription.SolveError` or :class:`VerificationError` (after writing the
     UNVERIFIED export)."""
     import dataclasses
 
@@ -656,7 +653,7 @@ def run_stroke(problem_path: str, out_dir: str | None, plots: bool = True, retim
     if progress:
         print(report_text(run) + (f"\n  wrote {out_dir}/" if out_dir else ""))
     if not ver.passed:
-        raise StrokeVerificationError(f"{problem.file}: the stroke fails verification: {'; '.join(ver.reasons)}"
+        raise VerificationError(f"{problem.file}: the stroke fails verification: {'; '.join(ver.reasons)}"
                                       + (f"; exported as {Path(out_dir) / 'stroke_UNVERIFIED.csv'}" if out_dir
                                          else ""))
     return run
@@ -788,5 +785,5 @@ def write_summary(runs: list[StrokeRun], out: Path, command: str) -> Path:
     return write_text_atomic(out / "summary.md", "\n".join(lines))
 
 
-__all__ = ["SolveError", "StrokeVerificationError", "run_stroke", "run_strokes", "evaluate", "baseline_stroke",
+__all__ = ["SolveError", "VerificationError", "run_stroke", "run_strokes", "evaluate", "baseline_stroke",
            "verify_stroke", "retime_stroke", "feathering_joints", "period_mean"]

@@ -51,12 +51,14 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from crabster_plan.ocp.collocation import Scheme, make_scheme
-from crabster_plan.model.compiled import compile_library
+from crabster_plan.io.errors import SolveError
 from crabster_plan.model.actuators import electrical_power
+from crabster_plan.model.compiled import compile_library
 from crabster_plan.model.leg_model import LegModel
-from crabster_plan.plan.transcription import THREADS, SolveError, ipopt_options, leg_points_body
+from crabster_plan.model.points import leg_points_body
 from crabster_plan.model.robot import Leg
+from crabster_plan.ocp.collocation import Scheme, make_scheme
+from crabster_plan.ocp.ipopt import THREADS, ipopt_options
 from crabster_plan.stroke.problem import StrokeProblem
 
 F_REF = 100.0  # [N] scale of force rows and of the thrust objective

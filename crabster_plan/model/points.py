@@ -1,0 +1,57 @@
+"""Points of a leg in the body frame: frame origins, segment end points, the foot; inverse kinematics of the foot.
+
+Segments are straight, so a leg's lowest points are among its frame origins and segment end points: bounding
+these bounds the whole leg (seabed clearance, keeping out of the body). Positions are in metres, body frame
+(MODEL.md §1); ``q`` in radians (metres for prismatic joints).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from crabster_plan.io.errors import InputError
+from crabster_plan.model.kinematics import forward_kinematics
+from crabster_plan.model.leg_model import LegModel
+
+
+def leg_points_body(model: LegModel, q, which: str = "all"):
+    """Body-frame positions (3 x m) of the foot (``which='foot'``: origin of the last frame), of the frame
+    origins from the base to the foot (``'frames'``, n + 1 points), or of every frame origin after the base
+    and every segment end point (``'all'``)."""
+    fr = forward_kinematics(model.leg, q)
+    Rb = ca.DM(np.array(model.leg.base_rotation))
+    pb = ca.DM(np.array(model.leg.base_xyz))
+    pts = [fr.o[-1]]
+    if which == "frames":
+        pts = list(fr.o)
+    elif which == "all":
+        pts = list(fr.o[1:])
+        for j, joint in enumerate(model.leg.joints, start=1):
+            for seg in joint.segments:
+                for p in (seg.start, seg.end):
+                    pts.append(fr.o[j] + ca.mtimes(fr.R[j], ca.DM(p)))
+    P = ca.horzcat(*pts)
+    return ca.mtimes(Rb, P) + ca.repmat(pb, 1, P.shape[1])
+
+
+def foot_position(model: LegModel) -> ca.Function:
+    q = ca.SX.sym("q", model.n)
+    return ca.Function("foot", [q], [leg_points_body(model, q, "foot")[:, 0]], ["q"], ["foot"])
+
+
+# ----------------------------------------------------------------------------------------------------------
+def inverse_kinematics(model: LegModel, target, q_ref: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                       where: str) -> np.ndarray:
+    """Posture [rad] closest to ``q_ref`` that puts the foot at ``target`` [m, body frame]."""
+    q = ca.MX.sym("q", model.n)
+    err = foot_position(model)(q) - ca.DM(target)
+    S = ca.nlpsol("ik", "ipopt", {"x": q, "f": ca.sumsqr(q - q_ref), "g": err},
+                  {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"})
+    lb = np.where(np.isfinite(lower), lower, -1e20)
+    ub = np.where(np.isfinite(upper), upper, 1e20)
+    r = S(x0=np.clip(q_ref, lb, ub), lbx=lb, ubx=ub, lbg=0, ubg=0)
+    if not S.stats()["success"] or float(ca.norm_inf(r["g"])) > 1e-6:
+        raise InputError(model.robot.file, where, f"the foot cannot reach {list(target)} m within the joint "
+                         f"limits (IPOPT: {S.stats()['return_status']})")
+    return np.asarray(r["x"]).ravel()
