@@ -20,6 +20,7 @@ import numpy as np
 
 from crabster_plan.io.errors import CrabsterError, InputError
 from crabster_plan.model.constants import DEG
+from crabster_plan.model.environment import Environment
 
 
 def _parse_vector(text: str, option: str, n: int | None) -> np.ndarray:
@@ -119,8 +120,8 @@ def cmd_torque(args) -> int:
         qd = _parse_vector(args.qd, "--qd", n)[:, None]
     q = q * scale[:, None]
     qd = qd * scale[:, None]
-    current = _parse_vector(args.current, "--current", 3) if args.current else np.array(robot.fluid.current)
-    out = model.evaluate_fluid(q, qd, current, 0.0)
+    flow = _parse_vector(args.flow, "--flow", 3) if args.flow else Environment.of_robot(robot).flow
+    out = model.evaluate_fluid(q, qd, flow, 0.0)
     N = q.shape[1]
     # + 0.0 turns IEEE negative zeros into zeros for printing
     records = [{k: (out[k][:, i] + 0.0).tolist() for k in FLUID_OUTPUTS} for i in range(N)]
@@ -138,7 +139,7 @@ def cmd_torque(args) -> int:
         return 0
     rec = records[0]
     print(f"{robot.name} / {leg.name}: fluid torques [N m] (torque the water exerts; D = -tau_fluid)")
-    print(f"  flow relative to the body (body frame) [m/s]: {', '.join(f'{c:g}' for c in current)}")
+    print(f"  flow relative to the body (body frame) [m/s]: {', '.join(f'{c:g}' for c in flow)}")
     print(f"  {'joint':<16}{'tau_drag':>14}{'tau_lift':>14}{'tau_fluid':>14}{'D':>14}")
     for i, nm in enumerate(leg.joint_names):
         print(f"  {nm:<16}" + "".join(f"{rec[k][i]:>14.6g}" for k in ("tau_drag", "tau_lift", "tau_fluid", "D")))
@@ -159,11 +160,11 @@ def cmd_dynamics(args) -> int:
     q = _parse_vector(args.q, "--q", n) * scale
     qd = _parse_vector(args.qd, "--qd", n) * scale
     qdd = _parse_vector(args.qdd, "--qdd", n) * scale
-    current = _parse_vector(args.current, "--current", 3) if args.current else np.array(robot.fluid.current)
+    flow = _parse_vector(args.flow, "--flow", 3) if args.flow else Environment.of_robot(robot).flow
     gravity = _parse_vector(args.gravity, "--gravity", 3) if args.gravity else np.array(GRAVITY)
-    out = model.evaluate_terms(q, qd, qdd, current, gravity, 0.0)
+    out = model.evaluate_terms(q, qd, qdd, flow, gravity, 0.0)
     M = np.array(model.mass_matrix(q)[0])
-    power = [float(v) + 0.0 for v in model.power(q, qd, qdd, current, gravity, 0.0)]
+    power = [float(v) + 0.0 for v in model.power(q, qd, qdd, flow, gravity, 0.0)]
     rec = {k: (out[k] + 0.0).tolist() for k in TERM_OUTPUTS}
     rec["M"] = M.tolist()
     rec["power"] = dict(zip(("actuator", "water", "kinetic_rate", "potential_rate"), power, strict=True))
@@ -249,10 +250,10 @@ def cmd_retime(args) -> int:
         raise InputError(None, "--duration", "expected a positive duration in seconds")
     q = _read_path(args.source, leg, args.rad)
     knots = _path_knots(Trajectory(np.arange(q.shape[1], dtype=float), q, q * 0, q * 0, leg.joint_names))
-    current = _parse_vector(args.current, "--current", 3) if args.current else np.array(robot.fluid.current)
+    flow = _parse_vector(args.flow, "--flow", 3) if args.flow else Environment.of_robot(robot).flow
     gravity = _parse_vector(args.gravity, "--gravity", 3) if args.gravity else np.array(GRAVITY)
     model = LegModel(robot, leg, RECOMMENDED)
-    res = retime_path(model, knots, current, gravity, Path(args.output), args.duration, args.gridpoints, args.dt,
+    res = retime_path(model, knots, flow, gravity, Path(args.output), args.duration, args.gridpoints, args.dt,
                       envelope=not args.no_envelope, meta={"source": args.source})
     print(f"wrote {args.output}/")
     if not res.valid:
@@ -365,8 +366,8 @@ def _model_args(p: argparse.ArgumentParser) -> None:
     """The arguments that pick a leg model and its state units (torque, dynamics)."""
     p.add_argument("robot", help="robot YAML file")
     p.add_argument("--leg", help="leg name (required when the robot has several legs)")
-    p.add_argument("--current", help="water velocity relative to the body, body frame, vx,vy,vz [m/s] "
-                   "(default: the robot file's current)")
+    p.add_argument("--flow", help="water velocity relative to the body, body frame, vx,vy,vz [m/s] "
+                   "(default: the robot file's current_m_s, world frame, seen by a level, still body)")
     p.add_argument("--rad", action="store_true", help="angles in radians")
     p.add_argument("--quadrature", default="exact", help="strips, midpoint, gauss, gauss_split or exact")
     p.add_argument("-n", type=int, default=10, help="strips or Gauss points per segment (default 10)")
@@ -418,7 +419,8 @@ def build_parser() -> argparse.ArgumentParser:
     rt.add_argument("--duration", type=float, help="prescribed duration [s] (default: as fast as possible)")
     rt.add_argument("--gridpoints", type=int, default=1000, help="TOPP-RA grid points (default 1000)")
     rt.add_argument("--dt", type=float, help="resample the export every DT seconds")
-    rt.add_argument("--current", help="water velocity relative to the body, body frame, vx,vy,vz [m/s]")
+    rt.add_argument("--flow", help="water velocity relative to the body, body frame, vx,vy,vz [m/s] "
+                    "(default: the robot file's current, level body)")
     rt.add_argument("--gravity", help="gravity in the body frame gx,gy,gz [m/s^2]")
     rt.add_argument("--rad", action="store_true", help="waypoint CSV angles in radians")
     rt.add_argument("--no-envelope", action="store_true", help="no torque-speed envelope, only the limits")
@@ -457,7 +459,7 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-_VECTOR_OPTIONS = ("--q", "--qd", "--qdd", "--current", "--gravity")
+_VECTOR_OPTIONS = ("--q", "--qd", "--qdd", "--flow", "--gravity")
 
 
 def _join_negative_vectors(argv: list[str]) -> list[str]:

@@ -164,7 +164,7 @@ def test_states_columns_in_any_order(tmp_path, capsys):
 @pytest.mark.parametrize("c", [2.0, -1.5])
 def test_current_on_a_straight_scara(capsys, c):
     # qd = 0, links along x from 0 to 3, flow (0, c, 0): drag per unit length 1/2 rho C_D d c|c| along y
-    res = run_json(capsys, SCARA, "--q", "0,0,0", "--qd", "0,0,0", f"--current=0,{c!r},0")
+    res = run_json(capsys, SCARA, "--q", "0,0,0", "--qd", "0,0,0", f"--flow=0,{c!r},0")
     half = 0.5 * c * abs(c)
     assert res["force_body"] == approx((0.0, half * 3.0, 0.0))
     assert res["moment_body"] == approx((0.0, 0.0, half * 4.5))  # int_0^3 x dx
@@ -176,10 +176,10 @@ def test_current_on_a_straight_scara(capsys, c):
 def test_current_changes_the_result(capsys):
     still = run_json(capsys, SCARA, "--q", "0,0,0", "--qd", f"{ONE_RAD_S_IN_DEG_S},0,0")
     moving = run_json(capsys, SCARA, "--q", "0,0,0", "--qd", f"{ONE_RAD_S_IN_DEG_S},0,0",
-                      "--current", "0.5,1,0")
+                      "--flow", "0.5,1,0")
     assert moving["tau_fluid"] != approx(still["tau_fluid"])
     # a current along the links (x) adds no normal flow: nothing changes
-    axial = run_json(capsys, SCARA, "--q", "0,0,0", "--qd", f"{ONE_RAD_S_IN_DEG_S},0,0", "--current", "3,0,0")
+    axial = run_json(capsys, SCARA, "--q", "0,0,0", "--qd", f"{ONE_RAD_S_IN_DEG_S},0,0", "--flow", "3,0,0")
     for k in KEYS:
         assert axial[k] == approx(still[k]), k
 
@@ -190,7 +190,7 @@ def test_default_current_comes_from_the_robot_file(tmp_path, capsys):
     path = tmp_path / "scara_current.yaml"
     path.write_text(yaml.safe_dump(data))
     from_file = run_json(capsys, str(path), "--q", "0,0,0", "--qd", "0,0,0")
-    from_option = run_json(capsys, SCARA, "--q", "0,0,0", "--qd", "0,0,0", "--current", "0,2,0")
+    from_option = run_json(capsys, SCARA, "--q", "0,0,0", "--qd", "0,0,0", "--flow", "0,2,0")
     for k in KEYS:
         assert from_file[k] == approx(from_option[k]), k
     assert from_file["force_body"] == approx((0.0, 6.0, 0.0))
@@ -255,7 +255,7 @@ def bad_cases(tmp_path: Path) -> dict[str, tuple[tuple[str, ...], tuple[str, ...
                      (str(bad_robot), "legs[0].joints[1].link.segments[0].section.diameter_m", "> 0")),
         "q-count": ((SCARA, "--q", "0,0", "--qd", "0,0,0"), ("--q", "3")),
         "qd-not-number": ((SCARA, "--q", "0,0,0", "--qd", "0,x,0"), ("--qd", "'0,x,0'")),
-        "current-count": ((SCARA, *q, "--current", "1,0"), ("--current",)),
+        "current-count": ((SCARA, *q, "--flow", "1,0"), ("--flow",)),
         "states-missing-column": ((SCARA, "--states", missing_col), (missing_col, "qd3")),
         "states-bad-cell": ((SCARA, "--states", bad_cell), (bad_cell, "line 3", "q2", "'abc'")),
         "states-missing-file": ((SCARA, "--states", str(tmp_path / "nope.csv")), ("nope.csv",)),

@@ -680,7 +680,7 @@ def run_dynamics_json(capsys, *args: str) -> dict:
 def test_cli_dynamics_json_matches_the_model(legs, capsys):
     model = legs["rear"]
     res = run_dynamics_json(capsys, "--rad", f"--q={csv_(CLI_Q)}", f"--qd={csv_(CLI_QD)}",
-                            f"--qdd={csv_(CLI_QDD)}", f"--current={csv_(CLI_CURRENT)}",
+                            f"--qdd={csv_(CLI_QDD)}", f"--flow={csv_(CLI_CURRENT)}",
                             f"--gravity={csv_(CLI_GRAVITY)}")
     tau = np.array(res["tau"])
     parts = sum(np.array(res[k]) for k in ("inertial", "coriolis", "D", "G"))
@@ -695,7 +695,7 @@ def test_cli_dynamics_json_matches_the_model(legs, capsys):
 
 
 def test_cli_dynamics_degrees_and_defaults(legs, capsys):
-    """Without --rad the angles are degrees; without --current / --gravity the file's current (still water)
+    """Without --rad the angles are degrees; without --flow / --gravity the file's current (still water)
     and level gravity are used."""
     model = legs["rear"]
     deg = [np.degrees(v) for v in (CLI_Q, CLI_QD, CLI_QDD)]
@@ -743,7 +743,7 @@ OK_ARGS = {"--q": "0,0,0,0", "--qd": "0,0,0,0", "--qdd": "0,0,0,0"}
     ("--qdd", "0,x,0,0", "'0,x,0,0'"),
     ("--q", "1,2,three,4", "number"),
     ("--qd", "nan,0,0,0", "finite"),
-    ("--current", "1,0", "3"),
+    ("--flow", "1,0", "3"),
     ("--gravity", "0,0,g", "number"),
 ])
 def test_cli_dynamics_bad_input_is_one_line(option, value, needle):

@@ -106,7 +106,7 @@ def test_min_effort_rest_to_rest_is_the_cubic(slider_dir, intervals):
                           intervals=intervals, bounds={"actuator_limits": False})
     p = load_problem(path)
     assert p.goal.q == (1.0,)  # prismatic joints take metres in q_deg
-    assert p.gravity_body == (0.0, 0.0, 0.0)
+    np.testing.assert_array_equal(p.environment.gravity, 0.0)
     sol = Transcription(p).solve(progress=False)
     assert sol.success, sol.status
     t, q, qd, tau = sol.t, sol.q[0], sol.qd[0], sol.tau[0]
@@ -385,8 +385,8 @@ def test_export_files_resampling_breakdown_and_warm_start(tmp_path, capsys):
     # the rear leg's actuators give a winding model: motor currents and electrical power close the row
     assert header[-1] == "electrical_power_W" and all(f"current_{nm}_A" in header for nm in REAR_JOINTS)
     assert header[1:5] == [f"q_{j}_rad" for j in REAR_JOINTS]
-    for key, unit in (("qd", "rad_s"), ("qdd", "rad_s2"), ("tau", "N_m"), ("tau_drag", "N_m"),
-                      ("tau_lift", "N_m"), ("tau_inertial", "N_m"), ("tau_gravity_buoyancy", "N_m")):
+    for key, unit in (("qd", "rad_s"), ("qdd", "rad_s2"), ("tau", "N_m"), ("D_drag", "N_m"),
+                      ("D_lift", "N_m"), ("tau_inertial", "N_m"), ("tau_gravity_buoyancy", "N_m")):
         for j in REAR_JOINTS:
             assert f"{key}_{j}_{unit}" in header
     assert len(header) == 1 + 8 * 4 + 1 + 4 + 1
@@ -394,7 +394,7 @@ def test_export_files_resampling_breakdown_and_warm_start(tmp_path, capsys):
     np.testing.assert_allclose(rows[:, 0], np.arange(201) * 0.01, atol=1e-12)
     col = {h: rows[:, i] for i, h in enumerate(header)}
     for j in REAR_JOINTS:
-        parts = sum(col[f"{k}_{j}_N_m"] for k in ("tau_inertial", "tau_drag", "tau_lift", "tau_gravity_buoyancy"))
+        parts = sum(col[f"{k}_{j}_N_m"] for k in ("tau_inertial", "D_drag", "D_lift", "tau_gravity_buoyancy"))
         tau = col[f"tau_{j}_N_m"]
         np.testing.assert_allclose(parts, tau, rtol=0, atol=1e-7 * max(1.0, np.max(np.abs(tau))))
     assert np.all(col["water_power_W"] >= -1e-9)  # still water: the water only takes energy

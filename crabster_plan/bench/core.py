@@ -812,7 +812,7 @@ def _opti_baseline(problem: Any) -> dict[str, Any]:
         raise ValueError(f"the baseline handles the objective terms {', '.join(sorted(known))} only")
     model = LegModel(p.robot, p.leg, p.quadrature)
     fd, ft = model.forward_dynamics, model.fluid_torque  # SX functions, called on MX symbols
-    flow, g, eps = ca.DM(p.robot.fluid.current), ca.DM(p.gravity_body), p.eps
+    flow, g, eps = ca.DM(p.environment.flow), ca.DM(p.environment.gravity), p.eps
     w = {t.name: t.weight for t in p.objective}
     h = T / N
     opti = ca.Opti()

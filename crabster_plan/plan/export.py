@@ -37,7 +37,7 @@ def sample_outputs(problem: PlanProblem, traj: Trajectory, model: LegModel | Non
                    ) -> dict[str, np.ndarray]:
     """Arrays of the export on the trajectory's own samples: q, qd, qdd and the torque terms (exact model)."""
     model = model or LegModel(problem.robot, problem.leg, RECOMMENDED)
-    return model_outputs(model, traj, problem.robot.fluid.current, problem.gravity_body)
+    return model_outputs(model, traj, problem.environment.flow, problem.environment.gravity)
 
 
 def model_outputs(model: LegModel, traj: Trajectory, flow, gravity) -> dict[str, np.ndarray]:
@@ -58,7 +58,7 @@ def verification_outputs(problem: PlanProblem, verification: Verification) -> di
 
 def _arrays(leg, traj: Trajectory, out: dict) -> dict[str, np.ndarray]:
     arrays = {"t": traj.t, "q": traj.q, "qd": traj.qd, "qdd": traj.qdd, "tau": out["tau"],
-              "tau_drag": -out["tau_drag"], "tau_lift": -out["tau_lift"],  # shares of tau (= D split)
+              "D_drag": -out["tau_drag"], "D_lift": -out["tau_lift"],  # shares of tau: D = -tau_fluid, split
               "tau_inertial": out["inertial"] + out["coriolis"], "tau_gravity_buoyancy": out["G"],
               "water_power": np.sum(traj.qd * out["D"], axis=0)}
     if has_copper_model(leg):
@@ -69,7 +69,7 @@ def _arrays(leg, traj: Trajectory, out: dict) -> dict[str, np.ndarray]:
 
 def csv_text(names: tuple[str, ...], arrays: dict[str, np.ndarray]) -> str:
     cols = [("time_s", arrays["t"][None, :])]
-    units = {"q": "rad", "qd": "rad_s", "qdd": "rad_s2", "tau": "N_m", "tau_drag": "N_m", "tau_lift": "N_m",
+    units = {"q": "rad", "qd": "rad_s", "qdd": "rad_s2", "tau": "N_m", "D_drag": "N_m", "D_lift": "N_m",
              "tau_inertial": "N_m", "tau_gravity_buoyancy": "N_m"}
     header = ["time_s"]
     for key, unit in units.items():

@@ -192,8 +192,8 @@ def plot_trajectory(out_dir: str | Path, arrays: dict, names: Sequence[str], tit
     for i, nm in enumerate(names):
         ax = axes[i, 0]
         ax.plot(t, arrays["tau"][i], "k", lw=1.6, label="tau")
-        for key, lab in (("tau_inertial", "inertial M qdd + C qd"), ("tau_drag", "drag D"),
-                         ("tau_lift", "lift D"), ("tau_gravity_buoyancy", "gravity-buoyancy G")):
+        for key, lab in (("tau_inertial", "inertial M qdd + C qd"), ("D_drag", "drag D"),
+                         ("D_lift", "lift D"), ("tau_gravity_buoyancy", "gravity-buoyancy G")):
             ax.plot(t, arrays[key][i], lw=1, label=lab)
         ax.set_ylabel(f"{nm}\n[N m]", fontsize=8)
         ax.grid(alpha=0.3)

@@ -7,7 +7,6 @@ solver options, verification tolerances and outputs. See ``problems/rear_leg_swi
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,9 +15,10 @@ import numpy as np
 
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.schema import Node, load_yaml
-from crabster_plan.model.constants import DEG, G0
+from crabster_plan.model.constants import DEG
+from crabster_plan.model.environment import Environment, parse_environment
 from crabster_plan.model.hydrodynamics import Quadrature
-from crabster_plan.model.robot import Fluid, Leg, Robot, load_robot, rpy_matrix
+from crabster_plan.model.robot import Leg, Robot, load_robot
 from crabster_plan.ocp.blocks import parse_solver
 from crabster_plan.ocp.collocation import SCHEMES
 
@@ -48,7 +48,7 @@ class PlanProblem:
     name: str
     robot: Robot
     leg: Leg
-    gravity_body: tuple[float, float, float]  # [m/s^2]
+    environment: Environment  # flow and gravity in the body frame
     start: Waypoint
     goal: Waypoint
     rest_to_rest: bool
@@ -107,26 +107,6 @@ def _waypoint(node: Node, leg: Leg, via: bool = False) -> Waypoint:
     return Waypoint(q=q, foot=foot, time=time, time_fraction=frac)
 
 
-def parse_environment(node: Node, robot: Robot) -> tuple[Robot, tuple[float, float, float]]:
-    """The ``fluid`` block (density, current; overrides the robot file's) and the ``body`` block (attitude
-    ``rpy_deg``, ``gravity_m_s2``) of an optimisation problem file: the robot with its fluid replaced and
-    gravity in the body frame [m/s^2] (MODEL.md §1, §6)."""
-    fl = node.child("fluid", None)
-    if fl is not None:
-        robot = dataclasses.replace(robot, fluid=Fluid(fl.number("density_kg_m3", robot.fluid.density, positive=True),
-                                                       fl.vector("current_m_s", 3, robot.fluid.current)))
-        fl.finish()
-    gravity = (0.0, 0.0, -G0)
-    body = node.child("body", None)
-    if body is not None:
-        rpy = body.vector("rpy_deg", 3, (0.0, 0.0, 0.0))
-        g = body.number("gravity_m_s2", G0, min=0.0)
-        R = rpy_matrix(*(a * DEG for a in rpy))  # world <- body
-        gravity = tuple(float(v) for v in R.T @ np.array([0.0, 0.0, -g]))
-        body.finish()
-    return robot, gravity
-
-
 def load_problem(path: str | Path) -> PlanProblem:
     """Read and validate a planning problem; errors name the file, the key path and what was expected."""
     path = Path(path)
@@ -147,7 +127,7 @@ def load_problem(path: str | Path) -> PlanProblem:
         raise node.error(exc.expected, "leg") from None
     n = leg.dof
 
-    robot, gravity = parse_environment(node, robot)
+    robot, environment = parse_environment(node, robot)
 
     task = node.child("task")
     start = _waypoint(task.child("start"), leg)
@@ -258,7 +238,7 @@ def load_problem(path: str | Path) -> PlanProblem:
         out.finish()
     node.finish()
     return PlanProblem(file=str(path), file_sha256=hashlib.sha256(raw_text).hexdigest(), name=name, robot=robot,
-                       leg=leg, gravity_body=gravity, start=start, goal=goal, rest_to_rest=rest, via=via,
+                       leg=leg, environment=environment, start=start, goal=goal, rest_to_rest=rest, via=via,
                        duration=duration, duration_bounds=bounds, q_bounds=(lower, upper), velocity_bounds=vel,
                        torque_bounds=tq, torque_margin=margin, seabed_z=seabed_z, clearance=clearance,
                        clearance_points=points,

@@ -56,13 +56,15 @@ def has_actuators(problem: PlanProblem) -> bool:
 
 def retime_path(model: LegModel, knots_q: np.ndarray, flow, gravity, out_dir: Path, duration: float | None,
                 gridpoints: int, dt: float | None, envelope: bool = True, plots: bool = True,
-                meta: dict | None = None):
-    """Retime the path through ``knots_q`` (n x K) with TOPP-RA and the exact model; export and plot it."""
+                meta: dict | None = None, torque_limits=None, velocity_limits=None):
+    """Retime the path through ``knots_q`` (n x K) with TOPP-RA and the exact model; export and plot it.
+    ``torque_limits`` [N m] and ``velocity_limits`` [rad/s] (n,) tighten the actuators' limits (a problem's
+    ``bounds``; ``inf`` where the problem sets none)."""
     from crabster_plan.motion.retime import retime
     from crabster_plan.plan.export import export_retimed
 
     res = retime(model, knots_q, flow=flow, gravity=gravity, duration=duration, gridpoints=gridpoints,
-                 envelope=envelope)
+                 envelope=envelope, torque_limits=torque_limits, velocity_limits=velocity_limits)
     export_retimed(model, res, flow, gravity, out_dir, dt=dt, meta=meta)
     if plots:
         from crabster_plan.plan.plots import plot_retime
@@ -102,9 +104,10 @@ def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose:
     _report(problem, sol, ver, out)
     if retime and has_actuators(problem):
         model = LegModel(problem.robot, problem.leg, RECOMMENDED)
-        res = retime_path(model, _path_knots(traj), problem.robot.fluid.current, problem.gravity_body, out,
+        res = retime_path(model, _path_knots(traj), problem.environment.flow, problem.environment.gravity, out,
                           duration=sol.duration, gridpoints=gridpoints, dt=dt if dt is not None else problem.dt,
-                          plots=plots, meta={"problem_file": problem.file, "problem_sha256": problem.file_sha256})
+                          plots=plots, meta={"problem_file": problem.file, "problem_sha256": problem.file_sha256},
+                          torque_limits=problem.torque_bounds, velocity_limits=problem.velocity_bounds)
         if not res.valid:
             raise VerificationError(f"{problem.file}: the retimed trajectory breaks a limit: "
                                     f"{'; '.join(res.reasons)}; exported as {out / 'retimed_UNVERIFIED.csv'}")

@@ -152,7 +152,7 @@ class Transcription:
         tb = p.torque_bounds * p.torque_margin
         self.tau_ref = np.where(np.isfinite(tb), tb, 1.0)
         w = {t.name: t.weight for t in p.objective}
-        self.par = np.concatenate([p.robot.fluid.current, p.gravity_body, [p.eps],
+        self.par = np.concatenate([p.environment.flow, p.environment.gravity, [p.eps],
                                    [w.get("drag_energy", 0.0), w.get("effort", 0.0),
                                     w.get("electrical_energy", 0.0), w.get("acceleration", 0.0)
                                     + REGULARIZATION / self.T0],

@@ -119,8 +119,8 @@ def verify(problem: PlanProblem, traj: Trajectory, samples: int | None = None, m
     t = np.linspace(traj.t[0], traj.t[-1], K)
     t = np.unique(np.concatenate([t, traj.t]))
     q, qd, qdd = traj.sample(t)
-    flow = np.asarray(problem.robot.fluid.current, float)
-    g = np.asarray(problem.gravity_body, float)
+    flow = problem.environment.flow
+    g = problem.environment.gravity
     out = model.batched("dynamics_terms")(q, qd, qdd, flow, g, 0.0)
     terms = dict(zip(TERM_OUTPUTS, out, strict=True))
     tau = terms["tau"]

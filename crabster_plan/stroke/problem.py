@@ -32,11 +32,11 @@ import numpy as np
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.schema import Node, load_yaml
 from crabster_plan.model.constants import DEG
+from crabster_plan.model.environment import Environment, parse_environment
 from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.robot import Leg, Robot, load_robot
 from crabster_plan.ocp.blocks import parse_solver
 from crabster_plan.ocp.collocation import SCHEMES
-from crabster_plan.plan.problem import parse_environment
 
 OBJECTIVES = ("max_thrust", "cost_of_transport", "match_force")
 MOTIONS = ("still", "prescribed", "surge")
@@ -73,7 +73,7 @@ class StrokeProblem:
     name: str
     robot: Robot
     legs: tuple[StrokeLeg, ...]
-    gravity_body: tuple[float, float, float]  # [m/s^2]
+    environment: Environment  # flow and gravity in the body frame
     period: float | None  # fixed [s]
     period_bounds: tuple[float, float] | None  # free [s]
     motion: str  # "still" | "prescribed" | "surge"
@@ -132,7 +132,7 @@ def load_stroke_problem(path: str | Path) -> StrokeProblem:
     node.string("description", "")
     robot = load_robot(path.parent / node.string("robot"))
 
-    robot, gravity = parse_environment(node, robot)
+    robot, environment = parse_environment(node, robot)
 
     legs = _legs(node, robot)
     tr = node.child("transcription", None)
@@ -264,7 +264,7 @@ def load_stroke_problem(path: str | Path) -> StrokeProblem:
     node.finish()
     return StrokeProblem(
         file=str(path), file_sha256=hashlib.sha256(raw_text).hexdigest(), name=name, robot=robot, legs=legs,
-        gravity_body=gravity, period=period, period_bounds=bounds, motion=motion, speed=speed, objective=objective,
+        environment=environment, period=period, period_bounds=bounds, motion=motion, speed=speed, objective=objective,
         direction=tuple(float(v) for v in d), power_budget=budget, required_thrust=req, mean_speed=mean_speed,
         target_force=target, force_components=components, torque_margin=margin, velocity_bounds=vel,
         torque_bounds=tq, q_bounds=qb,

@@ -155,7 +155,7 @@ class ExactModels:
         """Water velocity relative to the body (3 x K) [m/s, body frame] for body speeds ``U``."""
         p = self.problem
         d = np.array([1.0, 0, 0]) if p.motion == "surge" else np.array(p.direction)
-        return np.asarray(p.robot.fluid.current, float)[:, None] - d[:, None] * np.atleast_1d(U)[None, :]
+        return p.environment.relative_flow(d[:, None] * np.atleast_1d(U)[None, :])
 
     def leg_loads(self, name: str, q, qd, qdd, U) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``force, moment`` (3 x K, body frame) and ``tau`` (n x K) of leg ``name``."""
@@ -163,7 +163,7 @@ class ExactModels:
         model = self.models.of[name]
         R, pb = base_pose(sl.leg)
         flow = R.T @ self.flow(U)
-        g = R.T @ np.array(self.problem.gravity_body)
+        g = R.T @ self.problem.environment.gravity
         fl = model.batched("fluid_torque")(q, qd, flow, 0.0)
         F = R @ fl[4]
         M = R @ fl[5] + np.cross(pb, F.T).T
@@ -492,11 +492,12 @@ def retime_stroke(problem: StrokeProblem, sol: StrokeSolution, exact: ExactModel
         model = ex.models.of[sl.name]
         R, _ = base_pose(sl.leg)
         flow = R.T @ ex.flow(np.array([Umean]))[:, 0]
-        g = R.T @ np.array(problem.gravity_body)
+        g = R.T @ problem.environment.gravity
         Q = sol.q[sl.name]
         knots = np.hstack([Q[:, :-1]] * 3 + [Q[:, -1:]])
         try:
-            res = retime(model, knots, flow=flow, gravity=g, gridpoints=gridpoints or 3 * problem.gridpoints)
+            res = retime(model, knots, flow=flow, gravity=g, gridpoints=gridpoints or 3 * problem.gridpoints,
+                         torque_limits=problem.torque_bounds[sl.name], velocity_limits=problem.velocity_bounds[sl.name])
         except RetimeError as exc:
             out.append(RetimedPeriod(sl.name, False, (str(exc),), math.nan, math.nan, None, {}))
             continue
@@ -594,7 +595,7 @@ def export_retimed_periods(problem: StrokeProblem, retimed: list[RetimedPeriod],
         R, _ = base_pose(sl.leg)
         model = ex.models.of[r.leg]
         arrays = model_outputs(model, r.trajectory, R.T @ ex.flow(np.array([U]))[:, 0],
-                               R.T @ np.array(problem.gravity_body))
+                               R.T @ problem.environment.gravity)
         stem = "retimed" if r.valid else "retimed_UNVERIFIED"
         folder = out_dir / "retimed" / r.leg
         write_text_atomic(folder / f"{stem}.csv", csv_text(sl.leg.joint_names, arrays))

@@ -352,7 +352,7 @@ class StrokeTranscription:
         p = self.problem
         m_eff = surge_mass(p) if p.motion == "surge" else 0.0
         thrust = p.objective == "max_thrust"
-        v = {"current": p.robot.fluid.current, "gravity": p.gravity_body, "eps": p.eps, "speed": p.speed,
+        v = {"current": p.environment.flow, "gravity": p.environment.gravity, "eps": p.eps, "speed": p.speed,
              "m_eff": m_eff, "u_s": self.u_s, "ud_s": self.ud_s, "w_thrust": 1.0 if thrust else 0.0,
              "w_power": 0.0 if thrust else 1.0, "w_acc": REGULARIZATION, "direction": p.direction,
              "seabed_z": p.seabed_z if p.seabed_z is not None else 0.0,
@@ -727,7 +727,7 @@ def body_drag(problem: StrokeProblem, speed: float) -> float:
     from crabster_plan.model.body import BodyModel
 
     d = np.array(problem.direction)
-    flow = np.asarray(problem.robot.fluid.current, float) - speed * d
+    flow = problem.environment.relative_flow(speed * d)
     F = np.asarray(BodyModel(problem.robot).hydro(flow, 0.0)[0]).ravel()
     return float(-F @ d)
 
@@ -737,7 +737,7 @@ def weight_in_water(problem: StrokeProblem) -> np.ndarray:
     depend on their posture)."""
     from crabster_plan.model.body import BodyModel
 
-    g = np.array(problem.gravity_body)
+    g = problem.environment.gravity
     F = np.asarray(BodyModel(problem.robot).weight(g)[0]).ravel()
     for leg in problem.robot.legs:
         m = LegModel(problem.robot, leg)
