@@ -381,6 +381,7 @@ class RetimeResult:
     torque_margin: np.ndarray = field(default_factory=lambda: np.zeros(0))  # applied / nominal torque limit (n,)
     fastest_sd: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (N+1,) time-optimal path speed [1/s]
     controllable_sd: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (N+1,) upper bound that can still stop
+    limits: RetimeLimits | None = None  # the limits the check judged against (actuators, tightened)
 
     def summary(self) -> dict:
         def worst(r):
@@ -528,7 +529,8 @@ def retime(model: LegModel, path_knots_q, flow=(0.0, 0.0, 0.0), gravity=(0.0, 0.
                         speed_ratio=speed_ratio, acceleration_ratio=acc_ratio, envelope_ratio=env_ratio,
                         iterations=total_iterations, durations=tuple(all_durations), check=check,
                         coefficients=coef, excess=excess, refinements=attempt, torque_margin=margin,
-                        fastest_sd=np.sqrt(np.maximum(x_fast, 0.0)), controllable_sd=np.sqrt(np.maximum(K[:, 1], 0.0)))
+                        fastest_sd=np.sqrt(np.maximum(x_fast, 0.0)), controllable_sd=np.sqrt(np.maximum(K[:, 1], 0.0)),
+                        limits=lim0)
 
 
 def _check(model, path, ss, q, x, u, lim: RetimeLimits, flow, gravity, check_samples: int, coef=None):

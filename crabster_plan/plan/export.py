@@ -15,8 +15,6 @@ A trajectory that fails verification is written as ``trajectory_UNVERIFIED.csv``
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 from pathlib import Path
 
@@ -24,10 +22,10 @@ import numpy as np
 
 from crabster_plan.io.atomic import write_atomic, write_text_atomic
 from crabster_plan.io.versions import package_version
-from crabster_plan.model.actuators import electrical_power, has_copper_model, motor_current
 from crabster_plan.model.compiled import version_info
 from crabster_plan.model.hydrodynamics import RECOMMENDED
-from crabster_plan.model.leg_model import TERM_OUTPUTS, LegModel
+from crabster_plan.model.leg_model import LegModel
+from crabster_plan.motion.export import csv_text, jsonable, model_outputs, outputs_of
 from crabster_plan.motion.trajectory import Trajectory
 from crabster_plan.plan.problem import PlanProblem
 from crabster_plan.plan.verify import Verification
@@ -40,53 +38,10 @@ def sample_outputs(problem: PlanProblem, traj: Trajectory, model: LegModel | Non
     return model_outputs(model, traj, problem.environment.flow, problem.environment.gravity)
 
 
-def model_outputs(model: LegModel, traj: Trajectory, flow, gravity) -> dict[str, np.ndarray]:
-    """q, qd, qdd, tau and its breakdown (exact model, ``eps = 0``), the power the water takes and, where the
-    actuators give a winding model, the motor currents and the electrical power."""
-    flow = np.asarray(flow, float)
-    g = np.asarray(gravity, float)
-    out = dict(zip(TERM_OUTPUTS, model.batched("dynamics_terms")(traj.q, traj.qd, traj.qdd, flow, g, 0.0),
-                   strict=True))
-    return _arrays(model.leg, traj, out)
-
-
 def verification_outputs(problem: PlanProblem, verification: Verification) -> dict[str, np.ndarray]:
     """The same arrays on the verification grid, from the terms the verification already evaluated."""
     v = verification
-    return _arrays(problem.leg, Trajectory(v.t, v.q, v.qd, v.qdd, problem.leg.joint_names), v.terms)
-
-
-def _arrays(leg, traj: Trajectory, out: dict) -> dict[str, np.ndarray]:
-    arrays = {"t": traj.t, "q": traj.q, "qd": traj.qd, "qdd": traj.qdd, "tau": out["tau"],
-              "D_drag": -out["tau_drag"], "D_lift": -out["tau_lift"],  # shares of tau: D = -tau_fluid, split
-              "tau_inertial": out["inertial"] + out["coriolis"], "tau_gravity_buoyancy": out["G"],
-              "water_power": np.sum(traj.qd * out["D"], axis=0)}
-    if has_copper_model(leg):
-        arrays["current"] = motor_current(leg, out["tau"])
-        arrays["electrical_power"] = np.asarray(electrical_power(leg, out["tau"], traj.qd), float)
-    return arrays
-
-
-def csv_text(names: tuple[str, ...], arrays: dict[str, np.ndarray]) -> str:
-    cols = [("time_s", arrays["t"][None, :])]
-    units = {"q": "rad", "qd": "rad_s", "qdd": "rad_s2", "tau": "N_m", "D_drag": "N_m", "D_lift": "N_m",
-             "tau_inertial": "N_m", "tau_gravity_buoyancy": "N_m"}
-    header = ["time_s"]
-    for key, unit in units.items():
-        header += [f"{key}_{nm}_{unit}" for nm in names]
-        cols.append((key, arrays[key]))
-    header.append("water_power_W")
-    cols.append(("water_power_W", arrays["water_power"][None, :]))
-    if "current" in arrays:
-        header += [f"current_{nm}_A" for nm in names] + ["electrical_power_W"]
-        cols += [("current", arrays["current"]), ("electrical_power", arrays["electrical_power"][None, :])]
-    data = np.vstack([c for _, c in cols]).T
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(header)
-    for row in data:
-        w.writerow([f"{v:.10g}" for v in row])
-    return buf.getvalue()
+    return outputs_of(problem.leg, Trajectory(v.t, v.q, v.qd, v.qdd, problem.leg.joint_names), v.terms)
 
 
 def export(problem: PlanProblem, traj: Trajectory, verification: Verification, out_dir: str | Path,
@@ -126,7 +81,7 @@ def export(problem: PlanProblem, traj: Trajectory, verification: Verification, o
                           "smoothing_eps_m_s": problem.eps}
     if extra:
         meta.update(extra)
-    paths["json"] = write_text_atomic(out / "solution.json", json.dumps(meta, indent=2, default=_jsonable) + "\n")
+    paths["json"] = write_text_atomic(out / "solution.json", json.dumps(meta, indent=2, default=jsonable) + "\n")
     return paths
 
 
@@ -155,16 +110,8 @@ def export_retimed(model: LegModel, result, flow, gravity, out_dir: str | Path, 
             "durations_per_iteration_s": list(result.durations)}
     if meta:
         info.update(meta)
-    paths["json"] = write_text_atomic(out / "retimed.json", json.dumps(info, indent=2, default=_jsonable) + "\n")
+    paths["json"] = write_text_atomic(out / "retimed.json", json.dumps(info, indent=2, default=jsonable) + "\n")
     return paths
-
-
-def _jsonable(o):
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, np.generic):
-        return o.item()
-    raise TypeError(type(o))
 
 
 def load_warm_start(path: str | Path) -> dict[str, np.ndarray]:

@@ -11,30 +11,14 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import matplotlib
-
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
-from crabster_plan.io.atomic import write_atomic  # noqa: E402
+from crabster_plan.io.figures import JOINT_COLOURS, plt, save_figure  # noqa: E402
 
 if TYPE_CHECKING:
     from crabster_plan.posture.scara import SliceCheck, SweepResult
-
-DPI = 130
-_JOINT_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
-
-
-def _save(fig, path: Path) -> Path:
-    try:
-        return write_atomic(path, lambda p: fig.savefig(p, format="png", dpi=DPI))
-    finally:
-        plt.close(fig)
-
 
 def _wrap_into(angle: float, start: float) -> float:
     """``angle`` [deg] moved by whole turns into ``[start, start + 360)``."""
@@ -54,7 +38,7 @@ def plot_sweep(path: str | Path, result: SweepResult, quantity: str,
     for ci, (case, ax) in enumerate(zip(cases, axes[:, 0], strict=True)):
         ax.axhline(0.0, color="0.6", lw=0.8)
         for j, jn in enumerate(result.joints):
-            colour = _JOINT_COLOURS[j % len(_JOINT_COLOURS)]
+            colour = JOINT_COLOURS[j % len(JOINT_COLOURS)]
             ax.plot(theta, result.tau[ci, j], color=colour, lw=1.6, label=f"$\\tau_{{{j + 1}}}$ ({jn})")
             for f in result.find(case.name, jn, "sign_change"):
                 ax.plot(f.angle, 0.0, "o", mfc="white", mec=colour, ms=6, zorder=5)
@@ -83,7 +67,7 @@ def plot_sweep(path: str | Path, result: SweepResult, quantity: str,
     fig.legend(handles=handles, loc="lower center", fontsize=8, ncol=len(handles), frameon=False)
     fig.suptitle(sweep.title, fontsize=11)
     fig.tight_layout(rect=(0, 0.025, 1, 1))
-    return _save(fig, Path(path))
+    return save_figure(fig, Path(path))
 
 
 def plot_map(path: str | Path, result: SweepResult, quantity: str,
@@ -154,7 +138,7 @@ def plot_map(path: str | Path, result: SweepResult, quantity: str,
                      if i not in (a0.index, a1.index))
     fig.suptitle(f"{sweep.title}" + (f" ({held})" if held else ""), fontsize=11)
     fig.tight_layout()
-    return _save(fig, Path(path))
+    return save_figure(fig, Path(path))
 
 
 # ---- planned trajectories ---------------------------------------------------------------------------------
@@ -185,7 +169,7 @@ def plot_trajectory(out_dir: str | Path, arrays: dict, names: Sequence[str], tit
     axes[0].legend(fontsize=7, ncol=3)
     axes[2].set_xlabel("time [s]")
     fig.suptitle(f"{title}: joint motion (dotted: limits)")
-    paths.append(_save(fig, out / "joints.png"))
+    paths.append(save_figure(fig, out / "joints.png"))
 
     n = len(names)
     fig, axes = plt.subplots(n, 1, figsize=(8, 1.9 * n + 1), sharex=True, squeeze=False)
@@ -200,7 +184,7 @@ def plot_trajectory(out_dir: str | Path, arrays: dict, names: Sequence[str], tit
     axes[0, 0].legend(fontsize=7, ncol=5, loc="upper center", bbox_to_anchor=(0.5, 1.5))
     axes[-1, 0].set_xlabel("time [s]")
     fig.suptitle(f"{title}: torque breakdown", y=0.995)
-    paths.append(_save(fig, out / "torque_breakdown.png"))
+    paths.append(save_figure(fig, out / "torque_breakdown.png"))
 
     fig, ax = plt.subplots(figsize=(8, 3.2))
     ax.plot(t, arrays["water_power"], "C0")
@@ -210,36 +194,8 @@ def plot_trajectory(out_dir: str | Path, arrays: dict, names: Sequence[str], tit
     ax.set_xlabel("time [s]")
     ax.set_ylabel("qd . D [W]")
     ax.grid(alpha=0.3)
-    paths.append(_save(fig, out / "water_power.png"))
+    paths.append(save_figure(fig, out / "water_power.png"))
     return paths
-
-
-def plot_stick_strip(path: str | Path, points: np.ndarray, times: np.ndarray, title: str,
-                     seabed_z: float | None = None) -> Path:
-    """Stick figures of the leg at several times, side (x-z) and top (x-y) views, body frame [m].
-
-    ``points`` (K, 3, m): the chain's frame origins from the base to the foot at the K ``times``."""
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
-    cmap = plt.get_cmap("viridis")
-    for k in range(points.shape[0]):
-        c = cmap(k / max(1, points.shape[0] - 1))
-        P = points[k]
-        axes[0].plot(P[0], P[2], "-o", color=c, ms=2.5, lw=1.5)
-        axes[1].plot(P[0], P[1], "-o", color=c, ms=2.5, lw=1.5)
-    for ax, (a, b) in zip(axes, (("x", "z"), ("x", "y")), strict=True):
-        ax.set_xlabel(f"{a} body frame [m]")
-        ax.set_ylabel(f"{b} body frame [m]")
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.grid(alpha=0.3)
-    if seabed_z is not None:
-        axes[0].axhline(seabed_z, color="saddlebrown", lw=2, label="seabed")
-        axes[0].legend(fontsize=8)
-    sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(times[0], times[-1]))
-    fig.colorbar(sm, ax=axes, label="time [s]", shrink=0.85)
-    axes[0].set_title("side view")
-    axes[1].set_title("top view")
-    fig.suptitle(f"{title}: postures")
-    return _save(fig, Path(path))
 
 
 def plot_comparison(path: str | Path, rows: list[dict], title: str) -> Path:
@@ -262,60 +218,4 @@ def plot_comparison(path: str | Path, rows: list[dict], title: str) -> Path:
     axes[0].legend(fontsize=8)
     fig.suptitle(title)
     fig.tight_layout()
-    return _save(fig, Path(path))
-
-
-# ---- retimed trajectories -----------------------------------------------------------------------------------
-def plot_retime(out_dir: str | Path, result, model) -> list[Path]:
-    """Phase plane (path speed against path position with the limit curves) and torque, speed and
-    torque-speed envelope against their limits, from a :class:`crabster_plan.motion.retime.RetimeResult`."""
-    from crabster_plan.model.actuators import actuator_arrays
-
-    out = Path(out_dir)
-    paths = []
-    fig, ax = plt.subplots(figsize=(8, 4))
-    if result.controllable_sd.size:
-        ax.fill_between(result.s, 0, result.controllable_sd, color="0.9", label="controllable set (can still stop)")
-        ax.plot(result.s, result.fastest_sd, "C3--", lw=1, label="time-optimal profile")
-    ax.plot(result.s, result.sd, "C0", lw=1.8, label=f"retimed profile, {result.duration:.4g} s")
-    ax.set_xlabel("path position s [-]")
-    ax.set_ylabel("path speed ds/dt [1/s]")
-    ax.set_title(f"phase plane (fastest admissible {result.minimum_duration:.4g} s)")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    paths.append(_save(fig, out / "phase_plane.png"))
-
-    c = result.check
-    t, tau, qd = c["t"], c["tau"], c["qd"]
-    names = model.leg.joint_names
-    lim = actuator_arrays(model.leg)
-    n = len(names)
-    fig, axes = plt.subplots(n, 2, figsize=(10, 1.8 * n + 1), sharex=True, squeeze=False)
-    for i, nm in enumerate(names):
-        a0, a1 = axes[i, 0], axes[i, 1]
-        a0.plot(t, tau[i], "k", lw=1.2)
-        tl = lim["torque_limit"][i]
-        if np.isfinite(tl):
-            a0.axhline(tl, color="C3", ls="--", lw=0.8)
-            a0.axhline(-tl, color="C3", ls="--", lw=0.8)
-        stall, nl = lim["stall"][i], lim["no_load"][i]
-        if np.isfinite(stall) and np.isfinite(nl):
-            env = stall * np.clip(1 - np.abs(qd[i]) / nl, 0, None)
-            a0.plot(t, env, color="C1", lw=0.8, ls=":")
-            a0.plot(t, -env, color="C1", lw=0.8, ls=":")
-        a0.set_ylabel(f"{nm}\n[N m]", fontsize=8)
-        a1.plot(t, qd[i], "C0", lw=1.2)
-        vl = lim["velocity_limit"][i]
-        if np.isfinite(vl):
-            a1.axhline(vl, color="C3", ls="--", lw=0.8)
-            a1.axhline(-vl, color="C3", ls="--", lw=0.8)
-        a1.set_ylabel("[rad/s]", fontsize=8)
-        for a in (a0, a1):
-            a.grid(alpha=0.3)
-    axes[0, 0].set_title("torque (dashed: limit, dotted: torque-speed envelope)", fontsize=9)
-    axes[0, 1].set_title("joint speed (dashed: limit)", fontsize=9)
-    axes[-1, 0].set_xlabel("time [s]")
-    axes[-1, 1].set_xlabel("time [s]")
-    fig.suptitle("retimed trajectory against the actuator limits (exact model)")
-    paths.append(_save(fig, out / "retimed_limits.png"))
-    return paths
+    return save_figure(fig, Path(path))

@@ -40,7 +40,8 @@ def leg_postures(problem: PlanProblem, traj: Trajectory, count: int = 9) -> tupl
 
 
 def write_plots(problem: PlanProblem, traj: Trajectory, verification: Verification, out_dir: Path) -> list[Path]:
-    from crabster_plan.plan.plots import plot_stick_strip, plot_trajectory
+    from crabster_plan.io.figures import plot_stick_strip
+    from crabster_plan.plan.plots import plot_trajectory
 
     arrays = verification_outputs(problem, verification)
     paths = plot_trajectory(out_dir, arrays, traj.joint_names, problem.name, knot_t=traj.t,
@@ -67,9 +68,9 @@ def retime_path(model: LegModel, knots_q: np.ndarray, flow, gravity, out_dir: Pa
                  envelope=envelope, torque_limits=torque_limits, velocity_limits=velocity_limits)
     export_retimed(model, res, flow, gravity, out_dir, dt=dt, meta=meta)
     if plots:
-        from crabster_plan.plan.plots import plot_retime
+        from crabster_plan.io.figures import plot_retime
 
-        plot_retime(out_dir, res, model)
+        plot_retime(out_dir, res, model.leg.joint_names, (meta or {}).get("problem_name", ""))
     s = res.summary()
     print(f"  retimed ({gridpoints} grid points): {res.duration:.4g} s (fastest {res.minimum_duration:.4g} s); "
           f"worst ratios torque {s['worst_torque_ratio']:.4f}, speed {s['worst_speed_ratio']:.4f}"
@@ -106,7 +107,8 @@ def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose:
         model = LegModel(problem.robot, problem.leg, RECOMMENDED)
         res = retime_path(model, _path_knots(traj), problem.environment.flow, problem.environment.gravity, out,
                           duration=sol.duration, gridpoints=gridpoints, dt=dt if dt is not None else problem.dt,
-                          plots=plots, meta={"problem_file": problem.file, "problem_sha256": problem.file_sha256},
+                          plots=plots, meta={"problem_file": problem.file, "problem_sha256": problem.file_sha256,
+                                "problem_name": problem.name},
                           torque_limits=problem.torque_bounds, velocity_limits=problem.velocity_bounds)
         if not res.valid:
             raise VerificationError(f"{problem.file}: the retimed trajectory breaks a limit: "

@@ -11,8 +11,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from crabster_plan.io.figures import plt, save_figure  # the shared Agg setup and atomic PNG writer
 from crabster_plan.model.constants import DEG
-from crabster_plan.plan.plots import _save, plt  # the shared Agg setup and atomic PNG writer
 
 if TYPE_CHECKING:
     from crabster_plan.model.leg_model import LegModel
@@ -54,7 +54,7 @@ def plot_leg_postures(path: str | Path, model: LegModel, problem: LegPostureProb
     axes[0].legend(fontsize=7, loc="upper center", bbox_to_anchor=(1.1, -0.12), ncol=2)
     fig.suptitle(f"{problem.name}: best postures of {problem.leg} (value, saving against nominal)", fontsize=11)
     fig.tight_layout()
-    return _save(fig, Path(path))
+    return save_figure(fig, Path(path))
 
 
 def plot_leg_sweep(path: str | Path, problem: LegPostureProblem, result: SweepOutcome,
@@ -96,7 +96,7 @@ def plot_leg_sweep(path: str | Path, problem: LegPostureProblem, result: SweepOu
     ax.set_title(f"{result.spec.name}: {result.spec.quantity}{vel}\n({held})", fontsize=10)
     ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, facecolor="0.8")
     fig.tight_layout()
-    return _save(fig, Path(path))
+    return save_figure(fig, Path(path))
 
 
 def _plot_leg_curve(path: Path, problem: LegPostureProblem, result: SweepOutcome) -> Path:
@@ -126,7 +126,7 @@ def _plot_leg_curve(path: Path, problem: LegPostureProblem, result: SweepOutcome
     vel = f", {problem.velocity(result.spec.velocity).label}" if result.spec.velocity else ""
     ax.set_title(f"{result.spec.name}: {result.spec.quantity}{vel}\n({held})", fontsize=10)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_leg_currents(path: str | Path, problem: LegPostureProblem, results: Sequence[CurrentResult]) -> Path:
@@ -156,7 +156,7 @@ def plot_leg_currents(path: str | Path, problem: LegPostureProblem, results: Seq
         row[0].set_title(f"{r.spec.name}", fontsize=10)
     fig.suptitle(f"{problem.name}: best posture of {problem.leg} in a current", fontsize=11)
     fig.tight_layout()
-    return _save(fig, Path(path))
+    return save_figure(fig, Path(path))
 
 
 # ---- the whole robot standing ------------------------------------------------------------------------------
@@ -219,7 +219,7 @@ def plot_stance(path: str | Path, model, result) -> Path:
                  f"{result.case.objective} nominal {result.nominal.objective(result.case.objective):.4g} -> "
                  f"best {value} (grey: nominal, red: best)", fontsize=11)
     fig.tight_layout()
-    return _save(fig, Path(path))
+    return save_figure(fig, Path(path))
 
 
 def plot_stance_sweep(path: str | Path, problem, rows) -> Path:
@@ -250,7 +250,7 @@ def plot_stance_sweep(path: str | Path, problem, rows) -> Path:
     axes[2].axhline(0.0, color="black", lw=0.8)
     fig.suptitle(f"{problem.name}: stance optimised for {spec.objective} in a current", fontsize=11)
     fig.tight_layout()
-    return _save(fig, Path(path))
+    return save_figure(fig, Path(path))
 
 
 def plot_endurance(path: str | Path, problem, endurances) -> Path:
@@ -273,7 +273,7 @@ def plot_endurance(path: str | Path, problem, endurances) -> Path:
     ax.set_title(f"{problem.name}: the current the robot endures (friction {problem.conditions.friction:g})",
                  fontsize=10)
     fig.tight_layout()
-    return _save(fig, Path(path))
+    return save_figure(fig, Path(path))
 
 
 def plot_stance_grid(path: str | Path, problem, result) -> Path:
@@ -316,4 +316,4 @@ def plot_stance_grid(path: str | Path, problem, result) -> Path:
     ax.set_title(f"{spec.name}: {spec.quantity}, {spec.speed:g} m/s from {spec.from_deg:g}°"
                  + (f" ({result.unreachable} unreachable)" if result.unreachable else ""), fontsize=10)
     fig.tight_layout()
-    return _save(fig, Path(path))
+    return save_figure(fig, Path(path))

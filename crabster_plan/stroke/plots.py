@@ -10,8 +10,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from crabster_plan.io.figures import plot_stick_strip, plt, save_figure
 from crabster_plan.model.points import leg_points_body
-from crabster_plan.plan.plots import _save, plot_stick_strip, plt
 from crabster_plan.stroke.transcription import base_pose
 
 
@@ -91,7 +91,7 @@ def plot_posture_strip(path: Path, problem, ev, chains: dict, count: int = 8) ->
     sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(-fmax, fmax))
     fig.colorbar(sm, ax=axes, label="leg thrust along d [N]", shrink=0.8)
     fig.suptitle(f"{problem.name}: one period of the stroke (body frame)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_thrust(path: Path, problem, ev, baseline=None) -> Path:
@@ -115,7 +115,7 @@ def plot_thrust(path: Path, problem, ev, baseline=None) -> Path:
     axes[1].legend(fontsize=8)
     axes[1].grid(alpha=0.3)
     fig.suptitle(f"{problem.name}: thrust over one period (exact model)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_incidence(path: Path, problem, ev, baseline=None) -> Path:
@@ -145,7 +145,7 @@ def plot_incidence(path: Path, problem, ev, baseline=None) -> Path:
     axes[1].legend(fontsize=8, ncol=2)
     axes[1].grid(alpha=0.3)
     fig.suptitle(f"{problem.name}: the paddle's angle of attack (exact model)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_joints(path: Path, problem, ev) -> Path:
@@ -168,4 +168,4 @@ def plot_joints(path: Path, problem, ev) -> Path:
     for ax in axes[-1]:
         ax.set_xlabel("time in the period [s]")
     fig.suptitle(f"{problem.name}: joints over one period")
-    return _save(fig, path)
+    return save_figure(fig, path)

@@ -49,6 +49,7 @@ from crabster_plan.model.compiled import version_info
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.kinematics import forward_kinematics, link_twists
 from crabster_plan.model.points import leg_points_body
+from crabster_plan.motion.export import csv_text, jsonable, model_outputs
 from crabster_plan.motion.trajectory import Trajectory
 from crabster_plan.stroke.problem import StrokeProblem, load_stroke_problem
 from crabster_plan.stroke.transcription import StrokeModels, StrokeSolution, StrokeTranscription, base_pose, surge_mass
@@ -580,13 +581,12 @@ def export_stroke(problem: StrokeProblem, sol: StrokeSolution, ev: StrokeEvaluat
         meta["baseline"] = summary(problem, baseline)
     if retimed:
         meta["retimed"] = {r.leg: {"valid": r.valid, "reasons": list(r.reasons), **r.summary} for r in retimed}
-    paths["json"] = write_text_atomic(out_dir / "stroke.json", json.dumps(meta, indent=2, default=_jsonable) + "\n")
+    paths["json"] = write_text_atomic(out_dir / "stroke.json", json.dumps(meta, indent=2, default=jsonable) + "\n")
     return paths
 
 
 def export_retimed_periods(problem: StrokeProblem, retimed: list[RetimedPeriod], ex: ExactModels, U: float,
                            out_dir: Path) -> None:
-    from crabster_plan.plan.export import csv_text, model_outputs
 
     for r in retimed:
         if r.trajectory is None:
@@ -601,15 +601,7 @@ def export_retimed_periods(problem: StrokeProblem, retimed: list[RetimedPeriod],
         write_text_atomic(folder / f"{stem}.csv", csv_text(sl.leg.joint_names, arrays))
         write_text_atomic(folder / "retimed.json", json.dumps({"leg": r.leg, "valid": r.valid,
                                                                "reasons": list(r.reasons), **r.summary},
-                                                              indent=2, default=_jsonable) + "\n")
-
-
-def _jsonable(o):
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, np.generic):
-        return o.item()
-    raise TypeError(f"not JSON serialisable: {type(o)}")
+                                                              indent=2, default=jsonable) + "\n")
 
 
 # ---- the command ------------------------------------------------------------------------------------------
