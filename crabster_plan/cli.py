@@ -312,13 +312,13 @@ def cmd_compare(args) -> int:
     return 0
 
 
-POSTURE_KINDS = {"leg_postures": "leg_postures", "stance": "stance_problem"}
+POSTURE_KINDS = ("leg_postures", "stance")
 
 
 def _posture_module(kind: str):
-    import importlib
+    from crabster_plan.posture import leg, stance_problem
 
-    return importlib.import_module(f".{POSTURE_KINDS[kind]}", __package__)
+    return {"leg_postures": leg, "stance": stance_problem}[kind]
 
 
 def cmd_postures(args) -> int:
