@@ -9,7 +9,9 @@ instead of silently falling back to a default.
 from __future__ import annotations
 
 import difflib
+import functools
 import math
+import re
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -21,22 +23,97 @@ from .errors import InputError
 _MISSING = object()
 
 
-def load_yaml(path: str | Path) -> Any:
-    """Read a YAML file with the safe loader; I/O and syntax errors become :class:`InputError`."""
+# Size caps: beyond them a run would need many GB or hours (issue 12: 5000 intervals grew to 7.9 GB, 100000
+# raised MemoryError, 10 million TOPP-RA grid points hung); each is stated in the error message.
+MAX_INTERVALS = 1000  # collocation intervals of a plan or a stroke
+MAX_JOINT_INTERVALS = 8000  # joints x intervals of one NLP (about 0.4 MB each while CasADi builds it)
+MAX_JOINTS = 32  # joints of one NLP (64 states, plus the body's surge)
+MAX_RADAU_DEGREE = 9
+MAX_QUADRATURE_POINTS = 200  # strips or Gauss points per segment
+MAX_GRIDPOINTS = 20000  # TOPP-RA grid points
+MAX_SAMPLES_PER_INTERVAL = 100  # verification samples
+MAX_WEIGHT = 1.0e6  # objective weights are relative: a huge one only ruins the NLP's scaling
+MAX_DURATION_S = 3600.0  # a plan's duration (bounds) or a stroke's period
+
+
+class _Loader(yaml.SafeLoader):
+    """The safe loader, with duplicate keys rejected and ``1e-4``, ``1E+3``, ``.5e-2`` read as numbers (YAML 1.1
+    wants a dot and a signed exponent, so plain PyYAML reads ``1e-4`` as a string)."""
+
+
+_FLOAT = re.compile(r"""^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+
+                            |\.[0-9][0-9_]*(?:[eE][-+]?[0-9]+)?)$""", re.X)
+_Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT, list("-+0123456789."))
+
+
+def _duplicate_keys(node: yaml.Node, path: str) -> tuple[str, int, int] | None:
+    """The first key given twice in one mapping of a composed document: (key path, first line, second line)."""
+    if isinstance(node, yaml.MappingNode):
+        seen: dict[str, int] = {}
+        for key_node, value_node in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge" or not isinstance(key_node, yaml.ScalarNode):
+                continue  # keys beside a merge (<<) legitimately override the merged ones
+            key = key_node.value
+            sub = f"{path}.{key}" if path else key
+            line = key_node.start_mark.line + 1
+            if key in seen:
+                return sub, seen[key], line
+            seen[key] = line
+            found = _duplicate_keys(value_node, sub)
+            if found:
+                return found
+    elif isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            found = _duplicate_keys(item, f"{path}[{i}]")
+            if found:
+                return found
+    return None
+
+
+def read_text(path: str | Path, what: str = "file") -> str:
+    """The UTF-8 text of a file; a missing file, a directory, an unreadable or a binary file is an
+    :class:`InputError` naming the file."""
     path = Path(path)
+    if path.is_dir():
+        raise InputError(str(path), None, f"expected a {what}, got a directory")
     try:
-        text = path.read_text(encoding="utf-8")
+        data = path.read_bytes()
     except FileNotFoundError:
-        raise InputError(str(path), None, "file not found") from None
+        raise InputError(str(path), None, f"{what} not found") from None
     except OSError as exc:
-        raise InputError(str(path), None, f"cannot read file ({exc.strerror})") from None
+        raise InputError(str(path), None, f"cannot read {what} ({exc.strerror})") from None
     try:
-        return yaml.safe_load(text)
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[:exc.start].count(b"\n") + 1
+        raise InputError(str(path), None, f"expected a UTF-8 text {what}, got byte 0x{data[exc.start]:02x} "
+                         f"at line {line} (a binary file?)") from None
+    if "\x00" in text:
+        raise InputError(str(path), None, f"expected a text {what}, got NUL bytes (a binary file?)")
+    return text
+
+
+def load_yaml(path: str | Path) -> Any:
+    """Read a YAML file with the safe loader (duplicate keys rejected, ``1e-4`` a number); I/O and syntax errors
+    become :class:`InputError`."""
+    path = Path(path)
+    text = read_text(path, "YAML file")
+    loader = _Loader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        dup = _duplicate_keys(node, "")
+        if dup:
+            raise InputError(str(path), dup[0], f"duplicate key at lines {dup[1]} and {dup[2]}; give each key once")
+        return loader.construct_document(node)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or "syntax error"
         raise InputError(str(path), None, f"invalid YAML{where}: {problem}") from None
+    finally:
+        loader.dispose()
 
 
 class Node:
@@ -45,11 +122,12 @@ class Node:
     def __init__(self, data: Any, file: str | None, path: str = "") -> None:
         self.file = file
         self.path = path
+        self.data: dict = {}
+        self._used: set[str] = set()
+        self._known: set[str] = set()  # keys the parser asked about with has() (optional keys)
         if not isinstance(data, Mapping):
             raise self.error(f"expected a mapping, got {_describe(data)}")
         self.data = dict(data)
-        self._used: set[str] = set()
-        self._known: set[str] = set()  # keys the parser asked about with has() (optional keys)
 
     # -- error helpers -------------------------------------------------------------------------------
     def key_path(self, key: str | int | None = None) -> str:
@@ -60,7 +138,23 @@ class Node:
         return f"{self.path}.{key}" if self.path else key
 
     def error(self, expected: str, key: str | int | None = None) -> InputError:
+        """The error about ``key``; but a key of this mapping that is a near miss of a key the parser asked for
+        and did not find (``duraton_s`` for ``duration_s``) is the real cause, so that one is named instead."""
+        typo = self._typo()
+        if typo is not None and typo[0] != key:
+            return InputError(self.file, self.key_path(typo[0]), f"unknown key (did you mean {typo[1]!r}?)")
         return InputError(self.file, self.key_path(key), expected)
+
+    def _typo(self) -> tuple[str, str] | None:
+        """(unknown key, the absent key it is a near miss of) or None."""
+        asked = [k for k in self._used | self._known if k not in self.data]
+        for k in self.data:
+            if k in self._used or k in self._known:
+                continue
+            close = difflib.get_close_matches(str(k), asked, n=1, cutoff=0.8)
+            if close:
+                return str(k), close[0]
+        return None
 
     # -- access --------------------------------------------------------------------------------------
     def has(self, key: str) -> bool:
@@ -71,10 +165,6 @@ class Node:
         self._used.add(key)
         if key not in self.data:
             if default is _MISSING:
-                spare = [str(k) for k in self.data if k not in self._used and k not in self._known]
-                close = difflib.get_close_matches(key, spare, n=1, cutoff=0.8)
-                if close:
-                    raise self.error(f"unknown key (did you mean {key!r}?); {key!r} is required", close[0])
                 raise self.error("required key is missing", key)
             return default
         return self.data[key]
@@ -103,17 +193,15 @@ class Node:
         return value
 
     def number(self, key: str, default: Any = _MISSING, *, min: float | None = None,
-               max: float | None = None, positive: bool = False) -> float:
+               max: float | None = None, positive: bool = False, why: str = "") -> float:
         value = self.raw(key, default)
-        return check_number(value, self.file, self.key_path(key), min=min, max=max, positive=positive)
+        return check_number(value, self.file, self.key_path(key), min=min, max=max, positive=positive, why=why)
 
-    def integer(self, key: str, default: Any = _MISSING, *, min: int | None = None) -> int:
+    def integer(self, key: str, default: Any = _MISSING, *, min: int | None = None, max: int | None = None,
+                why: str = "") -> int:
+        """An integer in ``[min, max]``; ``why`` (e.g. the memory a larger value needs) is added to the message."""
         value = self.raw(key, default)
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise self.error(f"expected an integer, got {_describe(value)}", key)
-        if min is not None and value < min:
-            raise self.error(f"expected an integer >= {min}, got {value}", key)
-        return value
+        return check_integer(value, self.file, self.key_path(key), min=min, max=max, why=why)
 
     def boolean(self, key: str, default: Any = _MISSING) -> bool:
         value = self.raw(key, default)
@@ -141,8 +229,25 @@ class Node:
             raise self.error(f"unknown key{hint}; allowed keys here: {allowed}", str(key))
 
 
+def check_integer(value: Any, file: str | None, path: str, *, min: int | None = None, max: int | None = None,
+                  why: str = "") -> int:
+    """Validate one integer (bools rejected) against optional bounds; ``why`` explains a cap."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise InputError(file, path, f"expected an integer, got {_describe(value)}")
+    if (min is not None and value < min) or (max is not None and value > max):
+        if max is None:
+            want = f"an integer >= {min}"
+        elif min is None:
+            want = f"an integer <= {max}"
+        else:
+            want = f"an integer from {min} to {max}"
+        why = f" ({why})" if why and max is not None and value > max else ""
+        raise InputError(file, path, f"expected {want}{why}, got {value}")
+    return value
+
+
 def check_number(value: Any, file: str | None, path: str, *, min: float | None = None,
-                 max: float | None = None, positive: bool = False) -> float:
+                 max: float | None = None, positive: bool = False, why: str = "") -> float:
     """Validate one finite real number (bools rejected) against optional bounds."""
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise InputError(file, path, f"expected a number, got {_describe(value)}")
@@ -154,7 +259,7 @@ def check_number(value: Any, file: str | None, path: str, *, min: float | None =
     if min is not None and x < min:
         raise InputError(file, path, f"expected a number >= {min:g}, got {value}")
     if max is not None and x > max:
-        raise InputError(file, path, f"expected a number <= {max:g}, got {value}")
+        raise InputError(file, path, f"expected a number <= {max:g}{f' ({why})' if why else ''}, got {value}")
     return x
 
 
@@ -175,3 +280,138 @@ def _describe(value: Any) -> str:
     if isinstance(value, dict):
         return "a mapping"
     return repr(value)
+
+
+# ---- IPOPT options -----------------------------------------------------------------------------------------
+@functools.lru_cache(maxsize=1)
+def ipopt_catalogue() -> dict[str, dict] | None:
+    """IPOPT's own option list, from the IPOPT that CasADi loads: name -> {"type": "real" | "integer" | "string",
+    "values": allowed strings or None, "range": (low, low_strict, high, high_strict) or None}. None when IPOPT
+    cannot be asked (the options are then checked by :func:`check_ipopt_options` through IPOPT itself only)."""
+    text = _ipopt_output({"print_level": 5, "print_options_documentation": "yes", "print_advanced_options": "yes",
+                          "print_options_mode": "doxygen"})[1]
+    blocks = re.split(r"^\\anchor OPT_", text, flags=re.M)[1:]
+    out: dict[str, dict] = {}
+    for b in blocks:
+        name = b.split(None, 1)[0]
+        kind = re.search(r"this (real|integer|string) option", b)
+        if not kind:
+            continue
+        entry: dict[str, Any] = {"type": kind.group(1), "values": None, "range": None}
+        if entry["type"] == "string" and "Possible values:" in b:
+            rest = b.split("Possible values:", 1)[1].split("</blockquote>", 1)[0]
+            first = rest.splitlines()[0].strip()
+            values = [v.strip() for v in first.split(",")] if first else re.findall(r"^ - ([^:\s]+):", rest, re.M)
+            entry["values"] = None if "*" in values else values
+        rng = re.search(r"valid range for this \w+ option is (.*?) and its default", b, re.S)
+        if rng and rng.group(1).strip() != "unrestricted":
+            entry["range"] = _ipopt_range(rng.group(1).replace("&le;", "<="), name)
+        out[name] = entry
+    return out or None
+
+
+def _ipopt_range(text: str, name: str) -> tuple | None:
+    parts = text.split(name)
+    if len(parts) != 2:
+        return None
+    try:
+        lo = hi = None
+        lo_strict = hi_strict = False
+        left, right = parts[0].strip(), parts[1].strip()
+        if left:
+            num, op = left.rsplit(" ", 1)
+            lo, lo_strict = float(num.replace("+inf", "inf")), op == "<"
+        if right:
+            op, num = right.split(" ", 1)
+            hi, hi_strict = float(num.replace("+inf", "inf")), op == "<"
+    except ValueError:
+        return None
+    return lo, lo_strict, hi, hi_strict
+
+
+def _ipopt_output(options: dict) -> tuple[str | None, str]:
+    """Build a one-variable IPOPT solver with ``options``: (CasADi's error or None, what IPOPT printed)."""
+    import os
+    import sys
+    import tempfile
+
+    import casadi as ca
+
+    x = ca.SX.sym("x")
+    opts = {"print_time": False, "ipopt.sb": "yes", "ipopt.print_level": 0}
+    opts.update({f"ipopt.{k}": v for k, v in options.items()})
+    err = None
+    with tempfile.TemporaryFile() as fh:
+        sys.stdout.flush()
+        saved = os.dup(1)
+        os.dup2(fh.fileno(), 1)  # IPOPT prints from C++ to file descriptor 1
+        try:
+            ca.nlpsol("ipopt_option_check", "ipopt", {"x": x, "f": x * x}, opts)
+        except RuntimeError as exc:
+            err = str(exc)
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)
+        fh.seek(0)
+        text = fh.read().decode("utf-8", "replace")
+    return err, text
+
+
+def check_ipopt_options(options: Any, file: str | None, path: str) -> dict:
+    """Validate ``solver.ipopt``: a mapping of IPOPT option names to values, each name in IPOPT's option list
+    (near-miss suggestion otherwise), each value of the option's type and in its range or settings; then IPOPT
+    itself is given the options, so nothing it would refuse reaches a solve. Returns the options (a YAML
+    ``yes``/``no`` read as a boolean turned back into the string IPOPT wants)."""
+    if not isinstance(options, Mapping):
+        raise InputError(file, path, f"expected a mapping of IPOPT option names to values, got {_describe(options)}")
+    cat = ipopt_catalogue()
+    out: dict[str, Any] = {}
+    for name, value in options.items():
+        key = f"{path}.{name}"
+        if not isinstance(name, str):
+            raise InputError(file, key, "expected an IPOPT option name")
+        if cat is not None:
+            if name not in cat:
+                hint = _suggest(name, cat)
+                raise InputError(file, key, f"unknown IPOPT option{hint}; see IPOPT's options reference")
+            spec = cat[name]
+            if spec["type"] == "string":
+                if isinstance(value, bool) and spec["values"] and {"yes", "no"} <= set(spec["values"]):
+                    value = "yes" if value else "no"
+                if not isinstance(value, str):
+                    allowed = f": one of {', '.join(spec['values'])}" if spec["values"] else ""
+                    raise InputError(file, key, f"expected a string{allowed}, got {_describe(value)}")
+                if spec["values"] and value not in spec["values"]:
+                    raise InputError(file, key, f"expected one of {', '.join(spec['values'])}, got {value!r}"
+                                     f"{_suggest(value, spec['values'])}")
+            else:
+                integer = spec["type"] == "integer"
+                if isinstance(value, bool) or not isinstance(value, int if integer else int | float):
+                    raise InputError(file, key, f"expected {'an integer' if integer else 'a number'}, "
+                                     f"got {_describe(value)}")
+                if not integer:
+                    value = float(value)
+                    if math.isnan(value):
+                        raise InputError(file, key, "expected a number, got nan")
+                if spec["range"] is not None:
+                    lo, lo_strict, hi, hi_strict = spec["range"]
+                    if ((lo is not None and (value < lo or (lo_strict and value == lo)))
+                            or (hi is not None and (value > hi or (hi_strict and value == hi)))):
+                        want = " and ".join(w for w in (
+                            None if lo is None else f"{'>' if lo_strict else '>='} {lo:g}",
+                            None if hi is None else f"{'<' if hi_strict else '<='} {hi:g}") if w)
+                        raise InputError(file, key, f"expected {'an integer' if integer else 'a number'} {want}, "
+                                         f"got {value:g}")
+        elif isinstance(value, bool) or not isinstance(value, str | int | float):
+            raise InputError(file, key, f"expected a number or a string, got {_describe(value)}")
+        out[name] = value
+    if out:
+        err, text = _ipopt_output(out)
+        if err is not None:
+            lines = [ln.strip() for ln in (text + "\n" + err).splitlines() if ln.strip()]
+            said = next((ln for ln in lines if "not a valid setting" in ln or "No such IPOPT option" in ln),
+                        "IPOPT refuses these options")
+            m = re.search(r"Option: (\w+)|option: (\w+)", said)
+            opt = next((g for g in m.groups() if g), None) if m else None
+            raise InputError(file, f"{path}.{opt}" if opt else path, said.rstrip("."))
+    return out
