@@ -968,8 +968,6 @@ def _solve_build_times(problems: list[Any], repeats: int, upgrades: bool) -> lis
 
 def bench_solve(output_dir: Path, s: Settings) -> Path:
     """Time the planner as described in the module docstring; write ``output_dir/bench_solve.md``."""
-    import dataclasses
-
     import casadi as ca
 
     from . import planner
@@ -1003,7 +1001,8 @@ def bench_solve(output_dir: Path, s: Settings) -> Path:
 
     # the shipped rear-leg problem is the scaling set's row at its own interval count, timed in turns with it
     sizes = sorted({*intervals, rear.intervals})
-    scaled = _time_solves([(rear if rear.intervals == N else dataclasses.replace(rear, intervals=N),
+    # each size re-read through the file's checks (a via point off the new grid is an input error)
+    scaled = _time_solves([(rear if rear.intervals == N else load_problem(rear_path, intervals=N),
                             f"{rear.name} ({N} intervals)") for N in sizes], repeats)
     rear_case, rear_sol = scaled[sizes.index(rear.intervals)]
     scaling = [c for (c, _), N in zip(scaled, sizes, strict=True) if N in intervals]

@@ -18,7 +18,20 @@ from .collocation import SCHEMES
 from .errors import InputError
 from .model.hydrodynamics import QUADRATURES, Quadrature
 from .robot import DEG, Fluid, Leg, Robot, load_robot, rpy_matrix
-from .schema import Node, load_yaml
+from .schema import (
+    MAX_DURATION_S,
+    MAX_INTERVALS,
+    MAX_JOINT_INTERVALS,
+    MAX_JOINTS,
+    MAX_QUADRATURE_POINTS,
+    MAX_RADAU_DEGREE,
+    MAX_SAMPLES_PER_INTERVAL,
+    MAX_WEIGHT,
+    Node,
+    check_integer,
+    check_ipopt_options,
+    load_yaml,
+)
 
 OBJECTIVE_TERMS = ("drag_energy", "effort", "electrical_energy", "time", "acceleration")
 # The NLP's strip quadrature: with the speed smoothed (eps > 0) the integrand is smooth and 3 Gauss points per
@@ -139,22 +152,32 @@ def parse_solver(node: Node) -> tuple[float, Quadrature, dict]:
         qn = sv.child("quadrature", None)
         if qn is not None:
             quad = Quadrature(qn.string("method", NLP_QUADRATURE.method, choices=QUADRATURES),
-                              qn.integer("n", NLP_QUADRATURE.n, min=1))
+                              qn.integer("n", NLP_QUADRATURE.n, min=1, max=MAX_QUADRATURE_POINTS,
+                                         why="points per segment"))
             qn.finish()
-        ip = sv.raw("ipopt", {})
-        if not isinstance(ip, dict) or not all(isinstance(v, str | int | float) and not isinstance(v, bool)
-                                               for v in ip.values()):
-            raise sv.error("expected a mapping of IPOPT option names to numbers or strings", "ipopt")
-        ipopt = dict(ip)
+        ipopt = check_ipopt_options(sv.raw("ipopt", {}), sv.file, sv.key_path("ipopt"))
         sv.finish()
     return eps, quad, ipopt
 
 
-def load_problem(path: str | Path) -> PlanProblem:
-    """Read and validate a planning problem; errors name the file, the key path and what was expected."""
+def check_size(file: str | None, key: str, joints: int, intervals: int, what: str = "") -> None:
+    """The size caps of one NLP (:data:`~crabster_plan.schema.MAX_JOINTS`, ``MAX_JOINT_INTERVALS``), checked
+    before anything is allocated; ``key`` names the intervals (a file key or ``--intervals``)."""
+    if joints > MAX_JOINTS:
+        raise InputError(file, what or None, f"expected at most {MAX_JOINTS} joints in one problem "
+                         f"({2 * MAX_JOINTS} states), got {joints}")
+    if joints * intervals > MAX_JOINT_INTERVALS:
+        raise InputError(file, key, f"expected joints x intervals <= {MAX_JOINT_INTERVALS} (about 0.4 MB each while "
+                         f"the NLP is built; {joints} x {intervals} would need about "
+                         f"{0.4e-3 * joints * intervals:.3g} GB), got {intervals} intervals")
+
+
+def load_problem(path: str | Path, intervals: int | None = None) -> PlanProblem:
+    """Read and validate a planning problem; errors name the file, the key path and what was expected.
+    ``intervals`` overrides ``transcription.intervals`` (``--intervals``) and goes through the same checks."""
     path = Path(path)
-    raw_text = path.read_bytes() if path.exists() else b""
     node = Node(load_yaml(path), str(path))
+    raw_text = path.read_bytes()
     name = node.string("name")
     node.string("description", "")
     robot_rel = node.string("robot")
@@ -181,10 +204,10 @@ def load_problem(path: str | Path) -> PlanProblem:
     if task.has("duration_s") == task.has("duration"):
         raise task.error("expected exactly one of duration_s (fixed) or duration: {min_s, max_s} (free)")
     if task.has("duration_s"):
-        duration = task.number("duration_s", positive=True)
+        duration = task.number("duration_s", positive=True, max=MAX_DURATION_S)
     else:
         d = task.child("duration")
-        lo, hi = d.number("min_s", positive=True), d.number("max_s", positive=True)
+        lo, hi = d.number("min_s", positive=True), d.number("max_s", positive=True, max=MAX_DURATION_S)
         if lo >= hi:
             raise d.error(f"expected min_s < max_s, got {lo:g} >= {hi:g}", "max_s")
         bounds = (lo, hi)
@@ -237,7 +260,9 @@ def load_problem(path: str | Path) -> PlanProblem:
 
     terms = []
     for t in node.children("objective"):
-        terms.append(ObjectiveTerm(t.string("term", choices=OBJECTIVE_TERMS), t.number("weight", 1.0, min=0.0)))
+        terms.append(ObjectiveTerm(t.string("term", choices=OBJECTIVE_TERMS),
+                                   t.number("weight", 1.0, min=0.0, max=MAX_WEIGHT,
+                                            why="weights are relative: scale the other terms down instead")))
         t.finish()
     if any(t.name == "time" for t in terms) and duration is not None:
         raise node.error("a time objective needs a free duration (task.duration: {min_s, max_s})", "objective")
@@ -245,14 +270,22 @@ def load_problem(path: str | Path) -> PlanProblem:
         raise node.error("expected at least one objective term with a positive weight", "objective")
 
     tr = node.child("transcription", None)
-    scheme, degree, intervals = "hermite_simpson", None, 50
+    scheme, degree, file_intervals = "hermite_simpson", None, 50
+    why = "larger grids need many GB of memory"
     if tr is not None:
         scheme = tr.string("scheme", scheme, choices=tuple(SCHEMES))
         if tr.has("degree") and scheme != "radau":
             raise tr.error(f"degree applies to the radau scheme only, not {scheme}", "degree")
-        degree = tr.integer("degree", 3, min=1) if scheme == "radau" else None
-        intervals = tr.integer("intervals", intervals, min=2)
+        degree = tr.integer("degree", 3, min=1, max=MAX_RADAU_DEGREE) if scheme == "radau" else None
+        file_intervals = tr.integer("intervals", file_intervals, min=2, max=MAX_INTERVALS, why=why)
         tr.finish()
+    ikey = "transcription.intervals"
+    if intervals is not None:
+        ikey = "--intervals"
+        check_integer(intervals, str(path), ikey, min=2, max=MAX_INTERVALS, why=why)
+    else:
+        intervals = file_intervals
+    check_size(str(path), ikey, n, intervals, "leg")
     for i, v in enumerate(via):
         if v.q is None:
             raise InputError(str(path), f"task.via[{i}]", "via points take q_deg (postures) only")
@@ -262,7 +295,7 @@ def load_problem(path: str | Path) -> PlanProblem:
             key = f"task.via[{i}]." + ("time_s" if v.time is not None else "time_fraction")
             step = f"{duration / intervals:g} s" if v.time is not None else f"1/{intervals}"
             raise InputError(str(path), key, f"expected an interior knot time (a multiple of T/N = {step} with "
-                             f"{intervals} intervals)")
+                             f"{intervals} intervals{' from --intervals' if ikey == '--intervals' else ''})")
 
     eps, quad, ipopt = parse_solver(node)
 
@@ -272,7 +305,7 @@ def load_problem(path: str | Path) -> PlanProblem:
         drift = vf.number("state_drift_deg", 0.5, positive=True) * DEG
         horizon = vf.number("drift_horizon_s", 0.1, positive=True)
         ltol = vf.number("limit_tolerance", 1e-3, min=0.0)
-        spi = vf.integer("samples_per_interval", 8, min=1)
+        spi = vf.integer("samples_per_interval", 8, min=1, max=MAX_SAMPLES_PER_INTERVAL)
         vf.finish()
     out = node.child("output", None)
     dt = None

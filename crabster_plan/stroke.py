@@ -631,11 +631,7 @@ def run_stroke(problem_path: str, out_dir: str | None, plots: bool = True, retim
     """Solve, evaluate, verify, compare with the baseline, retime, export and plot one stroke problem. Raises
     :class:`~crabster_plan.planner.SolveError` or :class:`StrokeVerificationError` (after writing the
     UNVERIFIED export)."""
-    import dataclasses
-
-    problem = load_stroke_problem(problem_path)
-    if intervals is not None:
-        problem = dataclasses.replace(problem, intervals=intervals)
+    problem = load_stroke_problem(problem_path, intervals=intervals)
     tr = StrokeTranscription(problem)
     sol = tr.solve(verbose=verbose, progress=progress)
     ex = ExactModels(problem)
@@ -693,8 +689,10 @@ def run_strokes(problem_paths: list[str], out_dir: str, plots: bool = True, reti
     ``summary.csv``: per problem the optimised stroke and the baseline with the exact model, and the gains.
     Every problem is attempted; the first failure is raised after the table of the others is written."""
     rows, failures = [], []
+    # every file (with the --intervals override) checked before any work
+    names = {path: load_stroke_problem(path, intervals=intervals).name for path in problem_paths}
     for path in problem_paths:
-        name = load_stroke_problem(path).name
+        name = names[path]
         try:
             run = run_stroke(path, str(Path(out_dir) / name), plots=plots, retime=retime, progress=progress,
                              intervals=intervals)

@@ -32,9 +32,17 @@ import numpy as np
 from .collocation import SCHEMES
 from .errors import InputError
 from .model.hydrodynamics import Quadrature
-from .problem import parse_environment, parse_solver
+from .problem import check_size, parse_environment, parse_solver
 from .robot import DEG, Leg, Robot, load_robot
-from .schema import Node, load_yaml
+from .schema import (
+    MAX_DURATION_S,
+    MAX_GRIDPOINTS,
+    MAX_INTERVALS,
+    MAX_SAMPLES_PER_INTERVAL,
+    Node,
+    check_integer,
+    load_yaml,
+)
 
 OBJECTIVES = ("max_thrust", "cost_of_transport", "match_force")
 MOTIONS = ("still", "prescribed", "surge")
@@ -119,11 +127,12 @@ def _angles(leg: Leg) -> np.ndarray:
     return np.array([DEG if j.type == "revolute" else 1.0 for j in leg.joints])
 
 
-def load_stroke_problem(path: str | Path) -> StrokeProblem:
-    """Read and validate a stroke problem; errors name the file, the key path and what was expected."""
+def load_stroke_problem(path: str | Path, intervals: int | None = None) -> StrokeProblem:
+    """Read and validate a stroke problem; errors name the file, the key path and what was expected.
+    ``intervals`` overrides ``transcription.intervals`` (``--intervals``) and goes through the same checks."""
     path = Path(path)
-    raw_text = path.read_bytes() if path.exists() else b""
     node = Node(load_yaml(path), str(path))
+    raw_text = path.read_bytes()
     if node.string("kind", "stroke", choices=("stroke",)) != "stroke":  # pragma: no cover (choices checks it)
         raise node.error("expected kind: stroke", "kind")
     name = node.string("name")
@@ -134,25 +143,34 @@ def load_stroke_problem(path: str | Path) -> StrokeProblem:
 
     legs = _legs(node, robot)
     tr = node.child("transcription", None)
-    scheme, intervals = "hermite_simpson", 40
+    scheme, file_intervals = "hermite_simpson", 40
+    why = "larger grids need many GB of memory"
     if tr is not None:
         scheme = tr.string("scheme", scheme, choices=tuple(s for s in SCHEMES if s != "radau"))
-        intervals = tr.integer("intervals", intervals, min=4)
+        file_intervals = tr.integer("intervals", file_intervals, min=4, max=MAX_INTERVALS, why=why)
         tr.finish()
+    ikey = "transcription.intervals"
+    if intervals is not None:
+        ikey = "--intervals"
+        check_integer(intervals, str(path), ikey, min=4, max=MAX_INTERVALS, why=why)
+    else:
+        intervals = file_intervals
+    check_size(str(path), ikey, sum(sl.leg.dof for sl in legs), intervals, "legs")
     for i, sl in enumerate(legs):
         k = sl.phase * intervals
         if abs(k - round(k)) > 1e-9:
             raise InputError(str(path), f"legs[{i}].phase", f"expected a multiple of 1/{intervals} (one interval "
-                             f"of the {intervals}-interval grid), got {sl.phase:g}")
+                             f"of the {intervals}-interval grid{' from --intervals' if ikey == '--intervals' else ''}"
+                             f"), got {sl.phase:g}")
 
     pn = node.child("period")
     period = bounds = None
     if pn.has("period_s") == (pn.has("min_s") or pn.has("max_s")):
         raise pn.error("expected either period_s (fixed) or min_s and max_s (free)")
     if pn.has("period_s"):
-        period = pn.number("period_s", positive=True)
+        period = pn.number("period_s", positive=True, max=MAX_DURATION_S)
     else:
-        lo, hi = pn.number("min_s", positive=True), pn.number("max_s", positive=True)
+        lo, hi = pn.number("min_s", positive=True), pn.number("max_s", positive=True, max=MAX_DURATION_S)
         if lo >= hi:
             raise pn.error(f"expected min_s < max_s, got {lo:g} >= {hi:g}", "max_s")
         bounds = (lo, hi)
@@ -252,12 +270,12 @@ def load_stroke_problem(path: str | Path) -> StrokeProblem:
     ltol, spi = 1e-3, 8
     if vf is not None:
         ltol = vf.number("limit_tolerance", ltol, min=0.0)
-        spi = vf.integer("samples_per_interval", spi, min=1)
+        spi = vf.integer("samples_per_interval", spi, min=1, max=MAX_SAMPLES_PER_INTERVAL)
         vf.finish()
     rt = node.child("retime", None)
     grid = 600
     if rt is not None:
-        grid = rt.integer("gridpoints", grid, min=10)
+        grid = rt.integer("gridpoints", grid, min=10, max=MAX_GRIDPOINTS, why="TOPP-RA's time grows with it")
         rt.finish()
     node.finish()
     return StrokeProblem(
