@@ -43,10 +43,9 @@ def _angle_scale(leg, rad: bool) -> np.ndarray:
 
 def _csv_rows(path: str, what: str) -> tuple[list[str], list[list[str]]]:
     """Header and data rows of a CSV file (lines starting with '#' skipped)."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(path, None, f"cannot read {what} ({exc.strerror})") from None
+    from .schema import read_text
+
+    text = read_text(path, what)
     rows = [r for r in csv.reader(io.StringIO(text)) if r and not r[0].lstrip().startswith("#")]
     if not rows:
         return [], []
@@ -82,6 +81,34 @@ def _read_states(path: str, n: int) -> tuple[np.ndarray, np.ndarray]:
     return data[:, :n].T, data[:, n:].T
 
 
+def _check_output_dir(out: str, option: str = "-o") -> Path:
+    """Refuse, before any work, an output folder that names an existing file or a place that cannot be written
+    (the nearest existing ancestor is tried with a temporary folder, removed at once)."""
+    import tempfile
+
+    p = Path(out)
+    key = f"{option} {out}"
+    if p.exists() and not p.is_dir():
+        raise InputError(None, key, "expected an output folder, got an existing file")
+    probe = p
+    while not probe.exists() and not probe.is_symlink() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir():
+        raise InputError(None, key, f"expected an output folder, but {probe} is a file (cannot make a folder in it)")
+    try:
+        tempfile.TemporaryDirectory(prefix=".crabster-plan-check-", dir=probe).cleanup()
+    except OSError as exc:
+        raise InputError(None, key, f"expected a writable output place, cannot write into {probe} "
+                         f"({exc.strerror})") from None
+    return p
+
+
+def _check_count(value: int, option: str, low: int, high: int, why: str) -> int:
+    from .schema import check_integer
+
+    return check_integer(value, None, option, min=low, max=high, why=why)
+
+
 def _choose_leg(robot, name: str | None):
     if name is None and len(robot.legs) > 1:
         names = ", ".join(lg.name for lg in robot.legs)
@@ -98,8 +125,9 @@ def _load_model(args):
     leg = _choose_leg(robot, args.leg)
     if args.quadrature not in QUADRATURES:
         raise InputError(None, "--quadrature", f"expected one of {', '.join(QUADRATURES)}")
-    if args.n < 1:
-        raise InputError(None, "-n", "expected a number of strips or points >= 1")
+    from .schema import MAX_QUADRATURE_POINTS
+
+    _check_count(args.n, "-n", 1, MAX_QUADRATURE_POINTS, "strips or Gauss points per segment")
     return robot, leg, LegModel(robot, leg, Quadrature(args.quadrature, args.n))
 
 
@@ -198,13 +226,51 @@ def cmd_mjcf(args) -> int:
 
 def cmd_solve(args) -> int:
     from .pipeline import run_solve
+    from .problem import load_problem
+    from .schema import MAX_GRIDPOINTS
 
     if args.dt is not None and not (args.dt > 0 and math.isfinite(args.dt)):
         raise InputError(None, "--dt", f"expected a positive time step in seconds, got {args.dt}")
+    _check_count(args.gridpoints, "--gridpoints", 10, MAX_GRIDPOINTS, "TOPP-RA's time grows with it")
+    problem = load_problem(args.problem)  # every input checked before any work
+    if args.warm:
+        _check_warm(args.warm, problem.leg)
+    _check_output_dir(args.output)
     run_solve(args.problem, args.output, dt=args.dt, verbose=args.verbose, warm=args.warm,
               plots=not args.no_plots, progress=not args.quiet, retime=not args.no_retime,
               gridpoints=args.gridpoints)
     return 0
+
+
+def _check_warm(source: str, leg) -> None:
+    """A warm start must come from this leg: as many joints (and the same names, where the NPZ has them) and
+    consistent, finite arrays."""
+    from .export import load_warm_start
+
+    ws = load_warm_start(source)
+    q = np.asarray(ws["q"])
+    t = np.asarray(ws["t"])
+    names = None
+    p = Path(source)
+    npz = next((c for c in (p / "trajectory.npz", p / "trajectory_UNVERIFIED.npz") if c.exists()), p) \
+        if p.is_dir() else p
+    try:
+        with np.load(npz) as z:
+            names = [str(v) for v in z["joint_names"]] if "joint_names" in z.files else None
+    except (OSError, ValueError):
+        names = None
+    want = f"a warm start of leg {leg.name} ({leg.dof} joints: {', '.join(leg.joint_names)})"
+    if q.ndim != 2 or q.shape[0] != leg.dof:
+        got = f"{q.shape[0]} joints" if q.ndim == 2 else f"arrays of shape {q.shape}"
+        raise InputError(None, f"--warm {source}", f"expected {want}, got {got}"
+                         + (f" ({', '.join(names)})" if names else ""))
+    if names is not None and list(names) != list(leg.joint_names):
+        raise InputError(None, f"--warm {source}", f"expected {want}, got joints {', '.join(names)}")
+    shapes_ok = all(np.asarray(ws[k]).shape == q.shape for k in ("qd", "qdd")) and t.shape == (q.shape[1],)
+    if not shapes_ok or q.shape[1] < 2 or not all(np.all(np.isfinite(ws[k])) for k in ("t", "q", "qd", "qdd")) \
+            or np.any(np.diff(t) <= 0):
+        raise InputError(None, f"--warm {source}", "expected finite knot arrays t (increasing), q, qd, qdd of "
+                         "matching sizes, as crabster-plan solve writes them")
 
 
 def _read_path(source: str, leg, rad: bool) -> np.ndarray:
@@ -215,7 +281,7 @@ def _read_path(source: str, leg, rad: bool) -> np.ndarray:
     p = Path(source)
     if p.is_dir() or p.suffix == ".npz":
         return load_warm_start(p)["q"]
-    header, rows = _csv_rows(source, "the path file")
+    header, rows = _csv_rows(source, "path file")
     if len(rows) < 2:
         raise InputError(source, None, "expected a header and at least two waypoints")
     names = [f"q_{nm}_rad" for nm in leg.joint_names]
@@ -232,6 +298,26 @@ def _read_path(source: str, leg, rad: bool) -> np.ndarray:
     return data * scale[:, None]
 
 
+def _check_path_limits(source: str, leg, q: np.ndarray, rad: bool) -> None:
+    """Every waypoint inside its joints' position limits (a path outside them cannot be retimed into a valid
+    motion); the error names the joint and the waypoint (its CSV line)."""
+    csv_file = not (Path(source).is_dir() or Path(source).suffix == ".npz")
+    for j, joint in enumerate(leg.joints):
+        lo = joint.limits.lower if joint.limits.lower is not None else -np.inf
+        hi = joint.limits.upper if joint.limits.upper is not None else np.inf
+        tol = 1e-6 * max(1.0, abs(lo) if np.isfinite(lo) else 1.0, abs(hi) if np.isfinite(hi) else 1.0)
+        bad = np.where((q[j] < lo - tol) | (q[j] > hi + tol))[0]
+        if bad.size == 0:
+            continue
+        k = int(bad[0])
+        f = 1.0 if joint.type == "prismatic" else DEG
+        unit = "m" if joint.type == "prismatic" else "deg"
+        where = f"line {k + 2}" if csv_file else f"waypoint {k + 1}"
+        raise InputError(source, where, f"joint {joint.name} at {q[j, k] / f:g} {unit} is outside its limits "
+                         f"[{lo / f:g}, {hi / f:g}] {unit} (waypoint {k + 1}); expected a path within the joint "
+                         "limits")
+
+
 def cmd_retime(args) -> int:
     from .model.hydrodynamics import RECOMMENDED
     from .model.leg_model import GRAVITY, LegModel
@@ -241,14 +327,24 @@ def cmd_retime(args) -> int:
 
     robot = load_robot(args.robot)
     leg = _choose_leg(robot, args.leg)
-    if args.gridpoints < 10:
-        raise InputError(None, "--gridpoints", "expected at least 10 grid points")
-    if args.duration is not None and not args.duration > 0:
-        raise InputError(None, "--duration", "expected a positive duration in seconds")
+    from .schema import MAX_GRIDPOINTS
+
+    _check_count(args.gridpoints, "--gridpoints", 10, MAX_GRIDPOINTS, "TOPP-RA's time grows with it")
+    if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
+        raise InputError(None, "--duration", f"expected a positive duration in seconds, got {args.duration}")
+    if args.dt is not None and not (args.dt > 0 and math.isfinite(args.dt)):
+        raise InputError(None, "--dt", f"expected a positive time step in seconds, got {args.dt}")
     q = _read_path(args.source, leg, args.rad)
+    if q.shape[0] != leg.dof:
+        raise InputError(args.source, None, f"expected a path of leg {leg.name} ({leg.dof} joints), got "
+                         f"{q.shape[0]} joints")
+    _check_path_limits(args.source, leg, q, args.rad)
     knots = _path_knots(Trajectory(np.arange(q.shape[1], dtype=float), q, q * 0, q * 0, leg.joint_names))
     current = _parse_vector(args.current, "--current", 3) if args.current else np.array(robot.fluid.current)
     gravity = _parse_vector(args.gravity, "--gravity", 3) if args.gravity else np.array(GRAVITY)
+    if knots.shape[1] < 2:
+        raise InputError(args.source, None, "expected at least two distinct waypoints")
+    _check_output_dir(args.output)
     model = LegModel(robot, leg, RECOMMENDED)
     res = retime_path(model, knots, current, gravity, Path(args.output), args.duration, args.gridpoints, args.dt,
                       envelope=not args.no_envelope, meta={"source": args.source})
@@ -263,21 +359,28 @@ def cmd_validate(args) -> int:
     from .problem import describe, load_problem
     from .schema import load_yaml
 
-    for path in args.problems:
-        data = load_yaml(path)
-        kind = data.get("kind") if isinstance(data, dict) else None
-        if kind == "postures":
-            pp = postures.load_problem(path)
-            print(f"{path}: ok: posture study {pp.name} ({len(pp.sweeps)} sweeps)")
-        elif kind == "stroke":
-            from .stroke_problem import describe_stroke, load_stroke_problem
+    failed = 0
+    for path in args.problems:  # every file checked and reported, a bad one does not stop the others
+        try:
+            data = load_yaml(path)
+            kind = data.get("kind") if isinstance(data, dict) else None
+            if kind == "postures":
+                pp = postures.load_problem(path)
+                print(f"{path}: ok: posture study {pp.name} ({len(pp.sweeps)} sweeps)")
+            elif kind == "stroke":
+                from .stroke_problem import describe_stroke, load_stroke_problem
 
-            print(describe_stroke(load_stroke_problem(path)))
-        elif kind in POSTURE_KINDS:
-            print(f"{path}: ok: {_posture_module(kind).describe(_posture_module(kind).load_problem(path))}")
-        else:
-            print(describe(load_problem(path)))
-    return 0
+                print(describe_stroke(load_stroke_problem(path)))
+            elif kind in POSTURE_KINDS:
+                print(f"{path}: ok: {_posture_module(kind).describe(_posture_module(kind).load_problem(path))}")
+            else:
+                print(describe(load_problem(path)))
+        except CrabsterError as exc:
+            failed += 1
+            print(f"crabster-plan: error: {exc}", file=sys.stderr)
+    if failed and len(args.problems) > 1:
+        print(f"{failed} of {len(args.problems)} files failed validation")
+    return 2 if failed else 0
 
 
 def cmd_plot(args) -> int:
@@ -304,7 +407,11 @@ def cmd_plot(args) -> int:
 
 def cmd_compare(args) -> int:
     from .pipeline import compare
+    from .problem import load_problem
 
+    for path in args.problems:
+        load_problem(path)
+    _check_output_dir(args.output)
     compare(args.problems, args.output, progress=not args.quiet)
     return 0
 
@@ -323,6 +430,9 @@ def cmd_postures(args) -> int:
 
     data = load_yaml(args.problem)
     kind = data.get("kind", "postures") if isinstance(data, dict) else "postures"
+    if args.workers < 1 or args.workers > 256:
+        raise InputError(None, "--workers", f"expected a number of processes from 1 to 256, got {args.workers}")
+    _check_output_dir(args.output)
     if kind in POSTURE_KINDS:
         _posture_module(kind).run(args.problem, args.output, workers=args.workers)
         return 0
@@ -334,7 +444,11 @@ def cmd_postures(args) -> int:
 
 def cmd_stroke(args) -> int:
     from .stroke import run_strokes
+    from .stroke_problem import load_stroke_problem
 
+    for path in args.problems:  # every file, with the --intervals override, checked before any work
+        load_stroke_problem(path, intervals=args.intervals)
+    _check_output_dir(args.output)
     run_strokes(args.problems, args.output, plots=not args.no_plots, retime=not args.no_retime,
                 progress=not args.quiet, intervals=args.intervals)
     return 0
@@ -355,6 +469,9 @@ def _stroke_parser(sub) -> None:
 def cmd_bench(args) -> int:
     from .bench import run_bench
 
+    if args.repeats < 1 or args.repeats > 1000:
+        raise InputError(None, "--repeats", f"expected a number of timed runs from 1 to 1000, got {args.repeats}")
+    _check_output_dir(args.output)
     run_bench(args.what, Path(args.output), repeats=args.repeats, quick=args.quick)
     return 0
 

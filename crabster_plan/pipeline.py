@@ -73,10 +73,15 @@ def retime_path(model: LegModel, knots_q: np.ndarray, flow, gravity, out_dir: Pa
         plot_retime(out_dir, res, model)
     s = res.summary()
     print(f"  retimed ({gridpoints} grid points): {res.duration:.4g} s (fastest {res.minimum_duration:.4g} s); "
-          f"worst ratios torque {s['worst_torque_ratio']:.4f}, speed {s['worst_speed_ratio']:.4f}"
+          f"worst ratios torque {_ratio(s['worst_torque_ratio'])}, speed {_ratio(s['worst_speed_ratio'])}"
           + (f", envelope {s['worst_envelope_ratio']:.4f}" if s["worst_envelope_ratio"] is not None else "")
           + ("" if res.valid else f"; FAILED: {'; '.join(res.reasons)}"))
     return res
+
+
+def _ratio(value: float | None) -> str:
+    """A worst limit ratio for the progress line; None: no joint has that limit (no limit is +inf)."""
+    return "n/a (no limit)" if value is None else f"{value:.4f}"
 
 
 def _path_knots(traj: Trajectory) -> np.ndarray:
