@@ -331,6 +331,7 @@ def _ipopt_range(text: str, name: str) -> tuple | None:
 
 def _ipopt_output(options: dict) -> tuple[str | None, str]:
     """Build a one-variable IPOPT solver with ``options``: (CasADi's error or None, what IPOPT printed)."""
+    import io
     import os
     import sys
     import tempfile
@@ -341,19 +342,23 @@ def _ipopt_output(options: dict) -> tuple[str | None, str]:
     opts = {"print_time": False, "ipopt.sb": "yes", "ipopt.print_level": 0}
     opts.update({f"ipopt.{k}": v for k, v in options.items()})
     err = None
+    said = io.StringIO()
     with tempfile.TemporaryFile() as fh:
         sys.stdout.flush()
-        saved = os.dup(1)
-        os.dup2(fh.fileno(), 1)  # IPOPT prints from C++ to file descriptor 1
+        saved, saved_stdout = os.dup(1), sys.stdout
+        # CasADi sends IPOPT's output to Python's sys.stdout; anything printed from C++ goes to descriptor 1
+        os.dup2(fh.fileno(), 1)
+        sys.stdout = said
         try:
             ca.nlpsol("ipopt_option_check", "ipopt", {"x": x, "f": x * x}, opts)
         except RuntimeError as exc:
             err = str(exc)
         finally:
+            sys.stdout = saved_stdout
             os.dup2(saved, 1)
             os.close(saved)
         fh.seek(0)
-        text = fh.read().decode("utf-8", "replace")
+        text = said.getvalue() + fh.read().decode("utf-8", "replace")
     return err, text
 
 
