@@ -410,7 +410,8 @@ def cmd_compare(args) -> int:
     from .problem import load_problem
 
     for path in args.problems:
-        load_problem(path)
+        if load_problem(path).free_time:
+            raise InputError(path, "task.duration", "compare needs a fixed duration (task.duration_s)")
     _check_output_dir(args.output)
     compare(args.problems, args.output, progress=not args.quiet)
     return 0

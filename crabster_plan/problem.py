@@ -178,6 +178,11 @@ def load_problem(path: str | Path, intervals: int | None = None) -> PlanProblem:
     path = Path(path)
     node = Node(load_yaml(path), str(path))
     raw_text = path.read_bytes()
+    if node.has("kind"):
+        kind = node.raw("kind")
+        command = "stroke" if kind == "stroke" else "postures"
+        raise node.error(f"expected a planning problem (no kind key), got kind: {kind}; run it with crabster-plan "
+                         f"{command}", "kind")
     name = node.string("name")
     node.string("description", "")
     robot_rel = node.string("robot")

@@ -133,6 +133,9 @@ def load_stroke_problem(path: str | Path, intervals: int | None = None) -> Strok
     path = Path(path)
     node = Node(load_yaml(path), str(path))
     raw_text = path.read_bytes()
+    if not node.has("kind") and node.has("task"):
+        raise node.error("expected a stroke problem (kind: stroke); this is a planning problem (task), run it with "
+                         "crabster-plan solve", "kind")
     if node.string("kind", "stroke", choices=("stroke",)) != "stroke":  # pragma: no cover (choices checks it)
         raise node.error("expected kind: stroke", "kind")
     name = node.string("name")

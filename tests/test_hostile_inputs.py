@@ -374,3 +374,24 @@ def test_output_place_checked_before_any_work(tmp_path, capsys, arm, command, pl
     assert_one_line(*run(capsys, *argv, "-o", out)[::2], re.escape(f"-o {out}"), expected)
     assert existing.read_text(encoding="utf-8") == "keep me\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["arm.yaml", "path.csv", "taken.txt"])
+
+
+# ---- a problem of another kind given to a command -----------------------------------------------------------------
+@pytest.mark.parametrize(("argv", "file", "expected"), [
+    (["solve", STROKE], STROKE, r"kind: expected a planning problem .*got kind: stroke; run it with crabster-plan "
+                                r"stroke"),
+    (["compare", PROBLEMS / "scara_paper.yaml"], PROBLEMS / "scara_paper.yaml", r"kind: .*crabster-plan postures"),
+    (["stroke", PLAN], PLAN, r"kind: expected a stroke problem .*run it with crabster-plan solve"),
+])
+def test_problem_of_another_kind(tmp_path, capsys, argv, file, expected):
+    out = tmp_path / "out"
+    assert_one_line(*run(capsys, *argv, "-o", out)[::2], re.escape(str(file)), expected)
+    assert not out.exists()
+
+
+def test_compare_needs_a_fixed_duration(tmp_path, capsys):
+    p = variant(tmp_path, PLAN, "free.yaml", ("duration_s: 2.0", "duration: {min_s: 1.0, max_s: 3.0}"))
+    out = tmp_path / "out"
+    assert_one_line(*run(capsys, "compare", PLAN, p, "-o", out)[::2], re.escape(str(p)),
+                    r"task\.duration: compare needs a fixed duration")
+    assert not out.exists()
