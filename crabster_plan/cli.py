@@ -298,7 +298,20 @@ def _read_path(source: str, leg, rad: bool) -> np.ndarray:
     return data * scale[:, None]
 
 
-def _check_path_limits(source: str, leg, q: np.ndarray, rad: bool) -> None:
+def _data_lines(path: str) -> list[int]:
+    """Line numbers (from 1) of the data rows :func:`_csv_rows` returns (comments, blank lines and the header
+    skipped)."""
+    from .schema import read_text
+
+    reader = csv.reader(io.StringIO(read_text(path)))
+    lines = []
+    for r in reader:
+        if r and not r[0].lstrip().startswith("#"):
+            lines.append(reader.line_num)
+    return lines[1:]
+
+
+def _check_path_limits(source: str, leg, q: np.ndarray) -> None:
     """Every waypoint inside its joints' position limits (a path outside them cannot be retimed into a valid
     motion); the error names the joint and the waypoint (its CSV line)."""
     csv_file = not (Path(source).is_dir() or Path(source).suffix == ".npz")
@@ -312,7 +325,8 @@ def _check_path_limits(source: str, leg, q: np.ndarray, rad: bool) -> None:
         k = int(bad[0])
         f = 1.0 if joint.type == "prismatic" else DEG
         unit = "m" if joint.type == "prismatic" else "deg"
-        where = f"line {k + 2}" if csv_file else f"waypoint {k + 1}"
+        lines = _data_lines(source) if csv_file else []
+        where = f"line {lines[k]}" if k < len(lines) else f"waypoint {k + 1}"
         raise InputError(source, where, f"joint {joint.name} at {q[j, k] / f:g} {unit} is outside its limits "
                          f"[{lo / f:g}, {hi / f:g}] {unit} (waypoint {k + 1}); expected a path within the joint "
                          "limits")
@@ -338,7 +352,7 @@ def cmd_retime(args) -> int:
     if q.shape[0] != leg.dof:
         raise InputError(args.source, None, f"expected a path of leg {leg.name} ({leg.dof} joints), got "
                          f"{q.shape[0]} joints")
-    _check_path_limits(args.source, leg, q, args.rad)
+    _check_path_limits(args.source, leg, q)
     knots = _path_knots(Trajectory(np.arange(q.shape[1], dtype=float), q, q * 0, q * 0, leg.joint_names))
     current = _parse_vector(args.current, "--current", 3) if args.current else np.array(robot.fluid.current)
     gravity = _parse_vector(args.gravity, "--gravity", 3) if args.gravity else np.array(GRAVITY)

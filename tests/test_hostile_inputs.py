@@ -317,10 +317,10 @@ def test_warm_start_with_other_joint_names(tmp_path, capsys):
 # ---- retime: waypoints outside the joint limits, a joint without a speed limit ---------------------------------------
 def test_retime_refuses_waypoints_outside_the_joint_limits(tmp_path, capsys, arm):
     path = tmp_path / "far.csv"
-    path.write_text("q1,q2\n0,0\n500,20\n30,40\n", encoding="utf-8")
+    path.write_text("# degrees\nq1,q2\n0,0\n\n500,20\n30,40\n", encoding="utf-8")
     out = tmp_path / "out"
     assert_one_line(*run(capsys, "retime", path, "--robot", arm, "-o", out)[::2], re.escape(str(path)),
-                    r"line 3: joint j1 at 500 deg is outside its limits \[-60, 60\] deg \(waypoint 2\)")
+                    r"line 5: joint j1 at 500 deg is outside its limits \[-60, 60\] deg \(waypoint 2\)")
     assert not out.exists()
 
 
