@@ -329,8 +329,9 @@ def _ipopt_range(text: str, name: str) -> tuple | None:
     return lo, lo_strict, hi, hi_strict
 
 
-def _ipopt_output(options: dict) -> tuple[str | None, str]:
-    """Build a one-variable IPOPT solver with ``options``: (CasADi's error or None, what IPOPT printed)."""
+def _ipopt_output(options: dict, solve: bool = False) -> tuple[str | None, str]:
+    """Build (and with ``solve`` run) a one-variable IPOPT solver with ``options``: (CasADi's error, or IPOPT's
+    status when it is Invalid_Option, or None; what IPOPT printed)."""
     import io
     import os
     import sys
@@ -350,7 +351,11 @@ def _ipopt_output(options: dict) -> tuple[str | None, str]:
         os.dup2(fh.fileno(), 1)
         sys.stdout = said
         try:
-            ca.nlpsol("ipopt_option_check", "ipopt", {"x": x, "f": x * x}, opts)
+            solver = ca.nlpsol("ipopt_option_check", "ipopt", {"x": x, "f": x * x}, opts)
+            if solve:
+                solver(x0=1.0)
+                if solver.stats().get("return_status") == "Invalid_Option":
+                    err = "Invalid_Option"
         except RuntimeError as exc:
             err = str(exc)
         finally:
@@ -410,13 +415,21 @@ def check_ipopt_options(options: Any, file: str | None, path: str) -> dict:
         elif isinstance(value, bool) or not isinstance(value, str | int | float):
             raise InputError(file, key, f"expected a number or a string, got {_describe(value)}")
         out[name] = value
-    if out:
-        err, text = _ipopt_output(out)
+    # IPOPT itself takes the options on a one-variable problem (a linear solver that is not built in, such as
+    # ma27 without the HSL library, shows only when it solves); options that write files are left out
+    trial = {k: v for k, v in out.items() if k not in ("output_file", "option_file_name")}
+    if trial:
+        err, text = _ipopt_output(trial, solve=True)
         if err is not None:
             lines = [ln.strip() for ln in (text + "\n" + err).splitlines() if ln.strip()]
-            said = next((ln for ln in lines if "not a valid setting" in ln or "No such IPOPT option" in ln),
-                        "IPOPT refuses these options")
+            said = next((ln for ln in lines if "not a valid setting" in ln or "No such IPOPT option" in ln
+                         or "error occured" in ln or "error occurred" in ln or "not available" in ln
+                         or "Tried to obtain" in ln), "IPOPT refuses these options")
+            if err == "Invalid_Option" and "linear_solver" in out and said == "IPOPT refuses these options":
+                said = f"IPOPT cannot load the linear solver {out['linear_solver']!r} (not in this build)"
             m = re.search(r"Option: (\w+)|option: (\w+)", said)
             opt = next((g for g in m.groups() if g), None) if m else None
+            if opt is None and err == "Invalid_Option" and "linear_solver" in out:
+                opt = "linear_solver"
             raise InputError(file, f"{path}.{opt}" if opt else path, said.rstrip("."))
     return out

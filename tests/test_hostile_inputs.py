@@ -145,6 +145,17 @@ def test_ipopt_options_checked_against_ipopt(tmp_path, capsys, option, expected)
     assert_one_line(*run(capsys, "validate", p)[::2], re.escape(str(p)), expected)
 
 
+def test_linear_solver_not_in_this_build(tmp_path, capsys):
+    """A valid setting IPOPT cannot load (ma27 without the HSL library) fails at validation, not at the solve."""
+    from crabster_plan.schema import _ipopt_output
+
+    if _ipopt_output({"linear_solver": "ma27"}, solve=True)[0] is None:
+        pytest.skip("this IPOPT has MA27")
+    p = variant(tmp_path, PLAN, "ma27.yaml", ("max_iter: 500", "linear_solver: ma27"))
+    assert_one_line(*run(capsys, "validate", p)[::2],
+                    r"solver\.ipopt\.linear_solver: IPOPT cannot load the linear solver 'ma27' \(not in this build\)")
+
+
 def test_ipopt_options_checked_in_stroke_files(tmp_path, capsys):
     p = variant(tmp_path, STROKE, "stroke.yaml")
     p.write_text(p.read_text(encoding="utf-8") + "solver: {ipopt: {mu_strategy: adaptiv}}\n", encoding="utf-8")
