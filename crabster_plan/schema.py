@@ -46,8 +46,13 @@ _FLOAT = re.compile(r"""^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+
 _Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT, list("-+0123456789."))
 
 
-def _duplicate_keys(node: yaml.Node, path: str) -> tuple[str, int, int] | None:
-    """The first key given twice in one mapping of a composed document: (key path, first line, second line)."""
+def _duplicate_keys(node: yaml.Node, path: str, done: set[int] | None = None) -> tuple[str, int, int] | None:
+    """The first key given twice in one mapping of a composed document: (key path, first line, second line).
+    A node reached again through an alias is checked once (so nested aliases cannot make this exponential)."""
+    done = set() if done is None else done
+    if id(node) in done:
+        return None
+    done.add(id(node))
     if isinstance(node, yaml.MappingNode):
         seen: dict[str, int] = {}
         for key_node, value_node in node.value:
@@ -59,24 +64,54 @@ def _duplicate_keys(node: yaml.Node, path: str) -> tuple[str, int, int] | None:
             if key in seen:
                 return sub, seen[key], line
             seen[key] = line
-            found = _duplicate_keys(value_node, sub)
+            found = _duplicate_keys(value_node, sub, done)
             if found:
                 return found
     elif isinstance(node, yaml.SequenceNode):
         for i, item in enumerate(node.value):
-            found = _duplicate_keys(item, f"{path}[{i}]")
+            found = _duplicate_keys(item, f"{path}[{i}]", done)
             if found:
                 return found
     return None
 
 
-def read_text(path: str | Path, what: str = "file") -> str:
-    """The UTF-8 text of a file; a missing file, a directory, an unreadable or a binary file is an
+MAX_YAML_DEPTH = 64  # nesting of [ ] and { }: PyYAML takes ~15 s to give up on a deeply nested document
+MAX_YAML_BYTES = 4 << 20
+
+
+def _flow_depth(text: str) -> int:
+    """The deepest nesting of flow collections ([ ], { }) outside quotes and comments (a cheap estimate)."""
+    depth = deepest = 0
+    quote = None
+    comment = False
+    for ch in text:
+        if comment:
+            comment = ch != "\n"
+        elif quote:
+            quote = None if ch == quote else quote
+        elif ch in "\"'":
+            quote = ch
+        elif ch == "#":
+            comment = True
+        elif ch in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif ch in "]}":
+            depth -= 1
+    return deepest
+
+
+def read_text(path: str | Path, what: str = "file", max_bytes: int = 256 << 20) -> str:
+    """The UTF-8 text of a file; a missing file, a directory, an unreadable, a binary or a huge file is an
     :class:`InputError` naming the file."""
     path = Path(path)
     if path.is_dir():
         raise InputError(str(path), None, f"expected a {what}, got a directory")
     try:
+        size = path.stat().st_size
+        if size > max_bytes:
+            raise InputError(str(path), None, f"expected a {what} of at most {max_bytes >> 20} MB, got "
+                             f"{size / 2**20:.0f} MB")
         data = path.read_bytes()
     except FileNotFoundError:
         raise InputError(str(path), None, f"{what} not found") from None
@@ -97,7 +132,9 @@ def load_yaml(path: str | Path) -> Any:
     """Read a YAML file with the safe loader (duplicate keys rejected, ``1e-4`` a number); I/O and syntax errors
     become :class:`InputError`."""
     path = Path(path)
-    text = read_text(path, "YAML file")
+    text = read_text(path, "YAML file", MAX_YAML_BYTES)
+    if _flow_depth(text) > MAX_YAML_DEPTH:
+        raise InputError(str(path), None, f"expected a YAML document nested at most {MAX_YAML_DEPTH} levels deep")
     loader = _Loader(text)
     try:
         node = loader.get_single_node()
@@ -107,6 +144,8 @@ def load_yaml(path: str | Path) -> Any:
         if dup:
             raise InputError(str(path), dup[0], f"duplicate key at lines {dup[1]} and {dup[2]}; give each key once")
         return loader.construct_document(node)
+    except RecursionError:
+        raise InputError(str(path), None, "expected a YAML document nested less deeply") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""

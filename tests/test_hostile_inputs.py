@@ -110,6 +110,20 @@ def test_still_the_safe_loader(tmp_path, capsys):
     assert_one_line(*run(capsys, "validate", p)[::2], re.escape(str(p)), "invalid YAML")
 
 
+def test_deeply_nested_yaml_is_refused_at_once(tmp_path, capsys):
+    p = tmp_path / "deep.yaml"
+    p.write_text("name: " + "[" * 5000 + "]" * 5000 + "\n", encoding="utf-8")
+    assert_one_line(*run(capsys, "validate", p)[::2], re.escape(str(p)), "nested at most 64 levels deep")
+
+
+def test_nested_aliases_do_not_blow_up(tmp_path, capsys):
+    """Nine levels of nine aliases (a 'billion laughs'): read in linear time, then refused as a problem file."""
+    lines = ['l0: &l0 ["lol", "lol", "lol"]'] + [f"l{i}: &l{i} [{', '.join([f'*l{i - 1}'] * 9)}]" for i in range(1, 10)]
+    p = tmp_path / "laughs.yaml"
+    p.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    assert_one_line(*run(capsys, "validate", p)[::2], re.escape(str(p)), r"name: required key is missing|unknown key")
+
+
 # ---- unknown keys named with a suggestion, also where a required key is missing ----------------------------------
 def test_misspelt_required_key_is_named_as_unknown(tmp_path, capsys):
     p = variant(tmp_path, PLAN, "typo.yaml", ("duration_s: 2.0", "duraton_s: 2.0"))
