@@ -21,8 +21,6 @@ from .robot import DEG, Fluid, Leg, Robot, load_robot, rpy_matrix
 from .schema import (
     MAX_DURATION_S,
     MAX_INTERVALS,
-    MAX_JOINT_INTERVALS,
-    MAX_JOINTS,
     MAX_QUADRATURE_POINTS,
     MAX_RADAU_DEGREE,
     MAX_SAMPLES_PER_INTERVAL,
@@ -30,6 +28,7 @@ from .schema import (
     Node,
     check_integer,
     check_ipopt_options,
+    check_nlp_size,
     load_yaml,
 )
 
@@ -160,18 +159,6 @@ def parse_solver(node: Node) -> tuple[float, Quadrature, dict]:
     return eps, quad, ipopt
 
 
-def check_size(file: str | None, key: str, joints: int, intervals: int, what: str = "") -> None:
-    """The size caps of one NLP (:data:`~crabster_plan.schema.MAX_JOINTS`, ``MAX_JOINT_INTERVALS``), checked
-    before anything is allocated; ``key`` names the intervals (a file key or ``--intervals``)."""
-    if joints > MAX_JOINTS:
-        raise InputError(file, what or None, f"expected at most {MAX_JOINTS} joints in one problem "
-                         f"({2 * MAX_JOINTS} states), got {joints}")
-    if joints * intervals > MAX_JOINT_INTERVALS:
-        raise InputError(file, key, f"expected joints x intervals <= {MAX_JOINT_INTERVALS} (about 0.4 MB each while "
-                         f"the NLP is built; {joints} x {intervals} would need about "
-                         f"{0.4e-3 * joints * intervals:.3g} GB), got {intervals} intervals")
-
-
 def load_problem(path: str | Path, intervals: int | None = None) -> PlanProblem:
     """Read and validate a planning problem; errors name the file, the key path and what was expected.
     ``intervals`` overrides ``transcription.intervals`` (``--intervals``) and goes through the same checks."""
@@ -290,7 +277,7 @@ def load_problem(path: str | Path, intervals: int | None = None) -> PlanProblem:
         check_integer(intervals, str(path), ikey, min=2, max=MAX_INTERVALS, why=why)
     else:
         intervals = file_intervals
-    check_size(str(path), ikey, n, intervals, "leg")
+    check_nlp_size(str(path), ikey, n, intervals, "leg")
     for i, v in enumerate(via):
         if v.q is None:
             raise InputError(str(path), f"task.via[{i}]", "via points take q_deg (postures) only")

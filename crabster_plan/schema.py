@@ -285,6 +285,18 @@ def check_integer(value: Any, file: str | None, path: str, *, min: int | None = 
     return value
 
 
+def check_nlp_size(file: str | None, key: str, joints: int, intervals: int, what: str = "") -> None:
+    """The size caps of one NLP (:data:`MAX_JOINTS`, ``MAX_JOINT_INTERVALS``), checked
+    before anything is allocated; ``key`` names the intervals (a file key or ``--intervals``)."""
+    if joints > MAX_JOINTS:
+        raise InputError(file, what or None, f"expected at most {MAX_JOINTS} joints in one problem "
+                         f"({2 * MAX_JOINTS} states), got {joints}")
+    if joints * intervals > MAX_JOINT_INTERVALS:
+        raise InputError(file, key, f"expected joints x intervals <= {MAX_JOINT_INTERVALS} (about 0.4 MB each while "
+                         f"the NLP is built; {joints} x {intervals} would need about "
+                         f"{0.4e-3 * joints * intervals:.3g} GB), got {intervals} intervals")
+
+
 def check_number(value: Any, file: str | None, path: str, *, min: float | None = None,
                  max: float | None = None, positive: bool = False, why: str = "") -> float:
     """Validate one finite real number (bools rejected) against optional bounds."""

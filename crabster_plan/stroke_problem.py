@@ -32,7 +32,7 @@ import numpy as np
 from .collocation import SCHEMES
 from .errors import InputError
 from .model.hydrodynamics import Quadrature
-from .problem import check_size, parse_environment, parse_solver
+from .problem import parse_environment, parse_solver
 from .robot import DEG, Leg, Robot, load_robot
 from .schema import (
     MAX_DURATION_S,
@@ -41,6 +41,7 @@ from .schema import (
     MAX_SAMPLES_PER_INTERVAL,
     Node,
     check_integer,
+    check_nlp_size,
     load_yaml,
 )
 
@@ -158,7 +159,7 @@ def load_stroke_problem(path: str | Path, intervals: int | None = None) -> Strok
         check_integer(intervals, str(path), ikey, min=4, max=MAX_INTERVALS, why=why)
     else:
         intervals = file_intervals
-    check_size(str(path), ikey, sum(sl.leg.dof for sl in legs), intervals, "legs")
+    check_nlp_size(str(path), ikey, sum(sl.leg.dof for sl in legs), intervals, "legs")
     for i, sl in enumerate(legs):
         k = sl.phase * intervals
         if abs(k - round(k)) > 1e-9:
