@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import CrabsterError, InputError
-
-DEG = math.pi / 180.0
+from crabster_plan.io.errors import CrabsterError, InputError
+from crabster_plan.model.constants import DEG
+from crabster_plan.model.environment import Environment
 
 
 def _parse_vector(text: str, option: str, n: int | None) -> np.ndarray:
@@ -43,7 +43,7 @@ def _angle_scale(leg, rad: bool) -> np.ndarray:
 
 def _csv_rows(path: str, what: str) -> tuple[list[str], list[list[str]]]:
     """Header and data rows of a CSV file (lines starting with '#' skipped)."""
-    from .schema import read_text
+    from crabster_plan.io.schema import read_text
 
     text = read_text(path, what)
     rows = [r for r in csv.reader(io.StringIO(text)) if r and not r[0].lstrip().startswith("#")]
@@ -104,7 +104,7 @@ def _check_output_dir(out: str, option: str = "-o") -> Path:
 
 
 def _check_count(value: int, option: str, low: int, high: int, why: str) -> int:
-    from .schema import check_integer
+    from crabster_plan.io.schema import check_integer
 
     return check_integer(value, None, option, min=low, max=high, why=why)
 
@@ -117,22 +117,22 @@ def _choose_leg(robot, name: str | None):
 
 
 def _load_model(args):
-    from .model.hydrodynamics import QUADRATURES, Quadrature
-    from .model.leg_model import LegModel
-    from .robot import load_robot
+    from crabster_plan.model.hydrodynamics import QUADRATURES, Quadrature
+    from crabster_plan.model.leg_model import LegModel
+    from crabster_plan.model.robot import load_robot
 
     robot = load_robot(args.robot)
     leg = _choose_leg(robot, args.leg)
     if args.quadrature not in QUADRATURES:
         raise InputError(None, "--quadrature", f"expected one of {', '.join(QUADRATURES)}")
-    from .schema import MAX_QUADRATURE_POINTS
+    from crabster_plan.io.schema import MAX_QUADRATURE_POINTS
 
     _check_count(args.n, "-n", 1, MAX_QUADRATURE_POINTS, "strips or Gauss points per segment")
     return robot, leg, LegModel(robot, leg, Quadrature(args.quadrature, args.n))
 
 
 def cmd_torque(args) -> int:
-    from .model.leg_model import FLUID_OUTPUTS
+    from crabster_plan.model.leg_model import FLUID_OUTPUTS
 
     robot, leg, model = _load_model(args)
     n = leg.dof
@@ -148,8 +148,8 @@ def cmd_torque(args) -> int:
         qd = _parse_vector(args.qd, "--qd", n)[:, None]
     q = q * scale[:, None]
     qd = qd * scale[:, None]
-    current = _parse_vector(args.current, "--current", 3) if args.current else np.array(robot.fluid.current)
-    out = model.evaluate_fluid(q, qd, current, 0.0)
+    flow = _parse_vector(args.flow, "--flow", 3) if args.flow else Environment.of_robot(robot).flow
+    out = model.evaluate_fluid(q, qd, flow, 0.0)
     N = q.shape[1]
     # + 0.0 turns IEEE negative zeros into zeros for printing
     records = [{k: (out[k][:, i] + 0.0).tolist() for k in FLUID_OUTPUTS} for i in range(N)]
@@ -167,7 +167,7 @@ def cmd_torque(args) -> int:
         return 0
     rec = records[0]
     print(f"{robot.name} / {leg.name}: fluid torques [N m] (torque the water exerts; D = -tau_fluid)")
-    print(f"  flow relative to the body (body frame) [m/s]: {', '.join(f'{c:g}' for c in current)}")
+    print(f"  flow relative to the body (body frame) [m/s]: {', '.join(f'{c:g}' for c in flow)}")
     print(f"  {'joint':<16}{'tau_drag':>14}{'tau_lift':>14}{'tau_fluid':>14}{'D':>14}")
     for i, nm in enumerate(leg.joint_names):
         print(f"  {nm:<16}" + "".join(f"{rec[k][i]:>14.6g}" for k in ("tau_drag", "tau_lift", "tau_fluid", "D")))
@@ -179,7 +179,8 @@ def cmd_torque(args) -> int:
 
 
 def cmd_dynamics(args) -> int:
-    from .model.leg_model import GRAVITY, TERM_OUTPUTS
+    from crabster_plan.model.constants import GRAVITY
+    from crabster_plan.model.leg_model import TERM_OUTPUTS
 
     robot, leg, model = _load_model(args)
     n = leg.dof
@@ -187,11 +188,11 @@ def cmd_dynamics(args) -> int:
     q = _parse_vector(args.q, "--q", n) * scale
     qd = _parse_vector(args.qd, "--qd", n) * scale
     qdd = _parse_vector(args.qdd, "--qdd", n) * scale
-    current = _parse_vector(args.current, "--current", 3) if args.current else np.array(robot.fluid.current)
+    flow = _parse_vector(args.flow, "--flow", 3) if args.flow else Environment.of_robot(robot).flow
     gravity = _parse_vector(args.gravity, "--gravity", 3) if args.gravity else np.array(GRAVITY)
-    out = model.evaluate_terms(q, qd, qdd, current, gravity, 0.0)
+    out = model.evaluate_terms(q, qd, qdd, flow, gravity, 0.0)
     M = np.array(model.mass_matrix(q)[0])
-    power = [float(v) + 0.0 for v in model.power(q, qd, qdd, current, gravity, 0.0)]
+    power = [float(v) + 0.0 for v in model.power(q, qd, qdd, flow, gravity, 0.0)]
     rec = {k: (out[k] + 0.0).tolist() for k in TERM_OUTPUTS}
     rec["M"] = M.tolist()
     rec["power"] = dict(zip(("actuator", "water", "kinetic_rate", "potential_rate"), power, strict=True))
@@ -209,8 +210,8 @@ def cmd_dynamics(args) -> int:
 
 
 def cmd_mjcf(args) -> int:
-    from .mjcf import export_mjcf
-    from .robot import load_robot
+    from crabster_plan.model.mjcf import export_mjcf
+    from crabster_plan.model.robot import load_robot
 
     robot = load_robot(args.robot)
     legs = [robot.leg(args.leg).name] if args.leg else None
@@ -225,9 +226,9 @@ def cmd_mjcf(args) -> int:
 
 
 def cmd_solve(args) -> int:
-    from .pipeline import run_solve
-    from .problem import load_problem
-    from .schema import MAX_GRIDPOINTS
+    from crabster_plan.io.schema import MAX_GRIDPOINTS
+    from crabster_plan.plan.problem import load_problem
+    from crabster_plan.plan.run import run_solve
 
     if args.dt is not None and not (args.dt > 0 and math.isfinite(args.dt)):
         raise InputError(None, "--dt", f"expected a positive time step in seconds, got {args.dt}")
@@ -245,7 +246,7 @@ def cmd_solve(args) -> int:
 def _check_warm(source: str, leg) -> None:
     """A warm start must come from this leg: as many joints (and the same names, where the NPZ has them) and
     consistent, finite arrays."""
-    from .export import load_warm_start
+    from crabster_plan.plan.export import load_warm_start
 
     ws = load_warm_start(source)
     q = np.asarray(ws["q"])
@@ -276,7 +277,7 @@ def _check_warm(source: str, leg) -> None:
 def _read_path(source: str, leg, rad: bool) -> np.ndarray:
     """Joint-space waypoints (n x K) [rad] from a solve folder / NPZ, an exported CSV (``q_<joint>_rad``
     columns) or a waypoint CSV (columns ``q1..qn``, degrees unless ``--rad``)."""
-    from .export import load_warm_start
+    from crabster_plan.plan.export import load_warm_start
 
     p = Path(source)
     if p.is_dir() or p.suffix == ".npz":
@@ -301,7 +302,7 @@ def _read_path(source: str, leg, rad: bool) -> np.ndarray:
 def _data_lines(path: str) -> list[int]:
     """Line numbers (from 1) of the data rows :func:`_csv_rows` returns (comments, blank lines and the header
     skipped)."""
-    from .schema import read_text
+    from crabster_plan.io.schema import read_text
 
     reader = csv.reader(io.StringIO(read_text(path)))
     lines = []
@@ -333,15 +334,17 @@ def _check_path_limits(source: str, leg, q: np.ndarray) -> None:
 
 
 def cmd_retime(args) -> int:
-    from .model.hydrodynamics import RECOMMENDED
-    from .model.leg_model import GRAVITY, LegModel
-    from .pipeline import VerificationError, _path_knots, retime_path
-    from .robot import load_robot
-    from .trajectory import Trajectory
+    from crabster_plan.io.errors import VerificationError
+    from crabster_plan.model.constants import GRAVITY
+    from crabster_plan.model.hydrodynamics import RECOMMENDED
+    from crabster_plan.model.leg_model import LegModel
+    from crabster_plan.model.robot import load_robot
+    from crabster_plan.motion.trajectory import Trajectory
+    from crabster_plan.plan.run import _path_knots, retime_path
 
     robot = load_robot(args.robot)
     leg = _choose_leg(robot, args.leg)
-    from .schema import MAX_GRIDPOINTS
+    from crabster_plan.io.schema import MAX_GRIDPOINTS
 
     _check_count(args.gridpoints, "--gridpoints", 10, MAX_GRIDPOINTS, "TOPP-RA's time grows with it")
     if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
@@ -354,13 +357,13 @@ def cmd_retime(args) -> int:
                          f"{q.shape[0]} joints")
     _check_path_limits(args.source, leg, q)
     knots = _path_knots(Trajectory(np.arange(q.shape[1], dtype=float), q, q * 0, q * 0, leg.joint_names))
-    current = _parse_vector(args.current, "--current", 3) if args.current else np.array(robot.fluid.current)
+    flow = _parse_vector(args.flow, "--flow", 3) if args.flow else Environment.of_robot(robot).flow
     gravity = _parse_vector(args.gravity, "--gravity", 3) if args.gravity else np.array(GRAVITY)
     if knots.shape[1] < 2:
         raise InputError(args.source, None, "expected at least two distinct waypoints")
     _check_output_dir(args.output)
     model = LegModel(robot, leg, RECOMMENDED)
-    res = retime_path(model, knots, current, gravity, Path(args.output), args.duration, args.gridpoints, args.dt,
+    res = retime_path(model, knots, flow, gravity, Path(args.output), args.duration, args.gridpoints, args.dt,
                       envelope=not args.no_envelope, meta={"source": args.source})
     print(f"wrote {args.output}/")
     if not res.valid:
@@ -369,9 +372,9 @@ def cmd_retime(args) -> int:
 
 
 def cmd_validate(args) -> int:
-    from . import postures
-    from .problem import describe, load_problem
-    from .schema import load_yaml
+    from crabster_plan.io.schema import load_yaml
+    from crabster_plan.plan.problem import describe, load_problem
+    from crabster_plan.posture import scara as postures
 
     failed = 0
     for path in args.problems:  # every file checked and reported, a bad one does not stop the others
@@ -382,7 +385,7 @@ def cmd_validate(args) -> int:
                 pp = postures.load_problem(path)
                 print(f"{path}: ok: posture study {pp.name} ({len(pp.sweeps)} sweeps)")
             elif kind == "stroke":
-                from .stroke_problem import describe_stroke, load_stroke_problem
+                from crabster_plan.stroke.problem import describe_stroke, load_stroke_problem
 
                 print(describe_stroke(load_stroke_problem(path)))
             elif kind in POSTURE_KINDS:
@@ -398,11 +401,11 @@ def cmd_validate(args) -> int:
 
 
 def cmd_plot(args) -> int:
-    from .export import load_warm_start
-    from .pipeline import write_plots
-    from .problem import load_problem
-    from .trajectory import Trajectory
-    from .verify import verify
+    from crabster_plan.motion.trajectory import Trajectory
+    from crabster_plan.plan.export import load_warm_start
+    from crabster_plan.plan.problem import load_problem
+    from crabster_plan.plan.run import write_plots
+    from crabster_plan.plan.verify import verify
 
     folder = Path(args.folder)
     meta_path = folder / "solution.json"
@@ -420,8 +423,8 @@ def cmd_plot(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from .pipeline import compare
-    from .problem import load_problem
+    from crabster_plan.plan.problem import load_problem
+    from crabster_plan.plan.run import compare
 
     for path in args.problems:
         if load_problem(path).free_time:
@@ -441,7 +444,7 @@ def _posture_module(kind: str):
 
 
 def cmd_postures(args) -> int:
-    from .schema import load_yaml
+    from crabster_plan.io.schema import load_yaml
 
     data = load_yaml(args.problem)
     kind = data.get("kind", "postures") if isinstance(data, dict) else "postures"
@@ -451,15 +454,15 @@ def cmd_postures(args) -> int:
     if kind in POSTURE_KINDS:
         _posture_module(kind).run(args.problem, args.output, workers=args.workers)
         return 0
-    from .postures import run_postures
+    from crabster_plan.posture.scara import run_postures
 
     run_postures(args.problem, args.output, workers=args.workers)
     return 0
 
 
 def cmd_stroke(args) -> int:
-    from .stroke import run_strokes
-    from .stroke_problem import load_stroke_problem
+    from crabster_plan.stroke.problem import load_stroke_problem
+    from crabster_plan.stroke.run import run_strokes
 
     for path in args.problems:  # every file, with the --intervals override, checked before any work
         load_stroke_problem(path, intervals=args.intervals)
@@ -482,7 +485,7 @@ def _stroke_parser(sub) -> None:
 
 
 def cmd_bench(args) -> int:
-    from .bench import run_bench
+    from crabster_plan.bench.core import run_bench
 
     if args.repeats < 1 or args.repeats > 1000:
         raise InputError(None, "--repeats", f"expected a number of timed runs from 1 to 1000, got {args.repeats}")
@@ -495,8 +498,8 @@ def _model_args(p: argparse.ArgumentParser) -> None:
     """The arguments that pick a leg model and its state units (torque, dynamics)."""
     p.add_argument("robot", help="robot YAML file")
     p.add_argument("--leg", help="leg name (required when the robot has several legs)")
-    p.add_argument("--current", help="water velocity relative to the body, body frame, vx,vy,vz [m/s] "
-                   "(default: the robot file's current)")
+    p.add_argument("--flow", help="water velocity relative to the body, body frame, vx,vy,vz [m/s] "
+                   "(default: the robot file's current_m_s, world frame, seen by a level, still body)")
     p.add_argument("--rad", action="store_true", help="angles in radians")
     p.add_argument("--quadrature", default="exact", help="strips, midpoint, gauss, gauss_split or exact")
     p.add_argument("-n", type=int, default=10, help="strips or Gauss points per segment (default 10)")
@@ -548,7 +551,8 @@ def build_parser() -> argparse.ArgumentParser:
     rt.add_argument("--duration", type=float, help="prescribed duration [s] (default: as fast as possible)")
     rt.add_argument("--gridpoints", type=int, default=1000, help="TOPP-RA grid points (default 1000)")
     rt.add_argument("--dt", type=float, help="resample the export every DT seconds")
-    rt.add_argument("--current", help="water velocity relative to the body, body frame, vx,vy,vz [m/s]")
+    rt.add_argument("--flow", help="water velocity relative to the body, body frame, vx,vy,vz [m/s] "
+                    "(default: the robot file's current, level body)")
     rt.add_argument("--gravity", help="gravity in the body frame gx,gy,gz [m/s^2]")
     rt.add_argument("--rad", action="store_true", help="waypoint CSV angles in radians")
     rt.add_argument("--no-envelope", action="store_true", help="no torque-speed envelope, only the limits")
@@ -587,7 +591,7 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-_VECTOR_OPTIONS = ("--q", "--qd", "--qdd", "--current", "--gravity")
+_VECTOR_OPTIONS = ("--q", "--qd", "--qdd", "--flow", "--gravity")
 
 
 def _join_negative_vectors(argv: list[str]) -> list[str]:

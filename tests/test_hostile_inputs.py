@@ -18,7 +18,7 @@ import pytest
 import yaml
 
 from crabster_plan.cli import main
-from crabster_plan.errors import InputError
+from crabster_plan.io.errors import InputError
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = ROOT / "problems"
@@ -161,7 +161,7 @@ def test_ipopt_options_checked_against_ipopt(tmp_path, capsys, option, expected)
 
 def test_linear_solver_not_in_this_build(tmp_path, capsys):
     """A valid setting IPOPT cannot load (ma27 without the HSL library) fails at validation, not at the solve."""
-    from crabster_plan.schema import _ipopt_output
+    from crabster_plan.io.schema import _ipopt_output
 
     if _ipopt_output({"linear_solver": "ma27"}, solve=True)[0] is None:
         pytest.skip("this IPOPT has MA27")
@@ -181,7 +181,7 @@ def test_valid_ipopt_options_pass(tmp_path, capsys):
                                                   "mehrotra_algorithm: no"))
     code, out, err = run(capsys, "validate", p)
     assert code == 0, err
-    from crabster_plan.problem import load_problem
+    from crabster_plan.plan.problem import load_problem
 
     assert load_problem(p).ipopt == {"max_iter": 500, "tol": 1.0, "mu_strategy": "monotone",
                                      "mehrotra_algorithm": "no"}
@@ -306,7 +306,7 @@ def test_stroke_intervals_override_puts_a_phase_off_the_grid(tmp_path, capsys):
 
 def test_bench_intervals_override_revalidates_the_plan(tmp_path):
     """bench solve re-reads the rear-leg plan at each interval count: a via point off the new grid is an error."""
-    from crabster_plan.problem import load_problem
+    from crabster_plan.plan.problem import load_problem
 
     p = variant(tmp_path, PLAN, "via.yaml", ("  rest_to_rest: true\n", "  rest_to_rest: true\n"
                                              "  via: [{q_deg: [0, 20, -40, 0], time_s: 1.0}]\n"))

@@ -31,12 +31,12 @@ import pytest
 import yaml
 
 from crabster_plan.cli import main
-from crabster_plan.collocation import hermite_simpson
-from crabster_plan.errors import InputError
-from crabster_plan.pipeline import run_solve, trajectory_of
-from crabster_plan.planner import SolveError, Transcription
-from crabster_plan.problem import ObjectiveTerm, load_problem
-from crabster_plan.verify import verify
+from crabster_plan.io.errors import InputError, SolveError
+from crabster_plan.ocp.collocation import hermite_simpson
+from crabster_plan.plan.problem import ObjectiveTerm, load_problem
+from crabster_plan.plan.run import run_solve, trajectory_of
+from crabster_plan.plan.transcription import Transcription
+from crabster_plan.plan.verify import verify
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = ROOT / "problems"
@@ -106,7 +106,7 @@ def test_min_effort_rest_to_rest_is_the_cubic(slider_dir, intervals):
                           intervals=intervals, bounds={"actuator_limits": False})
     p = load_problem(path)
     assert p.goal.q == (1.0,)  # prismatic joints take metres in q_deg
-    assert p.gravity_body == (0.0, 0.0, 0.0)
+    np.testing.assert_array_equal(p.environment.gravity, 0.0)
     sol = Transcription(p).solve(progress=False)
     assert sol.success, sol.status
     t, q, qd, tau = sol.t, sol.q[0], sol.qd[0], sol.tau[0]
@@ -271,7 +271,7 @@ def test_schemes_agree_on_the_rear_leg_swing_as_the_mesh_refines(monkeypatch):
     # tolerances above must see it (measured 0.10 deg, 3.6 deg/s from the reference at 40 intervals)
     hs = hermite_simpson()
     wrong = dataclasses.replace(hs, beta=np.array([[1 / 6, 4 / 6, 1 / 6], [1 / 6, 0.0, -1 / 6]]))
-    monkeypatch.setattr("crabster_plan.planner.make_scheme", lambda name, degree=None: wrong)
+    monkeypatch.setattr("crabster_plan.plan.transcription.make_scheme", lambda name, degree=None: wrong)
     wq, wv = dev(solve_rear("hermite_simpson", None, 40))
     assert wq > 2 * TOL[40][0] or wv > 2 * TOL[40][1], (wq, wv)
 
@@ -385,8 +385,8 @@ def test_export_files_resampling_breakdown_and_warm_start(tmp_path, capsys):
     # the rear leg's actuators give a winding model: motor currents and electrical power close the row
     assert header[-1] == "electrical_power_W" and all(f"current_{nm}_A" in header for nm in REAR_JOINTS)
     assert header[1:5] == [f"q_{j}_rad" for j in REAR_JOINTS]
-    for key, unit in (("qd", "rad_s"), ("qdd", "rad_s2"), ("tau", "N_m"), ("tau_drag", "N_m"),
-                      ("tau_lift", "N_m"), ("tau_inertial", "N_m"), ("tau_gravity_buoyancy", "N_m")):
+    for key, unit in (("qd", "rad_s"), ("qdd", "rad_s2"), ("tau", "N_m"), ("D_drag", "N_m"),
+                      ("D_lift", "N_m"), ("tau_inertial", "N_m"), ("tau_gravity_buoyancy", "N_m")):
         for j in REAR_JOINTS:
             assert f"{key}_{j}_{unit}" in header
     assert len(header) == 1 + 8 * 4 + 1 + 4 + 1
@@ -394,7 +394,7 @@ def test_export_files_resampling_breakdown_and_warm_start(tmp_path, capsys):
     np.testing.assert_allclose(rows[:, 0], np.arange(201) * 0.01, atol=1e-12)
     col = {h: rows[:, i] for i, h in enumerate(header)}
     for j in REAR_JOINTS:
-        parts = sum(col[f"{k}_{j}_N_m"] for k in ("tau_inertial", "tau_drag", "tau_lift", "tau_gravity_buoyancy"))
+        parts = sum(col[f"{k}_{j}_N_m"] for k in ("tau_inertial", "D_drag", "D_lift", "tau_gravity_buoyancy"))
         tau = col[f"tau_{j}_N_m"]
         np.testing.assert_allclose(parts, tau, rtol=0, atol=1e-7 * max(1.0, np.max(np.abs(tau))))
     assert np.all(col["water_power_W"] >= -1e-9)  # still water: the water only takes energy

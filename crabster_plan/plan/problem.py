@@ -1,0 +1,285 @@
+"""Planning problems: YAML -> validated, frozen :class:`PlanProblem` (units converted here only).
+
+A problem names a robot file and a leg, may override the fluid, sets the body attitude (hence the gravity
+direction in the body frame), and describes the task, bounds, path constraints, objective, transcription,
+solver options, verification tolerances and outputs. See ``problems/rear_leg_swing.yaml`` for every key.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from crabster_plan.io.errors import InputError
+from crabster_plan.io.schema import (
+    MAX_DURATION_S,
+    MAX_INTERVALS,
+    MAX_RADAU_DEGREE,
+    MAX_SAMPLES_PER_INTERVAL,
+    MAX_WEIGHT,
+    Node,
+    check_integer,
+    check_nlp_size,
+    load_yaml,
+)
+from crabster_plan.model.constants import DEG
+from crabster_plan.model.environment import Environment, parse_environment
+from crabster_plan.model.hydrodynamics import Quadrature
+from crabster_plan.model.robot import Leg, Robot, load_robot
+from crabster_plan.ocp.blocks import parse_solver
+from crabster_plan.ocp.collocation import SCHEMES
+
+OBJECTIVE_TERMS = ("drag_energy", "effort", "electrical_energy", "time", "acceleration")
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """A posture ``q`` [rad] or a foot position ``foot`` [m, body frame] (exactly one is set)."""
+
+    q: tuple[float, ...] | None = None
+    foot: tuple[float, float, float] | None = None
+    time: float | None = None  # [s] for via points; fraction of the duration when free: ``time_fraction``
+    time_fraction: float | None = None
+
+
+@dataclass(frozen=True)
+class ObjectiveTerm:
+    name: str
+    weight: float
+
+
+@dataclass(frozen=True)
+class PlanProblem:
+    file: str
+    file_sha256: str
+    name: str
+    robot: Robot
+    leg: Leg
+    environment: Environment  # flow and gravity in the body frame
+    start: Waypoint
+    goal: Waypoint
+    rest_to_rest: bool
+    via: tuple[Waypoint, ...]
+    duration: float | None  # fixed [s]
+    duration_bounds: tuple[float, float] | None  # free [s]
+    q_bounds: tuple[np.ndarray, np.ndarray]  # [rad], +-inf where unbounded
+    velocity_bounds: np.ndarray  # [rad/s] (inf where unbounded)
+    torque_bounds: np.ndarray  # [N m] (inf where unbounded)
+    torque_margin: float  # fraction of torque_bounds the NLP enforces at its points (verification uses 1)
+    seabed_z: float | None  # [m, body frame]
+    clearance: float
+    clearance_points: str  # "all" | "foot"
+    objective: tuple[ObjectiveTerm, ...]
+    scheme: str
+    degree: int | None
+    intervals: int
+    eps: float  # [m/s] speed smoothing in the NLP
+    quadrature: Quadrature  # of the NLP; verification uses crabster_plan.RECOMMENDED
+    ipopt: dict = field(default_factory=dict)
+    state_drift_tol: float = 0.5 * DEG  # [rad], over restart windows of drift_horizon
+    drift_horizon: float = 0.1  # [s]
+    limit_tol: float = 1e-3  # relative
+    samples_per_interval: int = 8
+    dt: float | None = None  # [s] export resampling
+
+    @property
+    def n(self) -> int:
+        return self.leg.dof
+
+    @property
+    def free_time(self) -> bool:
+        return self.duration is None
+
+
+def _joint_vector(node: Node, key: str, n: int, scale, **kw) -> np.ndarray:
+    return np.array(node.vector(key, n, **kw)) * scale
+
+
+def _waypoint(node: Node, leg: Leg, via: bool = False) -> Waypoint:
+    n = leg.dof
+    has_q, has_foot = node.has("q_deg"), node.has("foot_m")
+    if has_q == has_foot:
+        raise node.error("expected exactly one of q_deg (joint angles) or foot_m (foot position, body frame)")
+    # q_deg: degrees for revolute joints, metres for prismatic ones
+    scale = np.array([DEG if j.type == "revolute" else 1.0 for j in leg.joints])
+    q = tuple(_joint_vector(node, "q_deg", n, scale)) if has_q else None
+    foot = node.vector("foot_m", 3) if has_foot else None
+    time = frac = None
+    if via:
+        if node.has("time_s") == node.has("time_fraction"):
+            raise node.error("a via point needs exactly one of time_s or time_fraction")
+        time = node.number("time_s", positive=True) if node.has("time_s") else None
+        frac = node.number("time_fraction", min=0.0, max=1.0) if node.has("time_fraction") else None
+    node.finish()
+    return Waypoint(q=q, foot=foot, time=time, time_fraction=frac)
+
+
+def load_problem(path: str | Path, intervals: int | None = None) -> PlanProblem:
+    """Read and validate a planning problem; errors name the file, the key path and what was expected.
+    ``intervals`` overrides ``transcription.intervals`` (``--intervals``) and goes through the same checks."""
+    path = Path(path)
+    node = Node(load_yaml(path), str(path))
+    raw_text = path.read_bytes()
+    if node.has("kind"):
+        kind = node.raw("kind")
+        command = "stroke" if kind == "stroke" else "postures"
+        raise node.error(f"expected a planning problem (no kind key), got kind: {kind}; run it with crabster-plan "
+                         f"{command}", "kind")
+    name = node.string("name")
+    node.string("description", "")
+    robot_rel = node.string("robot")
+    robot_path = path.parent / robot_rel
+    robot = load_robot(robot_path)
+    leg_name = node.string("leg", None) if node.has("leg") else None
+    if leg_name is None and len(robot.legs) > 1:
+        raise node.error(f"the robot has several legs ({', '.join(lg.name for lg in robot.legs)}); name one",
+                         "leg")
+    try:
+        leg = robot.leg(leg_name)
+    except InputError as exc:
+        raise node.error(exc.expected, "leg") from None
+    n = leg.dof
+
+    robot, environment = parse_environment(node, robot)
+
+    task = node.child("task")
+    start = _waypoint(task.child("start"), leg)
+    goal = _waypoint(task.child("goal"), leg)
+    rest = task.boolean("rest_to_rest", True)
+    via = tuple(_waypoint(v, leg, via=True) for v in task.children("via", min_len=0)) if task.has("via") else ()
+    duration = bounds = None
+    if task.has("duration_s") == task.has("duration"):
+        raise task.error("expected exactly one of duration_s (fixed) or duration: {min_s, max_s} (free)")
+    if task.has("duration_s"):
+        duration = task.number("duration_s", positive=True, max=MAX_DURATION_S)
+    else:
+        d = task.child("duration")
+        lo, hi = d.number("min_s", positive=True), d.number("max_s", positive=True, max=MAX_DURATION_S)
+        if lo >= hi:
+            raise d.error(f"expected min_s < max_s, got {lo:g} >= {hi:g}", "max_s")
+        bounds = (lo, hi)
+        d.finish()
+    for i, v in enumerate(via):
+        if v.time is not None and duration is None:
+            raise task.error("with a free duration, give via points as time_fraction", f"via[{i}]")
+        if v.time is not None and duration is not None and v.time >= duration:
+            raise task.error(f"expected a time before the end ({duration:g} s)", f"via[{i}].time_s")
+    task.finish()
+
+    lower = np.array([j.limits.lower if j.limits.lower is not None else -np.inf for j in leg.joints])
+    upper = np.array([j.limits.upper if j.limits.upper is not None else np.inf for j in leg.joints])
+    vel = np.array([j.velocity_limit if j.velocity_limit is not None else np.inf for j in leg.joints])
+    tq = np.array([j.torque_limit if j.torque_limit is not None else np.inf for j in leg.joints])
+    bn = node.child("bounds", None)
+    margin = 1.0
+    if bn is not None:
+        margin = bn.number("torque_margin", 1.0, positive=True, max=1.0)
+        if not bn.boolean("joint_limits", True):
+            lower, upper = np.full(n, -np.inf), np.full(n, np.inf)
+        if not bn.boolean("actuator_limits", True):
+            vel, tq = np.full(n, np.inf), np.full(n, np.inf)
+        if bn.has("velocity_deg_s"):
+            sc = np.array([DEG if j.type == "revolute" else 1.0 for j in leg.joints])
+            vel = np.minimum(vel, _joint_vector(bn, "velocity_deg_s", n, sc, positive=True))
+        if bn.has("torque_N_m"):
+            tq = np.minimum(tq, _joint_vector(bn, "torque_N_m", n, 1.0, positive=True))
+        bn.finish()
+    for i, w in enumerate((start, goal, *via)):
+        if w.q is None:
+            continue
+        where = "task.start.q_deg" if i == 0 else "task.goal.q_deg" if i == 1 else f"task.via[{i - 2}].q_deg"
+        bad = [k for k in range(n) if not lower[k] - 1e-12 <= w.q[k] <= upper[k] + 1e-12]
+        if bad:
+            k = bad[0]
+            raise InputError(str(path), where, f"joint {leg.joints[k].name} at {w.q[k] / DEG:g} deg is outside "
+                             f"its limits [{lower[k] / DEG:g}, {upper[k] / DEG:g}] deg")
+
+    seabed_z, clearance, points = None, 0.0, "all"
+    cn = node.child("constraints", None)
+    if cn is not None:
+        sb = cn.child("seabed", None)
+        if sb is not None:
+            seabed_z = sb.number("z_m")
+            clearance = sb.number("clearance_m", 0.0, min=0.0)
+            points = sb.string("points", "all", choices=("all", "foot"))
+            sb.finish()
+        cn.finish()
+
+    terms = []
+    for t in node.children("objective"):
+        terms.append(ObjectiveTerm(t.string("term", choices=OBJECTIVE_TERMS),
+                                   t.number("weight", 1.0, min=0.0, max=MAX_WEIGHT,
+                                            why="weights are relative: scale the other terms down instead")))
+        t.finish()
+    if any(t.name == "time" for t in terms) and duration is not None:
+        raise node.error("a time objective needs a free duration (task.duration: {min_s, max_s})", "objective")
+    if all(t.weight == 0 for t in terms):
+        raise node.error("expected at least one objective term with a positive weight", "objective")
+
+    tr = node.child("transcription", None)
+    scheme, degree, file_intervals = "hermite_simpson", None, 50
+    why = "larger grids need many GB of memory"
+    if tr is not None:
+        scheme = tr.string("scheme", scheme, choices=tuple(SCHEMES))
+        if tr.has("degree") and scheme != "radau":
+            raise tr.error(f"degree applies to the radau scheme only, not {scheme}", "degree")
+        degree = tr.integer("degree", 3, min=1, max=MAX_RADAU_DEGREE) if scheme == "radau" else None
+        file_intervals = tr.integer("intervals", file_intervals, min=2, max=MAX_INTERVALS, why=why)
+        tr.finish()
+    ikey = "transcription.intervals"
+    if intervals is not None:
+        ikey = "--intervals"
+        check_integer(intervals, str(path), ikey, min=2, max=MAX_INTERVALS, why=why)
+    else:
+        intervals = file_intervals
+    check_nlp_size(str(path), ikey, n, intervals, "leg")
+    for i, v in enumerate(via):
+        if v.q is None:
+            raise InputError(str(path), f"task.via[{i}]", "via points take q_deg (postures) only")
+        frac = v.time / duration if v.time is not None else v.time_fraction
+        k = frac * intervals
+        if abs(k - round(k)) > 1e-6 or round(k) in (0, intervals):
+            key = f"task.via[{i}]." + ("time_s" if v.time is not None else "time_fraction")
+            step = f"{duration / intervals:g} s" if v.time is not None else f"1/{intervals}"
+            raise InputError(str(path), key, f"expected an interior knot time (a multiple of T/N = {step} with "
+                             f"{intervals} intervals{' from --intervals' if ikey == '--intervals' else ''})")
+
+    eps, quad, ipopt = parse_solver(node)
+
+    vf = node.child("verify", None)
+    drift, horizon, ltol, spi = 0.5 * DEG, 0.1, 1e-3, 8
+    if vf is not None:
+        drift = vf.number("state_drift_deg", 0.5, positive=True) * DEG
+        horizon = vf.number("drift_horizon_s", 0.1, positive=True)
+        ltol = vf.number("limit_tolerance", 1e-3, min=0.0)
+        spi = vf.integer("samples_per_interval", 8, min=1, max=MAX_SAMPLES_PER_INTERVAL)
+        vf.finish()
+    out = node.child("output", None)
+    dt = None
+    if out is not None:
+        dt = out.number("dt_s", None, positive=True) if out.has("dt_s") else None
+        out.finish()
+    node.finish()
+    return PlanProblem(file=str(path), file_sha256=hashlib.sha256(raw_text).hexdigest(), name=name, robot=robot,
+                       leg=leg, environment=environment, start=start, goal=goal, rest_to_rest=rest, via=via,
+                       duration=duration, duration_bounds=bounds, q_bounds=(lower, upper), velocity_bounds=vel,
+                       torque_bounds=tq, torque_margin=margin, seabed_z=seabed_z, clearance=clearance,
+                       clearance_points=points,
+                       objective=tuple(terms), scheme=scheme, degree=degree, intervals=intervals, eps=eps,
+                       quadrature=quad, ipopt=ipopt, state_drift_tol=drift, drift_horizon=horizon, limit_tol=ltol,
+                       samples_per_interval=spi, dt=dt)
+
+
+def describe(p: PlanProblem) -> str:
+    """One line per aspect, for ``crabster-plan validate``."""
+    dur = f"{p.duration:g} s" if p.duration is not None else f"free in [{p.duration_bounds[0]:g}, " \
+        f"{p.duration_bounds[1]:g}] s"
+    obj = " + ".join(f"{t.weight:g}*{t.name}" for t in p.objective)
+    sch = p.scheme + (f"(degree {p.degree})" if p.degree else "")
+    return (f"{p.file}: ok: {p.name}: robot {p.robot.name}, leg {p.leg.name} ({p.n} DOF), duration {dur}, "
+            f"objective {obj}, {sch} with {p.intervals} intervals")
+
+
