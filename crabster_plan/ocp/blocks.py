@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from crabster_plan.io.schema import Node
+from crabster_plan.io.schema import MAX_QUADRATURE_POINTS, Node, check_ipopt_options
 from crabster_plan.model.hydrodynamics import QUADRATURES, Quadrature
 
 # The NLP's strip quadrature: with the speed smoothed (eps > 0) the integrand is smooth and 3 Gauss points per
@@ -12,7 +12,7 @@ NLP_QUADRATURE = Quadrature("gauss", 3)
 
 def parse_solver(node: Node) -> tuple[float, Quadrature, dict]:
     """The ``solver`` block of an optimisation problem file: speed smoothing ``eps`` [m/s] (default 0.01), the
-    NLP's strip quadrature (default :data:`NLP_QUADRATURE`) and IPOPT options passed through."""
+    NLP's strip quadrature (default :data:`NLP_QUADRATURE`) and IPOPT options, checked against IPOPT's own list."""
     sv = node.child("solver", None)
     eps, quad, ipopt = 0.01, NLP_QUADRATURE, {}
     if sv is not None:
@@ -20,12 +20,9 @@ def parse_solver(node: Node) -> tuple[float, Quadrature, dict]:
         qn = sv.child("quadrature", None)
         if qn is not None:
             quad = Quadrature(qn.string("method", NLP_QUADRATURE.method, choices=QUADRATURES),
-                              qn.integer("n", NLP_QUADRATURE.n, min=1))
+                              qn.integer("n", NLP_QUADRATURE.n, min=1, max=MAX_QUADRATURE_POINTS,
+                                         why="points per segment"))
             qn.finish()
-        ip = sv.raw("ipopt", {})
-        if not isinstance(ip, dict) or not all(isinstance(v, str | int | float) and not isinstance(v, bool)
-                                               for v in ip.values()):
-            raise sv.error("expected a mapping of IPOPT option names to numbers or strings", "ipopt")
-        ipopt = dict(ip)
+        ipopt = check_ipopt_options(sv.raw("ipopt", {}), sv.file, sv.key_path("ipopt"))
         sv.finish()
     return eps, quad, ipopt

@@ -14,7 +14,17 @@ from pathlib import Path
 import numpy as np
 
 from crabster_plan.io.errors import InputError
-from crabster_plan.io.schema import Node, load_yaml
+from crabster_plan.io.schema import (
+    MAX_DURATION_S,
+    MAX_INTERVALS,
+    MAX_RADAU_DEGREE,
+    MAX_SAMPLES_PER_INTERVAL,
+    MAX_WEIGHT,
+    Node,
+    check_integer,
+    check_nlp_size,
+    load_yaml,
+)
 from crabster_plan.model.constants import DEG
 from crabster_plan.model.environment import Environment, parse_environment
 from crabster_plan.model.hydrodynamics import Quadrature
@@ -107,11 +117,17 @@ def _waypoint(node: Node, leg: Leg, via: bool = False) -> Waypoint:
     return Waypoint(q=q, foot=foot, time=time, time_fraction=frac)
 
 
-def load_problem(path: str | Path) -> PlanProblem:
-    """Read and validate a planning problem; errors name the file, the key path and what was expected."""
+def load_problem(path: str | Path, intervals: int | None = None) -> PlanProblem:
+    """Read and validate a planning problem; errors name the file, the key path and what was expected.
+    ``intervals`` overrides ``transcription.intervals`` (``--intervals``) and goes through the same checks."""
     path = Path(path)
-    raw_text = path.read_bytes() if path.exists() else b""
     node = Node(load_yaml(path), str(path))
+    raw_text = path.read_bytes()
+    if node.has("kind"):
+        kind = node.raw("kind")
+        command = "stroke" if kind == "stroke" else "postures"
+        raise node.error(f"expected a planning problem (no kind key), got kind: {kind}; run it with crabster-plan "
+                         f"{command}", "kind")
     name = node.string("name")
     node.string("description", "")
     robot_rel = node.string("robot")
@@ -138,10 +154,10 @@ def load_problem(path: str | Path) -> PlanProblem:
     if task.has("duration_s") == task.has("duration"):
         raise task.error("expected exactly one of duration_s (fixed) or duration: {min_s, max_s} (free)")
     if task.has("duration_s"):
-        duration = task.number("duration_s", positive=True)
+        duration = task.number("duration_s", positive=True, max=MAX_DURATION_S)
     else:
         d = task.child("duration")
-        lo, hi = d.number("min_s", positive=True), d.number("max_s", positive=True)
+        lo, hi = d.number("min_s", positive=True), d.number("max_s", positive=True, max=MAX_DURATION_S)
         if lo >= hi:
             raise d.error(f"expected min_s < max_s, got {lo:g} >= {hi:g}", "max_s")
         bounds = (lo, hi)
@@ -194,7 +210,9 @@ def load_problem(path: str | Path) -> PlanProblem:
 
     terms = []
     for t in node.children("objective"):
-        terms.append(ObjectiveTerm(t.string("term", choices=OBJECTIVE_TERMS), t.number("weight", 1.0, min=0.0)))
+        terms.append(ObjectiveTerm(t.string("term", choices=OBJECTIVE_TERMS),
+                                   t.number("weight", 1.0, min=0.0, max=MAX_WEIGHT,
+                                            why="weights are relative: scale the other terms down instead")))
         t.finish()
     if any(t.name == "time" for t in terms) and duration is not None:
         raise node.error("a time objective needs a free duration (task.duration: {min_s, max_s})", "objective")
@@ -202,14 +220,22 @@ def load_problem(path: str | Path) -> PlanProblem:
         raise node.error("expected at least one objective term with a positive weight", "objective")
 
     tr = node.child("transcription", None)
-    scheme, degree, intervals = "hermite_simpson", None, 50
+    scheme, degree, file_intervals = "hermite_simpson", None, 50
+    why = "larger grids need many GB of memory"
     if tr is not None:
         scheme = tr.string("scheme", scheme, choices=tuple(SCHEMES))
         if tr.has("degree") and scheme != "radau":
             raise tr.error(f"degree applies to the radau scheme only, not {scheme}", "degree")
-        degree = tr.integer("degree", 3, min=1) if scheme == "radau" else None
-        intervals = tr.integer("intervals", intervals, min=2)
+        degree = tr.integer("degree", 3, min=1, max=MAX_RADAU_DEGREE) if scheme == "radau" else None
+        file_intervals = tr.integer("intervals", file_intervals, min=2, max=MAX_INTERVALS, why=why)
         tr.finish()
+    ikey = "transcription.intervals"
+    if intervals is not None:
+        ikey = "--intervals"
+        check_integer(intervals, str(path), ikey, min=2, max=MAX_INTERVALS, why=why)
+    else:
+        intervals = file_intervals
+    check_nlp_size(str(path), ikey, n, intervals, "leg")
     for i, v in enumerate(via):
         if v.q is None:
             raise InputError(str(path), f"task.via[{i}]", "via points take q_deg (postures) only")
@@ -219,7 +245,7 @@ def load_problem(path: str | Path) -> PlanProblem:
             key = f"task.via[{i}]." + ("time_s" if v.time is not None else "time_fraction")
             step = f"{duration / intervals:g} s" if v.time is not None else f"1/{intervals}"
             raise InputError(str(path), key, f"expected an interior knot time (a multiple of T/N = {step} with "
-                             f"{intervals} intervals)")
+                             f"{intervals} intervals{' from --intervals' if ikey == '--intervals' else ''})")
 
     eps, quad, ipopt = parse_solver(node)
 
@@ -229,7 +255,7 @@ def load_problem(path: str | Path) -> PlanProblem:
         drift = vf.number("state_drift_deg", 0.5, positive=True) * DEG
         horizon = vf.number("drift_horizon_s", 0.1, positive=True)
         ltol = vf.number("limit_tolerance", 1e-3, min=0.0)
-        spi = vf.integer("samples_per_interval", 8, min=1)
+        spi = vf.integer("samples_per_interval", 8, min=1, max=MAX_SAMPLES_PER_INTERVAL)
         vf.finish()
     out = node.child("output", None)
     dt = None
