@@ -140,10 +140,6 @@ class Actuator:
         return self.gear_ratio * self.efficiency * self.stall_torque
 
     @property
-    def joint_continuous_torque(self) -> float:
-        return self.gear_ratio * self.efficiency * self.continuous_torque
-
-    @property
     def joint_no_load_speed(self) -> float:
         """``omega_nl / G`` [rad/s]."""
         return self.no_load_speed / self.gear_ratio

@@ -55,7 +55,7 @@ def plot_posture_strip(path: Path, problem, ev, chains: dict, count: int = 8) ->
     fig, axes = plt.subplots(2, count, figsize=(2.1 * count, 5.2), squeeze=False)
     allp = np.concatenate([P.transpose(1, 0, 2).reshape(3, -1) for P in chains.values()], axis=1)
     lo, hi = allp.min(axis=1) - 0.2, allp.max(axis=1) + 0.2
-    body_size = getattr(getattr(problem.robot, "body", None), "size", None)
+    body_size = problem.robot.body.size if problem.robot.body is not None else None
     if body_size is not None:
         lo = np.minimum(lo, -np.asarray(body_size) / 2 - 0.1)
         hi = np.maximum(hi, np.asarray(body_size) / 2 + 0.1)
@@ -64,7 +64,7 @@ def plot_posture_strip(path: Path, problem, ev, chains: dict, count: int = 8) ->
     d = np.array(problem.direction)
     fmax = max(float(np.max(np.abs(d @ F))) for F in ev.force.values()) or 1.0
     cmap = plt.get_cmap("coolwarm")
-    body = getattr(problem.robot, "body", None)
+    body = problem.robot.body
     for c, k in enumerate(idx):
         top, side = axes[0, c], axes[1, c]
         if body is not None:

@@ -139,8 +139,7 @@ def load_stroke_problem(path: str | Path, intervals: int | None = None) -> Strok
     if not node.has("kind") and node.has("task"):
         raise node.error("expected a stroke problem (kind: stroke); this is a planning problem (task), run it with "
                          "crabster-plan solve", "kind")
-    if node.string("kind", "stroke", choices=("stroke",)) != "stroke":  # pragma: no cover (choices checks it)
-        raise node.error("expected kind: stroke", "kind")
+    node.string("kind", "stroke", choices=("stroke",))
     name = node.string("name")
     node.string("description", "")
     robot = load_robot(path.parent / node.string("robot"))
@@ -189,7 +188,7 @@ def load_stroke_problem(path: str | Path, intervals: int | None = None) -> Strok
         speed = mo.number("speed_m_s", min=0.0)
     elif motion == "surge":
         speed = mo.number("initial_speed_m_s", 0.2, min=0.0)
-        if getattr(robot, "body", None) is None:
+        if robot.body is None:
             raise mo.error(f"body surge needs the robot's body block (mass, drag, added mass) in {robot.file}",
                            "kind")
     mo.finish()
@@ -213,7 +212,7 @@ def load_stroke_problem(path: str | Path, intervals: int | None = None) -> Strok
                 raise mo.error("cost_of_transport needs a positive swimming speed", "speed_m_s")
             if ob.has("required_thrust_N"):
                 req = ob.number("required_thrust_N", positive=True)
-            elif getattr(robot, "body", None) is None:
+            elif robot.body is None:
                 raise ob.error("expected required_thrust_N (the robot has no body block to take the drag from)",
                                "required_thrust_N")
         else:
@@ -226,7 +225,7 @@ def load_stroke_problem(path: str | Path, intervals: int | None = None) -> Strok
         components = tuple("xyz".index(c) for c in comps)
         if ob.has("force_N"):
             target = ob.vector("force_N", 3)
-        elif getattr(robot, "body", None) is None:
+        elif robot.body is None:
             raise ob.error("expected force_N (no body block to derive drag and weight in water from)", "force_N")
     elif objective == "max_thrust" and ob.has("mean_speed_m_s"):
         raise ob.error("mean_speed_m_s applies to cost_of_transport", "mean_speed_m_s")

@@ -261,7 +261,7 @@ def evaluate(problem: StrokeProblem, motion: StrokeMotion, exact: ExactModels | 
         sr[k] = np.where(np.isfinite(vb), np.max(np.abs(qd), axis=1) / vb, np.nan)
     total_power = sum(power.values())
     body_force = np.zeros((3, t.size))
-    if getattr(p.robot, "body", None) is not None:
+    if p.robot.body is not None:
         from crabster_plan.model.body import BodyModel
 
         body_force = np.asarray(BodyModel(p.robot).hydro.map(t.size)(ex.flow(U), 0.0)[0])
