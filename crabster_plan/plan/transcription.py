@@ -19,22 +19,31 @@ wrapped into one per-point function that is mapped over all points.
 
 from __future__ import annotations
 
-import math
-import sys
 import time
 from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 
-from crabster_plan.io.errors import SolveError
+from crabster_plan.io.errors import SolveError  # noqa: F401 (raised by solve; importable from here)
 from crabster_plan.model.actuators import electrical_power
-from crabster_plan.model.compiled import compile_library
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import inverse_kinematics, leg_points_body
 from crabster_plan.motion.trajectory import quintic_guess
 from crabster_plan.ocp.collocation import Scheme, lagrange_coefficients, make_scheme
-from crabster_plan.ocp.ipopt import THREADS, ipopt_options
+from crabster_plan.ocp.nlp import (
+    BIG,
+    CollocationNLP,
+    Horizon,
+    PointRows,
+    PointStage,
+    Rows,
+    Solved,
+    Variables,
+    chain_defects,
+    midstep_rate,
+    stage_derivatives,  # noqa: F401 (re-exported: the per-point derivatives)
+)
 from crabster_plan.plan.problem import PlanProblem, Waypoint
 
 # Weight of int |qdd / a_s|^2 dt / T0 added to every objective: joints that the objective hardly sees (the roll
@@ -108,26 +117,10 @@ def stage_functions(model: LegModel, clearance_points: str) -> tuple[ca.Function
     return stage, report
 
 
-def stage_derivatives(stage: ca.Function) -> list[ca.Function]:
-    """Compiled ``[stage, stage_grad(w, par) -> dl/dw, stage_jac(w, par) -> dy/dw,
-    stage_hess(w, par, mu, c) -> triu d2(mu.y + c l)/dw2]`` in one disk-cached library. The Hessian is a long
-    straight-line function: built at -O0 first (seconds), upgraded to -O1 (4x faster, tens of seconds of gcc)
-    in the background for later runs (:func:`~crabster_plan.model.compiled.compile_library`)."""
-    w, par = ca.SX.sym("w", stage.size1_in(0)), ca.SX.sym("par", stage.size1_in(1))
-    y, l = stage(w, par)
-    mu, c = ca.SX.sym("mu", y.shape[0]), ca.SX.sym("c")
-    name = stage.name()
-    grad = ca.Function(f"{name}_grad", [w, par], [ca.gradient(l, w)], ["w", "par"], ["grad_l"])
-    jac = ca.Function(f"{name}_jac", [w, par], [ca.jacobian(y, w)], ["w", "par"], ["jac_y"])
-    H, _ = ca.hessian(ca.dot(mu, y) + c * l, w)
-    hess = ca.Function(f"{name}_hess", [w, par, mu, c], [ca.triu(H)], ["w", "par", "mu", "c"], ["hess"])
-    # jac_<stage> lets CasADi differentiate the compiled stage where it still wants to (nlp_grad, once per solve)
-    compiled = compile_library([stage, grad, jac, hess, stage.jacobian()], optimize="-O0", upgrade="-O1")
-    return compiled[:4]
-
-
 class Transcription:
-    """The NLP of one problem: variables, constraints, objective, bounds, initial guess; :meth:`solve`."""
+    """The NLP of one problem on the shared core (:mod:`crabster_plan.ocp.nlp`): this module gives it the stage,
+    the variable layout ``w = [q/q_s; qd/v_s; qdd/a_s]``, the defects and point rows, bounds and initial guess;
+    :meth:`solve` returns a :class:`Solution`."""
 
     def __init__(self, problem: PlanProblem, model: LegModel | None = None) -> None:
         t0 = time.perf_counter()
@@ -142,13 +135,14 @@ class Transcription:
         q_mid = np.where(bounded, (np.where(bounded, lower, 0) + np.where(bounded, upper, 0)) / 2, 0.0)
         self.q_start = self._posture(p.start, q_mid, "task.start.foot_m")
         self.q_goal = self._posture(p.goal, q_mid, "task.goal.foot_m")
-        self.T0 = p.duration if p.duration is not None else math.sqrt(p.duration_bounds[0] * p.duration_bounds[1])
+        self.horizon = Horizon(p.duration, p.duration_bounds, "duration")
+        self.T0 = self.horizon.T0
         dq = np.maximum(np.abs(self.q_goal - self.q_start), 0.2)
         self.q_s = np.ones(n)
         self.v_s = 2 * dq / self.T0
         self.a_s = 6 * dq / self.T0**2
         self.stage, self.report_point = stage_functions(self.model, p.clearance_points)
-        self.stage_c, self.grad_c, self.jac_c, self.hess_c = stage_derivatives(self.stage)
+        self.point_stage = PointStage(self.stage)
         tb = p.torque_bounds * p.torque_margin
         self.tau_ref = np.where(np.isfinite(tb), tb, 1.0)
         w = {t.name: t.weight for t in p.objective}
@@ -168,143 +162,78 @@ class Transcription:
         return inverse_kinematics(self.model, w.foot, q_ref, lower, upper, where)
 
     # -- NLP -----------------------------------------------------------------------------------------------
-    def _selection(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _point_rows(self) -> PointRows:
         """Which entries (row of y, point) of the per-point outputs are constraints, with their bounds."""
         p, n, P = self.problem, self.n, self.P
-        m = self.stage.size1_out(0) - n - 3
-        picks, lo, hi = [], [], []
-        self.g_labels_point = []
-
-        def pick(rows, points, lb, ub, label):
-            cnt = 0
-            for pt in points:
-                for r in rows:
-                    picks.append(pt * self.ny + r)
-                    lo.append(lb[r] if np.ndim(lb) else lb)
-                    hi.append(ub[r] if np.ndim(ub) else ub)
-                    cnt += 1
-            self.g_labels_point.append((label, cnt))
-
+        ny = self.point_stage.ny
+        m = ny - n - 3
+        rows = PointRows(ny)
         self.torque_rows = [i for i in range(n) if np.isfinite(p.torque_bounds[i])]
         if self.torque_rows:
-            pick(self.torque_rows, range(P), -1.0, 1.0, "torque")
+            rows.add("torque", self.torque_rows, range(P), -1.0, 1.0)
         if p.seabed_z is not None:
-            pick(list(range(n, n + m)), range(P), p.seabed_z + p.clearance, np.inf, "seabed")
+            rows.add("seabed", list(range(n, n + m)), range(P), p.seabed_z + p.clearance, np.inf,
+                     binding="seabed clearance")
         for label, wpt, idx in (("start_foot", p.start, 0), ("goal_foot", p.goal, P - 1)):
             if wpt.foot is not None:
-                target = np.zeros(self.ny)
+                target = np.zeros(ny)
                 target[n + m:] = wpt.foot
-                pick(list(range(n + m, n + m + 3)), [idx], target, target, label)
-        return np.array(picks, dtype=int), np.array(lo, float), np.array(hi, float)
+                rows.add(label, list(range(n + m, n + m + 3)), [idx], target, target)
+        return rows
 
     def _build(self) -> None:
-        """Variables point by point, ``x = [w_0; ...; w_{P-1}; zT]`` with ``w = [q/q_s; qd/v_s; qdd/a_s]``, so
-        the Lagrangian's Hessian is block-diagonal over the points (plus the duration's row)."""
+        """The variables, the linear rows (defects, mid-step speeds) and the point rows, handed to
+        :class:`~crabster_plan.ocp.nlp.CollocationNLP`."""
         p, n, N, P = self.problem, self.n, self.N, self.P
-        self.ny = self.stage.size1_out(0)
-        nw = 3 * n
-        free = p.free_time
-        x = ca.MX.sym("x", nw * P + (1 if free else 0))
-        W = ca.reshape(x[:nw * P], nw, P)
-        zT = x[nw * P] if free else None
-        T = zT * self.T0 if free else self.T0
+        self.var = var = Variables(3 * n, P, self.horizon)
+        W, T = var.W, var.T
         h = T / N
         qs, vs, as_ = (ca.DM(v) for v in (self.q_s, self.v_s, self.a_s))
         Q = W[:n, :] * ca.repmat(qs, 1, P)
         V = W[n:2 * n, :] * ca.repmat(vs, 1, P)
         A = W[2 * n:, :] * ca.repmat(as_, 1, P)
-        Am, Bm = (ca.DM(ca.sparsify(ca.DM(M))) for M in self.scheme.defect_matrices(N))
-        def_q = (ca.mtimes(Q, Am) - h * ca.mtimes(V, Bm)) / ca.repmat(qs, 1, Am.shape[1])
-        def_v = (ca.mtimes(V, Am) - h * ca.mtimes(A, Bm)) / ca.repmat(vs, 1, Am.shape[1])
+        def_q = chain_defects(Q, V, qs, self.scheme, N, h)
+        def_v = chain_defects(V, A, vs, self.scheme, N, h)
         if self.scheme.name.startswith("radau"):
             # Radau collocates at the interval ends only: tie the very first point's qdd to the derivative of
             # the first interval's qd polynomial, or it keeps its initial guess
             m = self.scheme.m
             C0 = lagrange_coefficients((*self.scheme.tau, 1.0))[0][:, 0]
             def_v = ca.horzcat(def_v, (ca.mtimes(V[:, :m + 1], ca.DM(C0)) - h * A[:, 0]) / vs)
+        rows = Rows()
+        rows.add("defect_q", def_q)
+        rows.add("defect_qd", def_v)
         # Speed bounds between the points too: the exported quintic interpolant's rate at the middle of each
-        # point-to-point step, 1.875 dq/dt - 0.4375 (qd0 + qd1) + dt/32 (qdd1 - qdd0), is linear in the variables.
+        # point-to-point step is linear in the variables (ocp.nlp.midstep_rate)
         vb = p.velocity_bounds
         vrows = [i for i in range(n) if np.isfinite(vb[i])]
-        mid_lo = mid_hi = np.zeros(0)
-        lin = [ca.vec(def_q), ca.vec(def_v)]
         if vrows:
-            dt = ca.DM(np.diff(self.scheme.times(N, 1.0))).T * T  # 1 x (P-1)
-            dtr = ca.repmat(dt, len(vrows), 1)
-            Qr, Vr, Ar = Q[vrows, :], V[vrows, :], A[vrows, :]
-            vmid = (1.875 * (Qr[:, 1:] - Qr[:, :-1]) / dtr - 0.4375 * (Vr[:, 1:] + Vr[:, :-1])
-                    + dtr / 32 * (Ar[:, 1:] - Ar[:, :-1]))
+            vmid = midstep_rate(Q[vrows, :], V[vrows, :], A[vrows, :], self.scheme, N, T)
             vsc = ca.repmat(ca.DM(self.v_s[vrows]), 1, P - 1)
-            lin.append(ca.vec(vmid / vsc))
             bound = np.repeat((vb[vrows] / self.v_s[vrows])[:, None], P - 1, axis=1).ravel(order="F")
-            mid_lo, mid_hi = -bound, bound
-        defects = ca.vertcat(*lin)  # every constraint that is linear in W (bilinear with a free T)
-        par = ca.repmat(ca.DM(self.par), 1, P)
-        Y, Lrow = self.stage_c.map(P)(W, par)
-        omega = ca.DM(self.scheme.weights(N))  # P x 1, unit horizon
-        f = T * ca.mtimes(Lrow, omega) + self.w_time * T
-        sel, glo, ghi = self._selection()
-        nsel = sel.size
-        S = ca.DM(ca.Sparsity.triplet(self.ny * P, nsel, sel.tolist(), list(range(nsel))), 1.0)
-        g_point = ca.mtimes(S.T, ca.vec(Y))
-        g = ca.vertcat(defects, g_point)
-        nd = defects.shape[0]
-        nzero = def_q.numel() + def_v.numel()
-        self.lbg = np.concatenate([np.zeros(nzero), mid_lo, glo])
-        self.ubg = np.concatenate([np.zeros(nzero), mid_hi, ghi])
-        self.g_labels = [("defect_q", def_q.numel()), ("defect_qd", def_v.numel()),
-                         ("speed between points", mid_lo.size), *self.g_labels_point]
-
-        # -- derivatives, assembled from the compiled per-point functions ---------------------------------
-        pp = ca.MX.sym("p", 0, 1)
-        lam_f = ca.MX.sym("lam_f")
-        lam_g = ca.MX.sym("lam_g", g.shape[0])
-        Gl = self.grad_c.map(P)(W, par)  # nw x P
-        Jy = self.jac_c.map(P, "thread", THREADS)(W, par)  # ny x nw P
-        grad_W = ca.vec(Gl * ca.repmat(T * omega.T, nw, 1))
-        grad = ca.vertcat(grad_W, self.T0 * (ca.mtimes(Lrow, omega) + self.w_time)) if free else grad_W
-        blocks = ca.diagcat(*ca.horzsplit(Jy, nw))  # ny P x nw P
-        J_point = ca.mtimes(S.T, blocks)
-        if free:
-            J_point = ca.horzcat(J_point, ca.MX(nsel, 1))
-        J = ca.vertcat(ca.jacobian(defects, x), J_point)
-        MU = ca.reshape(ca.mtimes(S, lam_g[nd:]), self.ny, P)
-        c = lam_f * T * omega.T
-        Hb = self.hess_c.map(P, "thread", THREADS)(W, par, MU, c)  # nw x nw P (upper triangles)
-        H = ca.diagcat(*ca.horzsplit(Hb, nw))
-        if free:
-            # duration couplings: objective T * sum(omega l) and defects h = T / N (upper triangle: column zT)
-            # (zT is an element of x, not a symbol: differentiate with respect to x and pick its row)
-            gx = ca.gradient(ca.dot(lam_g[:nd], defects), x)
-            Hz = ca.jacobian(gx[nw * P], x)
-            cross = lam_f * self.T0 * grad_W / T + Hz[:, :nw * P].T
-            H = ca.vertcat(ca.horzcat(H, cross), ca.horzcat(ca.MX(1, nw * P), Hz[:, nw * P]))
-        self.x = x
-        self.nlp = {"x": x, "f": f, "g": g}
-        self.derivatives = {
-            "grad_f": ca.Function("grad_f", [x, pp], [f, grad], ["x", "p"], ["f", "grad_f_x"]),
-            "jac_g": ca.Function("jac_g", [x, pp], [g, J], ["x", "p"], ["g", "jac_g_x"]),
-            "hess_lag": ca.Function("hess_lag", [x, pp, lam_f, lam_g], [ca.triu(H)],
-                                    ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),
-        }
-        R = self.report_point.map(P)(W, par)
-        tau, drag_p, effort, elec, acc = R
-        wT = omega * T
-        self.report_fn = ca.Function("report", [x], [Q, V, A, tau, T, ca.mtimes(drag_p, wT), ca.mtimes(effort, wT),
-                                                     ca.mtimes(elec, wT), T, f,
-                                                     ca.vertcat(ca.vec(def_q), ca.vec(def_v))])
+            rows.add("speed between points", vmid / vsc, -bound, bound)
+        self.core = core = CollocationNLP(self.point_stage, var, self.par, self.scheme.weights(N), rows,
+                                          self._point_rows(), objective="integral", time_weight=self.w_time)
+        self.x, self.nlp, self.nlp_automatic, self.derivatives = core.x, core.nlp, core.nlp_automatic, \
+            core.derivatives
+        self.lbg, self.ubg = core.lbg, core.ubg
+        self.g_labels = [*rows.labels, *core.point_rows.labels]
+        tau, drag_p, effort, elec, _acc = self.report_point.map(P)(W, ca.repmat(ca.DM(self.par), 1, P))
+        wT = ca.DM(self.scheme.weights(N)) * T
+        self.report_fn = ca.Function("report", [var.x], [Q, V, A, tau, T, ca.mtimes(drag_p, wT),
+                                                         ca.mtimes(effort, wT), ca.mtimes(elec, wT), core.f,
+                                                         ca.vertcat(ca.vec(def_q), ca.vec(def_v))])
         self._bounds()
 
     def _bounds(self) -> None:
         p, n, N, P = self.problem, self.n, self.N, self.P
         lower, upper = p.q_bounds
-        big = 1e20
-        lq = np.repeat(np.where(np.isfinite(lower), lower, -big)[:, None], P, axis=1)
-        uq = np.repeat(np.where(np.isfinite(upper), upper, big)[:, None], P, axis=1)
+        lq = np.repeat(np.where(np.isfinite(lower), lower, -BIG)[:, None], P, axis=1)
+        uq = np.repeat(np.where(np.isfinite(upper), upper, BIG)[:, None], P, axis=1)
         vb = p.velocity_bounds
-        lv = np.repeat(np.where(np.isfinite(vb), -vb, -big)[:, None], P, axis=1)
+        lv = np.repeat(np.where(np.isfinite(vb), -vb, -BIG)[:, None], P, axis=1)
         uv = -lv
-        la, ua = np.full((n, P), -big), np.full((n, P), big)
+        la, ua = np.full((n, P), -BIG), np.full((n, P), BIG)
         fixed: list[tuple[int, np.ndarray]] = []
         if p.start.q is not None:
             fixed.append((0, self.q_start))
@@ -319,21 +248,15 @@ class Transcription:
         if p.rest_to_rest:
             for idx in (0, P - 1):
                 lv[:, idx] = uv[:, idx] = 0.0
-        lx = [self._stack(lq, lv, la)]
-        ux = [self._stack(uq, uv, ua)]
-        if p.free_time:
-            lx.append([p.duration_bounds[0] / self.T0])
-            ux.append([p.duration_bounds[1] / self.T0])
-        self.lbx, self.ubx = np.concatenate(lx), np.concatenate(ux)
+        self.lbx, self.ubx = self.var.box(self._scaled(lq, lv, la), self._scaled(uq, uv, ua))
 
-    def _stack(self, Q: np.ndarray, V: np.ndarray, A: np.ndarray) -> np.ndarray:
-        """Physical n x P arrays -> the scaled, point-major part of x."""
-        W = np.vstack([Q / self.q_s[:, None], V / self.v_s[:, None], A / self.a_s[:, None]])
-        return W.ravel(order="F")
+    def _scaled(self, Q: np.ndarray, V: np.ndarray, A: np.ndarray) -> np.ndarray:
+        """Physical n x P arrays -> the scaled per-point variables (3n x P)."""
+        return np.vstack([Q / self.q_s[:, None], V / self.v_s[:, None], A / self.a_s[:, None]])
 
     def _unstack(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         n = self.n
-        W = x[:3 * n * self.P].reshape(3 * n, self.P, order="F")
+        W = self.var.unpack(x)
         return W[:n] * self.q_s[:, None], W[n:2 * n] * self.v_s[:, None], W[2 * n:] * self.a_s[:, None]
 
     def initial_guess(self, warm: dict | None = None) -> np.ndarray:
@@ -355,86 +278,58 @@ class Transcription:
                 wps.append((tv, np.array(v.q)))
             wps.append((self.T0, self.q_goal))
             Q, V, A = quintic_guess(wps, t)
-        x0 = [self._stack(Q, V, A)]
-        if p.free_time:
-            x0.append([1.0])
-        return np.clip(np.concatenate(x0), self.lbx, self.ubx)
+        return np.clip(self.var.pack(self._scaled(Q, V, A)), self.lbx, self.ubx)
 
-    def solve(self, warm: dict | None = None, verbose: bool = False, progress: bool = True) -> Solution:
-        """Solve with IPOPT. Raises :class:`SolveError` (status, binding constraints) on failure."""
+    def solve(self, warm: dict | None = None, verbose: bool = False, progress: bool = True,
+              derivatives: str = "compiled") -> Solution:
+        """Solve with IPOPT. Raises :class:`SolveError` (status, binding constraints) on failure.
+        ``derivatives="automatic"`` solves the same NLP with CasADi's own derivatives of the symbolic stage."""
         p = self.problem
-        x0 = self.initial_guess(warm)
-        opts, cb = ipopt_options(p.ipopt, p.name, self.x.shape[0], self.lbg.size, verbose, progress)
-        opts.update(self.derivatives)
-        solver = ca.nlpsol("plan", "ipopt", self.nlp, opts)
-        t0 = time.perf_counter()
-        try:
-            res = solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
-        finally:
-            if cb is not None and sys.stderr.isatty():
-                sys.stderr.write("\n")
-        solve_time = time.perf_counter() - t0
-        stats = solver.stats()
-        sol = self._solution(np.asarray(res["x"]).ravel(), stats, solve_time)
-        if not stats["success"]:
-            raise SolveError(self._failure_message(np.asarray(res["x"]).ravel(), stats), stats["return_status"],
-                             sol)
+        solved = self.core.solve(self.initial_guess(warm), self.lbx, self.ubx, p.ipopt, p.name, verbose, progress,
+                                 derivatives, name="plan")
+        sol = self._solution(solved)
+        self.core.raise_on_failure(solved, p.file, sol, self._binding)
         return sol
 
-    def _solution(self, x: np.ndarray, stats: dict, solve_time: float) -> Solution:
-        Q, V, A, tau, T, drag, eff, elec, tt, J, defects = (np.asarray(v) for v in self.report_fn(x))
+    def _solution(self, solved: Solved) -> Solution:
+        Q, V, A, tau, T, drag, eff, elec, J, defects = (np.asarray(v) for v in self.report_fn(solved.x))
         T, drag, eff, elec, J = (v.item() for v in (T, drag, eff, elec, J))
         t = self.scheme.times(self.N, T)
         return Solution(problem=self.problem, scheme=self.scheme, t=t, q=Q, qd=V, qdd=A, tau=tau,
-                        status=stats["return_status"], success=bool(stats["success"]),
-                        iterations=int(stats.get("iter_count", -1)), objective=J,
+                        status=solved.status, success=solved.success, iterations=solved.iterations, objective=J,
                         terms={"drag_energy": drag, "effort": eff, "electrical_energy": elec, "time": T},
                         max_defect=float(np.max(np.abs(defects))) if defects.size else 0.0,
-                        build_time=self.build_time, solve_time=solve_time,
-                        stats={k: stats[k] for k in ("return_status", "iter_count", "success") if k in stats})
+                        build_time=self.build_time, solve_time=solved.solve_time, stats=solved.summary)
 
-    def _failure_message(self, x: np.ndarray, stats: dict) -> str:
-        """IPOPT's status plus the constraints that bind or are violated at the last iterate."""
-        g = np.asarray(ca.Function("g", [self.x], [self.nlp["g"]])(x)).ravel()
-        viol = np.maximum(self.lbg - g, 0) + np.maximum(g - self.ubg, 0)
-        tol = 1e-6
-        parts, i0 = [], 0
-        t = self.scheme.times(self.N, np.asarray(self.report_fn(x)[4]).item())
+    def _binding(self, x: np.ndarray) -> list[str]:
+        """The constraints that bind or are violated at ``x``: the core's groups, the torque limits joint by
+        joint, and the joint and speed limits (box bounds)."""
+        t = self.scheme.times(self.N, self.var.period(x))
         names = self.problem.leg.joint_names
-        for label, size in self.g_labels:
-            seg = slice(i0, i0 + size)
-            v, gg = viol[seg], g[seg]
-            i0 += size
-            if label == "torque":
-                rows = self.torque_rows
-                ratio = np.abs(gg.reshape(len(rows), -1, order="F"))
-                for r, jrow in enumerate(rows):
-                    worst = int(np.argmax(ratio[r]))
-                    if ratio[r, worst] > 1 - 1e-4:
-                        parts.append(f"torque limit of {names[jrow]} ({ratio[r, worst]:.3g} x its bound of "
-                                     f"{self.tau_ref[jrow]:g} N m near t = {t[worst]:.3g} s)")
-            elif np.max(v, initial=0) > tol:
-                parts.append(f"{label} (violated by up to {np.max(v):.3g})")
-            elif label == "seabed" and np.any(gg <= self.lbg[seg] + 1e-6):
-                parts.append("seabed clearance")
+
+        def torque(gg: np.ndarray) -> list[str]:
+            out = []
+            rows = self.torque_rows
+            ratio = np.abs(gg.reshape(len(rows), -1, order="F"))
+            for r, jrow in enumerate(rows):
+                worst = int(np.argmax(ratio[r]))
+                if ratio[r, worst] > 1 - 1e-4:
+                    out.append(f"torque limit of {names[jrow]} ({ratio[r, worst]:.3g} x its bound of "
+                               f"{self.tau_ref[jrow]:g} N m near t = {t[worst]:.3g} s)")
+            return out
+
+        extra = []
         xs_q, xs_v, _ = self._unstack(x)
         lower, upper = self.problem.q_bounds
         for i in range(self.n):
             at = np.isclose(xs_q[i], lower[i], atol=1e-6) | np.isclose(xs_q[i], upper[i], atol=1e-6)
             if np.any(at[1:-1]):
-                parts.append(f"joint limit of {names[i]}")
+                extra.append(f"joint limit of {names[i]}")
         vb = self.problem.velocity_bounds
         for i in range(self.n):
             if np.isfinite(vb[i]) and np.any(np.abs(xs_v[i, 1:-1]) >= vb[i] * (1 - 1e-6)):
-                parts.append(f"speed limit of {names[i]}")
-        if self.problem.free_time:
-            zT = x[-1] * self.T0
-            lo, hi = self.problem.duration_bounds
-            if abs(zT - hi) < 1e-6 * hi:
-                parts.append(f"maximum duration {hi:g} s")
-        binding = "; ".join(parts) if parts else "no single constraint stands out"
-        return (f"{self.problem.file}: IPOPT returned {stats['return_status']} after "
-                f"{stats.get('iter_count', '?')} iterations; binding or violated: {binding}")
+                extra.append(f"speed limit of {names[i]}")
+        return self.core.binding(x, notes={"torque": torque}, extra=extra)
 
 
 def solve(problem: PlanProblem, model: LegModel | None = None, warm: dict | None = None, verbose: bool = False,

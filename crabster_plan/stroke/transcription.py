@@ -44,27 +44,37 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 
-from crabster_plan.io.errors import SolveError
 from crabster_plan.model.actuators import electrical_power
-from crabster_plan.model.compiled import compile_library
+from crabster_plan.model.body import BodyModel, body_gap
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import leg_points_body
 from crabster_plan.model.robot import Leg
 from crabster_plan.ocp.collocation import Scheme, make_scheme
-from crabster_plan.ocp.ipopt import THREADS, ipopt_options
+from crabster_plan.ocp.nlp import (
+    BIG,
+    CollocationNLP,
+    Horizon,
+    MeanRows,
+    PointRows,
+    PointStage,
+    Rows,
+    Solved,
+    Variables,
+    chain_defects,
+    midstep_rate,
+    midstep_value,
+)
 from crabster_plan.stroke.problem import StrokeProblem
 
 F_REF = 100.0  # [N] scale of force rows and of the thrust objective
 P_REF = 100.0  # [W] scale of power rows and of the energy objectives
 REGULARIZATION = 1e-3  # weight of <|qdd / a_s|^2>: stops joints that the objective barely sees from chattering
-BIG = 1e20
 
 
 def canonical_leg(leg: Leg) -> Leg:
@@ -211,8 +221,6 @@ def point_functions(problem: StrokeProblem, models: StrokeModels) -> tuple[ca.Fu
                 nearbed.append(vz * vz * step / par.get(P, "vmax") ** 2)
     y = [*taus, *heights, *nearbed, *gaps]
     if lay.surge is not None:
-        from crabster_plan.model.body import BodyModel
-
         Fb = BodyModel(p.robot).hydro(flow, eps)[0]
         y.append((par.get(P, "m_eff") * Ud - F_tot[0] - Fb[0]) / F_REF)
     y = ca.vertcat(*y)
@@ -245,8 +253,6 @@ def body_point_indices(leg: Leg) -> list[int]:
 
 def _body_gaps(model: LegModel, R, pb, q, body, margin: float):
     """:func:`~crabster_plan.model.body.body_gap` of the leg's points from the second link on (body frame)."""
-    from crabster_plan.model.body import body_gap
-
     qq, Rs, ps = ca.SX.sym("q", model.n), ca.SX.sym("R", 3, 3), ca.SX.sym("p", 3)
     pts = leg_points_body(model, qq, "all")[:, body_point_indices(model.leg)]
     P = ca.mtimes(Rs, pts) + ca.repmat(ps, 1, pts.shape[1])
@@ -262,23 +268,6 @@ def _heights(model: LegModel, R, pb, q, qd):
     z = (ca.mtimes(Rs, pts) + ca.repmat(ps, 1, pts.shape[1]))[2, :].T
     f = ca.Function("heights", [qq, vv, Rs, ps], [z, ca.jtimes(z, qq, vv)])
     return f(q, qd, R, pb)
-
-
-def stage_derivatives(stage: ca.Function) -> list[ca.Function]:
-    """Compiled ``[stage, grad_l(w, par), jac_y(w, par), jac_c(w, par), hess(w, par, mu, cl, nu)]`` (the
-    upper triangle of ``d2(mu.y + cl l + nu.c)/dw2``), in one disk-cached library (-O0, upgraded to -O1 in
-    the background like the planner's)."""
-    w, par = ca.SX.sym("w", stage.size1_in(0)), ca.SX.sym("par", stage.size1_in(1))
-    y, l, c = stage(w, par)
-    mu, cl, nu = ca.SX.sym("mu", y.shape[0]), ca.SX.sym("cl"), ca.SX.sym("nu", c.shape[0])
-    name = stage.name()
-    grad = ca.Function(f"{name}_grad", [w, par], [ca.gradient(l, w)], ["w", "par"], ["grad_l"])
-    jy = ca.Function(f"{name}_jy", [w, par], [ca.jacobian(y, w)], ["w", "par"], ["jac_y"])
-    jc = ca.Function(f"{name}_jc", [w, par], [ca.jacobian(c, w)], ["w", "par"], ["jac_c"])
-    H, _ = ca.hessian(ca.dot(mu, y) + cl * l + ca.dot(nu, c), w)
-    hess = ca.Function(f"{name}_hess", [w, par, mu, cl, nu], [ca.triu(H)], ["w", "par", "mu", "cl", "nu"],
-                       ["hess"])
-    return compile_library([stage, grad, jy, jc, hess, stage.jacobian()], optimize="-O0", upgrade="-O1")[:5]
 
 
 @dataclass(frozen=True)
@@ -325,9 +314,10 @@ class StrokeTranscription:
         self.N = p.intervals
         self.P = self.N * self.scheme.m + 1
         self.lay = layout(p)
-        self.T0 = p.period if p.period is not None else math.sqrt(p.period_bounds[0] * p.period_bounds[1])
+        self.horizon = Horizon(p.period, p.period_bounds, "period")
+        self.T0 = self.horizon.T0
         self.stage, self.report_point, self.par_layout = point_functions(p, self.models)
-        self.stage_c, self.grad_c, self.jy_c, self.jc_c, self.hess_c = stage_derivatives(self.stage)
+        self.point_stage = PointStage(self.stage)
         self._scales()
         self.par = self._par()
         self._build()
@@ -365,11 +355,10 @@ class StrokeTranscription:
         return self.par_layout.pack(v)
 
     # -- the NLP -------------------------------------------------------------------------------------------
-    def _point_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _point_rows(self) -> PointRows:
         """Selected entries (row of y, point) with bounds; labels for failure messages."""
-        p, P, ny = self.problem, self.P, self.stage.size1_out(0)
-        picks, lo, hi = [], [], []
-        self.point_labels: list[tuple[str, int]] = []
+        p, P, ny = self.problem, self.P, self.point_stage.ny
+        rows = PointRows(ny)
         rows_tau, row = [], 0
         for sl in p.legs:
             tb = p.torque_bounds[sl.name]
@@ -381,57 +370,42 @@ class StrokeTranscription:
         if p.seabed_z is not None:
             n_h = (ny - n_tau - n_gap - (1 if self.lay.surge is not None else 0))
             n_h = n_h // 2 if p.near_seabed_band is not None else n_h
-        groups = [("torque", rows_tau, -1.0, 1.0)]
+        pts = range(P)
+        rows.add("torque", rows_tau, pts, -1.0, 1.0, binding="torque limits", atol=1e-4)
         if p.seabed_z is not None:
-            groups.append(("seabed", list(range(n_tau, n_tau + n_h)), p.seabed_z + p.clearance, BIG))
+            rows.add("seabed", list(range(n_tau, n_tau + n_h)), pts, p.seabed_z + p.clearance, BIG,
+                     binding="seabed")
             if p.near_seabed_band is not None:
-                groups.append(("near-bed speed", list(range(n_tau + n_h, n_tau + 2 * n_h)), -BIG, 1.0))
+                rows.add("near-bed speed", list(range(n_tau + n_h, n_tau + 2 * n_h)), pts, -BIG, 1.0)
         if p.body_clearance is not None:
             first = n_tau + n_h * (2 if p.near_seabed_band is not None else 1)
-            groups.append(("body clearance", list(range(first, first + n_gap)), 0.0, BIG))
+            rows.add("body clearance", list(range(first, first + n_gap)), pts, 0.0, BIG, binding="body clearance")
         if self.lay.surge is not None:
-            groups.append(("surge dynamics", [ny - 1], 0.0, 0.0))
-        for label, rows, lb, ub in groups:
-            for pt in range(P):
-                for r in rows:
-                    picks.append(pt * ny + r)
-                    lo.append(lb)
-                    hi.append(ub)
-            self.point_labels.append((label, len(rows) * P))
+            rows.add("surge dynamics", [ny - 1], pts, 0.0, 0.0)
         self.n_tau_rows = n_tau
-        return np.array(picks, int), np.array(lo, float), np.array(hi, float)
+        return rows
 
-    def _integral_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
+    def _mean_rows(self) -> MeanRows:
         """Rows ``A <c>`` (scaled) with bounds: budgets and targets of the period means."""
         p = self.problem
-        nc = self.stage.size1_out(2)
-        rows, lo, hi, labels = [], [], [], []
-
-        def row(coef, lb, ub, label):
-            r = np.zeros(nc)
-            for i, v in coef.items():
-                r[i] = v
-            rows.append(r)
-            lo.append(lb)
-            hi.append(ub)
-            labels.append(label)
-
+        rows = MeanRows(self.point_stage.nc)
         d = np.array(p.direction)
         if p.power_budget is not None:
-            row({3: 1 / P_REF}, -BIG, p.power_budget / P_REF, "mean electrical power budget")
+            rows.add("mean electrical power budget", {3: 1 / P_REF}, -BIG, p.power_budget / P_REF,
+                     binding="mean electrical power budget")
         if p.objective == "cost_of_transport":
             if p.motion == "surge":
-                row({4: 1.0}, p.mean_speed, p.mean_speed, "mean speed")
+                rows.add("mean speed", {4: 1.0}, p.mean_speed, p.mean_speed)
             else:
-                row({i: d[i] / F_REF for i in range(3)}, self.required_thrust() / F_REF, BIG, "required thrust")
+                rows.add("required thrust", {i: d[i] / F_REF for i in range(3)}, self.required_thrust() / F_REF,
+                         BIG)
         if p.objective == "match_force":
             tgt = self.target_force()
             # only the listed components: one that the coupling makes identically zero (the lateral force of
             # mirrored pairs) would give a zero Jacobian row, and IPOPT's steps degenerate
             for i in p.force_components:
-                row({i: 1 / F_REF}, tgt[i] / F_REF, tgt[i] / F_REF, f"mean force {'xyz'[i]}")
-        A = np.array(rows).reshape(len(rows), nc)
-        return A, np.array(lo, float), np.array(hi, float), labels
+                rows.add(f"mean force {'xyz'[i]}", {i: 1 / F_REF}, tgt[i] / F_REF, tgt[i] / F_REF)
+        return rows
 
     def required_thrust(self) -> float:
         """[N] along the direction: the given value, or the body's drag at the prescribed speed."""
@@ -452,24 +426,13 @@ class StrokeTranscription:
         return body_drag(p, p.speed) * np.array(p.direction) - weight_in_water(p)
 
     def _build(self) -> None:
+        """The variables, the linear rows (defects, mid-step bounds, phase coupling, periodicity), the point rows
+        and the mean rows, handed to :class:`~crabster_plan.ocp.nlp.CollocationNLP`."""
         p, N, P, lay = self.problem, self.N, self.P, self.lay
-        nw = lay.nw
-        free = p.free_period
-        x = ca.MX.sym("x", nw * P + (1 if free else 0))
-        W = ca.reshape(x[:nw * P], nw, P)
-        zT = x[nw * P] if free else None
-        T = zT * self.T0 if free else self.T0
+        self.var = var = Variables(lay.nw, P, self.horizon)
+        W, T = var.W, var.T
         h = T / N
-        Am, Bm = (ca.DM(ca.sparsify(ca.DM(M))) for M in self.scheme.defect_matrices(N))
-        lin, lin_lo, lin_hi = [], [], []
-        self.lin_labels: list[tuple[str, int]] = []
-
-        def add(label, expr, lo=0.0, hi=0.0):
-            lin.append(ca.vec(expr))
-            self.lin_labels.append((label, expr.numel()))
-            lin_lo.append(np.broadcast_to(np.asarray(lo, float), (expr.numel(),)))
-            lin_hi.append(np.broadcast_to(np.asarray(hi, float), (expr.numel(),)))
-
+        lin = Rows()
         refs = {sl.name for sl in p.references}
         for sl in p.legs:
             o, n = lay.offsets[sl.name], sl.leg.dof
@@ -477,112 +440,52 @@ class StrokeTranscription:
                 Q, V, A = W[o:o + n, :], W[o + n:o + 2 * n, :], W[o + 2 * n:o + 3 * n, :]
                 qs, vs, as_ = (ca.DM(v[sl.name]) for v in (self.q_s, self.v_s, self.a_s))
                 Qp, Vp, Ap = (M * ca.repmat(s, 1, P) for M, s in ((Q, qs), (V, vs), (A, as_)))
-                add(f"defect_q {sl.name}", (ca.mtimes(Qp, Am) - h * ca.mtimes(Vp, Bm)) / ca.repmat(qs, 1, Am.shape[1]))
-                add(f"defect_qd {sl.name}",
-                    (ca.mtimes(Vp, Am) - h * ca.mtimes(Ap, Bm)) / ca.repmat(vs, 1, Am.shape[1]))
-                # speed bounds between the points too: the exported quintic interpolant's rate at the middle of
-                # each step, 1.875 dq/dt - 0.4375 (qd0 + qd1) + dt/32 (qdd1 - qdd0), linear in the variables
+                lin.add(f"defect_q {sl.name}", chain_defects(Qp, Vp, qs, self.scheme, N, h))
+                lin.add(f"defect_qd {sl.name}", chain_defects(Vp, Ap, vs, self.scheme, N, h))
+                # speed bounds between the points too, on the exported quintic interpolant's mid-step rate
                 # (followers are sign-mapped shifts: the same speeds)
                 vb = p.velocity_bounds[sl.name] * p.speed_margin
                 rows = [i for i in range(n) if np.isfinite(vb[i])]
                 if rows:
-                    dt = ca.repmat(ca.DM(np.diff(self.scheme.times(N, 1.0))).T * T, len(rows), 1)
-                    Qr, Vr, Ar = Qp[rows, :], Vp[rows, :], Ap[rows, :]
-                    vmid = (1.875 * (Qr[:, 1:] - Qr[:, :-1]) / dt - 0.4375 * (Vr[:, 1:] + Vr[:, :-1])
-                            + dt / 32 * (Ar[:, 1:] - Ar[:, :-1]))
+                    vmid = midstep_rate(Qp[rows, :], Vp[rows, :], Ap[rows, :], self.scheme, N, T)
                     bound = np.repeat((vb[rows] / self.v_s[sl.name][rows])[:, None], P - 1, axis=1).ravel(order="F")
-                    add(f"speed between points {sl.name}",
-                        vmid / ca.repmat(ca.DM(self.v_s[sl.name][rows]), 1, P - 1), -bound, bound)
-                # joint limits between the points: the interpolant at mid-step,
-                # (q0 + q1)/2 + 5 dt/32 (qd0 - qd1) + dt^2/64 (qdd0 + qdd1)
+                    lin.add(f"speed between points {sl.name}",
+                            vmid / ca.repmat(ca.DM(self.v_s[sl.name][rows]), 1, P - 1), -bound, bound)
+                # joint limits between the points: the interpolant at mid-step
                 lq, uq = p.q_bounds[sl.name]
                 rows = [i for i in range(n) if np.isfinite(lq[i]) or np.isfinite(uq[i])]
                 if rows:
-                    dt = ca.repmat(ca.DM(np.diff(self.scheme.times(N, 1.0))).T * T, len(rows), 1)
-                    Qr, Vr, Ar = Qp[rows, :], Vp[rows, :], Ap[rows, :]
-                    qmid = ((Qr[:, 1:] + Qr[:, :-1]) / 2 + 5 * dt / 32 * (Vr[:, :-1] - Vr[:, 1:])
-                            + dt * dt / 64 * (Ar[:, :-1] + Ar[:, 1:]))
+                    qmid = midstep_value(Qp[rows, :], Vp[rows, :], Ap[rows, :], self.scheme, N, T)
                     lo = np.repeat(np.where(np.isfinite(lq[rows]), lq[rows], -BIG)[:, None], P - 1, axis=1)
                     hi = np.repeat(np.where(np.isfinite(uq[rows]), uq[rows], BIG)[:, None], P - 1, axis=1)
-                    add(f"joint limits between points {sl.name}", qmid, lo.ravel(order="F"), hi.ravel(order="F"))
+                    lin.add(f"joint limits between points {sl.name}", qmid, lo.ravel(order="F"), hi.ravel(order="F"))
             else:
                 ro = lay.offsets[sl.follows]
                 shift = round(sl.phase * N) * self.scheme.m
                 S = ca.DM(np.tile(np.array(sl.signs), 3))
                 idx = [(k + shift) % (P - 1) for k in range(P - 1)]
                 Wr = ca.horzcat(*[W[ro:ro + 3 * n, k] for k in idx])
-                add(f"phase coupling {sl.name}", W[o:o + 3 * n, :P - 1] - ca.repmat(S, 1, P - 1) * Wr)
-            add(f"periodicity {sl.name}", W[o:o + 3 * n, P - 1] - W[o:o + 3 * n, 0])
+                lin.add(f"phase coupling {sl.name}", W[o:o + 3 * n, :P - 1] - ca.repmat(S, 1, P - 1) * Wr)
+            lin.add(f"periodicity {sl.name}", W[o:o + 3 * n, P - 1] - W[o:o + 3 * n, 0])
         if lay.surge is not None:
             s = lay.surge
             Us, Uds = W[s, :] * self.u_s, W[s + 1, :] * self.ud_s
-            add("defect_U", (ca.mtimes(Us, Am) - h * ca.mtimes(Uds, Bm)) / self.u_s)
+            lin.add("defect_U", chain_defects(Us, Uds, self.u_s, self.scheme, N, h))
             # U only: Udot(T) = Udot(0) follows from the surge equation at both ends once the legs and U are
             # periodic, and imposing it too makes the equality Jacobian rank-deficient (IPOPT stalls)
-            add("periodicity U", W[s, P - 1] - W[s, 0])
-        linear = ca.vertcat(*lin)
-        nl = linear.shape[0]
-
-        par = ca.repmat(ca.DM(self.par), 1, P)
-        omega = ca.DM(self.scheme.weights(N))  # P x 1, sums to 1: period means
-        sel, plo, phi = self._point_rows()
-        ny = self.stage.size1_out(0)
-        nsel = sel.size
-        Ssel = ca.DM(ca.Sparsity.triplet(ny * P, nsel, sel.tolist(), list(range(nsel))), 1.0)
-        Aint, ilo, ihi, self.int_labels = self._integral_rows()
-        ni = Aint.shape[0]
-
-        def objective_constraints(stage):
-            Y, Lrow, C = stage.map(P)(W, par)
-            means = ca.mtimes(C, omega)  # nc x 1
-            g_int = ca.mtimes(ca.DM(Aint), means) if ni else ca.MX(0, 1)
-            return ca.mtimes(Lrow, omega), ca.vertcat(linear, ca.mtimes(Ssel.T, ca.vec(Y)), g_int), means
-
-        f, g, means = objective_constraints(self.stage_c)
-        # the same NLP on the symbolic stage, for CasADi's own derivatives (the benchmark's reference)
-        f_ad, g_ad, _ = objective_constraints(self.stage)
-        self.nlp_automatic = {"x": x, "f": f_ad, "g": g_ad}
-        self.lbg = np.concatenate([*lin_lo, plo, ilo])
-        self.ubg = np.concatenate([*lin_hi, phi, ihi])
-        self.n_lin, self.n_point, self.n_int = nl, nsel, ni
-
-        # -- derivatives from the compiled per-point functions -----------------------------------------------
-        pp = ca.MX.sym("p", 0, 1)
-        lam_f = ca.MX.sym("lam_f")
-        lam_g = ca.MX.sym("lam_g", g.shape[0])
-        Gl = self.grad_c.map(P)(W, par)
-        grad_W = ca.vec(Gl * ca.repmat(omega.T, nw, 1))
-        grad = ca.vertcat(grad_W, ca.MX(1, 1)) if free else grad_W
-        Jy = self.jy_c.map(P, "thread", THREADS)(W, par)
-        J_point = ca.mtimes(Ssel.T, ca.diagcat(*ca.horzsplit(Jy, nw)))
-        blocks = [ca.jacobian(linear, x), J_point if not free else ca.horzcat(J_point, ca.MX(nsel, 1))]
-        if ni:
-            Jc = self.jc_c.map(P)(W, par)  # nc x nw P
-            wrep = ca.DM(np.repeat(self.scheme.weights(N), nw)).T
-            J_int = ca.mtimes(ca.DM(Aint), Jc) * ca.repmat(wrep, ni, 1)
-            blocks.append(J_int if not free else ca.horzcat(J_int, ca.MX(ni, 1)))
-        J = ca.vertcat(*blocks)
-        MU = ca.reshape(ca.mtimes(Ssel, lam_g[nl:nl + nsel]), ny, P)
-        CL = lam_f * omega.T
-        nc = self.stage.size1_out(2)
-        NU = ca.mtimes(ca.mtimes(ca.DM(Aint).T, lam_g[nl + nsel:]), omega.T) if ni else ca.MX.zeros(nc, P)
-        Hb = self.hess_c.map(P, "thread", THREADS)(W, par, MU, CL, NU)
-        H = ca.diagcat(*ca.horzsplit(Hb, nw))
-        if free:
-            # the period enters only the defects (h = T / N, bilinear): their second derivatives in (W, zT)
-            gx = ca.gradient(ca.dot(lam_g[:nl], linear), x)
-            Hz = ca.jacobian(gx[nw * P], x)
-            H = ca.vertcat(ca.horzcat(H, Hz[:, :nw * P].T), ca.horzcat(ca.MX(1, nw * P), Hz[:, nw * P]))
-        self.x = x
-        self.nlp = {"x": x, "f": f, "g": g}
-        self.derivatives = {
-            "grad_f": ca.Function("grad_f", [x, pp], [f, grad], ["x", "p"], ["f", "grad_f_x"]),
-            "jac_g": ca.Function("jac_g", [x, pp], [g, J], ["x", "p"], ["g", "jac_g_x"]),
-            "hess_lag": ca.Function("hess_lag", [x, pp, lam_f, lam_g], [ca.triu(H)],
-                                    ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),
-        }
-        eq = np.concatenate(lin_lo) == np.concatenate(lin_hi)
-        self.report_fn = ca.Function("report", [x], [W, T, f, means, linear[np.flatnonzero(eq).tolist()], g])
+            lin.add("periodicity U", W[s, P - 1] - W[s, 0])
+        means = self._mean_rows()
+        self.int_labels = means.labels
+        self.core = core = CollocationNLP(self.point_stage, var, self.par, self.scheme.weights(N), lin,
+                                          self._point_rows(), means if means.labels else None, objective="mean")
+        self.x, self.nlp, self.nlp_automatic, self.derivatives = core.x, core.nlp, core.nlp_automatic, \
+            core.derivatives
+        self.lbg, self.ubg = core.lbg, core.ubg
+        self.n_lin, self.n_point, self.n_int = core.n_linear, core.n_point, core.n_mean
+        self.lin_labels, self.point_labels = lin.labels, core.point_rows.labels
+        lin_lo, lin_hi = lin.bounds
+        eq = np.flatnonzero(lin_lo == lin_hi).tolist()
+        self.report_fn = ca.Function("report", [var.x], [W, T, core.f, core.means, core.linear[eq]])
         self._bounds()
 
     def _bounds(self) -> None:
@@ -603,11 +506,7 @@ class StrokeTranscription:
         if lay.surge is not None:
             lo[lay.surge] = -5.0 / self.u_s  # |U| < 5 m/s: a generous box that keeps IPOPT's steps sane
             hi[lay.surge] = 5.0 / self.u_s
-        lx, ux = [lo.ravel(order="F")], [hi.ravel(order="F")]
-        if p.free_period:
-            lx.append([p.period_bounds[0] / self.T0])
-            ux.append([p.period_bounds[1] / self.T0])
-        self.lbx, self.ubx = np.concatenate(lx), np.concatenate(ux)
+        self.lbx, self.ubx = self.var.box(lo, hi)
 
     # -- initial guess ---------------------------------------------------------------------------------------
     def initial_guess(self, warm: StrokeSolution | None = None) -> np.ndarray:
@@ -617,7 +516,6 @@ class StrokeTranscription:
         t = self.scheme.times(self.N, self.T0)
         om = 2 * math.pi / self.T0
         X = np.zeros((lay.nw, P))
-        traj = {}
         for sl in p.legs:
             ref = sl.follows or sl.name
             if warm is not None:
@@ -632,7 +530,6 @@ class StrokeTranscription:
                 idx = [(k + shift) % (P - 1) for k in range(P)]
                 S = np.array(sl.signs)[:, None]
                 Q, V, A = S * Q[:, idx], S * V[:, idx], S * A[:, idx]
-            traj[sl.name] = (Q, V, A)
             o, n = lay.offsets[sl.name], sl.leg.dof
             X[o:o + n] = Q / self.q_s[sl.name][:, None]
             X[o + n:o + 2 * n] = V / self.v_s[sl.name][:, None]
@@ -640,46 +537,25 @@ class StrokeTranscription:
         if lay.surge is not None:
             X[lay.surge] = (np.interp(t / t[-1], warm.t / warm.period, warm.U) if warm is not None
                             else p.speed) / self.u_s
-        x0 = [X.ravel(order="F")]
-        if p.free_period:
-            x0.append([1.0])
-        return np.clip(np.concatenate(x0), self.lbx, self.ubx)
+        return np.clip(self.var.pack(X), self.lbx, self.ubx)
 
     # -- solve -----------------------------------------------------------------------------------------------
     def solve(self, warm: StrokeSolution | None = None, verbose: bool = False, progress: bool = True,
               derivatives: str = "compiled") -> StrokeSolution:
-        """Solve with IPOPT. Raises :class:`~crabster_plan.plan.transcription.SolveError` (IPOPT's status, the binding
+        """Solve with IPOPT. Raises :class:`~crabster_plan.io.errors.SolveError` (IPOPT's status, the binding
         constraints, the last iterate as a solution) on failure. ``derivatives="automatic"`` solves the same NLP
         with CasADi's own derivatives of the symbolic stage instead (no compiled per-point derivatives: the
         benchmark's reference)."""
         p = self.problem
-        x0 = self.initial_guess(warm)
-        opts, cb = ipopt_options(p.ipopt, p.name, self.x.shape[0], self.lbg.size, verbose, progress)
-        if derivatives == "compiled":
-            opts.update(self.derivatives)
-            nlp = self.nlp
-        elif derivatives == "automatic":
-            nlp = self.nlp_automatic
-        else:
-            raise ValueError(f"unknown derivatives {derivatives!r}; expected compiled or automatic")
-        solver = ca.nlpsol("stroke", "ipopt", nlp, opts)
-        t0 = time.perf_counter()
-        try:
-            res = solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
-        finally:
-            if cb is not None and sys.stderr.isatty():
-                sys.stderr.write("\n")
-        solve_time = time.perf_counter() - t0
-        stats = solver.stats()
-        xs = np.asarray(res["x"]).ravel()
-        sol = self._solution(xs, stats, solve_time)
-        if not stats["success"]:
-            raise SolveError(self._failure_message(xs, stats), stats["return_status"], sol)
+        solved = self.core.solve(self.initial_guess(warm), self.lbx, self.ubx, p.ipopt, p.name, verbose, progress,
+                                 derivatives, name="stroke")
+        sol = self._solution(solved)
+        self.core.raise_on_failure(solved, p.file, sol, self.core.binding)
         return sol
 
-    def _solution(self, x: np.ndarray, stats: dict, solve_time: float) -> StrokeSolution:
+    def _solution(self, solved: Solved) -> StrokeSolution:
         p, lay = self.problem, self.lay
-        W, T, f, means, linear, _g = (np.asarray(v) for v in self.report_fn(x))
+        W, T, f, means, linear = (np.asarray(v) for v in self.report_fn(solved.x))
         T = T.item()
         t = self.scheme.times(self.N, T)
         q, qd, qdd = {}, {}, {}
@@ -694,38 +570,17 @@ class StrokeTranscription:
         per = max((np.max(np.abs(np.vstack([q[k][:, -1] - q[k][:, 0], qd[k][:, -1] - qd[k][:, 0]])))
                    for k in q), default=0.0)
         return StrokeSolution(problem=p, scheme=self.scheme, t=t, q=q, qd=qd, qdd=qdd, U=U, Ud=Ud,
-                              status=stats["return_status"], success=bool(stats["success"]),
-                              iterations=int(stats.get("iter_count", -1)), objective=f.item(),
-                              mean_force=means[:3], mean_power=float(means[3]), mean_speed=float(means[4]),
+                              status=solved.status, success=solved.success, iterations=solved.iterations,
+                              objective=f.item(), mean_force=means[:3], mean_power=float(means[3]),
+                              mean_speed=float(means[4]),
                               max_defect=float(np.max(np.abs(linear))) if linear.size else 0.0,
-                              periodicity_error=float(per), build_time=self.build_time, solve_time=solve_time,
-                              stats={k: stats[k] for k in ("return_status", "iter_count", "success") if k in stats})
-
-    def _failure_message(self, x: np.ndarray, stats: dict) -> str:
-        """IPOPT's status plus the constraint groups that are violated or bind at the last iterate."""
-        g = np.asarray(self.report_fn(x)[5]).ravel()
-        viol = np.maximum(self.lbg - g, 0) + np.maximum(g - self.ubg, 0)
-        parts, i0 = [], 0
-        for label, size in (*self.lin_labels, *self.point_labels, *((lb, 1) for lb in self.int_labels)):
-            seg = slice(i0, i0 + size)
-            i0 += size
-            if size and np.max(viol[seg]) > 1e-6:
-                parts.append(f"{label} (violated by up to {np.max(viol[seg]):.3g})")
-            elif size and label == "torque" and np.any(np.abs(g[seg]) > 1 - 1e-4):
-                parts.append("torque limits")
-            elif size and label in ("seabed", "body clearance", "mean electrical power budget") and \
-                    np.any(np.isclose(g[seg], self.lbg[seg], atol=1e-6) | np.isclose(g[seg], self.ubg[seg], atol=1e-6)):
-                parts.append(label)
-        binding = "; ".join(parts) if parts else "no single constraint stands out"
-        return (f"{self.problem.file}: IPOPT returned {stats['return_status']} after "
-                f"{stats.get('iter_count', '?')} iterations; binding or violated: {binding}")
+                              periodicity_error=float(per), build_time=self.build_time,
+                              solve_time=solved.solve_time, stats=solved.summary)
 
 
 # ---- the body's loads the objectives refer to ----------------------------------------------------------------
 def body_drag(problem: StrokeProblem, speed: float) -> float:
     """[N] the body's drag along the thrust direction when it swims at ``speed`` [m/s] (exact, eps = 0)."""
-    from crabster_plan.model.body import BodyModel
-
     d = np.array(problem.direction)
     flow = problem.environment.relative_flow(speed * d)
     F = np.asarray(BodyModel(problem.robot).hydro(flow, 0.0)[0]).ravel()
@@ -735,17 +590,9 @@ def body_drag(problem: StrokeProblem, speed: float) -> float:
 def weight_in_water(problem: StrokeProblem) -> np.ndarray:
     """[N, body frame] gravity + buoyancy of the body and all the robot's legs (the legs' net force does not
     depend on their posture)."""
-    from crabster_plan.model.body import BodyModel
-
     g = problem.environment.gravity
     F = np.asarray(BodyModel(problem.robot).weight(g)[0]).ravel()
     for leg in problem.robot.legs:
         m = LegModel(problem.robot, leg)
         F = F + np.asarray(m.weight_wrench(np.zeros(leg.dof), g)[0]).ravel()
     return F
-
-
-def solve_stroke(problem: StrokeProblem, warm: StrokeSolution | None = None, verbose: bool = False,
-                 progress: bool = True) -> StrokeSolution:
-    """Transcribe and solve ``problem``; see :class:`StrokeTranscription`."""
-    return StrokeTranscription(problem).solve(warm=warm, verbose=verbose, progress=progress)

@@ -1,0 +1,467 @@
+"""The NLP core of every collocation problem kind: point-major variables, one per-point stage with compiled
+derivatives, block-diagonal assembly, IPOPT, solve-or-raise.
+
+A problem kind (a *client*: :mod:`crabster_plan.plan.transcription`, :mod:`crabster_plan.stroke.transcription`)
+provides
+
+- a **stage** ``stage(w, par) -> y, l[, c]`` (:class:`PointStage`): at one collocation point, in the scaled
+  variables ``w`` (nw) and the numeric parameters ``par``, the constraint candidates ``y`` (ny), the
+  objective integrand ``l`` and, optionally, integrands ``c`` (nc) whose period means enter budget rows;
+- the **variable layout** of ``w`` and the **horizon** (:class:`Horizon`, a fixed or free duration / period);
+- its **linear rows** (:class:`Rows`): defects, mid-step bounds, couplings, periodicity, anything linear in the
+  variables (bilinear with a free ``T``), built on :class:`Variables` ``W`` and ``T``;
+- the **point rows** (:class:`PointRows`): which entries (row of ``y``, point) are constraints, with bounds;
+- optionally the **mean rows** (:class:`MeanRows`): ``A <c>`` with bounds, ``<c> = sum_k omega_k c_k``;
+- the box bounds and the initial guess of ``x``, and its result object.
+
+:class:`CollocationNLP` assembles from these the NLP ``x = [w_0; ...; w_{P-1}; z_T]`` (``T = z_T T0`` when free),
+
+    min  f = T sum_k omega_k l_k + w_T T     (objective="integral": an integral over the horizon)
+    or   f = sum_k omega_k l_k               (objective="mean": a mean over one period)
+    s.t. lo <= [linear rows; selected y_k; A <c>] <= hi,    lbx <= x <= ubx
+
+with ``omega`` the scheme's quadrature weights on a unit horizon, and the exact derivatives IPOPT needs from
+the compiled per-point functions: the gradient, the Jacobian (block-diagonal over the points, picked by a
+selection matrix) and the Lagrangian's Hessian (block-diagonal over the points, plus the ``z_T`` row and column
+from the bilinear rows and the objective), each per-point block mapped over the points on ``THREADS`` threads.
+The same NLP on the symbolic stage (``nlp_automatic``) is CasADi's own-derivative reference.
+
+Symbols: ``P`` points, ``nw`` variables per point, ``W`` (nw x P) the scaled variables, ``T`` [s].
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from crabster_plan.io.errors import SolveError
+from crabster_plan.model.compiled import compile_library
+from crabster_plan.ocp.collocation import Scheme
+from crabster_plan.ocp.ipopt import THREADS, ipopt_options
+
+BIG = 1e20  # IPOPT's infinity in bounds
+TOL = 1e-6  # violation that a failure message reports
+
+
+# ---- the per-point stage ------------------------------------------------------------------------------------
+def stage_derivatives(stage: ca.Function) -> list[ca.Function]:
+    """Compiled ``[stage, grad_l(w, par), jac_y(w, par), (jac_c(w, par),) hess]`` in one disk-cached library:
+    ``hess(w, par, mu, c)`` the upper triangle of ``d2(mu.y + c l)/dw2`` for a stage ``(y, l)``,
+    ``hess(w, par, mu, cl, nu)`` that of ``d2(mu.y + cl l + nu.c)/dw2`` for a stage ``(y, l, c)``. The Hessian is
+    a long straight-line function: built at -O0 first (seconds), upgraded to -O1 (4x faster, tens of seconds of
+    gcc) in the background for later runs (:func:`~crabster_plan.model.compiled.compile_library`). The names
+    (``_jac`` for ``(y, l)``, ``_jy``/``_jc`` for ``(y, l, c)``) are those of the libraries already on disk."""
+    w, par = ca.SX.sym("w", stage.size1_in(0)), ca.SX.sym("par", stage.size1_in(1))
+    out = stage(w, par)
+    y, l = out[0], out[1]
+    if len(out) == 2:
+        mu, c = ca.SX.sym("mu", y.shape[0]), ca.SX.sym("c")
+        name = stage.name()
+        grad = ca.Function(f"{name}_grad", [w, par], [ca.gradient(l, w)], ["w", "par"], ["grad_l"])
+        jac = ca.Function(f"{name}_jac", [w, par], [ca.jacobian(y, w)], ["w", "par"], ["jac_y"])
+        H, _ = ca.hessian(ca.dot(mu, y) + c * l, w)
+        hess = ca.Function(f"{name}_hess", [w, par, mu, c], [ca.triu(H)], ["w", "par", "mu", "c"], ["hess"])
+        fs = [stage, grad, jac, hess]
+    else:
+        cc = out[2]
+        mu, cl, nu = ca.SX.sym("mu", y.shape[0]), ca.SX.sym("cl"), ca.SX.sym("nu", cc.shape[0])
+        name = stage.name()
+        grad = ca.Function(f"{name}_grad", [w, par], [ca.gradient(l, w)], ["w", "par"], ["grad_l"])
+        jy = ca.Function(f"{name}_jy", [w, par], [ca.jacobian(y, w)], ["w", "par"], ["jac_y"])
+        jc = ca.Function(f"{name}_jc", [w, par], [ca.jacobian(cc, w)], ["w", "par"], ["jac_c"])
+        H, _ = ca.hessian(ca.dot(mu, y) + cl * l + ca.dot(nu, cc), w)
+        hess = ca.Function(f"{name}_hess", [w, par, mu, cl, nu], [ca.triu(H)], ["w", "par", "mu", "cl", "nu"],
+                           ["hess"])
+        fs = [stage, grad, jy, jc, hess]
+    # jac_<stage> lets CasADi differentiate the compiled stage where it still wants to (nlp_grad, once per solve)
+    return compile_library([*fs, stage.jacobian()], optimize="-O0", upgrade="-O1")[:len(fs)]
+
+
+class PointStage:
+    """One per-point function ``stage(w, par) -> y, l[, c]`` (symbolic, ``fn``) with its compiled version and
+    compiled derivatives (:func:`stage_derivatives`): ``compiled``, ``grad``, ``jac_y``, ``jac_c`` (None without
+    ``c``), ``hess``."""
+
+    def __init__(self, fn: ca.Function) -> None:
+        self.fn = fn
+        self.nw, self.ny = fn.size1_in(0), fn.size1_out(0)
+        self.nc = fn.size1_out(2) if fn.n_out() > 2 else 0
+        compiled = stage_derivatives(fn)
+        self.compiled, self.grad, self.jac_y = compiled[:3]
+        self.jac_c = compiled[3] if fn.n_out() > 2 else None
+        self.hess = compiled[-1]
+
+    @property
+    def has_means(self) -> bool:
+        return self.fn.n_out() > 2
+
+
+# ---- horizon and variables ----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Horizon:
+    """The duration (a plan) or period (a stroke) ``T`` [s]: ``fixed``, or free within ``bounds``; ``name``
+    says which in messages. A free ``T`` is the variable ``z_T = T / T0``, ``T0`` the bounds' geometric mean."""
+
+    fixed: float | None
+    bounds: tuple[float, float] | None = None
+    name: str = "duration"
+
+    @property
+    def free(self) -> bool:
+        return self.fixed is None
+
+    @property
+    def T0(self) -> float:
+        return self.fixed if self.fixed is not None else math.sqrt(self.bounds[0] * self.bounds[1])
+
+
+class Variables:
+    """Point-major scaled variables ``x = [w_0; ...; w_{P-1}; z_T]``: ``W`` (nw x P, MX), ``T`` [s] (MX with a
+    free horizon, else a float), so the Lagrangian's Hessian is block-diagonal over the points."""
+
+    def __init__(self, nw: int, P: int, horizon: Horizon) -> None:
+        self.nw, self.P, self.horizon = nw, P, horizon
+        self.free, self.T0 = horizon.free, horizon.T0
+        self.x = ca.MX.sym("x", nw * P + (1 if self.free else 0))
+        self.W = ca.reshape(self.x[:nw * P], nw, P)
+        self.T = self.x[nw * P] * self.T0 if self.free else self.T0
+
+    def box(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``lbx, ubx`` from the scaled per-point bounds (nw x P) and the horizon's bounds."""
+        lx, ux = [np.asarray(lo, float).ravel(order="F")], [np.asarray(hi, float).ravel(order="F")]
+        if self.free:
+            lx.append([self.horizon.bounds[0] / self.T0])
+            ux.append([self.horizon.bounds[1] / self.T0])
+        return np.concatenate(lx), np.concatenate(ux)
+
+    def pack(self, W: np.ndarray, zT: float = 1.0) -> np.ndarray:
+        """A point of x from the scaled per-point values (nw x P)."""
+        x = [np.asarray(W, float).ravel(order="F")]
+        if self.free:
+            x.append([zT])
+        return np.concatenate(x)
+
+    def unpack(self, x: np.ndarray) -> np.ndarray:
+        """The scaled per-point values (nw x P) of a point of x."""
+        return np.asarray(x)[:self.nw * self.P].reshape(self.nw, self.P, order="F")
+
+    def period(self, x: np.ndarray) -> float:
+        """T [s] at a point of x."""
+        return float(x[-1]) * self.T0 if self.free else self.T0
+
+
+# ---- rows ---------------------------------------------------------------------------------------------------
+class Rows:
+    """Labelled groups of constraint rows that are expressions of the variables, with bounds (linear rows)."""
+
+    def __init__(self) -> None:
+        self.exprs: list = []
+        self.lo: list[np.ndarray] = []
+        self.hi: list[np.ndarray] = []
+        self.labels: list[tuple[str, int]] = []
+
+    def add(self, label: str, expr, lo=0.0, hi=0.0) -> None:
+        """Rows ``lo <= vec(expr) <= hi`` (bounds scalar or per row)."""
+        n = expr.numel()
+        self.exprs.append(ca.vec(expr))
+        self.labels.append((label, n))
+        self.lo.append(np.broadcast_to(np.asarray(lo, float), (n,)))
+        self.hi.append(np.broadcast_to(np.asarray(hi, float), (n,)))
+
+    @property
+    def expr(self):
+        return ca.vertcat(*self.exprs) if self.exprs else ca.MX(0, 1)
+
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return (np.concatenate(self.lo) if self.lo else np.zeros(0),
+                np.concatenate(self.hi) if self.hi else np.zeros(0))
+
+
+class PointRows:
+    """Entries (row of ``y``, point) of the per-point outputs that are constraints, with bounds and labelled
+    groups; ``binding`` names a group in failure messages when it sits at a bound (within ``atol``)."""
+
+    def __init__(self, ny: int) -> None:
+        self.ny = ny
+        self.picks: list[int] = []
+        self.lo: list[float] = []
+        self.hi: list[float] = []
+        self.labels: list[tuple[str, int]] = []
+        self.binding: dict[str, tuple[str, float]] = {}
+
+    def add(self, label: str, rows, points, lo, hi, binding: str | None = None, atol: float = TOL) -> None:
+        """Rows ``rows`` of ``y`` at ``points``; ``lo``, ``hi`` scalars or indexed by the row of ``y``."""
+        cnt = 0
+        for pt in points:
+            for r in rows:
+                self.picks.append(pt * self.ny + r)
+                self.lo.append(lo[r] if np.ndim(lo) else lo)
+                self.hi.append(hi[r] if np.ndim(hi) else hi)
+                cnt += 1
+        self.labels.append((label, cnt))
+        if binding is not None:
+            self.binding[label] = (binding, atol)
+
+    @property
+    def size(self) -> int:
+        return len(self.picks)
+
+
+class MeanRows:
+    """Rows ``A <c>`` of the period means of the stage's ``c`` with bounds (budgets, targets); one label each."""
+
+    def __init__(self, nc: int) -> None:
+        self.nc = nc
+        self.rows: list[np.ndarray] = []
+        self.lo: list[float] = []
+        self.hi: list[float] = []
+        self.labels: list[str] = []
+        self.binding: dict[str, tuple[str, float]] = {}
+
+    def add(self, label: str, coef: dict, lo: float, hi: float, binding: str | None = None) -> None:
+        """The row ``sum_i coef[i] <c_i>`` within ``[lo, hi]``."""
+        r = np.zeros(self.nc)
+        for i, v in coef.items():
+            r[i] = v
+        self.rows.append(r)
+        self.lo.append(lo)
+        self.hi.append(hi)
+        self.labels.append(label)
+        if binding is not None:
+            self.binding[label] = (binding, TOL)
+
+    @property
+    def A(self) -> np.ndarray:
+        return np.array(self.rows).reshape(len(self.rows), self.nc)
+
+
+@dataclass(frozen=True)
+class Solved:
+    """IPOPT's answer: the last iterate ``x``, its ``stats`` and the wall time [s]."""
+
+    x: np.ndarray
+    stats: dict
+    solve_time: float
+
+    @property
+    def success(self) -> bool:
+        return bool(self.stats["success"])
+
+    @property
+    def status(self) -> str:
+        return self.stats["return_status"]
+
+    @property
+    def iterations(self) -> int:
+        return int(self.stats.get("iter_count", -1))
+
+    @property
+    def summary(self) -> dict:
+        return {k: self.stats[k] for k in ("return_status", "iter_count", "success") if k in self.stats}
+
+
+# ---- the assembler ------------------------------------------------------------------------------------------
+class CollocationNLP:
+    """The NLP of one problem from its stage, variables, parameters and rows (module docstring): ``nlp`` (for
+    IPOPT with ``derivatives``), ``nlp_automatic`` (the same on the symbolic stage), ``lbg``, ``ubg``, the
+    expressions ``f``, ``g``, ``Y`` (ny x P), ``L`` (1 x P), ``means`` (nc x 1) and :meth:`solve`."""
+
+    def __init__(self, stage: PointStage, var: Variables, par: np.ndarray, weights: np.ndarray, linear: Rows,
+                 points: PointRows, means: MeanRows | None = None, objective: str = "integral",
+                 time_weight: float = 0.0) -> None:
+        if objective not in ("integral", "mean"):
+            raise ValueError(f"unknown objective {objective!r}; expected integral or mean")
+        if means is not None and not stage.has_means:
+            raise ValueError("mean rows need a stage with integrands c")
+        self.stage, self.var, self.linear_rows, self.point_rows, self.mean_rows = stage, var, linear, points, means
+        x, W, T, P, nw = var.x, var.W, var.T, var.P, var.nw
+        integral = objective == "integral"
+        self.par = np.asarray(par, float)
+        parm = ca.repmat(ca.DM(self.par), 1, P)
+        omega = ca.DM(weights)  # P x 1, unit horizon
+        linear_g = linear.expr
+        nl = linear_g.shape[0]
+        ny = stage.ny
+        sel = np.array(points.picks, dtype=int)
+        nsel = sel.size
+        S = ca.DM(ca.Sparsity.triplet(ny * P, nsel, sel.tolist(), list(range(nsel))), 1.0)
+        A = means.A if means is not None else np.zeros((0, stage.nc))
+        ni = A.shape[0]
+
+        def objective_constraints(fn):
+            out = fn.map(P)(W, parm)
+            Y, Lrow = out[0], out[1]
+            mean_c = ca.mtimes(out[2], omega) if stage.has_means else None
+            Lw = ca.mtimes(Lrow, omega)
+            f = (T * Lw + time_weight * T) if integral else (Lw + time_weight * T if time_weight else Lw)
+            parts = [linear_g, ca.mtimes(S.T, ca.vec(Y))]
+            if ni:
+                parts.append(ca.mtimes(ca.DM(A), mean_c))
+            return f, ca.vertcat(*parts), Y, Lrow, mean_c
+
+        f, g, self.Y, self.L, self.means = objective_constraints(stage.compiled)
+        f_ad, g_ad, *_ = objective_constraints(stage.fn)
+        self.f, self.g, self.linear = f, g, linear_g
+        self.nlp = {"x": x, "f": f, "g": g}
+        self.nlp_automatic = {"x": x, "f": f_ad, "g": g_ad}
+        llo, lhi = linear.bounds
+        self.lbg = np.concatenate([llo, np.array(points.lo, float), np.array(means.lo if ni else [], float)])
+        self.ubg = np.concatenate([lhi, np.array(points.hi, float), np.array(means.hi if ni else [], float)])
+        self.n_linear, self.n_point, self.n_mean = nl, nsel, ni
+
+        # -- derivatives, assembled from the compiled per-point functions ---------------------------------
+        pp = ca.MX.sym("p", 0, 1)
+        lam_f = ca.MX.sym("lam_f")
+        lam_g = ca.MX.sym("lam_g", g.shape[0])
+        Gl = stage.grad.map(P)(W, parm)  # nw x P
+        wq = T * omega.T if integral else omega.T  # d f / d l_k
+        grad_W = ca.vec(Gl * ca.repmat(wq, nw, 1))
+        if var.free:
+            dT = var.T0 * (self.L @ omega + time_weight) if integral else (
+                ca.MX(1, 1) if not time_weight else ca.MX(var.T0 * time_weight))
+            grad = ca.vertcat(grad_W, dT)
+        else:
+            grad = grad_W
+        Jy = stage.jac_y.map(P, "thread", THREADS)(W, parm)  # ny x nw P
+        J_point = ca.mtimes(S.T, ca.diagcat(*ca.horzsplit(Jy, nw)))
+        blocks = [ca.jacobian(linear_g, x), J_point if not var.free else ca.horzcat(J_point, ca.MX(nsel, 1))]
+        if ni:
+            Jc = stage.jac_c.map(P)(W, parm)  # nc x nw P
+            wrep = ca.DM(np.repeat(np.asarray(weights, float), nw)).T
+            J_int = ca.mtimes(ca.DM(A), Jc) * ca.repmat(wrep, ni, 1)
+            blocks.append(J_int if not var.free else ca.horzcat(J_int, ca.MX(ni, 1)))
+        J = ca.vertcat(*blocks)
+        MU = ca.reshape(ca.mtimes(S, lam_g[nl:nl + nsel]), ny, P)
+        CL = lam_f * T * omega.T if integral else lam_f * omega.T
+        hargs = [W, parm, MU, CL]
+        if stage.has_means:
+            NU = (ca.mtimes(ca.mtimes(ca.DM(A).T, lam_g[nl + nsel:]), omega.T) if ni
+                  else ca.MX.zeros(stage.nc, P))
+            hargs.append(NU)
+        Hb = stage.hess.map(P, "thread", THREADS)(*hargs)  # nw x nw P (upper triangles)
+        H = ca.diagcat(*ca.horzsplit(Hb, nw))
+        if var.free:
+            # the horizon's couplings: the bilinear rows (h = T / N) and, for an integral, T sum(omega l)
+            # (upper triangle: column z_T; z_T is an element of x, not a symbol: differentiate with respect to x
+            # and pick its row)
+            gx = ca.gradient(ca.dot(lam_g[:nl], linear_g), x)
+            Hz = ca.jacobian(gx[nw * P], x)
+            cross = lam_f * var.T0 * grad_W / T + Hz[:, :nw * P].T if integral else Hz[:, :nw * P].T
+            H = ca.vertcat(ca.horzcat(H, cross), ca.horzcat(ca.MX(1, nw * P), Hz[:, nw * P]))
+        self.derivatives = {
+            "grad_f": ca.Function("grad_f", [x, pp], [f, grad], ["x", "p"], ["f", "grad_f_x"]),
+            "jac_g": ca.Function("jac_g", [x, pp], [g, J], ["x", "p"], ["g", "jac_g_x"]),
+            "hess_lag": ca.Function("hess_lag", [x, pp, lam_f, lam_g], [ca.triu(H)],
+                                    ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),
+        }
+        self._g_fn: ca.Function | None = None
+
+    @property
+    def x(self):
+        return self.var.x
+
+    # -- solve ------------------------------------------------------------------------------------------------
+    def solve(self, x0: np.ndarray, lbx: np.ndarray, ubx: np.ndarray, ipopt: dict, label: str,
+              verbose: bool = False, progress: bool = True, derivatives: str = "compiled",
+              name: str = "nlp") -> Solved:
+        """IPOPT from ``x0`` (options of :func:`~crabster_plan.ocp.ipopt.ipopt_options`, ``ipopt`` on top);
+        ``derivatives="compiled"`` uses the assembled derivatives, ``"automatic"`` CasADi's own on the
+        symbolic stage. Returns the last iterate whether or not IPOPT succeeded (see :meth:`raise_on_failure`)."""
+        opts, cb = ipopt_options(ipopt, label, self.x.shape[0], self.lbg.size, verbose, progress)
+        if derivatives == "compiled":
+            opts.update(self.derivatives)
+            nlp = self.nlp
+        elif derivatives == "automatic":
+            nlp = self.nlp_automatic
+        else:
+            raise ValueError(f"unknown derivatives {derivatives!r}; expected compiled or automatic")
+        solver = ca.nlpsol(name, "ipopt", nlp, opts)
+        t0 = time.perf_counter()
+        try:
+            res = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
+        finally:
+            if cb is not None and sys.stderr.isatty():
+                sys.stderr.write("\n")
+        return Solved(np.asarray(res["x"]).ravel(), solver.stats(), time.perf_counter() - t0)
+
+    def constraints(self, x: np.ndarray) -> np.ndarray:
+        """``g(x)``, numeric."""
+        if self._g_fn is None:
+            self._g_fn = ca.Function("g", [self.x], [self.g])
+        return np.asarray(self._g_fn(x)).ravel()
+
+    def groups(self):
+        """``(label, slice of g)`` for every labelled group of rows, in the order of ``g``."""
+        i0 = 0
+        for label, size in (*self.linear_rows.labels, *self.point_rows.labels,
+                            *((lb, 1) for lb in (self.mean_rows.labels if self.n_mean else ()))):
+            yield label, slice(i0, i0 + size)
+            i0 += size
+
+    def binding(self, x: np.ndarray, notes: dict[str, Callable] | None = None, extra: list[str] = ()
+                ) -> list[str]:
+        """The groups of rows violated (by more than :data:`TOL`) or, for those named ``binding``, at a bound at
+        ``x``; ``notes[label](g_segment)`` replaces the rule for a group with the client's own words; then
+        ``extra`` (the client's notes on its box bounds) and a free horizon at its upper bound."""
+        g = self.constraints(x)
+        viol = np.maximum(self.lbg - g, 0) + np.maximum(g - self.ubg, 0)
+        named = {**self.point_rows.binding, **(self.mean_rows.binding if self.mean_rows is not None else {})}
+        parts = []
+        for label, seg in self.groups():
+            if notes and label in notes:
+                parts += notes[label](g[seg])
+                continue
+            v, gg, lo, hi = viol[seg], g[seg], self.lbg[seg], self.ubg[seg]
+            if v.size and np.max(v) > TOL:
+                parts.append(f"{label} (violated by up to {np.max(v):.3g})")
+            elif v.size and label in named:
+                word, atol = named[label]
+                if np.any((gg <= lo + atol) | (gg >= hi - atol)):
+                    parts.append(word)
+        parts += list(extra)
+        if self.var.free:
+            lo, hi = self.var.horizon.bounds
+            if abs(self.var.period(x) - hi) < 1e-6 * hi:
+                parts.append(f"maximum {self.var.horizon.name} {hi:g} s")
+        return parts
+
+    def raise_on_failure(self, solved: Solved, file: str, result, explain: Callable[[np.ndarray], list[str]]
+                         ) -> None:
+        """Raise :class:`SolveError` (IPOPT's status, ``explain(x)`` the binding constraints at the last iterate,
+        ``result`` that iterate as the client's solution) unless IPOPT succeeded."""
+        if solved.success:
+            return
+        parts = explain(solved.x)
+        binding = "; ".join(parts) if parts else "no single constraint stands out"
+        raise SolveError(f"{file}: IPOPT returned {solved.status} after {solved.stats.get('iter_count', '?')} "
+                         f"iterations; binding or violated: {binding}", solved.status, result)
+
+
+# ---- linear rows every collocation client uses ----------------------------------------------------------------
+def chain_defects(Xp, Xdp, scale, scheme: Scheme, N: int, h):
+    """The scheme's defects of ``x -> xdot`` (``Xp``, ``Xdp`` physical, rows x P), scaled by ``scale`` (rows)."""
+    Am, Bm = (ca.DM(ca.sparsify(ca.DM(M))) for M in scheme.defect_matrices(N))
+    return (ca.mtimes(Xp, Am) - h * ca.mtimes(Xdp, Bm)) / ca.repmat(scale, 1, Am.shape[1])
+
+
+def midstep_rate(Qr, Vr, Ar, scheme: Scheme, N: int, T):
+    """The exported quintic interpolant's rate at the middle of each point-to-point step,
+    ``1.875 dq/dt - 0.4375 (qd0 + qd1) + dt/32 (qdd1 - qdd0)``: linear in the variables (rows x P-1)."""
+    dt = ca.repmat(ca.DM(np.diff(scheme.times(N, 1.0))).T * T, Qr.shape[0], 1)
+    return (1.875 * (Qr[:, 1:] - Qr[:, :-1]) / dt - 0.4375 * (Vr[:, 1:] + Vr[:, :-1])
+            + dt / 32 * (Ar[:, 1:] - Ar[:, :-1]))
+
+
+def midstep_value(Qr, Vr, Ar, scheme: Scheme, N: int, T):
+    """The quintic interpolant at the middle of each step,
+    ``(q0 + q1)/2 + 5 dt/32 (qd0 - qd1) + dt^2/64 (qdd0 + qdd1)`` (rows x P-1)."""
+    dt = ca.repmat(ca.DM(np.diff(scheme.times(N, 1.0))).T * T, Qr.shape[0], 1)
+    return ((Qr[:, 1:] + Qr[:, :-1]) / 2 + 5 * dt / 32 * (Vr[:, :-1] - Vr[:, 1:])
+            + dt * dt / 64 * (Ar[:, :-1] + Ar[:, 1:]))
