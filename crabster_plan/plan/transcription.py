@@ -30,6 +30,7 @@ from crabster_plan.model.actuators import electrical_power
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import inverse_kinematics, leg_points_body
 from crabster_plan.motion.trajectory import quintic_guess
+from crabster_plan.ocp import objectives
 from crabster_plan.ocp.collocation import Scheme, lagrange_coefficients, make_scheme
 from crabster_plan.ocp.nlp import (
     BIG,
@@ -80,7 +81,10 @@ class Solution:
 
 
 # ----------------------------------------------------------------------------------------------------------
-PAR_FIXED = 11  # flow (3), gravity (3), eps, weights of drag, effort, electrical, acceleration
+# The objective terms a plan's stage offers (ocp.objectives), their weights in this order in its parameters;
+# ``time`` is added by the transcription (w T)
+STAGE_TERMS = ("drag_energy", "effort", "electrical_energy", "acceleration")
+PAR_FIXED = 7 + len(STAGE_TERMS)  # flow (3), gravity (3), eps, the terms' weights
 
 
 def stage_functions(model: LegModel, clearance_points: str) -> tuple[ca.Function, ca.Function]:
@@ -88,7 +92,8 @@ def stage_functions(model: LegModel, clearance_points: str) -> tuple[ca.Function
 
     ``stage(w, par) -> y, l``: ``y = [tau / tau_ref (n); heights (m); foot (3)]`` (constraint candidates:
     torque ratio, z [m, body frame] of the leg points that must clear the seabed, foot position [m, body
-    frame]) and ``l`` the weighted objective integrand ``w_D qd.D + w_e |tau|^2 + w_el P_el + w_a |qdd/a_s|^2``.
+    frame]) and ``l`` the weighted objective integrand of :data:`STAGE_TERMS`
+    (:func:`~crabster_plan.ocp.objectives.integrand`: ``w_D qd.D + w_e |tau|^2 + w_el P_el + w_a |qdd/a_s|^2``).
     ``par = [flow (3), gravity (3), eps, w_D, w_e, w_el, w_a, 1/tau_ref (n), q_s (n), v_s (n), a_s (n)]``.
     ``report(w, par) -> tau, drag_power, effort, electrical, acceleration`` gives the physical integrands.
     The problem's numbers are inputs, so one compiled library serves every problem of a leg.
@@ -97,22 +102,19 @@ def stage_functions(model: LegModel, clearance_points: str) -> tuple[ca.Function
     w = ca.SX.sym("w", 3 * n)
     par = ca.SX.sym("par", PAR_FIXED + 4 * n)
     flow, g, eps = par[0:3], par[3:6], par[6]
-    wd, we, wel, wa = par[7], par[8], par[9], par[10]
     inv_ref = par[PAR_FIXED:PAR_FIXED + n]
     qs, vs, as_ = (par[PAR_FIXED + k * n:PAR_FIXED + (k + 1) * n] for k in (1, 2, 3))
     q, qd, qdd = w[:n] * qs, w[n:2 * n] * vs, w[2 * n:] * as_
     terms = model.dynamics_terms(q, qd, qdd, flow, g, eps)
     tau, D = terms[0], terms[3]
-    drag = ca.dot(qd, D)
-    effort = ca.sumsqr(tau)
-    elec = electrical_power(model.leg, tau, qd)
-    acc = ca.sumsqr(w[2 * n:])
+    quantities = {"qd": qd, "D": D, "tau": tau, "P_el": electrical_power(model.leg, tau, qd),
+                  "acc": ca.sumsqr(w[2 * n:])}
     pts = leg_points_body(model, q, clearance_points)
     foot = leg_points_body(model, q, "foot")[:, 0]
     y = ca.vertcat(tau * inv_ref, pts[2, :].T, foot)
-    l = wd * drag + we * effort + wel * elec + wa * acc
+    l = objectives.integrand(STAGE_TERMS, quantities, [par[7 + k] for k in range(len(STAGE_TERMS))])
     stage = ca.Function(f"stage_{model.tag}_{clearance_points}", [w, par], [y, l], ["w", "par"], ["y", "l"])
-    report = ca.Function("report_point", [w, par], [tau, drag, effort, elec, acc], ["w", "par"],
+    report = ca.Function("report_point", [w, par], [tau, *objectives.values(STAGE_TERMS, quantities)], ["w", "par"],
                          ["tau", "drag_power", "effort", "electrical", "acceleration"])
     return stage, report
 
@@ -146,12 +148,11 @@ class Transcription:
         tb = p.torque_bounds * p.torque_margin
         self.tau_ref = np.where(np.isfinite(tb), tb, 1.0)
         w = {t.name: t.weight for t in p.objective}
+        self.w_time = w.pop("time", 0.0)
+        w["acceleration"] = w.get("acceleration", 0.0) + REGULARIZATION / self.T0
         self.par = np.concatenate([p.environment.flow, p.environment.gravity, [p.eps],
-                                   [w.get("drag_energy", 0.0), w.get("effort", 0.0),
-                                    w.get("electrical_energy", 0.0), w.get("acceleration", 0.0)
-                                    + REGULARIZATION / self.T0],
+                                   objectives.weights(STAGE_TERMS, w),
                                    1.0 / self.tau_ref, self.q_s, self.v_s, self.a_s])
-        self.w_time = w.get("time", 0.0)
         self._build()
         self.build_time = time.perf_counter() - t0
 

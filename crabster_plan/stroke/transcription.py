@@ -55,6 +55,7 @@ from crabster_plan.model.body import BodyModel, body_gap
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import leg_points_body
 from crabster_plan.model.robot import Leg
+from crabster_plan.ocp import objectives
 from crabster_plan.ocp.collocation import Scheme, make_scheme
 from crabster_plan.ocp.nlp import (
     BIG,
@@ -70,10 +71,11 @@ from crabster_plan.ocp.nlp import (
     midstep_rate,
     midstep_value,
 )
+from crabster_plan.ocp.objectives import F_REF, P_REF
 from crabster_plan.stroke.problem import StrokeProblem
 
-F_REF = 100.0  # [N] scale of force rows and of the thrust objective
-P_REF = 100.0  # [W] scale of power rows and of the energy objectives
+# The objective terms a stroke's stage offers (ocp.objectives), weights named w_<term> in its parameters
+STAGE_TERMS = ("thrust", "electrical_power", "acceleration")
 REGULARIZATION = 1e-3  # weight of <|qdd / a_s|^2>: stops joints that the objective barely sees from chattering
 
 
@@ -166,7 +168,7 @@ def point_functions(problem: StrokeProblem, models: StrokeModels) -> tuple[ca.Fu
     lay = layout(p)
     par = _Par()
     for k, n in (("current", 3), ("gravity", 3), ("eps", 1), ("speed", 1), ("m_eff", 1), ("u_s", 1),
-                 ("ud_s", 1), ("w_thrust", 1), ("w_power", 1), ("w_acc", 1), ("direction", 3), ("seabed_z", 1),
+                 ("ud_s", 1), *((f"w_{t}", 1) for t in STAGE_TERMS), ("direction", 3), ("seabed_z", 1),
                  ("band", 1), ("vmax", 1)):
         par.add(k, n)
     for sl in p.legs:
@@ -224,8 +226,8 @@ def point_functions(problem: StrokeProblem, models: StrokeModels) -> tuple[ca.Fu
         Fb = BodyModel(p.robot).hydro(flow, eps)[0]
         y.append((par.get(P, "m_eff") * Ud - F_tot[0] - Fb[0]) / F_REF)
     y = ca.vertcat(*y)
-    l = (-par.get(P, "w_thrust") * ca.dot(d, F_tot) / F_REF + par.get(P, "w_power") * P_el / P_REF
-         + par.get(P, "w_acc") * acc)
+    l = objectives.integrand(STAGE_TERMS, {"direction": d, "F": F_tot, "P_el": P_el, "acc": acc},
+                             [par.get(P, f"w_{t}") for t in STAGE_TERMS])
     c = ca.vertcat(F_tot, P_el, U, P_act)
     y, l, c = ca.cse([y, l, c]) if hasattr(ca, "cse") else (y, l, c)
     tag = "_".join(sorted({m.tag for m in models.of.values()}))
@@ -343,10 +345,12 @@ class StrokeTranscription:
         m_eff = surge_mass(p) if p.motion == "surge" else 0.0
         thrust = p.objective == "max_thrust"
         v = {"current": p.environment.flow, "gravity": p.environment.gravity, "eps": p.eps, "speed": p.speed,
-             "m_eff": m_eff, "u_s": self.u_s, "ud_s": self.ud_s, "w_thrust": 1.0 if thrust else 0.0,
-             "w_power": 0.0 if thrust else 1.0, "w_acc": REGULARIZATION, "direction": p.direction,
+             "m_eff": m_eff, "u_s": self.u_s, "ud_s": self.ud_s, "direction": p.direction,
              "seabed_z": p.seabed_z if p.seabed_z is not None else 0.0,
              "band": p.near_seabed_band or 1.0, "vmax": p.near_seabed_speed or 1.0}
+        # max_thrust: the mean thrust; cost_of_transport and match_force: the mean electrical power
+        given = {"thrust" if thrust else "electrical_power": 1.0, "acceleration": REGULARIZATION}
+        v.update({f"w_{t}": wt for t, wt in zip(STAGE_TERMS, objectives.weights(STAGE_TERMS, given), strict=True)})
         for sl in p.legs:
             R, pb = base_pose(sl.leg)
             v.update({f"{sl.name}.R": R.ravel(order="F"), f"{sl.name}.p": pb,
