@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from crabster_plan.io.schema import Node
 from crabster_plan.model.hydrodynamics import QUADRATURES, Quadrature
+from crabster_plan.ocp.nlp import Horizon
 
 # The NLP's strip quadrature: with the speed smoothed (eps > 0) the integrand is smooth and 3 Gauss points per
 # segment keep the Hessian small; every solution is then verified with the exact model (RECOMMENDED, eps = 0).
@@ -29,3 +30,26 @@ def parse_solver(node: Node) -> tuple[float, Quadrature, dict]:
         ipopt = dict(ip)
         sv.finish()
     return eps, quad, ipopt
+
+
+def parse_horizon(node: Node, name: str) -> Horizon:
+    """The horizon of a problem (``name``: ``duration`` for plans, ``period`` for strokes), in one spelling for
+    every kind: ``<name>_s: T`` fixed, or ``<name>: {min_s, max_s}`` free [s], as keys of ``node`` (a plan's
+    ``task``, a stroke's top level). ``<name>: {<name>_s: T}`` (the stroke files' fixed spelling) is read too."""
+    fixed_key = f"{name}_s"
+    if node.has(fixed_key) == node.has(name):
+        raise node.error(f"expected exactly one of {fixed_key} (fixed) or {name}: {{min_s, max_s}} (free)")
+    if node.has(fixed_key):
+        return Horizon(node.number(fixed_key, positive=True), None, name)
+    b = node.child(name)
+    if b.has(fixed_key) == (b.has("min_s") or b.has("max_s")):
+        raise b.error(f"expected either {fixed_key} (fixed) or min_s and max_s (free)")
+    if b.has(fixed_key):
+        h = Horizon(b.number(fixed_key, positive=True), None, name)
+    else:
+        lo, hi = b.number("min_s", positive=True), b.number("max_s", positive=True)
+        if lo >= hi:
+            raise b.error(f"expected min_s < max_s, got {lo:g} >= {hi:g}", "max_s")
+        h = Horizon(None, (lo, hi), name)
+    b.finish()
+    return h

@@ -19,7 +19,7 @@ from crabster_plan.model.constants import DEG
 from crabster_plan.model.environment import Environment, parse_environment
 from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.robot import Leg, Robot, load_robot
-from crabster_plan.ocp.blocks import parse_solver
+from crabster_plan.ocp.blocks import parse_horizon, parse_solver
 from crabster_plan.ocp.collocation import SCHEMES
 
 OBJECTIVE_TERMS = ("drag_energy", "effort", "electrical_energy", "time", "acceleration")
@@ -134,18 +134,8 @@ def load_problem(path: str | Path) -> PlanProblem:
     goal = _waypoint(task.child("goal"), leg)
     rest = task.boolean("rest_to_rest", True)
     via = tuple(_waypoint(v, leg, via=True) for v in task.children("via", min_len=0)) if task.has("via") else ()
-    duration = bounds = None
-    if task.has("duration_s") == task.has("duration"):
-        raise task.error("expected exactly one of duration_s (fixed) or duration: {min_s, max_s} (free)")
-    if task.has("duration_s"):
-        duration = task.number("duration_s", positive=True)
-    else:
-        d = task.child("duration")
-        lo, hi = d.number("min_s", positive=True), d.number("max_s", positive=True)
-        if lo >= hi:
-            raise d.error(f"expected min_s < max_s, got {lo:g} >= {hi:g}", "max_s")
-        bounds = (lo, hi)
-        d.finish()
+    horizon = parse_horizon(task, "duration")
+    duration, bounds = horizon.fixed, horizon.bounds
     for i, v in enumerate(via):
         if v.time is not None and duration is None:
             raise task.error("with a free duration, give via points as time_fraction", f"via[{i}]")

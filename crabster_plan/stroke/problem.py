@@ -35,7 +35,7 @@ from crabster_plan.model.constants import DEG
 from crabster_plan.model.environment import Environment, parse_environment
 from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.robot import Leg, Robot, load_robot
-from crabster_plan.ocp.blocks import parse_solver
+from crabster_plan.ocp.blocks import parse_horizon, parse_solver
 from crabster_plan.ocp.collocation import SCHEMES
 
 OBJECTIVES = ("max_thrust", "cost_of_transport", "match_force")
@@ -147,18 +147,8 @@ def load_stroke_problem(path: str | Path) -> StrokeProblem:
             raise InputError(str(path), f"legs[{i}].phase", f"expected a multiple of 1/{intervals} (one interval "
                              f"of the {intervals}-interval grid), got {sl.phase:g}")
 
-    pn = node.child("period")
-    period = bounds = None
-    if pn.has("period_s") == (pn.has("min_s") or pn.has("max_s")):
-        raise pn.error("expected either period_s (fixed) or min_s and max_s (free)")
-    if pn.has("period_s"):
-        period = pn.number("period_s", positive=True)
-    else:
-        lo, hi = pn.number("min_s", positive=True), pn.number("max_s", positive=True)
-        if lo >= hi:
-            raise pn.error(f"expected min_s < max_s, got {lo:g} >= {hi:g}", "max_s")
-        bounds = (lo, hi)
-    pn.finish()
+    horizon = parse_horizon(node, "period")
+    period, bounds = horizon.fixed, horizon.bounds
 
     mo = node.child("motion")
     motion = mo.string("kind", choices=MOTIONS)
