@@ -9,12 +9,14 @@ The OCP, section by section (MODEL.md §7, the paper's eq. (1)):
 - **path constraints** joint, speed and torque bounds; every leg point above the seabed plus a clearance
   (segments are straight, so their end points are their lowest points: checking them is exact);
 - **boundary conditions** start and goal postures (or foot positions), rest to rest, via points at knots;
-- **objective** weighted terms by name (:data:`OBJECTIVES`) integrated with the scheme's quadrature;
+- **objective** weighted terms by name (:mod:`crabster_plan.ocp.objectives`, :data:`STAGE_TERMS` and ``time``)
+  integrated with the scheme's quadrature;
 - **initial guess** minimum-jerk interpolation through the waypoints, or a previous solution (warm start);
 - **solve** IPOPT as bundled with CasADi; **post-processing** into a :class:`Solution`.
 
 The model enters only through the named CasADi functions of :class:`~crabster_plan.model.leg_model.LegModel`,
-wrapped into one per-point function that is mapped over all points.
+wrapped into one per-point function (the stage); the NLP around it (assembly, derivatives, IPOPT, failure
+message) is the shared core :class:`~crabster_plan.ocp.nlp.CollocationNLP`.
 """
 
 from __future__ import annotations

@@ -1,6 +1,7 @@
 """Periodic direct collocation of swimming strokes: :class:`StrokeProblem` -> NLP (CasADi + IPOPT) -> solution.
 
-The OCP, section by section (MODEL.md §1, §5, §7; the planner's structure, :mod:`.planner`):
+The OCP, section by section (MODEL.md §1, §5, §7), on the shared core :mod:`crabster_plan.ocp.nlp` (this module
+gives it the stage, the variable layout, the linear, point and mean rows, bounds and guess; no NLP code):
 
 - **variables**, point-major: at every collocation point ``w = [per leg: q/q_s, qd/v_s, qdd/a_s; U/U_s,
   Udot/Ud_s]`` (the body's surge speed only with ``motion: surge``), and the period's scale ``T/T0`` when free;
@@ -19,14 +20,16 @@ The OCP, section by section (MODEL.md §1, §5, §7; the planner's structure, :m
   ``w_j(k) = S_j w_r((k + s) mod (P - 1))`` (linear; followers carry no defects of their own: they would be
   linearly dependent on the reference's);
 - **path constraints** torque bounds (``torque_margin`` x the actuator limits), joint and speed bounds (also
-  between the points, on the exported quintic interpolant's mid-step rate, as in the planner), every
-  leg point above the seabed plane plus a clearance, optionally the vertical speed of the leg points within a
+  between the points, on the exported quintic interpolant's mid-step value and rate,
+  :func:`~crabster_plan.ocp.nlp.midstep_value`, :func:`~crabster_plan.ocp.nlp.midstep_rate`), every leg point
+  above the seabed plane plus a clearance, optionally the vertical speed of the leg points within a
   band above the seabed (weighted by a smooth step in height);
 - **period integrals** means over one period ``<x> = sum_k omega_k x_k`` (the scheme's quadrature on a unit
-  horizon): the objective and the budget / target rows (:data:`OBJECTIVES` of :mod:`.stroke_problem`);
-- **derivatives** from one compiled per-point function and its gradient, Jacobians and Hessian
-  (:func:`~crabster_plan.model.compiled.compile_library`); the Lagrangian's Hessian is block-diagonal over the points
-  (plus the period's row), as in the planner.
+  horizon): the objective and the budget / target rows (:data:`~crabster_plan.stroke.problem.OBJECTIVES`);
+- **objective** terms by name (:mod:`crabster_plan.ocp.objectives`, :data:`STAGE_TERMS`): the mean thrust
+  (``max_thrust``) or the mean electrical power, plus the acceleration regularization;
+- **derivatives** from one compiled per-point function and its gradient, Jacobians and Hessian, assembled
+  block-diagonally over the points (plus the period's row) by :class:`~crabster_plan.ocp.nlp.CollocationNLP`.
 
 Leg functions are built on each leg file's *canonical* leg (base at the body origin, unrotated), with the
 base pose as a parameter: flow and gravity are rotated into the leg base frame, the wrench back into the body
