@@ -7,6 +7,9 @@ Hermite-Simpson scheme represents exactly. With a force bound ``|u| <= 4`` the b
 
 from __future__ import annotations
 
+import dataclasses
+from pathlib import Path
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -15,6 +18,10 @@ from crabster_plan.io.errors import SolveError
 from crabster_plan.ocp import objectives
 from crabster_plan.ocp.collocation import make_scheme
 from crabster_plan.ocp.nlp import BIG, CollocationNLP, Horizon, PointRows, PointStage, Rows, Variables, chain_defects
+from crabster_plan.plan.problem import load_problem
+from crabster_plan.plan.transcription import Transcription
+
+PROBLEMS = Path(__file__).resolve().parents[1] / "problems"
 
 
 def _mass_stage() -> ca.Function:
@@ -98,3 +105,17 @@ def test_an_infeasible_bound_raises_with_the_binding_rows():
     msg = str(ei.value)
     assert msg.startswith(f"mass.yaml: IPOPT returned {solved.status} after ")
     assert "binding or violated: " in msg and ("force (violated by up to" in msg or "defect" in msg), msg
+
+
+def test_a_plan_solves_the_same_with_compiled_and_automatic_derivatives():
+    """The plan transcription is a client of the core: CasADi's own derivatives of its symbolic stage give the
+    same solution as the assembled compiled ones (the stroke's twin: tests/test_stroke.py)."""
+    p = dataclasses.replace(load_problem(PROBLEMS / "rear_leg_swing.yaml"), intervals=6)
+    tr = Transcription(p)
+    a = tr.solve(progress=False)
+    b = tr.solve(progress=False, derivatives="automatic")
+    assert a.success and b.success
+    assert b.objective == pytest.approx(a.objective, rel=1e-9)
+    np.testing.assert_allclose(b.q, a.q, atol=1e-8)
+    with pytest.raises(ValueError, match="compiled or automatic"):
+        tr.solve(progress=False, derivatives="numeric")
