@@ -19,8 +19,7 @@ from crabster_plan.model.constants import DEG
 from crabster_plan.model.environment import Environment, parse_environment
 from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.robot import Leg, Robot, load_robot
-from crabster_plan.ocp.blocks import parse_horizon, parse_solver
-from crabster_plan.ocp.collocation import SCHEMES
+from crabster_plan.ocp.blocks import parse_horizon, parse_seabed, parse_solver, parse_transcription, parse_verify
 
 OBJECTIVE_TERMS = ("drag_energy", "effort", "electrical_energy", "time", "acceleration")
 
@@ -171,15 +170,10 @@ def load_problem(path: str | Path) -> PlanProblem:
             raise InputError(str(path), where, f"joint {leg.joints[k].name} at {w.q[k] / DEG:g} deg is outside "
                              f"its limits [{lower[k] / DEG:g}, {upper[k] / DEG:g}] deg")
 
-    seabed_z, clearance, points = None, 0.0, "all"
     cn = node.child("constraints", None)
+    seabed = parse_seabed(cn, points=True)
+    seabed_z, clearance, points = (seabed.z, seabed.clearance, seabed.points) if seabed else (None, 0.0, "all")
     if cn is not None:
-        sb = cn.child("seabed", None)
-        if sb is not None:
-            seabed_z = sb.number("z_m")
-            clearance = sb.number("clearance_m", 0.0, min=0.0)
-            points = sb.string("points", "all", choices=("all", "foot"))
-            sb.finish()
         cn.finish()
 
     terms = []
@@ -191,15 +185,7 @@ def load_problem(path: str | Path) -> PlanProblem:
     if all(t.weight == 0 for t in terms):
         raise node.error("expected at least one objective term with a positive weight", "objective")
 
-    tr = node.child("transcription", None)
-    scheme, degree, intervals = "hermite_simpson", None, 50
-    if tr is not None:
-        scheme = tr.string("scheme", scheme, choices=tuple(SCHEMES))
-        if tr.has("degree") and scheme != "radau":
-            raise tr.error(f"degree applies to the radau scheme only, not {scheme}", "degree")
-        degree = tr.integer("degree", 3, min=1) if scheme == "radau" else None
-        intervals = tr.integer("intervals", intervals, min=2)
-        tr.finish()
+    scheme, degree, intervals = parse_transcription(node, intervals=50, min_intervals=2)
     for i, v in enumerate(via):
         if v.q is None:
             raise InputError(str(path), f"task.via[{i}]", "via points take q_deg (postures) only")
@@ -213,14 +199,8 @@ def load_problem(path: str | Path) -> PlanProblem:
 
     eps, quad, ipopt = parse_solver(node)
 
-    vf = node.child("verify", None)
-    drift, horizon, ltol, spi = 0.5 * DEG, 0.1, 1e-3, 8
-    if vf is not None:
-        drift = vf.number("state_drift_deg", 0.5, positive=True) * DEG
-        horizon = vf.number("drift_horizon_s", 0.1, positive=True)
-        ltol = vf.number("limit_tolerance", 1e-3, min=0.0)
-        spi = vf.integer("samples_per_interval", 8, min=1)
-        vf.finish()
+    vf = parse_verify(node, drift=True)
+    drift, horizon, ltol, spi = vf.state_drift_tol, vf.drift_horizon, vf.limit_tol, vf.samples_per_interval
     out = node.child("output", None)
     dt = None
     if out is not None:

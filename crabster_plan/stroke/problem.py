@@ -35,7 +35,7 @@ from crabster_plan.model.constants import DEG
 from crabster_plan.model.environment import Environment, parse_environment
 from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.robot import Leg, Robot, load_robot
-from crabster_plan.ocp.blocks import parse_horizon, parse_solver
+from crabster_plan.ocp.blocks import parse_horizon, parse_seabed, parse_solver, parse_transcription, parse_verify
 from crabster_plan.ocp.collocation import SCHEMES
 
 OBJECTIVES = ("max_thrust", "cost_of_transport", "match_force")
@@ -135,12 +135,8 @@ def load_stroke_problem(path: str | Path) -> StrokeProblem:
     robot, environment = parse_environment(node, robot)
 
     legs = _legs(node, robot)
-    tr = node.child("transcription", None)
-    scheme, intervals = "hermite_simpson", 40
-    if tr is not None:
-        scheme = tr.string("scheme", scheme, choices=tuple(s for s in SCHEMES if s != "radau"))
-        intervals = tr.integer("intervals", intervals, min=4)
-        tr.finish()
+    scheme, _degree, intervals = parse_transcription(node, intervals=40, min_intervals=4,
+                                                     schemes=tuple(s for s in SCHEMES if s != "radau"))
     for i, sl in enumerate(legs):
         k = sl.phase * intervals
         if abs(k - round(k)) > 1e-9:
@@ -225,27 +221,16 @@ def load_stroke_problem(path: str | Path) -> StrokeProblem:
                 raise bc.error(f"{robot.file} has no body block (size_m, ...) to keep the legs out of", "clearance_m")
             body_clearance = bc.number("clearance_m", 0.0, min=0.0)
             bc.finish()
-        sb = cn.child("seabed", None)
-        if sb is not None:
-            seabed_z = sb.number("z_m")
-            clearance = sb.number("clearance_m", 0.0, min=0.0)
-            ns = sb.child("near_bed_speed", None)
-            if ns is not None:
-                band = ns.number("band_m", positive=True)
-                vmax = ns.number("max_normal_speed_m_s", positive=True)
-                ns.finish()
-            sb.finish()
+        seabed = parse_seabed(cn, near_bed=True)
+        if seabed is not None:
+            seabed_z, clearance, band, vmax = seabed.z, seabed.clearance, seabed.band, seabed.max_normal_speed
         cn.finish()
 
     eps, quad, ipopt = parse_solver(node)
 
     guess = _guess(node, legs)
-    vf = node.child("verify", None)
-    ltol, spi = 1e-3, 8
-    if vf is not None:
-        ltol = vf.number("limit_tolerance", ltol, min=0.0)
-        spi = vf.integer("samples_per_interval", spi, min=1)
-        vf.finish()
+    vf = parse_verify(node, drift=False)
+    ltol, spi = vf.limit_tol, vf.samples_per_interval
     rt = node.child("retime", None)
     grid = 600
     if rt is not None:
