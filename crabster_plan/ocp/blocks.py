@@ -4,9 +4,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from crabster_plan.io.schema import Node
 from crabster_plan.model.constants import DEG
 from crabster_plan.model.hydrodynamics import QUADRATURES, Quadrature
+from crabster_plan.model.robot import Leg
 from crabster_plan.ocp.collocation import SCHEMES
 from crabster_plan.ocp.nlp import Horizon
 
@@ -134,3 +137,56 @@ def parse_seabed(constraints: Node | None, points: bool = False, near_bed: bool 
             ns.finish()
     sb.finish()
     return Seabed(z, clearance, pts, band, vmax)
+
+
+@dataclass(frozen=True)
+class JointBounds:
+    """The bounds an NLP enforces on one leg's joints: ``lower``, ``upper`` [rad or m], ``velocity`` [rad/s or
+    m/s], ``torque`` [N m or N], each (n,) with ±inf where there is no limit (the one meaning of "no limit"), and
+    the fractions ``torque_margin``, ``speed_margin`` of them the NLP enforces at its points (verification uses
+    the bounds themselves)."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity: np.ndarray
+    torque: np.ndarray
+    torque_margin: float = 1.0
+    speed_margin: float = 1.0
+
+
+def leg_limits(leg: Leg) -> JointBounds:
+    """A leg's joint, speed and torque limits from its robot file (±inf where none is given)."""
+    return JointBounds(
+        lower=np.array([j.limits.lower if j.limits.lower is not None else -np.inf for j in leg.joints]),
+        upper=np.array([j.limits.upper if j.limits.upper is not None else np.inf for j in leg.joints]),
+        velocity=np.array([j.velocity_limit if j.velocity_limit is not None else np.inf for j in leg.joints]),
+        torque=np.array([j.torque_limit if j.torque_limit is not None else np.inf for j in leg.joints]))
+
+
+def parse_bounds(node: Node, legs: tuple[Leg, ...], overrides: bool, speed_margin: bool) -> dict[str, JointBounds]:
+    """The ``bounds`` block over the legs' own limits (:func:`leg_limits`), per leg name: ``torque_margin``
+    (0, 1]; with ``speed_margin`` that key (0, 1]; with ``overrides`` (one leg: plans) ``joint_limits`` and
+    ``actuator_limits`` (false drops them) and the tighter ``velocity_deg_s``, ``torque_N_m`` per joint (degrees
+    for revolute joints, metres for prismatic ones)."""
+    out = {leg.name: leg_limits(leg) for leg in legs}
+    bn = node.child("bounds", None)
+    if bn is None:
+        return out
+    tm = bn.number("torque_margin", 1.0, positive=True, max=1.0)
+    sm = bn.number("speed_margin", 1.0, positive=True, max=1.0) if speed_margin else 1.0
+    for leg in legs:
+        b = out[leg.name]
+        lower, upper, vel, tq, n = b.lower, b.upper, b.velocity, b.torque, leg.dof
+        if overrides:
+            if not bn.boolean("joint_limits", True):
+                lower, upper = np.full(n, -np.inf), np.full(n, np.inf)
+            if not bn.boolean("actuator_limits", True):
+                vel, tq = np.full(n, np.inf), np.full(n, np.inf)
+            if bn.has("velocity_deg_s"):
+                sc = np.array([DEG if j.type == "revolute" else 1.0 for j in leg.joints])
+                vel = np.minimum(vel, np.array(bn.vector("velocity_deg_s", n, positive=True)) * sc)
+            if bn.has("torque_N_m"):
+                tq = np.minimum(tq, np.array(bn.vector("torque_N_m", n, positive=True)))
+        out[leg.name] = JointBounds(lower, upper, vel, tq, tm, sm)
+    bn.finish()
+    return out

@@ -19,7 +19,14 @@ from crabster_plan.model.constants import DEG
 from crabster_plan.model.environment import Environment, parse_environment
 from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.robot import Leg, Robot, load_robot
-from crabster_plan.ocp.blocks import parse_horizon, parse_seabed, parse_solver, parse_transcription, parse_verify
+from crabster_plan.ocp.blocks import (
+    parse_bounds,
+    parse_horizon,
+    parse_seabed,
+    parse_solver,
+    parse_transcription,
+    parse_verify,
+)
 
 OBJECTIVE_TERMS = ("drag_energy", "effort", "electrical_energy", "time", "acceleration")
 
@@ -142,24 +149,8 @@ def load_problem(path: str | Path) -> PlanProblem:
             raise task.error(f"expected a time before the end ({duration:g} s)", f"via[{i}].time_s")
     task.finish()
 
-    lower = np.array([j.limits.lower if j.limits.lower is not None else -np.inf for j in leg.joints])
-    upper = np.array([j.limits.upper if j.limits.upper is not None else np.inf for j in leg.joints])
-    vel = np.array([j.velocity_limit if j.velocity_limit is not None else np.inf for j in leg.joints])
-    tq = np.array([j.torque_limit if j.torque_limit is not None else np.inf for j in leg.joints])
-    bn = node.child("bounds", None)
-    margin = 1.0
-    if bn is not None:
-        margin = bn.number("torque_margin", 1.0, positive=True, max=1.0)
-        if not bn.boolean("joint_limits", True):
-            lower, upper = np.full(n, -np.inf), np.full(n, np.inf)
-        if not bn.boolean("actuator_limits", True):
-            vel, tq = np.full(n, np.inf), np.full(n, np.inf)
-        if bn.has("velocity_deg_s"):
-            sc = np.array([DEG if j.type == "revolute" else 1.0 for j in leg.joints])
-            vel = np.minimum(vel, _joint_vector(bn, "velocity_deg_s", n, sc, positive=True))
-        if bn.has("torque_N_m"):
-            tq = np.minimum(tq, _joint_vector(bn, "torque_N_m", n, 1.0, positive=True))
-        bn.finish()
+    jb = parse_bounds(node, (leg,), overrides=True, speed_margin=False)[leg.name]
+    lower, upper, vel, tq, margin = jb.lower, jb.upper, jb.velocity, jb.torque, jb.torque_margin
     for i, w in enumerate((start, goal, *via)):
         if w.q is None:
             continue

@@ -35,7 +35,14 @@ from crabster_plan.model.constants import DEG
 from crabster_plan.model.environment import Environment, parse_environment
 from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.robot import Leg, Robot, load_robot
-from crabster_plan.ocp.blocks import parse_horizon, parse_seabed, parse_solver, parse_transcription, parse_verify
+from crabster_plan.ocp.blocks import (
+    parse_bounds,
+    parse_horizon,
+    parse_seabed,
+    parse_solver,
+    parse_transcription,
+    parse_verify,
+)
 from crabster_plan.ocp.collocation import SCHEMES
 
 OBJECTIVES = ("max_thrust", "cost_of_transport", "match_force")
@@ -196,20 +203,10 @@ def load_stroke_problem(path: str | Path) -> StrokeProblem:
         raise ob.error("mean_speed_m_s applies to cost_of_transport", "mean_speed_m_s")
     ob.finish()
 
-    margin, speed_margin = 1.0, 1.0
-    vel, tq, qb = {}, {}, {}
-    for sl in legs:
-        leg = sl.leg
-        lower = np.array([j.limits.lower if j.limits.lower is not None else -np.inf for j in leg.joints])
-        upper = np.array([j.limits.upper if j.limits.upper is not None else np.inf for j in leg.joints])
-        qb[leg.name] = (lower, upper)
-        vel[leg.name] = np.array([j.velocity_limit if j.velocity_limit is not None else np.inf for j in leg.joints])
-        tq[leg.name] = np.array([j.torque_limit if j.torque_limit is not None else np.inf for j in leg.joints])
-    bn = node.child("bounds", None)
-    if bn is not None:
-        margin = bn.number("torque_margin", 1.0, positive=True, max=1.0)
-        speed_margin = bn.number("speed_margin", 1.0, positive=True, max=1.0)
-        bn.finish()
+    jb = parse_bounds(node, tuple(sl.leg for sl in legs), overrides=False, speed_margin=True)
+    vel, tq = {k: b.velocity for k, b in jb.items()}, {k: b.torque for k, b in jb.items()}
+    qb = {k: (b.lower, b.upper) for k, b in jb.items()}
+    margin, speed_margin = jb[legs[0].name].torque_margin, jb[legs[0].name].speed_margin
 
     seabed_z, clearance, band, vmax = None, 0.0, None, None
     body_clearance = None
