@@ -2,8 +2,26 @@
 
 from __future__ import annotations
 
-from crabster_plan.io.schema import MAX_QUADRATURE_POINTS, Node, check_ipopt_options
+from dataclasses import dataclass
+
+import numpy as np
+
+from crabster_plan.io.schema import (
+    MAX_DURATION_S,
+    MAX_INTERVALS,
+    MAX_QUADRATURE_POINTS,
+    MAX_RADAU_DEGREE,
+    MAX_SAMPLES_PER_INTERVAL,
+    Node,
+    check_integer,
+    check_ipopt_options,
+    check_nlp_size,
+)
+from crabster_plan.model.constants import DEG
 from crabster_plan.model.hydrodynamics import QUADRATURES, Quadrature
+from crabster_plan.model.robot import Leg
+from crabster_plan.ocp.collocation import SCHEMES
+from crabster_plan.ocp.nlp import Horizon
 
 # The NLP's strip quadrature: with the speed smoothed (eps > 0) the integrand is smooth and 3 Gauss points per
 # segment keep the Hessian small; every solution is then verified with the exact model (RECOMMENDED, eps = 0).
@@ -26,3 +44,168 @@ def parse_solver(node: Node) -> tuple[float, Quadrature, dict]:
         ipopt = check_ipopt_options(sv.raw("ipopt", {}), sv.file, sv.key_path("ipopt"))
         sv.finish()
     return eps, quad, ipopt
+
+
+def parse_horizon(node: Node, name: str) -> Horizon:
+    """The horizon of a problem (``name``: ``duration`` for plans, ``period`` for strokes), in one spelling for
+    every kind: ``<name>_s: T`` fixed, or ``<name>: {min_s, max_s}`` free [s], as keys of ``node`` (a plan's
+    ``task``, a stroke's top level). ``<name>: {<name>_s: T}`` (the stroke files' fixed spelling) is read too."""
+    fixed_key = f"{name}_s"
+    if node.has(fixed_key) == node.has(name):
+        raise node.error(f"expected exactly one of {fixed_key} (fixed) or {name}: {{min_s, max_s}} (free)")
+    if node.has(fixed_key):
+        return Horizon(node.number(fixed_key, positive=True, max=MAX_DURATION_S), None, name)
+    b = node.child(name)
+    if b.has(fixed_key) == (b.has("min_s") or b.has("max_s")):
+        raise b.error(f"expected either {fixed_key} (fixed) or min_s and max_s (free)")
+    if b.has(fixed_key):
+        h = Horizon(b.number(fixed_key, positive=True, max=MAX_DURATION_S), None, name)
+    else:
+        lo, hi = b.number("min_s", positive=True), b.number("max_s", positive=True, max=MAX_DURATION_S)
+        if lo >= hi:
+            raise b.error(f"expected min_s < max_s, got {lo:g} >= {hi:g}", "max_s")
+        h = Horizon(None, (lo, hi), name)
+    b.finish()
+    return h
+
+
+def parse_transcription(node: Node, intervals: int, min_intervals: int, schemes: tuple[str, ...] = tuple(SCHEMES),
+                        override: int | None = None, joints: int = 0, what: str = "leg"
+                        ) -> tuple[str, int | None, int, str]:
+    """The ``transcription`` block: ``scheme`` (default hermite_simpson, among ``schemes``), ``degree`` (radau
+    only, default 3) and ``intervals`` (default ``intervals``, at least ``min_intervals``). ``override`` (the
+    command line's ``--intervals``) replaces the file's intervals through the same checks; the NLP's size
+    (``joints`` x intervals) is capped before anything is allocated. Returns ``(scheme, degree, intervals,
+    key)`` with ``key`` the name of the intervals' source (``transcription.intervals`` or ``--intervals``) for
+    later messages."""
+    tr = node.child("transcription", None)
+    scheme, degree = "hermite_simpson", None
+    why = "larger grids need many GB of memory"
+    if tr is not None:
+        scheme = tr.string("scheme", scheme, choices=schemes)
+        if tr.has("degree") and scheme != "radau":
+            raise tr.error(f"degree applies to the radau scheme only, not {scheme}", "degree")
+        degree = tr.integer("degree", 3, min=1, max=MAX_RADAU_DEGREE) if scheme == "radau" else None
+        intervals = tr.integer("intervals", intervals, min=min_intervals, max=MAX_INTERVALS, why=why)
+        tr.finish()
+    key = "transcription.intervals"
+    if override is not None:
+        key = "--intervals"
+        intervals = check_integer(override, node.file, key, min=min_intervals, max=MAX_INTERVALS, why=why)
+    check_nlp_size(node.file, key, joints, intervals, what)
+    return scheme, degree, intervals, key
+
+
+@dataclass(frozen=True)
+class Verify:
+    """The ``verify`` block: relative ``limit_tol``, ``samples_per_interval`` of the fine grid, and for plans the
+    simulated drift ``state_drift_tol`` [rad] over restart windows of ``drift_horizon`` [s]."""
+
+    limit_tol: float = 1e-3
+    samples_per_interval: int = 8
+    state_drift_tol: float = 0.5 * DEG
+    drift_horizon: float = 0.1
+
+
+def parse_verify(node: Node, drift: bool) -> Verify:
+    """The ``verify`` block (:class:`Verify`); ``drift`` admits the drift keys (plans: ``state_drift_deg``,
+    ``drift_horizon_s``)."""
+    vf = node.child("verify", None)
+    v = Verify()
+    if vf is None:
+        return v
+    kw = {}
+    if drift:
+        kw["state_drift_tol"] = vf.number("state_drift_deg", 0.5, positive=True) * DEG
+        kw["drift_horizon"] = vf.number("drift_horizon_s", 0.1, positive=True)
+    kw["limit_tol"] = vf.number("limit_tolerance", v.limit_tol, min=0.0)
+    kw["samples_per_interval"] = vf.integer("samples_per_interval", v.samples_per_interval, min=1,
+                                            max=MAX_SAMPLES_PER_INTERVAL)
+    vf.finish()
+    return Verify(**kw)
+
+
+@dataclass(frozen=True)
+class Seabed:
+    """``constraints.seabed``: the plane ``z`` [m, body frame], every checked leg point ``clearance`` [m] above
+    it; ``points`` which points (plans: all | foot); strokes may bound the normal speed ``max_normal_speed``
+    [m/s] of the leg points within ``band`` [m] above the plane."""
+
+    z: float
+    clearance: float = 0.0
+    points: str = "all"
+    band: float | None = None
+    max_normal_speed: float | None = None
+
+
+def parse_seabed(constraints: Node | None, points: bool = False, near_bed: bool = False) -> Seabed | None:
+    """The ``seabed`` block of a ``constraints`` node (None without one); ``points`` admits ``points: all|foot``,
+    ``near_bed`` the ``near_bed_speed: {band_m, max_normal_speed_m_s}`` block."""
+    sb = constraints.child("seabed", None) if constraints is not None else None
+    if sb is None:
+        return None
+    z = sb.number("z_m")
+    clearance = sb.number("clearance_m", 0.0, min=0.0)
+    pts = sb.string("points", "all", choices=("all", "foot")) if points else "all"
+    band = vmax = None
+    if near_bed:
+        ns = sb.child("near_bed_speed", None)
+        if ns is not None:
+            band = ns.number("band_m", positive=True)
+            vmax = ns.number("max_normal_speed_m_s", positive=True)
+            ns.finish()
+    sb.finish()
+    return Seabed(z, clearance, pts, band, vmax)
+
+
+@dataclass(frozen=True)
+class JointBounds:
+    """The bounds an NLP enforces on one leg's joints: ``lower``, ``upper`` [rad or m], ``velocity`` [rad/s or
+    m/s], ``torque`` [N m or N], each (n,) with ±inf where there is no limit (the one meaning of "no limit"), and
+    the fractions ``torque_margin``, ``speed_margin`` of them the NLP enforces at its points (verification uses
+    the bounds themselves)."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity: np.ndarray
+    torque: np.ndarray
+    torque_margin: float = 1.0
+    speed_margin: float = 1.0
+
+
+def leg_limits(leg: Leg) -> JointBounds:
+    """A leg's joint, speed and torque limits from its robot file (±inf where none is given)."""
+    return JointBounds(
+        lower=np.array([j.limits.lower if j.limits.lower is not None else -np.inf for j in leg.joints]),
+        upper=np.array([j.limits.upper if j.limits.upper is not None else np.inf for j in leg.joints]),
+        velocity=np.array([j.velocity_limit if j.velocity_limit is not None else np.inf for j in leg.joints]),
+        torque=np.array([j.torque_limit if j.torque_limit is not None else np.inf for j in leg.joints]))
+
+
+def parse_bounds(node: Node, legs: tuple[Leg, ...], overrides: bool, speed_margin: bool) -> dict[str, JointBounds]:
+    """The ``bounds`` block over the legs' own limits (:func:`leg_limits`), per leg name: ``torque_margin``
+    (0, 1]; with ``speed_margin`` that key (0, 1]; with ``overrides`` (one leg: plans) ``joint_limits`` and
+    ``actuator_limits`` (false drops them) and the tighter ``velocity_deg_s``, ``torque_N_m`` per joint (degrees
+    for revolute joints, metres for prismatic ones)."""
+    out = {leg.name: leg_limits(leg) for leg in legs}
+    bn = node.child("bounds", None)
+    if bn is None:
+        return out
+    tm = bn.number("torque_margin", 1.0, positive=True, max=1.0)
+    sm = bn.number("speed_margin", 1.0, positive=True, max=1.0) if speed_margin else 1.0
+    for leg in legs:
+        b = out[leg.name]
+        lower, upper, vel, tq, n = b.lower, b.upper, b.velocity, b.torque, leg.dof
+        if overrides:
+            if not bn.boolean("joint_limits", True):
+                lower, upper = np.full(n, -np.inf), np.full(n, np.inf)
+            if not bn.boolean("actuator_limits", True):
+                vel, tq = np.full(n, np.inf), np.full(n, np.inf)
+            if bn.has("velocity_deg_s"):
+                sc = np.array([DEG if j.type == "revolute" else 1.0 for j in leg.joints])
+                vel = np.minimum(vel, np.array(bn.vector("velocity_deg_s", n, positive=True)) * sc)
+            if bn.has("torque_N_m"):
+                tq = np.minimum(tq, np.array(bn.vector("torque_N_m", n, positive=True)))
+        out[leg.name] = JointBounds(lower, upper, vel, tq, tm, sm)
+    bn.finish()
+    return out

@@ -15,22 +15,22 @@ import numpy as np
 
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.schema import (
-    MAX_DURATION_S,
-    MAX_INTERVALS,
-    MAX_RADAU_DEGREE,
-    MAX_SAMPLES_PER_INTERVAL,
     MAX_WEIGHT,
     Node,
-    check_integer,
-    check_nlp_size,
     load_yaml,
 )
 from crabster_plan.model.constants import DEG
 from crabster_plan.model.environment import Environment, parse_environment
 from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.robot import Leg, Robot, load_robot
-from crabster_plan.ocp.blocks import parse_solver
-from crabster_plan.ocp.collocation import SCHEMES
+from crabster_plan.ocp.blocks import (
+    parse_bounds,
+    parse_horizon,
+    parse_seabed,
+    parse_solver,
+    parse_transcription,
+    parse_verify,
+)
 
 OBJECTIVE_TERMS = ("drag_energy", "effort", "electrical_energy", "time", "acceleration")
 
@@ -150,18 +150,8 @@ def load_problem(path: str | Path, intervals: int | None = None) -> PlanProblem:
     goal = _waypoint(task.child("goal"), leg)
     rest = task.boolean("rest_to_rest", True)
     via = tuple(_waypoint(v, leg, via=True) for v in task.children("via", min_len=0)) if task.has("via") else ()
-    duration = bounds = None
-    if task.has("duration_s") == task.has("duration"):
-        raise task.error("expected exactly one of duration_s (fixed) or duration: {min_s, max_s} (free)")
-    if task.has("duration_s"):
-        duration = task.number("duration_s", positive=True, max=MAX_DURATION_S)
-    else:
-        d = task.child("duration")
-        lo, hi = d.number("min_s", positive=True), d.number("max_s", positive=True, max=MAX_DURATION_S)
-        if lo >= hi:
-            raise d.error(f"expected min_s < max_s, got {lo:g} >= {hi:g}", "max_s")
-        bounds = (lo, hi)
-        d.finish()
+    horizon = parse_horizon(task, "duration")
+    duration, bounds = horizon.fixed, horizon.bounds
     for i, v in enumerate(via):
         if v.time is not None and duration is None:
             raise task.error("with a free duration, give via points as time_fraction", f"via[{i}]")
@@ -169,24 +159,8 @@ def load_problem(path: str | Path, intervals: int | None = None) -> PlanProblem:
             raise task.error(f"expected a time before the end ({duration:g} s)", f"via[{i}].time_s")
     task.finish()
 
-    lower = np.array([j.limits.lower if j.limits.lower is not None else -np.inf for j in leg.joints])
-    upper = np.array([j.limits.upper if j.limits.upper is not None else np.inf for j in leg.joints])
-    vel = np.array([j.velocity_limit if j.velocity_limit is not None else np.inf for j in leg.joints])
-    tq = np.array([j.torque_limit if j.torque_limit is not None else np.inf for j in leg.joints])
-    bn = node.child("bounds", None)
-    margin = 1.0
-    if bn is not None:
-        margin = bn.number("torque_margin", 1.0, positive=True, max=1.0)
-        if not bn.boolean("joint_limits", True):
-            lower, upper = np.full(n, -np.inf), np.full(n, np.inf)
-        if not bn.boolean("actuator_limits", True):
-            vel, tq = np.full(n, np.inf), np.full(n, np.inf)
-        if bn.has("velocity_deg_s"):
-            sc = np.array([DEG if j.type == "revolute" else 1.0 for j in leg.joints])
-            vel = np.minimum(vel, _joint_vector(bn, "velocity_deg_s", n, sc, positive=True))
-        if bn.has("torque_N_m"):
-            tq = np.minimum(tq, _joint_vector(bn, "torque_N_m", n, 1.0, positive=True))
-        bn.finish()
+    jb = parse_bounds(node, (leg,), overrides=True, speed_margin=False)[leg.name]
+    lower, upper, vel, tq, margin = jb.lower, jb.upper, jb.velocity, jb.torque, jb.torque_margin
     for i, w in enumerate((start, goal, *via)):
         if w.q is None:
             continue
@@ -197,15 +171,10 @@ def load_problem(path: str | Path, intervals: int | None = None) -> PlanProblem:
             raise InputError(str(path), where, f"joint {leg.joints[k].name} at {w.q[k] / DEG:g} deg is outside "
                              f"its limits [{lower[k] / DEG:g}, {upper[k] / DEG:g}] deg")
 
-    seabed_z, clearance, points = None, 0.0, "all"
     cn = node.child("constraints", None)
+    seabed = parse_seabed(cn, points=True)
+    seabed_z, clearance, points = (seabed.z, seabed.clearance, seabed.points) if seabed else (None, 0.0, "all")
     if cn is not None:
-        sb = cn.child("seabed", None)
-        if sb is not None:
-            seabed_z = sb.number("z_m")
-            clearance = sb.number("clearance_m", 0.0, min=0.0)
-            points = sb.string("points", "all", choices=("all", "foot"))
-            sb.finish()
         cn.finish()
 
     terms = []
@@ -219,23 +188,8 @@ def load_problem(path: str | Path, intervals: int | None = None) -> PlanProblem:
     if all(t.weight == 0 for t in terms):
         raise node.error("expected at least one objective term with a positive weight", "objective")
 
-    tr = node.child("transcription", None)
-    scheme, degree, file_intervals = "hermite_simpson", None, 50
-    why = "larger grids need many GB of memory"
-    if tr is not None:
-        scheme = tr.string("scheme", scheme, choices=tuple(SCHEMES))
-        if tr.has("degree") and scheme != "radau":
-            raise tr.error(f"degree applies to the radau scheme only, not {scheme}", "degree")
-        degree = tr.integer("degree", 3, min=1, max=MAX_RADAU_DEGREE) if scheme == "radau" else None
-        file_intervals = tr.integer("intervals", file_intervals, min=2, max=MAX_INTERVALS, why=why)
-        tr.finish()
-    ikey = "transcription.intervals"
-    if intervals is not None:
-        ikey = "--intervals"
-        check_integer(intervals, str(path), ikey, min=2, max=MAX_INTERVALS, why=why)
-    else:
-        intervals = file_intervals
-    check_nlp_size(str(path), ikey, n, intervals, "leg")
+    scheme, degree, intervals, ikey = parse_transcription(node, intervals=50, min_intervals=2,
+                                                          override=intervals, joints=n)
     for i, v in enumerate(via):
         if v.q is None:
             raise InputError(str(path), f"task.via[{i}]", "via points take q_deg (postures) only")
@@ -249,14 +203,8 @@ def load_problem(path: str | Path, intervals: int | None = None) -> PlanProblem:
 
     eps, quad, ipopt = parse_solver(node)
 
-    vf = node.child("verify", None)
-    drift, horizon, ltol, spi = 0.5 * DEG, 0.1, 1e-3, 8
-    if vf is not None:
-        drift = vf.number("state_drift_deg", 0.5, positive=True) * DEG
-        horizon = vf.number("drift_horizon_s", 0.1, positive=True)
-        ltol = vf.number("limit_tolerance", 1e-3, min=0.0)
-        spi = vf.integer("samples_per_interval", 8, min=1, max=MAX_SAMPLES_PER_INTERVAL)
-        vf.finish()
+    vf = parse_verify(node, drift=True)
+    drift, horizon, ltol, spi = vf.state_drift_tol, vf.drift_horizon, vf.limit_tol, vf.samples_per_interval
     out = node.child("output", None)
     dt = None
     if out is not None:

@@ -31,20 +31,22 @@ import numpy as np
 
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.schema import (
-    MAX_DURATION_S,
     MAX_GRIDPOINTS,
-    MAX_INTERVALS,
-    MAX_SAMPLES_PER_INTERVAL,
     Node,
-    check_integer,
-    check_nlp_size,
     load_yaml,
 )
 from crabster_plan.model.constants import DEG
 from crabster_plan.model.environment import Environment, parse_environment
 from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.robot import Leg, Robot, load_robot
-from crabster_plan.ocp.blocks import parse_solver
+from crabster_plan.ocp.blocks import (
+    parse_bounds,
+    parse_horizon,
+    parse_seabed,
+    parse_solver,
+    parse_transcription,
+    parse_verify,
+)
 from crabster_plan.ocp.collocation import SCHEMES
 
 OBJECTIVES = ("max_thrust", "cost_of_transport", "match_force")
@@ -147,20 +149,9 @@ def load_stroke_problem(path: str | Path, intervals: int | None = None) -> Strok
     robot, environment = parse_environment(node, robot)
 
     legs = _legs(node, robot)
-    tr = node.child("transcription", None)
-    scheme, file_intervals = "hermite_simpson", 40
-    why = "larger grids need many GB of memory"
-    if tr is not None:
-        scheme = tr.string("scheme", scheme, choices=tuple(s for s in SCHEMES if s != "radau"))
-        file_intervals = tr.integer("intervals", file_intervals, min=4, max=MAX_INTERVALS, why=why)
-        tr.finish()
-    ikey = "transcription.intervals"
-    if intervals is not None:
-        ikey = "--intervals"
-        check_integer(intervals, str(path), ikey, min=4, max=MAX_INTERVALS, why=why)
-    else:
-        intervals = file_intervals
-    check_nlp_size(str(path), ikey, sum(sl.leg.dof for sl in legs), intervals, "legs")
+    scheme, _degree, intervals, ikey = parse_transcription(
+        node, intervals=40, min_intervals=4, schemes=tuple(s for s in SCHEMES if s != "radau"), override=intervals,
+        joints=sum(sl.leg.dof for sl in legs), what="legs")
     for i, sl in enumerate(legs):
         k = sl.phase * intervals
         if abs(k - round(k)) > 1e-9:
@@ -168,18 +159,8 @@ def load_stroke_problem(path: str | Path, intervals: int | None = None) -> Strok
                              f"of the {intervals}-interval grid{' from --intervals' if ikey == '--intervals' else ''}"
                              f"), got {sl.phase:g}")
 
-    pn = node.child("period")
-    period = bounds = None
-    if pn.has("period_s") == (pn.has("min_s") or pn.has("max_s")):
-        raise pn.error("expected either period_s (fixed) or min_s and max_s (free)")
-    if pn.has("period_s"):
-        period = pn.number("period_s", positive=True, max=MAX_DURATION_S)
-    else:
-        lo, hi = pn.number("min_s", positive=True), pn.number("max_s", positive=True, max=MAX_DURATION_S)
-        if lo >= hi:
-            raise pn.error(f"expected min_s < max_s, got {lo:g} >= {hi:g}", "max_s")
-        bounds = (lo, hi)
-    pn.finish()
+    horizon = parse_horizon(node, "period")
+    period, bounds = horizon.fixed, horizon.bounds
 
     mo = node.child("motion")
     motion = mo.string("kind", choices=MOTIONS)
@@ -231,20 +212,10 @@ def load_stroke_problem(path: str | Path, intervals: int | None = None) -> Strok
         raise ob.error("mean_speed_m_s applies to cost_of_transport", "mean_speed_m_s")
     ob.finish()
 
-    margin, speed_margin = 1.0, 1.0
-    vel, tq, qb = {}, {}, {}
-    for sl in legs:
-        leg = sl.leg
-        lower = np.array([j.limits.lower if j.limits.lower is not None else -np.inf for j in leg.joints])
-        upper = np.array([j.limits.upper if j.limits.upper is not None else np.inf for j in leg.joints])
-        qb[leg.name] = (lower, upper)
-        vel[leg.name] = np.array([j.velocity_limit if j.velocity_limit is not None else np.inf for j in leg.joints])
-        tq[leg.name] = np.array([j.torque_limit if j.torque_limit is not None else np.inf for j in leg.joints])
-    bn = node.child("bounds", None)
-    if bn is not None:
-        margin = bn.number("torque_margin", 1.0, positive=True, max=1.0)
-        speed_margin = bn.number("speed_margin", 1.0, positive=True, max=1.0)
-        bn.finish()
+    jb = parse_bounds(node, tuple(sl.leg for sl in legs), overrides=False, speed_margin=True)
+    vel, tq = {k: b.velocity for k, b in jb.items()}, {k: b.torque for k, b in jb.items()}
+    qb = {k: (b.lower, b.upper) for k, b in jb.items()}
+    margin, speed_margin = jb[legs[0].name].torque_margin, jb[legs[0].name].speed_margin
 
     seabed_z, clearance, band, vmax = None, 0.0, None, None
     body_clearance = None
@@ -256,27 +227,16 @@ def load_stroke_problem(path: str | Path, intervals: int | None = None) -> Strok
                 raise bc.error(f"{robot.file} has no body block (size_m, ...) to keep the legs out of", "clearance_m")
             body_clearance = bc.number("clearance_m", 0.0, min=0.0)
             bc.finish()
-        sb = cn.child("seabed", None)
-        if sb is not None:
-            seabed_z = sb.number("z_m")
-            clearance = sb.number("clearance_m", 0.0, min=0.0)
-            ns = sb.child("near_bed_speed", None)
-            if ns is not None:
-                band = ns.number("band_m", positive=True)
-                vmax = ns.number("max_normal_speed_m_s", positive=True)
-                ns.finish()
-            sb.finish()
+        seabed = parse_seabed(cn, near_bed=True)
+        if seabed is not None:
+            seabed_z, clearance, band, vmax = seabed.z, seabed.clearance, seabed.band, seabed.max_normal_speed
         cn.finish()
 
     eps, quad, ipopt = parse_solver(node)
 
     guess = _guess(node, legs)
-    vf = node.child("verify", None)
-    ltol, spi = 1e-3, 8
-    if vf is not None:
-        ltol = vf.number("limit_tolerance", ltol, min=0.0)
-        spi = vf.integer("samples_per_interval", spi, min=1, max=MAX_SAMPLES_PER_INTERVAL)
-        vf.finish()
+    vf = parse_verify(node, drift=False)
+    ltol, spi = vf.limit_tol, vf.samples_per_interval
     rt = node.child("retime", None)
     grid = 600
     if rt is not None:
