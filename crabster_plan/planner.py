@@ -395,7 +395,8 @@ class Transcription:
         self.x = x
         self.nlp = {"x": x, "f": f, "g": g}
         self.derivatives = {
-            "grad_f": ca.Function("grad_f", [x, pp], [f, grad], ["x", "p"], ["f", "grad_f_x"]),
+            # dense: IPOPT reads grad_f as a dense vector (a structural zero would be left unwritten)
+            "grad_f": ca.Function("grad_f", [x, pp], [f, ca.densify(grad)], ["x", "p"], ["f", "grad_f_x"]),
             "jac_g": ca.Function("jac_g", [x, pp], [g, J], ["x", "p"], ["g", "jac_g_x"]),
             "hess_lag": ca.Function("hess_lag", [x, pp, lam_f, lam_g], [ca.triu(H)],
                                     ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),

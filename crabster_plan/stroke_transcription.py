@@ -550,7 +550,9 @@ class StrokeTranscription:
         lam_g = ca.MX.sym("lam_g", g.shape[0])
         Gl = self.grad_c.map(P)(W, par)
         grad_W = ca.vec(Gl * ca.repmat(omega.T, nw, 1))
-        grad = ca.vertcat(grad_W, ca.MX(1, 1)) if free else grad_W
+        # dense, with an explicit 0 for the period: IPOPT reads grad_f as a dense vector, and a structurally
+        # empty entry is never written, so IPOPT saw whatever its buffer held (run-to-run different results)
+        grad = ca.densify(ca.vertcat(grad_W, ca.MX.zeros(1, 1)) if free else grad_W)
         Jy = self.jy_c.map(P, "thread", THREADS)(W, par)
         J_point = ca.mtimes(Ssel.T, ca.diagcat(*ca.horzsplit(Jy, nw)))
         blocks = [ca.jacobian(linear, x), J_point if not free else ca.horzcat(J_point, ca.MX(nsel, 1))]
