@@ -23,7 +23,11 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-CFLAGS = ("-O2", "-fPIC", "-shared", "-fno-math-errno")
+# -ffp-contract=off: no fused multiply-adds, which gcc forms only when optimising and only on targets that
+# have them (aarch64, or an -march with FMA): every optimisation level then rounds exactly like the CasADi
+# virtual machine, so the -O0 and -O1 builds of one function and CRABSTER_PLAN_NO_COMPILE=1 give the same
+# bits (checked on the stroke and planner libraries; tests/test_repeatability.py)
+CFLAGS = ("-O2", "-fPIC", "-shared", "-fno-math-errno", "-ffp-contract=off")
 _loaded: dict[str, str] = {}  # cache key -> loaded library path
 
 
@@ -55,7 +59,8 @@ def compile_library(fs: list[ca.Function], optimize: str = "-O2", upgrade: str |
     that flag is used when the cache has it; otherwise the ``optimize`` build is used now and the upgrade is
     compiled by a detached background process for the next run. This is for huge straight-line functions
     (NLP Hessians): they compile in seconds at ``-O0`` but evaluate ~4x faster at ``-O1``, which gcc needs
-    tens of seconds for. ``CRABSTER_PLAN_NO_UPGRADE=1`` disables the background builds.
+    tens of seconds for. ``CRABSTER_PLAN_NO_UPGRADE=1`` disables the background builds. The two builds give
+    bit-identical results (see :data:`CFLAGS`): which one a run gets changes its speed, never its numbers.
     """
     if os.environ.get("CRABSTER_PLAN_NO_COMPILE") == "1":
         return list(fs)
