@@ -329,6 +329,10 @@ class CollocationNLP:
             grad = ca.vertcat(grad_W, dT)
         else:
             grad = grad_W
+        # IPOPT reads the gradient as a dense vector: a structurally empty entry (the mean objective's period
+        # row) is never written and IPOPT used whatever its buffer held, which made the hover stroke's result
+        # change from run to run. Densify so that every entry is written.
+        grad = ca.densify(grad)
         Jy = stage.jac_y.map(P, "thread", THREADS)(W, parm)  # ny x nw P
         J_point = ca.mtimes(S.T, ca.diagcat(*ca.horzsplit(Jy, nw)))
         blocks = [ca.jacobian(linear_g, x), J_point if not var.free else ca.horzcat(J_point, ca.MX(nsel, 1))]
