@@ -161,7 +161,7 @@ def test_ipopt_options_checked_against_ipopt(tmp_path, capsys, option, expected)
 
 def test_linear_solver_not_in_this_build(tmp_path, capsys):
     """A valid setting IPOPT cannot load (ma27 without the HSL library) fails at validation, not at the solve."""
-    from crabster_plan.io.schema import _ipopt_output
+    from crabster_plan.ocp.ipopt import _ipopt_output
 
     if _ipopt_output({"linear_solver": "ma27"}, solve=True)[0] is None:
         pytest.skip("this IPOPT has MA27")

@@ -17,6 +17,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 import warnings
 from pathlib import Path
 
@@ -114,7 +115,6 @@ def upgrades_pending() -> list[str]:
 
 def wait_for_upgrades(timeout: float = 600.0) -> bool:
     """Wait until no background build is pending (True) or the timeout [s] passes (False)."""
-    import time
 
     end = time.monotonic() + timeout
     while upgrades_pending():

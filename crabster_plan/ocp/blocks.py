@@ -14,13 +14,13 @@ from crabster_plan.io.schema import (
     MAX_SAMPLES_PER_INTERVAL,
     Node,
     check_integer,
-    check_ipopt_options,
     check_nlp_size,
 )
 from crabster_plan.model.constants import DEG
 from crabster_plan.model.hydrodynamics import QUADRATURES, Quadrature
 from crabster_plan.model.robot import Leg
 from crabster_plan.ocp.collocation import SCHEMES
+from crabster_plan.ocp.ipopt import check_ipopt_options
 from crabster_plan.ocp.nlp import Horizon
 
 # The NLP's strip quadrature: with the speed smoothed (eps > 0) the integrand is smooth and 3 Gauss points per
