@@ -312,7 +312,7 @@ def cmd_compare(args) -> int:
     return 0
 
 
-POSTURE_KINDS = {"leg_postures": "leg_postures", "stance": "stance_problem"}
+POSTURE_KINDS = {"leg_postures": "posture.leg", "stance": "posture.stance_problem"}
 
 
 def _posture_module(kind: str):
