@@ -8,11 +8,17 @@ fixed-axis roll-pitch-yaw ``rpy_deg``); every vector that enters the body-frame 
 
 Every problem kind reads its ``fluid`` and ``body`` blocks through :func:`parse_environment` and passes the
 :class:`Environment` down; nothing else rotates a current or gravity.
+
+A current in the horizontal plane is named by a heading or a bearing (degrees, from +x towards +y, the world
+frame of a level body): :func:`current_vector` flows TOWARDS a heading, :func:`current_from` comes FROM a
+bearing (the form problem files use: 0 = from ahead, +x; 90 = from the left, +y), :func:`bearing_from` turns
+the one into the other.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,6 +28,24 @@ from crabster_plan.model.constants import DEG, G0
 from crabster_plan.model.robot import Fluid, Robot, rpy_matrix
 
 IDENTITY = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+
+
+def current_vector(speed: float, towards_deg: float) -> np.ndarray:
+    """The horizontal current [m/s, world] of ``speed`` flowing TOWARDS the heading ``towards_deg`` (0 = along
+    +x, i.e. the water comes from behind; 90 = towards +y, from the right side)."""
+    a = towards_deg * DEG
+    return np.array([speed * math.cos(a), speed * math.sin(a), 0.0])
+
+
+def current_from(speed: float, from_deg: float) -> np.ndarray:
+    """The horizontal current [m/s, world] of ``speed`` coming FROM the bearing ``from_deg`` (0 = from ahead,
+    +x, so it flows towards -x; 90 = from the left, +y): ``current_vector(speed, from_deg + 180)``."""
+    return current_vector(speed, from_deg + 180.0)
+
+
+def bearing_from(towards_deg: float) -> float:
+    """The bearing [deg, 0..360) a current comes from, given the heading [deg] it flows towards."""
+    return round((towards_deg - 180.0) % 360.0, 9) % 360.0
 
 
 @dataclass(frozen=True)

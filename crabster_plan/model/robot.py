@@ -197,6 +197,13 @@ class Leg:
     def joint_names(self) -> tuple[str, ...]:
         return tuple(j.name for j in self.joints)
 
+    def position_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper joint position limits (dof,) [rad or m]; ``-inf``/``+inf`` where the robot file
+        gives none (the one meaning of a missing limit: the joint is free)."""
+        lo = np.array([-np.inf if j.limits.lower is None else j.limits.lower for j in self.joints], float)
+        hi = np.array([np.inf if j.limits.upper is None else j.limits.upper for j in self.joints], float)
+        return lo, hi
+
 
 @dataclass(frozen=True)
 class Body:
