@@ -1,0 +1,38 @@
+"""The one job executor of the posture studies: independent jobs in this process or in a pool of processes.
+
+Every study's ``--workers`` goes through :func:`run_jobs`. It is a plain map: ``fn(*args)`` for each job, the
+values back in the jobs' order, ``done`` called as each one finishes (for progress). A later executor (Dask's
+``client.map`` / ``as_completed``) can replace the body without touching a study.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from multiprocessing import get_context
+
+
+def run_jobs(fn: Callable, jobs: Sequence[tuple], workers: int = 1,
+             done: Callable[[int, int, object], None] | None = None) -> list:
+    """``[fn(*job) for job in jobs]``, in ``workers`` processes when ``workers > 1`` and there is more than one job.
+
+    Processes are started with ``spawn`` (each loads the compiled functions from the disk cache), so ``fn`` must
+    be a module-level function and the jobs picklable. ``done(k, i, value)`` is called in this process after
+    each job finishes: ``k`` counts the finished jobs (1, 2, ...), ``i`` is the job's index in ``jobs``. The
+    values do not depend on ``workers``.
+    """
+    values: list = [None] * len(jobs)
+    if workers <= 1 or len(jobs) <= 1:
+        for i, job in enumerate(jobs):
+            values[i] = fn(*job)
+            if done is not None:
+                done(i + 1, i, values[i])
+        return values
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=get_context("spawn")) as pool:
+        futures = {pool.submit(fn, *job): i for i, job in enumerate(jobs)}
+        for k, fut in enumerate(as_completed(futures), start=1):
+            i = futures[fut]
+            values[i] = fut.result()
+            if done is not None:
+                done(k, i, values[i])
+    return values
