@@ -22,6 +22,7 @@ Public API (the command line is a thin layer over it)::
 
 from crabster_plan.io.errors import CrabsterError, InputError, SolveError  # noqa: E402
 from crabster_plan.io.versions import package_version  # noqa: E402
+from crabster_plan.model.environment import current_from  # noqa: E402
 from crabster_plan.model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature  # noqa: E402
 from crabster_plan.model.leg_model import FLUID_OUTPUTS, LegModel  # noqa: E402
 from crabster_plan.model.robot import Robot, load_robot  # noqa: E402
@@ -30,7 +31,7 @@ from crabster_plan.plan.export import export  # noqa: E402
 from crabster_plan.plan.problem import PlanProblem, load_problem  # noqa: E402
 from crabster_plan.plan.transcription import Solution, Transcription, solve  # noqa: E402
 from crabster_plan.plan.verify import Verification, verify  # noqa: E402
-from crabster_plan.posture.stance import StanceConditions, StanceModel, current_from, evaluate_stance, nominal_stance  # noqa: E402
+from crabster_plan.posture.stance import StanceConditions, StanceModel, evaluate_stance, nominal_stance  # noqa: E402
 from crabster_plan.posture.stance_optimise import optimise_stance  # noqa: E402
 
 __version__ = package_version()

@@ -276,7 +276,7 @@ def cmd_validate(args) -> int:
             from crabster_plan.stroke.problem import describe_stroke, load_stroke_problem
 
             print(describe_stroke(load_stroke_problem(path)))
-        elif kind in POSTURE_KINDS:
+        elif kind in POSTURE_KINDS:  # leg_postures, stance (postures is handled above)
             print(f"{path}: ok: {_posture_module(kind).describe(_posture_module(kind).load_problem(path))}")
         else:
             print(describe(load_problem(path)))
@@ -312,7 +312,7 @@ def cmd_compare(args) -> int:
     return 0
 
 
-POSTURE_KINDS = {"leg_postures": "posture.leg", "stance": "posture.stance_problem"}
+POSTURE_KINDS = {"postures": "posture.scara", "leg_postures": "posture.leg", "stance": "posture.stance_problem"}
 
 
 def _posture_module(kind: str):
@@ -326,12 +326,9 @@ def cmd_postures(args) -> int:
 
     data = load_yaml(args.problem)
     kind = data.get("kind", "postures") if isinstance(data, dict) else "postures"
-    if kind in POSTURE_KINDS:
-        _posture_module(kind).run(args.problem, args.output, workers=args.workers)
-        return 0
-    from crabster_plan.posture.scara import run_postures
-
-    run_postures(args.problem, args.output, workers=args.workers)
+    # an unknown kind is reported by the postures study's own reader, which names the key and the choices
+    _posture_module(kind if kind in POSTURE_KINDS else "postures").run(args.problem, args.output,
+                                                                        workers=args.workers)
     return 0
 
 

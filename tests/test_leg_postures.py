@@ -12,8 +12,10 @@ import pytest
 
 from crabster_plan.cli import main
 from crabster_plan.io.errors import InputError
+from crabster_plan.model.environment import bearing_from
 from crabster_plan.posture import leg as lp
 from crabster_plan.posture import search as ps
+from crabster_plan.posture.sweep import SweepResult
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOT = (ROOT / "problems" / "robots" / "cr6000.yaml").as_posix()
@@ -105,26 +107,26 @@ def test_bad_input_names_file_key_and_expectation(tmp_path, edit, key, expected)
 
 def test_a_line_of_the_map_equals_the_1d_sweep(left):
     _, results = left
-    grid, line = (r for r in results if isinstance(r, lp.SweepOutcome))
-    assert grid.sweep.value.shape == (28, 37) and line.sweep.value.shape == (37,)
-    row = int(np.flatnonzero(np.isclose(grid.sweep.grids[0], 0.0))[0])  # hip_pitch = 0, the 1-D sweep's posture
-    np.testing.assert_allclose(grid.sweep.value[row], line.sweep.value, rtol=1e-12)
-    assert line.sweep.value.max() > 1.0
+    grid, line = (r for r in results if isinstance(r, SweepResult))
+    assert grid.value.shape == (28, 37) and line.value.shape == (37,)
+    row = int(np.flatnonzero(np.isclose(grid.grids[0], 0.0))[0])  # hip_pitch = 0, the 1-D sweep's posture
+    np.testing.assert_allclose(grid.value[row], line.value, rtol=1e-12)
+    assert line.value.max() > 1.0
 
 
 def test_optimiser_is_no_worse_than_the_grid_and_meets_its_constraints(left):
     problem, results = left
     model = problem.model()
-    grid = next(r for r in results if isinstance(r, lp.SweepOutcome) and len(r.sweep.grids) == 2)
+    grid = next(r for r in results if isinstance(r, SweepResult) and len(r.grids) == 2)
     free = _by(results, lp.SearchCase, "free")
     standing = _by(results, lp.SearchCase, "standing")
     # the free search ranges over every joint, the map over two of them with the others at 0: a superset
-    assert free.best.value <= float(grid.sweep.value.min()) + 1e-9
+    assert free.best.value <= float(grid.value.min()) + 1e-9
     assert free.best.value <= free.sample_best + 1e-12
     assert standing.best.value <= standing.sample_best + 1e-12
     assert standing.best.value <= standing.nominal_value
     assert free.best.value <= standing.best.value + 1e-9  # the foot constraint can only cost
-    lo, hi = ps.joint_bounds(model)
+    lo, hi = ps.search_box(model)
     for case in (free, standing, _by(results, lp.SearchCase, "hold")):
         for o in case.result.optima:
             assert np.all(o.q >= lo - 1e-9) and np.all(o.q <= hi + 1e-9)
@@ -155,7 +157,7 @@ def test_mirrored_legs_give_mirrored_optima(tmp_path, left):
     # a current from the opposite side (from 315 <-> 45 deg, flowing towards 135 <-> 225) mirrors the best
     # posture of one leg
     cur = _by(results_l, lp.CurrentResult).cases
-    assert sorted(lp.from_bearing(c) for c in cur) == [45.0, 315.0]
+    assert sorted(bearing_from(c.direction_deg) for c in cur) == [45.0, 315.0]
     c135, c225 = (next(c for c in cur if c.direction_deg == d) for d in (135.0, 225.0))
     assert c135.best.value == pytest.approx(c225.best.value, rel=1e-5)
 
@@ -175,8 +177,8 @@ def test_run_writes_tables_figures_and_summary(tmp_path, left):
     assert float(best["value"]) == pytest.approx(standing.best.value, rel=1e-8)
     pk = list(csv.reader((out / "pk.csv").open()))
     assert len(pk) == 1 + 28 and len(pk[0]) == 1 + 37
-    grid = next(r for r in results if isinstance(r, lp.SweepOutcome) and len(r.sweep.grids) == 2)
-    assert float(pk[1 + 9][1 + 24]) == pytest.approx(grid.sweep.value[9, 24], rel=1e-7)
+    grid = next(r for r in results if isinstance(r, SweepResult) and len(r.grids) == 2)
+    assert float(pk[1 + 9][1 + 24]) == pytest.approx(grid.value[9, 24], rel=1e-7)
     line = list(csv.DictReader((out / "knee_line.csv").open()))
     assert len(line) == 37 and float(line[0]["knee_deg"]) == -120.0
     d = np.array([float(line[5][f"D_{j}"]) for j in ("hip_yaw", "hip_pitch", "knee", "roll")])

@@ -62,7 +62,7 @@ def test_sweep_slice_equals_direct_evaluation(rear, q_nom):
 
 def test_worst_drag_beats_brute_force(rear):
     rng = np.random.default_rng(3)
-    lo, hi = ps.joint_bounds(rear)
+    lo, hi = ps.search_box(rear)
     Q = lo.reshape(-1, 1) + rng.random((4, 12)) * (hi - lo).reshape(-1, 1)
     w = ps.worst_drag(rear, Q)
     U = rng.standard_normal((4, 20_000))
@@ -96,7 +96,7 @@ def test_holding_torque_is_G_in_still_water_and_quadratic_in_current(rear):
 
 
 def test_optimiser_no_worse_than_grid_and_feasible(rear, q_nom):
-    lo, hi = ps.joint_bounds(rear)
+    lo, hi = ps.search_box(rear)
     g2 = np.linspace(lo[1], hi[1], 46)
     g3 = np.linspace(lo[2], hi[2], 61)
     fixed = {"hip_yaw": 0.0, "roll": 0.0}

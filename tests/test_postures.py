@@ -27,7 +27,7 @@ from crabster_plan.posture.scara import (
     curve_features,
     load_problem,
     map_slices,
-    run_postures,
+    run,
     solve_sweep,
 )
 
@@ -85,7 +85,7 @@ def feature(result, velocity, joint, kind, near):
 def test_fig7a_tau3_constant_minus_one_eighth(results):
     # One unit link turning about its end: tau = -rho C_D d L^4 / 8 (MODEL.md §5), whatever q3 is.
     r = results["fig7"]
-    tau3 = r.tau[r.case("unit_qd3"), 2]
+    tau3 = r.value[r.case("unit_qd3"), 2]
     assert np.allclose(tau3, -1 / 8, rtol=0, atol=1e-12)
     assert r.find("unit_qd3", "q3", "constant")
 
@@ -95,11 +95,11 @@ def test_fig7a_other_joints_peak_at_full_reach(results):
     # tau_i = -1/2 int_2^3 (x - (i - 1)) (x - 2)^2 dx: -11/24, -7/24.
     r = results["fig7"]
     c = r.case("unit_qd3")
-    theta = r.sweep.axes[0].angles_deg
+    theta = r.sweep.axes[0].values
     for j, peak in ((0, -11 / 24), (1, -7 / 24)):
-        a = np.abs(r.tau[c, j])
+        a = np.abs(r.value[c, j])
         assert set(theta[np.isclose(a, a.max(), rtol=1e-12)]) == {0.0, 360.0}
-        assert r.tau[c, j, 0] == pytest.approx(peak, abs=1e-12)
+        assert r.value[c, j, 0] == pytest.approx(peak, abs=1e-12)
         assert feature(r, "unit_qd3", f"q{j + 1}", "max_abs", 0.0).angle % 360 == pytest.approx(0.0, abs=1e-6)
 
 
@@ -153,8 +153,8 @@ def test_fig7b_tau3_reverses_near_130_deg(results):
 def test_fig8_tau3_never_reverses(results):
     # q3 = 0: links 2 and 3 are one straight link; the normal speed along link 3 is >= 0 for every case.
     r = results["fig8"]
-    assert np.all(r.tau[:, 2] < 0)
-    for c in r.sweep.velocities:
+    assert np.all(r.value[:, 2] < 0)
+    for c in r.sweep.cases:
         assert not r.find(c.name, "q3", "sign_change")
     # unit qd1: |tau_1|, |tau_2| least with the arm folded back, q2 = 180
     for j in ("q1", "q2"):
@@ -192,7 +192,7 @@ def test_strip_rule_moves_the_reversal_towards_100(problem):
 
 def test_map_slices_equal_the_1d_sweeps(results):
     m = results["map_q2_q3"]
-    assert m.tau.shape == (3, 3, 360, 360)
+    assert m.value.shape == (3, 3, 360, 360)
     slices = {s.line: s for s in map_slices(list(results.values()))}
     assert set(slices) == {"fig7", "fig8"}
     for s in slices.values():
@@ -200,7 +200,7 @@ def test_map_slices_equal_the_1d_sweeps(results):
         assert s.max_abs_diff < 1e-12
     # directly: q2 = 0 is index 180 of -180..179; q3 = 100 deg is index 280
     f7 = results["fig7"]
-    assert np.array_equal(m.tau[:, :, 180, 280], f7.tau[:, :, 100])
+    assert np.array_equal(m.value[:, :, 180, 280], f7.value[:, :, 100])
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -328,9 +328,9 @@ def test_workers_give_the_same_result(tmp_path):
     d["model"].pop("compare_quadratures")
     file = tmp_path / "small.yaml"
     file.write_text(yaml.safe_dump(d, sort_keys=False), encoding="utf-8")
-    inline = run_postures(file, tmp_path / "one", workers=1, progress=False)
-    pooled = run_postures(file, tmp_path / "two", workers=2, progress=False)
+    inline = run(file, tmp_path / "one", workers=1, progress=False)
+    pooled = run(file, tmp_path / "two", workers=2, progress=False)
     for a, b in zip(inline.results, pooled.results, strict=True):
         assert a.sweep.name == b.sweep.name
-        assert np.array_equal(a.tau, b.tau)
+        assert np.array_equal(a.value, b.value)
     assert (tmp_path / "one" / "fig7.csv").read_text() == (tmp_path / "two" / "fig7.csv").read_text()

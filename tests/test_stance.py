@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from crabster_plan.model.constants import DEG, G0
+from crabster_plan.model.environment import current_from, current_vector
 from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.points import foot_position
 from crabster_plan.model.robot import load_robot, rpy_matrix
@@ -25,8 +26,6 @@ from crabster_plan.posture.stance import (
     StanceConditions,
     StanceModel,
     convex_hull,
-    current_from,
-    current_vector,
     edge_distances,
     evaluate_stance,
     mirror_stance,

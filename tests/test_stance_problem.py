@@ -12,8 +12,9 @@ import pytest
 from crabster_plan.cli import main
 from crabster_plan.io.errors import InputError
 from crabster_plan.model.constants import DEG
+from crabster_plan.model.environment import current_from
 from crabster_plan.posture import stance_problem as sp
-from crabster_plan.posture.stance import current_from, evaluate_stance, mirror_stance
+from crabster_plan.posture.stance import evaluate_stance, mirror_stance
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOT = (ROOT / "problems" / "robots" / "cr6000.yaml").as_posix()
@@ -139,8 +140,9 @@ def test_endurance_bisection_brackets_the_limit():
     fails to be found just above, and the mirror bearing gives the same speeds."""
     from dataclasses import replace
 
+    from crabster_plan.model.environment import current_vector
     from crabster_plan.model.robot import load_robot
-    from crabster_plan.posture.stance import StanceConditions, StanceModel, current_vector, nominal_stance
+    from crabster_plan.posture.stance import StanceConditions, StanceModel, nominal_stance
     from crabster_plan.posture.stance_optimise import endurance, optimise_stance
 
     model = StanceModel(load_robot(ROBOT))

@@ -1,6 +1,7 @@
-"""What the posture studies (``kind: postures``, ``leg_postures``, ``stance``) share at their edges: reading the
-robot and leg a problem file names, checking a run's arguments, CSV text, number formatting and the text
-progress bar. No physics here."""
+"""What the posture studies (``kind: postures``, ``leg_postures``, ``stance``) share at their edges: the one reader
+of the robot and leg a problem file names, one compiled leg model per process, checking a run's arguments, CSV
+text, number formatting and the text progress bar. No physics here. The vocabulary of sweeps is
+:mod:`crabster_plan.posture.sweep`, the job executor :mod:`crabster_plan.posture.jobs`."""
 
 from __future__ import annotations
 
@@ -11,7 +12,11 @@ from pathlib import Path
 
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.schema import Node, check_number
+from crabster_plan.model.hydrodynamics import Quadrature
+from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.robot import Robot, load_robot
+
+_LEG_MODELS: dict[tuple, LegModel] = {}
 
 
 def problem_robot(node: Node, path: Path) -> Robot:
@@ -30,6 +35,15 @@ def problem_leg(node: Node, robot: Robot) -> str:
     if len(legs) == 1:
         return legs[0]
     raise node.error(f"the robot has several legs ({', '.join(legs)}); name one", "leg")
+
+
+def leg_model(robot: Robot, leg: str, quadrature: Quadrature) -> LegModel:
+    """The leg's model, built once per process, robot, leg and quadrature: building it (compiled functions from
+    the disk cache) is the slow part; jobs that run in one process share it."""
+    key = (robot, leg, quadrature)
+    if key not in _LEG_MODELS:
+        _LEG_MODELS[key] = LegModel(robot, leg, quadrature)
+    return _LEG_MODELS[key]
 
 
 def numbers(node: Node, key: str, min_value: float | None = None) -> tuple[float, ...]:

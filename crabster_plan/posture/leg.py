@@ -40,12 +40,9 @@ Quantities: those of :data:`crabster_plan.posture.search.QUANTITIES`.
 from __future__ import annotations
 
 import math
-import re
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
-from multiprocessing import get_context
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -54,6 +51,7 @@ from crabster_plan.io.atomic import write_text_atomic
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.schema import Node, load_yaml
 from crabster_plan.model.constants import DEG, GRAVITY
+from crabster_plan.model.environment import bearing_from
 from crabster_plan.model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.robot import Robot
@@ -62,13 +60,16 @@ from crabster_plan.posture.common import (
     check_run_args,
     csv_text,
     fmt,
+    leg_model,
     numbers,
     problem_leg,
     problem_robot,
     progress_line,
 )
+from crabster_plan.posture.jobs import run_jobs
+from crabster_plan.posture.search import UNITS
+from crabster_plan.posture.sweep import NAME, Sweep, SweepResult, VelocityCase, read_axes, read_velocity_case
 
-_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
 VELOCITY_QUANTITIES = ("drag_torque",)
 ZERO = 1e-9  # a nominal value below this is zero (e.g. a roll joint turning a segment about its own axis)
 FLOW_QUANTITIES = ("holding_torque", "holding_ratio", "current_force", "current_moment")
@@ -77,13 +78,6 @@ FLOW_QUANTITIES = ("holding_torque", "holding_ratio", "current_force", "current_
 # --------------------------------------------------------------------------------------------------------
 # the problem
 # --------------------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Velocity:
-    name: str
-    label: str
-    qd: tuple[float, ...]  # [rad/s]
-
-
 @dataclass(frozen=True)
 class Search:
     """Multi-start optimisation of ``quantity``; one per velocity case for ``drag_torque``."""
@@ -96,29 +90,6 @@ class Search:
     random: int
     use_foot: bool
     fixed: tuple[tuple[str, float], ...]  # (joint, rad)
-    flow: tuple[float, float, float]
-
-
-@dataclass(frozen=True)
-class Axis:
-    joint: str
-    from_deg: float
-    to_deg: float
-    step_deg: float
-
-    @property
-    def grid(self) -> np.ndarray:
-        count = round((self.to_deg - self.from_deg) / self.step_deg) + 1
-        return (self.from_deg + self.step_deg * np.arange(count)) * DEG
-
-
-@dataclass(frozen=True)
-class Sweep:
-    name: str
-    quantity: str
-    velocity: str | None
-    axes: tuple[Axis, ...]
-    posture: tuple[float, ...]  # [rad], the joints not swept
     flow: tuple[float, float, float]
 
 
@@ -143,7 +114,7 @@ class LegPostureProblem:
     quadrature: Quadrature
     nominal: tuple[float, ...]
     foot: ps.FootConstraint | None
-    velocities: tuple[Velocity, ...]
+    velocities: tuple[VelocityCase, ...]
     searches: tuple[Search, ...]
     sweeps: tuple[Sweep, ...]
     currents: tuple[Currents, ...]
@@ -152,11 +123,11 @@ class LegPostureProblem:
     def joint_names(self) -> tuple[str, ...]:
         return self.robot.leg(self.leg).joint_names
 
-    def velocity(self, name: str) -> Velocity:
+    def velocity(self, name: str) -> VelocityCase:
         return next(v for v in self.velocities if v.name == name)
 
     def model(self) -> LegModel:
-        return LegModel(self.robot, self.leg, self.quadrature)
+        return leg_model(self.robot, self.leg, self.quadrature)
 
 
 def _angles(node: Node, key: str, joints: tuple[str, ...], base: tuple[float, ...] | None = None,
@@ -177,7 +148,7 @@ def _angles(node: Node, key: str, joints: tuple[str, ...], base: tuple[float, ..
 
 def _name(node: Node, taken: list[str]) -> str:
     name = node.string("name")
-    if not _NAME.match(name):
+    if not NAME.match(name):
         raise node.error("expected letters, digits, '_' or '-'", "name")
     if name in taken:
         raise node.error(f"names must be unique, {name!r} appears twice", "name")
@@ -185,7 +156,7 @@ def _name(node: Node, taken: list[str]) -> str:
     return name
 
 
-def _velocity_refs(node: Node, key: str, velocities: dict[str, Velocity], many: bool):
+def _velocity_refs(node: Node, key: str, velocities: dict[str, VelocityCase], many: bool):
     if many:
         if not node.has(key):
             return tuple(velocities)
@@ -222,8 +193,8 @@ def load_problem(path: str | Path) -> LegPostureProblem:
             qn.finish()
         mn.finish()
     nominal = _angles(node, "nominal_deg", joints)
-    model = LegModel(robot, leg, quadrature)
-    lo, hi = ps.joint_bounds(model)
+    model = leg_model(robot, leg, quadrature)
+    lo, hi = leg_obj.position_limits()
     for i, (a, lb, ub) in enumerate(zip(nominal, lo, hi, strict=True)):
         if not lb - 1e-12 <= a <= ub + 1e-12:
             raise node.error(f"{joints[i]} = {a / DEG:g} deg is outside its limits [{lb / DEG:g}, {ub / DEG:g}]",
@@ -237,7 +208,7 @@ def load_problem(path: str | Path) -> LegPostureProblem:
         fn.finish()
         foot = ps.FootConstraint(height, kind)
 
-    velocities: dict[str, Velocity] = {}
+    velocities: dict[str, VelocityCase] = {}
     taken: list[str] = []
     if node.has("velocity_cases"):
         vc = node.child("velocity_cases")
@@ -245,16 +216,12 @@ def load_problem(path: str | Path) -> LegPostureProblem:
             for i, j in enumerate(joints):
                 qd = [0.0] * len(joints)
                 qd[i] = 1.0
-                velocities[f"unit_{j}"] = Velocity(f"unit_{j}", f"unit velocity of {j}", tuple(qd))
+                velocities[f"unit_{j}"] = VelocityCase(f"unit_{j}", f"unit velocity of {j}", tuple(qd))
                 taken.append(f"unit_{j}")
         vc.finish()
     for vn in node.children("velocities", min_len=0) if node.has("velocities") else []:
-        vname = _name(vn, taken)
-        qd = _angles(vn, "qd_rad_s", joints, scale=1.0)
-        if not any(qd):
-            raise vn.error("expected at least one non-zero joint velocity", "qd_rad_s")
-        velocities[vname] = Velocity(vname, vn.string("label", vname), qd)
-        vn.finish()
+        case = read_velocity_case(vn, leg_obj, taken)
+        velocities[case.name] = case
 
     flow = tuple(robot.fluid.current)
     searches, sweeps, currents = [], [], []
@@ -284,20 +251,12 @@ def load_problem(path: str | Path) -> LegPostureProblem:
         mname = _name(mn, names)
         quantity = mn.string("quantity", choices=ps.QUANTITIES)
         vel = _velocity_refs(mn, "velocity", velocities, False) if quantity in VELOCITY_QUANTITIES else None
-        axes = []
-        for an in mn.children("axes"):
-            j = an.string("joint", choices=joints)
-            ax = Axis(j, an.number("from_deg"), an.number("to_deg"), an.number("step_deg", positive=True))
-            if ax.to_deg <= ax.from_deg:
-                raise an.error("expected to_deg > from_deg", "to_deg")
-            an.finish()
-            axes.append(ax)
-        if len(axes) not in (1, 2) or (len(axes) == 2 and axes[0].joint == axes[1].joint):
-            raise mn.error("expected one axis, or two axes over two different joints", "axes")
+        axes = read_axes(mn, joints)
         posture = _angles(mn, "posture_deg", joints, nominal)
         mflow = mn.vector("flow_m_s", 3, flow)
         mn.finish()
-        sweeps.append(Sweep(mname, quantity, vel, tuple(axes), posture, mflow))
+        cases = (velocities[vel],) if vel is not None else ()
+        sweeps.append(Sweep(mname, axes, posture, quantity, cases, flow=mflow))
     for cn in node.children("currents", min_len=0) if node.has("currents") else []:
         cname = _name(cn, names)
         quantity = cn.string("quantity", choices=FLOW_QUANTITIES)
@@ -338,23 +297,10 @@ class SearchCase:
 
 
 @dataclass
-class SweepOutcome:
-    spec: Sweep
-    sweep: ps.SweepResult
-    nominal_value: float
-    spec_joints: tuple[str, ...] = ()  # the leg's joints, for per-joint columns
-
-
-@dataclass
 class CurrentResult:
     spec: Currents
     cases: list[ps.CurrentCase]
     seconds: float
-
-
-def from_bearing(case: ps.CurrentCase) -> float:
-    """The bearing [deg, 0..360) a current case comes from (its ``direction_deg`` is where it flows to)."""
-    return round((case.direction_deg - 180.0) % 360.0, 9) % 360.0
 
 
 def _conditions(problem: LegPostureProblem, quantity: str, velocity: str | None, flow) -> ps.Conditions:
@@ -371,6 +317,11 @@ def jobs(problem: LegPostureProblem) -> list[tuple[str, int, str | None]]:
     return out
 
 
+def sweep_velocity(sweep: Sweep) -> str | None:
+    """The velocity case a leg sweep's ``drag_torque`` is evaluated for (None for the other quantities)."""
+    return sweep.cases[0].name if sweep.cases else None
+
+
 def run_job(problem: LegPostureProblem, job: tuple[str, int, str | None], model: LegModel | None = None):
     model = model or problem.model()
     kind, i, vel = job
@@ -380,7 +331,7 @@ def run_job(problem: LegPostureProblem, job: tuple[str, int, str | None], model:
         c = _conditions(problem, s.quantity, vel, s.flow)
         foot = problem.foot if s.use_foot else None
         fixed = dict(s.fixed)
-        lo, hi = ps.joint_bounds(model)
+        lo, hi = ps.search_box(model)
         for j, v in fixed.items():
             lo[model.leg.joint_names.index(j)] = hi[model.leg.joint_names.index(j)] = v
         rng = np.random.default_rng(1)
@@ -401,10 +352,10 @@ def run_job(problem: LegPostureProblem, job: tuple[str, int, str | None], model:
         return SearchCase(s.name, s.quantity, vel, nom, sample_best, res)
     if kind == "sweep":
         m = problem.sweeps[i]
-        c = _conditions(problem, m.quantity, m.velocity, m.flow)
-        sw = ps.sweep(model, m.quantity, {ax.joint: ax.grid for ax in m.axes}, np.array(m.posture), c)
+        c = _conditions(problem, m.quantity, sweep_velocity(m), m.flow)
+        sw = ps.sweep(model, m.quantity, {ax.name: ax.grid for ax in m.axes}, np.array(m.base), c)
         nom = float(ps.evaluate(model, m.quantity, nominal, c)["value"][0])
-        return SweepOutcome(m, sw, nom, model.leg.joint_names)
+        return replace(sw, sweep=m, nominal_value=nom, joints=model.leg.joint_names)
     cur = problem.currents[i]
     t0 = time.perf_counter()
     towards = [(d + 180.0) % 360.0 for d in cur.from_deg]  # posture_search: the heading it flows towards
@@ -413,39 +364,23 @@ def run_job(problem: LegPostureProblem, job: tuple[str, int, str | None], model:
     return CurrentResult(cur, cases, time.perf_counter() - t0)
 
 
-def _job_in_process(path: str, job):
-    return run_job(load_problem(path), job)
-
-
 def _label(job) -> str:
     kind, i, vel = job
     return f"{kind} {i}" + (f" / {vel}" if vel else "")
 
 
 def solve_all(problem: LegPostureProblem, workers: int = 1, progress: bool = True) -> list:
-    """Run every job; ``workers > 1`` spreads them over that many processes (``spawn``; each process loads
-    the compiled functions from the disk cache). Progress goes to stderr."""
+    """Run every job; ``workers > 1`` spreads them over that many processes
+    (:func:`~crabster_plan.posture.jobs.run_jobs`). Progress goes to stderr."""
     todo = jobs(problem)
-    results: list = [None] * len(todo)
     t0 = time.perf_counter()
 
-    def report(k: int, job) -> None:
+    def report(k: int, i: int, _value) -> None:
         if progress:
-            print(progress_line(k, len(todo), _label(job), time.perf_counter() - t0), file=sys.stderr, flush=True)
+            print(progress_line(k, len(todo), _label(todo[i]), time.perf_counter() - t0), file=sys.stderr,
+                  flush=True)
 
-    if workers <= 1 or len(todo) == 1:
-        model = problem.model()
-        for k, job in enumerate(todo, start=1):
-            results[k - 1] = run_job(problem, job, model)
-            report(k, job)
-    else:
-        with ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=get_context("spawn")) as pool:
-            futures = {pool.submit(_job_in_process, problem.file, job): n for n, job in enumerate(todo)}
-            for k, fut in enumerate(as_completed(futures), start=1):
-                n = futures[fut]
-                results[n] = fut.result()
-                report(k, todo[n])
-    return results
+    return run_jobs(run_job, [(problem, job) for job in todo], workers, report)
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -468,21 +403,20 @@ def searches_table(problem: LegPostureProblem, cases: list[SearchCase]) -> str:
     return csv_text(rows)
 
 
-def sweep_table(result: SweepOutcome) -> str:
+def sweep_table(sw: SweepResult) -> str:
     """A 1-D sweep as columns (angle [deg], value, and per joint the torques of ``drag_torque``/holding); a 2-D
     sweep as a matrix: first column the first axis [deg], header the second axis [deg]."""
-    sw = result.sweep
     if len(sw.grids) == 1:
         parts = {k: v for k, v in sw.parts.items() if v.ndim == 2}  # per-joint parts: (n, len(grid))
-        joints = result.spec_joints
-        head = [f"{sw.joints[0]}_deg", "value"] + [f"{k}_{j}" for k in parts for j in joints]
+        joints = sw.joints
+        head = [f"{sw.names[0]}_deg", "value"] + [f"{k}_{j}" for k in parts for j in joints]
         rows = [head]
         for i, va in enumerate(sw.grids[0] / DEG):
             rows.append([f"{va:g}", fmt(float(sw.value[i]), 10)] + [fmt(float(v[r, i]), 10) for v in parts.values()
                                                                      for r in range(len(joints))])
         return csv_text(rows)
     a, b = (g / DEG for g in sw.grids)
-    rows = [[f"{sw.joints[0]}_deg \\ {sw.joints[1]}_deg", *[f"{v:g}" for v in b]]]
+    rows = [[f"{sw.names[0]}_deg \\ {sw.names[1]}_deg", *[f"{v:g}" for v in b]]]
     for i, va in enumerate(a):
         rows.append([f"{va:g}", *[fmt(v, 8) for v in sw.value[i]]])
     return csv_text(rows)
@@ -495,21 +429,17 @@ def currents_table(problem: LegPostureProblem, results: list[CurrentResult]) -> 
     for r in results:
         for c in r.cases:
             q = c.best.q if c.best is not None else [math.nan] * len(joints)
-            rows.append([r.spec.name, r.spec.quantity, f"{c.speed:g}", f"{from_bearing(c):g}", fmt(c.nominal_value, 8),
-                         fmt(c.best.value if c.best else math.nan, 8), fmt(c.saving), len(c.optima),
-                         f"{c.seconds:.3f}", *_deg(q)])
+            rows.append([r.spec.name, r.spec.quantity, f"{c.speed:g}", f"{bearing_from(c.direction_deg):g}",
+                         fmt(c.nominal_value, 8), fmt(c.best.value if c.best else math.nan, 8), fmt(c.saving),
+                         len(c.optima), f"{c.seconds:.3f}", *_deg(q)])
     return csv_text(rows)
-
-
-UNITS = {"drag_torque": "N m", "worst_drag": "N m", "holding_torque": "N m", "holding_ratio": "",
-         "current_force": "N", "current_moment": "N m"}
 
 
 def summary_markdown(problem: LegPostureProblem, results: list, files: list[str], seconds: float,
                      workers: int) -> str:
     joints = problem.joint_names
     cases = [r for r in results if isinstance(r, SearchCase)]
-    sweeps = [r for r in results if isinstance(r, SweepOutcome)]
+    sweeps = [r for r in results if isinstance(r, SweepResult)]
     currents = [r for r in results if isinstance(r, CurrentResult)]
     nominal = ", ".join(f"{j} {v / DEG:g}" for j, v in zip(joints, problem.nominal, strict=True))
     lines = [f"# {problem.name}: drag-optimal postures of {problem.leg}", "",
@@ -549,13 +479,12 @@ def summary_markdown(problem: LegPostureProblem, results: list, files: list[str]
     if sweeps:
         lines += ["## Sweeps", "", "| sweep | quantity | velocity | grid | least value | at [deg] | nominal | time |",
                   "|---|---|---|---|---|---|---|---|"]
-        for m in sweeps:
-            sw = m.sweep
+        for sw in sweeps:
             k = np.unravel_index(np.argmin(sw.value), sw.value.shape)
-            at = ", ".join(f"{sw.joints[d]} {sw.grids[d][k[d]] / DEG:g}" for d in range(len(sw.grids)))
-            lines.append(f"| {m.spec.name} | {m.spec.quantity} | {m.spec.velocity or '-'} | "
+            at = ", ".join(f"{sw.names[d]} {sw.grids[d][k[d]] / DEG:g}" for d in range(len(sw.grids)))
+            lines.append(f"| {sw.sweep.name} | {sw.sweep.quantity} | {sweep_velocity(sw.sweep) or '-'} | "
                          f"{' x '.join(str(n) for n in sw.value.shape)} | {fmt(float(sw.value[k]), 4)} | {at} | "
-                         f"{fmt(m.nominal_value, 4)} | {sw.seconds:.3f} s |")
+                         f"{fmt(sw.nominal_value, 4)} | {sw.seconds:.3f} s |")
         lines.append("")
     if currents:
         lines += ["## Currents", "", "From: the bearing the current comes from (0 = ahead, 90 = the left side, "
@@ -565,7 +494,7 @@ def summary_markdown(problem: LegPostureProblem, results: list, files: list[str]
         for r in currents:
             for c in r.cases:
                 post = ", ".join(f"{v:.1f}" for v in np.asarray(c.best.q) / DEG) if c.best else "-"
-                lines.append(f"| {r.spec.name} | {r.spec.quantity} | {c.speed:g} | {from_bearing(c):g} | "
+                lines.append(f"| {r.spec.name} | {r.spec.quantity} | {c.speed:g} | {bearing_from(c.direction_deg):g} | "
                              f"{fmt(c.nominal_value, 4)} | {fmt(c.best.value if c.best else math.nan, 4)} | "
                              f"{100 * c.saving:.1f} % | {post} |")
         lines.append("")
@@ -575,7 +504,7 @@ def summary_markdown(problem: LegPostureProblem, results: list, files: list[str]
         lines.append(f"- search {c.search} / {c.velocity or '-'}: {c.result.seconds:.2f} s, "
                      f"{len(c.result.runs)} starts")
     for m in sweeps:
-        lines.append(f"- sweep {m.spec.name}: {m.sweep.value.size:,} postures in {m.sweep.seconds:.3f} s")
+        lines.append(f"- sweep {m.sweep.name}: {m.value.size:,} postures in {m.seconds:.3f} s")
     for r in currents:
         lines.append(f"- currents {r.spec.name}: {len(r.cases)} conditions in {r.seconds:.2f} s")
     lines += ["", "Files: " + ", ".join(f"`{f}`" for f in files), ""]
@@ -602,7 +531,8 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
     results = solve_all(problem, workers, progress)
     seconds = time.perf_counter() - t0
 
-    from crabster_plan.posture import plots as posture_plots  # matplotlib stays out of the core's imports
+    # matplotlib (an optional heavy dependency) is imported only here, where the figures are drawn
+    from crabster_plan.posture import plots as posture_plots
 
     model = problem.model()
     cases = [r for r in results if isinstance(r, SearchCase)]
@@ -611,10 +541,10 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
         files.append(write_text_atomic(out / "searches.csv", searches_table(problem, cases)))
         files.append(posture_plots.plot_leg_postures(out / "best_postures.png", model, problem, cases))
     for r in results:
-        if isinstance(r, SweepOutcome):
-            files.append(write_text_atomic(out / f"{r.spec.name}.csv", sweep_table(r)))
-            marks = [c for c in cases if c.quantity == r.spec.quantity and c.velocity == r.spec.velocity]
-            files.append(posture_plots.plot_leg_sweep(out / f"{r.spec.name}.png", problem, r, marks))
+        if isinstance(r, SweepResult):
+            files.append(write_text_atomic(out / f"{r.sweep.name}.csv", sweep_table(r)))
+            marks = [c for c in cases if c.quantity == r.sweep.quantity and c.velocity == sweep_velocity(r.sweep)]
+            files.append(posture_plots.plot_leg_sweep(out / f"{r.sweep.name}.png", problem, r, marks))
     currents = [r for r in results if isinstance(r, CurrentResult)]
     if currents:
         files.append(write_text_atomic(out / "currents.csv", currents_table(problem, currents)))

@@ -46,12 +46,9 @@ evaluating the model on a 1/1000-step grid around it, which separates the model'
 from __future__ import annotations
 
 import math
-import re
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, replace
-from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
@@ -63,7 +60,9 @@ from crabster_plan.model.constants import DEG
 from crabster_plan.model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.robot import Robot
-from crabster_plan.posture.common import check_run_args, csv_text, problem_leg, problem_robot
+from crabster_plan.posture.common import check_run_args, csv_text, leg_model, problem_leg, problem_robot
+from crabster_plan.posture.jobs import run_jobs
+from crabster_plan.posture.sweep import NAME, Sweep, SweepResult, VelocityCase, joint_ref, read_axes, read_velocity_case
 
 QUANTITIES = ("tau_fluid", "tau_drag", "tau_lift", "D")
 FEATURES = ("sign_change", "min_abs", "max_abs", "constant")
@@ -71,49 +70,11 @@ ANGLE_FEATURES = ("sign_change", "min_abs", "max_abs")
 MAX_STATES = 2_000_000  # ~400 B of buffers per state, so ~0.8 GB; split bigger maps into several sweeps
 FLAT = 0.01  # a minimum's "flat" range: |tau| within 1 % of its least value
 REFINE_POINTS = 2001  # per feature, over +-1 grid step: resolution step/1000
-_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
 
 
 # --------------------------------------------------------------------------------------------------------
 # problem description
 # --------------------------------------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class Axis:
-    """One swept joint: ``joint`` (index ``index`` in the leg) from ``from_deg`` to ``to_deg`` inclusive."""
-
-    joint: str
-    index: int
-    from_deg: float
-    to_deg: float
-    step_deg: float
-
-    @property
-    def count(self) -> int:
-        return round((self.to_deg - self.from_deg) / self.step_deg) + 1
-
-    @property
-    def angles_deg(self) -> np.ndarray:
-        return self.from_deg + self.step_deg * np.arange(self.count)
-
-    @property
-    def wrap(self) -> str:
-        """``"closed"`` when the last angle repeats the first posture (0..360), ``"open"`` when the grid
-        covers whole turns without repeating (-180..179), ``""`` when it is not periodic."""
-        span = self.to_deg - self.from_deg
-        if span > 0 and _is_multiple(span, 360.0):
-            return "closed"
-        return "open" if _is_multiple(span + self.step_deg, 360.0) else ""
-
-
-@dataclass(frozen=True)
-class VelocityCase:
-    """A joint-velocity vector ``qd`` [rad/s] (one entry per joint) with a name and a label for plots."""
-
-    name: str
-    label: str
-    qd: tuple[float, ...]
-
 
 @dataclass(frozen=True)
 class MapPlot:
@@ -123,29 +84,6 @@ class MapPlot:
     velocity: str
     joints: tuple[str, ...]
     zero_of: str | None = None
-
-
-@dataclass(frozen=True)
-class Sweep:
-    """A grid of postures (1 or 2 axes) evaluated for each velocity case. ``posture`` [rad] holds every
-    joint; the swept entries are placeholders the grid overwrites."""
-
-    name: str
-    title: str
-    axes: tuple[Axis, ...]
-    posture: tuple[float, ...]
-    velocities: tuple[VelocityCase, ...]
-    plot: MapPlot | None = None
-    save_npz: bool = False
-    timing_repeats: int = 0
-
-    @property
-    def shape(self) -> tuple[int, ...]:
-        return tuple(ax.count for ax in self.axes)
-
-    @property
-    def states(self) -> int:
-        return int(np.prod(self.shape)) * len(self.velocities)
 
 
 @dataclass(frozen=True)
@@ -189,20 +127,6 @@ class PostureProblem:
             if s.name == name:
                 return s
         raise KeyError(name)
-
-
-def _is_multiple(x: float, period: float) -> bool:
-    r = x / period
-    return r >= 1 - 1e-9 and abs(r - round(r)) < 1e-9
-
-
-def _joint_ref(node: Node, key: str | int, name: object, joints: tuple[str, ...]) -> int:
-    if not isinstance(name, str):
-        raise node.error(f"expected a joint name, got {name!r}", key)
-    if name not in joints:
-        raise node.error(f"unknown joint {name!r}{_suggest(name, joints)}; the leg's joints are "
-                         f"{', '.join(joints)}", key)
-    return joints.index(name)
 
 
 def _name_list(node: Node, key: str, choices: tuple[str, ...], what: str) -> tuple[str, ...]:
@@ -255,29 +179,14 @@ def load_problem(path: str | Path) -> PostureProblem:
         model.finish()
 
     velocities: dict[str, VelocityCase] = {}
+    taken: list[str] = []
     for vn in node.children("velocities"):
-        vname = vn.string("name")
-        if not _NAME.match(vname):
-            raise vn.error("expected letters, digits, '_' or '-'", "name")
-        if vname in velocities:
-            raise vn.error(f"velocity names must be unique, {vname!r} appears twice", "name")
-        label = vn.string("label", vname)
-        qn = vn.child("qd_rad_s")
-        qd = [0.0] * len(joints)
-        for jname in list(qn.data):
-            i = _joint_ref(qn, str(jname), jname, joints)
-            if leg_obj.joints[i].type != "revolute":
-                raise qn.error("prismatic joints are not supported by posture sweeps yet", str(jname))
-            qd[i] = qn.number(jname)
-        qn.finish()
-        if not any(qd):
-            raise vn.error("expected at least one non-zero joint velocity", "qd_rad_s")
-        vn.finish()
-        velocities[vname] = VelocityCase(vname, label, tuple(qd))
+        case = read_velocity_case(vn, leg_obj, taken)
+        velocities[case.name] = case
 
     sweeps: list[Sweep] = []
     for sn in node.children("sweeps"):
-        sweeps.append(_parse_sweep(sn, leg_obj, velocities, [s.name for s in sweeps]))
+        sweeps.append(_parse_sweep(sn, leg_obj, quantity, velocities, [s.name for s in sweeps]))
 
     claims = tuple(_parse_claim(cn, {s.name: s for s in sweeps}, joints)
                    for cn in (node.children("paper", min_len=0) if node.has("paper") else []))
@@ -287,38 +196,21 @@ def load_problem(path: str | Path) -> PostureProblem:
                           compare_quadratures=compare, sweeps=tuple(sweeps), claims=claims)
 
 
-def _parse_sweep(sn: Node, leg, velocities: dict[str, VelocityCase], taken: list[str]) -> Sweep:
+def _parse_sweep(sn: Node, leg, quantity: str, velocities: dict[str, VelocityCase], taken: list[str]) -> Sweep:
     joints = leg.joint_names
     name = sn.string("name")
-    if not _NAME.match(name):
+    if not NAME.match(name):
         raise sn.error("expected letters, digits, '_' or '-' (it names the output files)", "name")
     if name in taken or name == "summary":
         raise sn.error(f"sweep names must be unique and not 'summary', got {name!r}", "name")
     title = sn.string("title", name)
-    axes = []
-    for an in sn.children("axes"):
-        i = _joint_ref(an, "joint", an.raw("joint"), joints)
-        if leg.joints[i].type != "revolute":
-            raise an.error("prismatic joints cannot be swept in degrees; not supported yet", "joint")
-        if any(ax.index == i for ax in axes):
-            raise an.error(f"joint {joints[i]} is swept twice", "joint")
-        lo, hi = an.number("from_deg"), an.number("to_deg")
-        step = an.number("step_deg", positive=True)
-        if hi <= lo:
-            raise an.error(f"expected to_deg > from_deg, got {hi:g} <= {lo:g}", "to_deg")
-        ratio = (hi - lo) / step
-        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
-            raise an.error(f"expected a step that divides to_deg - from_deg = {hi - lo:g}, got {step:g}",
-                           "step_deg")
-        an.finish()
-        axes.append(Axis(joints[i], i, lo, hi, step))
-    if len(axes) > 2:
-        raise sn.error(f"expected 1 axis (a sweep) or 2 (a map), got {len(axes)}", "axes")
+    revolute = tuple(j.name for j in leg.joints if j.type == "revolute")
+    axes = read_axes(sn, joints, allowed=revolute)
     swept = {ax.index for ax in axes}
     pn = sn.child("posture_deg") if sn.has("posture_deg") else Node({}, sn.file, sn.key_path("posture_deg"))
     posture = [0.0] * len(joints)
     for jname in list(pn.data):
-        i = _joint_ref(pn, str(jname), jname, joints)
+        i = joint_ref(pn, str(jname), jname, joints)
         if i in swept:
             raise pn.error(f"{jname} is swept by axes; remove it here", str(jname))
         posture[i] = pn.number(jname) * DEG
@@ -338,7 +230,8 @@ def _parse_sweep(sn: Node, leg, velocities: dict[str, VelocityCase], taken: list
             if sn.has(key):
                 raise sn.error("applies to 2-D maps only (two axes); a 1-D sweep always writes its CSV", key)
     repeats = sn.integer("timing_repeats", 0, min=0)
-    sweep = Sweep(name, title, tuple(axes), tuple(posture), cases, plot, save_npz, repeats)
+    sweep = Sweep(name, axes, tuple(posture), quantity, cases, title=title, plot=plot, save_npz=save_npz,
+                  timing_repeats=repeats)
     if sweep.states > MAX_STATES:
         raise sn.error(f"{sweep.states:,} states exceed the limit of {MAX_STATES:,} per sweep; use a coarser "
                        "step or split the sweep", "axes")
@@ -363,7 +256,7 @@ def _parse_claim(cn: Node, sweeps: dict[str, Sweep], joints: tuple[str, ...]) ->
     sweep = sweeps[sname]
     if len(sweep.axes) != 1:
         raise cn.error(f"sweep {sname!r} is a 2-D map; paper statements are checked on 1-D sweeps", "sweep")
-    velocity = cn.string("velocity", choices=tuple(c.name for c in sweep.velocities))
+    velocity = cn.string("velocity", choices=tuple(c.name for c in sweep.cases))
     feature = cn.string("feature", choices=FEATURES)
     sel = _name_list(cn, "joints", joints, "joint")
     note = " ".join(cn.string("note", "").split())
@@ -430,9 +323,9 @@ def curve_features(theta_deg: np.ndarray, y: np.ndarray,
                    wrap: str = "") -> list[tuple[str, float, float, str]]:
     """Features ``(kind, angle_deg, value, note)`` of ``y`` sampled on the uniform grid ``theta_deg``.
 
-    ``wrap`` as :attr:`Axis.wrap`: with ``"closed"`` the last sample repeats the first and is dropped; a
-    periodic curve has neighbours across the ends. Values within ``1e-12 max|y|`` of zero count as zero, so
-    round-off never creates a sign change.
+    ``wrap`` as :attr:`~crabster_plan.posture.sweep.Axis.wrap`: with ``"closed"`` the last sample repeats the
+    first and is dropped; a periodic curve has neighbours across the ends. Values within ``1e-12 max|y|`` of
+    zero count as zero, so round-off never creates a sign change.
     """
     theta = np.asarray(theta_deg, float)
     y = np.asarray(y, float)
@@ -501,39 +394,6 @@ def angle_diff(a: float, b: float) -> float:
 # evaluation
 # --------------------------------------------------------------------------------------------------------
 
-@dataclass(frozen=True, eq=False)
-class SweepResult:
-    """``tau`` has shape (velocity cases, joints, *grid) [N m]; ``eval_seconds`` is the batched model call
-    alone (its first call), ``warm_eval_seconds`` the fastest of ``timing_repeats`` further calls, ``seconds``
-    the whole sweep with feature search and refinement."""
-
-    sweep: Sweep
-    joints: tuple[str, ...]
-    quadrature: Quadrature
-    tau: np.ndarray
-    features: tuple[Feature, ...]
-    eval_seconds: float
-    seconds: float
-    warm_eval_seconds: float | None = None
-
-    def case(self, name: str) -> int:
-        return [c.name for c in self.sweep.velocities].index(name)
-
-    def find(self, velocity: str, joint: str, kind: str) -> list[Feature]:
-        return [f for f in self.features if f.velocity == velocity and f.joint == joint and f.kind == kind]
-
-
-_MODELS: dict[tuple, LegModel] = {}
-
-
-def _model(problem: PostureProblem, quadrature: Quadrature) -> LegModel:
-    # One compiled model per process and quadrature: compiling is the slow part, evaluation is ~1 us/state.
-    key = (problem.robot.file, problem.leg, quadrature)
-    if key not in _MODELS:
-        _MODELS[key] = LegModel(problem.robot, problem.leg, quadrature)
-    return _MODELS[key]
-
-
 def _evaluate(problem: PostureProblem, model: LegModel, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
     return model.evaluate_fluid(q, qd, problem.flow, problem.eps)[problem.quantity]
 
@@ -548,13 +408,10 @@ def solve_sweep(problem: PostureProblem, sweep: Sweep, quadrature: Quadrature | 
     """
     start = time.perf_counter()
     quadrature = quadrature or problem.quadrature
-    model = _model(problem, quadrature)
-    n, cases, shape = len(problem.joint_names), sweep.velocities, sweep.shape
-    grids = np.meshgrid(*[ax.angles_deg * DEG for ax in sweep.axes], indexing="ij")
-    G = grids[0].size
-    q = np.repeat(np.asarray(sweep.posture, float)[:, None], G, axis=1)
-    for ax, g in zip(sweep.axes, grids, strict=True):
-        q[ax.index] = g.ravel()
+    model = leg_model(problem.robot, problem.leg, quadrature)
+    n, cases, shape = len(problem.joint_names), sweep.cases, sweep.shape
+    q = sweep.points()
+    G = q.shape[1]
     qd = np.repeat(np.array([c.qd for c in cases], float).T, G, axis=1)
     Q = np.tile(q, (1, len(cases)))
     t0 = time.perf_counter()
@@ -571,27 +428,29 @@ def solve_sweep(problem: PostureProblem, sweep: Sweep, quadrature: Quadrature | 
         features = _features_1d(problem, sweep, model, tau, refine)
     else:
         features = _features_map(problem, sweep, tau)
-    return SweepResult(sweep, problem.joint_names, quadrature, tau, tuple(features), eval_seconds,
-                       time.perf_counter() - start, min(warm) if warm else None)
+    return SweepResult(sweep.names, sweep.grids, tau, time.perf_counter() - start, sweep=sweep,
+                       base=np.asarray(sweep.base, float), index=tuple(ax.index for ax in sweep.axes),
+                       joints=problem.joint_names, features=tuple(features), quadrature=quadrature,
+                       eval_seconds=eval_seconds, warm_eval_seconds=min(warm) if warm else None)
 
 
 def _features_1d(problem: PostureProblem, sweep: Sweep, model: LegModel, tau: np.ndarray,
                  refine: bool) -> list[Feature]:
     ax = sweep.axes[0]
-    theta = ax.angles_deg
+    theta = ax.values
     found = [Feature(c.name, jn, kind, (t,), v, note)
-             for ci, c in enumerate(sweep.velocities) for j, jn in enumerate(problem.joint_names)
+             for ci, c in enumerate(sweep.cases) for j, jn in enumerate(problem.joint_names)
              for kind, t, v, note in curve_features(theta, tau[ci, j], ax.wrap)]
     todo = [f for f in found if f.kind != "constant"]
     if not refine or not todo:
         return found
     # All refinement grids go into one batched call: +-1 step around each estimate, clipped to an open sweep.
-    lo_lim, hi_lim = (-math.inf, math.inf) if ax.wrap else (ax.from_deg, ax.to_deg)
-    offs = np.linspace(-ax.step_deg, ax.step_deg, REFINE_POINTS)
+    lo_lim, hi_lim = (-math.inf, math.inf) if ax.wrap else (ax.start, ax.stop)
+    offs = np.linspace(-ax.step, ax.step, REFINE_POINTS)
     dense = np.clip(np.array([f.angles_deg[0] for f in todo])[:, None] + offs, lo_lim, hi_lim)
-    q = np.repeat(np.asarray(sweep.posture, float)[:, None], dense.size, axis=1)
+    q = np.repeat(np.asarray(sweep.base, float)[:, None], dense.size, axis=1)
     q[ax.index] = dense.ravel() * DEG
-    case_of = {c.name: c for c in sweep.velocities}
+    case_of = {c.name: c for c in sweep.cases}
     qd = np.repeat(np.array([case_of[f.velocity].qd for f in todo], float).T, REFINE_POINTS, axis=1)
     ys = _evaluate(problem, model, q, qd)
     refined = {}
@@ -605,7 +464,7 @@ def _features_1d(problem: PostureProblem, sweep: Sweep, model: LegModel, tau: np
             cands = [(float(dense[k, i]), float(abs(y[i])))]
         if cands:
             t, v = min(cands, key=lambda c: abs(angle_diff(c[0], f.angles_deg[0])))
-            refined[id(f)] = (float(ax.from_deg + (t - ax.from_deg) % 360.0) if ax.wrap else t, v)
+            refined[id(f)] = (float(ax.start + (t - ax.start) % 360.0) if ax.wrap else t, v)
     return [Feature(f.velocity, f.joint, f.kind, f.angles_deg, f.value, f.note, *refined[id(f)])
             if id(f) in refined else f for f in found]
 
@@ -613,7 +472,7 @@ def _features_1d(problem: PostureProblem, sweep: Sweep, model: LegModel, tau: np
 def _features_map(problem: PostureProblem, sweep: Sweep, tau: np.ndarray) -> list[Feature]:
     """Global extremes of ``|tau|`` on the grid (no refinement: the map is for overview)."""
     feats = []
-    for ci, c in enumerate(sweep.velocities):
+    for ci, c in enumerate(sweep.cases):
         for j, jn in enumerate(problem.joint_names):
             y = tau[ci, j]
             scale = float(np.max(np.abs(y)))
@@ -622,7 +481,7 @@ def _features_map(problem: PostureProblem, sweep: Sweep, tau: np.ndarray) -> lis
                 continue
             for kind, idx in (("min_abs", np.argmin(np.abs(y))), ("max_abs", np.argmax(np.abs(y)))):
                 ij = np.unravel_index(idx, y.shape)
-                angles = tuple(float(ax.angles_deg[i]) for ax, i in zip(sweep.axes, ij, strict=True))
+                angles = tuple(float(ax.values[i]) for ax, i in zip(sweep.axes, ij, strict=True))
                 count = int(np.sum(np.abs(np.abs(y) - abs(y[ij])) <= 1e-9 * scale))
                 feats.append(Feature(c.name, jn, kind, angles, float(abs(y[ij])),
                                      f"global; {count} grid point(s) within 1e-9 relative" if count > 1
@@ -635,28 +494,16 @@ def _solve_job(problem: PostureProblem, index: int) -> SweepResult:
 
 
 def solve_all(problem: PostureProblem, workers: int = 1, progress: bool = True) -> list[SweepResult]:
-    """Solve every sweep; ``workers > 1`` runs sweeps in that many processes (``spawn``: each loads the
-    compiled model from the disk cache). Progress goes to stderr when there are several sweeps."""
+    """Solve every sweep; ``workers > 1`` runs sweeps in that many processes
+    (:func:`~crabster_plan.posture.jobs.run_jobs`). Progress goes to stderr when there are several sweeps."""
     total = len(problem.sweeps)
-    show = progress and total > 1
-    results: list[SweepResult | None] = [None] * total
 
-    def report(k: int, r: SweepResult) -> None:
-        if show:
+    def report(k: int, _i: int, r: SweepResult) -> None:
+        if progress and total > 1:
             print(f"postures: [{k}/{total}] {r.sweep.name}: {r.sweep.states:,} states, model "
                   f"{r.eval_seconds:.3f} s, sweep {r.seconds:.2f} s", file=sys.stderr, flush=True)
 
-    if workers <= 1 or total == 1:
-        for i in range(total):
-            results[i] = solve_sweep(problem, problem.sweeps[i])
-            report(i + 1, results[i])
-    else:
-        with ProcessPoolExecutor(max_workers=min(workers, total), mp_context=get_context("spawn")) as pool:
-            futures = {pool.submit(_solve_job, problem, i): i for i in range(total)}
-            for k, fut in enumerate(as_completed(futures), start=1):
-                results[futures[fut]] = fut.result()
-                report(k, results[futures[fut]])
-    return [r for r in results if r is not None]
+    return run_jobs(_solve_job, [(problem, i) for i in range(total)], workers, report)
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -715,7 +562,7 @@ def check_claims(problem: PostureProblem, results: list[SweepResult], sensitivit
             if f is None:
                 const = res.find(c.velocity, jn, "constant")
                 i, j = res.case(c.velocity), res.joints.index(jn)
-                y = res.tau[i, j]
+                y = res.value[i, j]
                 why = (f"tau_{jn} is constant ({const[0].value:.6g})" if const else
                        f"tau_{jn} keeps one sign over the whole sweep ({y.min():.6g} to {y.max():.6g})"
                        if c.feature == "sign_change" else f"no {c.feature} of tau_{jn} in this sweep")
@@ -727,13 +574,13 @@ def check_claims(problem: PostureProblem, results: list[SweepResult], sensitivit
                           "min_abs": f"{f.note} minimum of abs(tau) {_best_value(f):.4g} {at}",
                           "max_abs": f"{f.note} maximum of abs(tau) {_best_value(f):.4g} {at}"}[c.feature]
                 if c.feature == "min_abs" and _best_value(f) > 0:
-                    y = res.tau[res.case(c.velocity), res.joints.index(jn)]
-                    lo, hi = _flat_range(res.sweep.axes[0].angles_deg, np.abs(y), f.angle, _best_value(f))
+                    y = res.value[res.case(c.velocity), res.joints.index(jn)]
+                    lo, hi = _flat_range(res.sweep.axes[0].values, np.abs(y), f.angle, _best_value(f))
                     detail += f", within {100 * FLAT:g} % of it from {lo:.0f} to {hi:.0f} deg"
                 check = ClaimCheck(c, jn, abs(d) <= c.tolerance_deg, f.angles_deg[0], f.refined_deg, d,
                                    f.refined_value if f.refined_value is not None else f.value, detail)
             if not check.ok:
-                others = [(r.sweep.name, v.name, g) for r in one_d for v in r.sweep.velocities
+                others = [(r.sweep.name, v.name, g) for r in one_d for v in r.sweep.cases
                           if (r.sweep.name, v.name) != (c.sweep, c.velocity)
                           for g in r.find(v.name, jn, c.feature)]
                 if others:
@@ -765,7 +612,7 @@ def _flat_range(theta: np.ndarray, a: np.ndarray, at: float, least: float) -> tu
 
 
 def _check_constant(c: Claim, jn: str, res: SweepResult) -> ClaimCheck:
-    y = res.tau[res.case(c.velocity), res.joints.index(jn)]
+    y = res.value[res.case(c.velocity), res.joints.index(jn)]
     spread, mean = float(np.ptp(y)), float(np.mean(y))
     ok = spread <= c.tolerance and (c.value is None or abs(mean - c.value) <= c.tolerance)
     detail = f"value {mean:.12g}, spread {spread:.3g} over the sweep"
@@ -813,28 +660,28 @@ def map_slices(results: list[SweepResult]) -> list[SliceCheck]:
             varying = on_map.index(ax.index)
             other = m.sweep.axes[1 - varying]
             held = [i for i in range(len(r.joints)) if i not in on_map]
-            if any(abs(angle_diff(r.sweep.posture[i] / DEG, m.sweep.posture[i] / DEG)) > 1e-9 for i in held):
+            if any(abs(angle_diff(r.sweep.base[i] / DEG, m.sweep.base[i] / DEG)) > 1e-9 for i in held):
                 continue
-            ko = _grid_index(other.angles_deg, r.sweep.posture[other.index] / DEG)
+            ko = _grid_index(other.values, r.sweep.base[other.index] / DEG)
             if ko is None:
                 continue
-            idx = [_grid_index(m.sweep.axes[varying].angles_deg, t) for t in ax.angles_deg]
+            idx = [_grid_index(m.sweep.axes[varying].values, t) for t in ax.values]
             keep = [i for i, x in enumerate(idx) if x is not None]
             if not keep:
                 continue
             along = [idx[i] for i in keep]
             diffs, cases = [], []
-            for ci, c in enumerate(r.sweep.velocities):
-                mc = [k for k, v in enumerate(m.sweep.velocities) if v.qd == c.qd]
+            for ci, c in enumerate(r.sweep.cases):
+                mc = [k for k, v in enumerate(m.sweep.cases) if v.qd == c.qd]
                 if not mc:
                     continue
-                grid = m.tau[mc[0]]
+                grid = m.value[mc[0]]
                 sl = grid[:, along, ko] if varying == 0 else grid[:, ko, along]
-                diffs.append(float(np.max(np.abs(sl - r.tau[ci][:, keep]))))
+                diffs.append(float(np.max(np.abs(sl - r.value[ci][:, keep]))))
                 cases.append(c.name)
             if cases:
-                out.append(SliceCheck(r.sweep.name, m.sweep.name, varying, other.joint,
-                                      float(other.angles_deg[ko]), len(keep), tuple(cases), max(diffs)))
+                out.append(SliceCheck(r.sweep.name, m.sweep.name, varying, other.name,
+                                      float(other.values[ko]), len(keep), tuple(cases), max(diffs)))
     return out
 
 
@@ -849,12 +696,12 @@ def _g(x: float, digits: int = 10) -> str:
 def sweep_table(result: SweepResult, quantity: str) -> str:
     """CSV of a 1-D sweep: ``angle_deg`` [deg] of the swept joint, then ``<quantity>_<joint>__<case>`` [N m]
     for each velocity case and joint."""
-    theta = result.sweep.axes[0].angles_deg
+    theta = result.sweep.axes[0].values
     header = ["angle_deg"] + [f"{quantity}_{j}__{c.name}"
-                              for c in result.sweep.velocities for j in result.joints]
+                              for c in result.sweep.cases for j in result.joints]
     rows = [header]
     for k, t in enumerate(theta):
-        rows.append([_g(t, 8)] + [_g(result.tau[ci, j, k]) for ci in range(len(result.sweep.velocities))
+        rows.append([_g(t, 8)] + [_g(result.value[ci, j, k]) for ci in range(len(result.sweep.cases))
                                   for j in range(len(result.joints))])
     return csv_text(rows)
 
@@ -869,16 +716,16 @@ def feature_table(result: SweepResult) -> str:
         rows += [[f.velocity, f.joint, f.kind, _g(f.angles_deg[0], 8), _g(f.refined_deg, 8), _g(f.value),
                   _g(f.refined_value), f.note] for f in result.features]
     else:
-        rows = [["velocity", "joint", "feature"] + [f"{a.joint}_deg" for a in axes] + ["value", "note"]]
+        rows = [["velocity", "joint", "feature"] + [f"{a.name}_deg" for a in axes] + ["value", "note"]]
         rows += [[f.velocity, f.joint, f.kind] + [_g(a, 8) for a in f.angles_deg] + [_g(f.value), f.note]
                  for f in result.features]
     return csv_text(rows)
 
 
 def _write_npz(path: Path, result: SweepResult, quantity: str) -> Path:
-    arrays = {f"{a.joint}_deg": a.angles_deg for a in result.sweep.axes}
-    arrays[quantity] = result.tau
-    arrays["velocity_cases"] = np.array([c.name for c in result.sweep.velocities])
+    arrays = {f"{a.name}_deg": a.values for a in result.sweep.axes}
+    arrays[quantity] = result.value
+    arrays["velocity_cases"] = np.array([c.name for c in result.sweep.cases])
     arrays["joints"] = np.array(result.joints)
     return write_atomic(path, lambda p: np.savez_compressed(p, **arrays))
 
@@ -974,13 +821,13 @@ def summary_markdown(problem: PostureProblem, results: list[SweepResult], checks
             continue
         ax = r.sweep.axes[0]
         L.append(f"### `{r.sweep.name}`: {r.sweep.title}\n")
-        held = ", ".join(f"{j} = {r.sweep.posture[i] / DEG:g}"
+        held = ", ".join(f"{j} = {r.sweep.base[i] / DEG:g}"
                          for i, j in enumerate(r.joints) if i != ax.index)
-        L.append(f"{ax.joint} from {ax.from_deg:g} to {ax.to_deg:g} deg in steps of {ax.step_deg:g}; {held}. "
+        L.append(f"{ax.name} from {ax.start:g} to {ax.stop:g} deg in steps of {ax.step:g}; {held}. "
                  "Angles refined; `|tau|` in brackets.\n")
         L.append("| velocity | joint | sign changes [deg] | least abs(tau) [deg] | greatest abs(tau) [deg] |")
         L.append("|---|---|---|---|---|")
-        for c in r.sweep.velocities:
+        for c in r.sweep.cases:
             for j in r.joints:
                 const = r.find(c.name, j, "constant")
                 if const:
@@ -1005,10 +852,10 @@ def summary_markdown(problem: PostureProblem, results: list[SweepResult], checks
              "repeated call [s] | whole sweep [s] |")
     L.append("|---|---|---|---|---|---|---|---|")
     for r in results:
-        axes = " × ".join(f"{a.joint} {a.from_deg:g}..{a.to_deg:g} step {a.step_deg:g} ({a.count})"
+        axes = " × ".join(f"{a.name} {a.start:g}..{a.stop:g} step {a.step:g} ({a.count})"
                           for a in r.sweep.axes)
         warm = "—" if r.warm_eval_seconds is None else f"{r.warm_eval_seconds:.3f}"
-        L.append(f"| `{r.sweep.name}` | {axes} | {len(r.sweep.velocities)} | {r.sweep.states:,} | "
+        L.append(f"| `{r.sweep.name}` | {axes} | {len(r.sweep.cases)} | {r.sweep.states:,} | "
                  f"{r.eval_seconds:.3f} | {1e6 * r.eval_seconds / r.sweep.states:.2f} | {warm} | "
                  f"{r.seconds:.2f} |")
     L.append("")
@@ -1020,7 +867,7 @@ def summary_markdown(problem: PostureProblem, results: list[SweepResult], checks
             warm = "" if m.warm_eval_seconds is None else (
                 f"; a repeated call takes {m.warm_eval_seconds:.3f} s "
                 f"({1e6 * m.warm_eval_seconds / m.sweep.states:.2f} us per state)")
-            L.append(f"`{m.sweep.name}`: {a0.count} × {a1.count} postures × {len(m.sweep.velocities)} "
+            L.append(f"`{m.sweep.name}`: {a0.count} × {a1.count} postures × {len(m.sweep.cases)} "
                      f"velocity cases = {m.sweep.states:,} states in one batched call: "
                      f"{m.eval_seconds:.3f} s ({1e6 * m.eval_seconds / m.sweep.states:.2f} us per state, "
                      f"first call{warm}).\n")
@@ -1031,7 +878,7 @@ def summary_markdown(problem: PostureProblem, results: list[SweepResult], checks
             for f in m.features:
                 if f.kind == "min_abs" and m.sweep.plot and f.velocity == m.sweep.plot.velocity \
                         and f.joint in m.sweep.plot.joints:
-                    at = ", ".join(f"{a.joint} = {v:g}"
+                    at = ", ".join(f"{a.name} = {v:g}"
                                    for a, v in zip(m.sweep.axes, f.angles_deg, strict=True))
                     L.append(f"- least abs(tau_{f.joint}) for `{f.velocity}` over the whole map: "
                              f"{f.value:.4g} at {at} ({f.note}).")
@@ -1055,7 +902,7 @@ def _angles_and_value(feats: list[Feature]) -> str:
 def _all_cases(problem: PostureProblem) -> list[VelocityCase]:
     seen: dict[str, VelocityCase] = {}
     for s in problem.sweeps:
-        for c in s.velocities:
+        for c in s.cases:
             seen.setdefault(c.name, c)
     return list(seen.values())
 
@@ -1140,7 +987,7 @@ def _sensitivity_lines(problem: PostureProblem, checks: list[ClaimCheck]) -> lis
 
 @dataclass(frozen=True, eq=False)
 class PostureReport:
-    """What :func:`run_postures` computed and wrote."""
+    """What :func:`run` computed and wrote."""
 
     problem: PostureProblem
     results: tuple[SweepResult, ...]
@@ -1149,7 +996,7 @@ class PostureReport:
     files: tuple[Path, ...]
 
 
-def run_postures(problem_path: str | Path, output_dir: str | Path, workers: int = 1,
+def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1,
                  progress: bool = True) -> PostureReport:
     """Run a posture study and write its outputs (all atomically) to ``output_dir``.
 
@@ -1164,7 +1011,8 @@ def run_postures(problem_path: str | Path, output_dir: str | Path, workers: int 
     checks = check_claims(problem, results, progress=progress and len(problem.sweeps) > 1)
     slices = map_slices(results)
 
-    from crabster_plan.plan import plots  # matplotlib stays out of the core's imports
+    # matplotlib (an optional heavy dependency) is imported only here, where the figures are drawn
+    from crabster_plan.posture import plots
 
     by_name = {r.sweep.name: r for r in results}
     files: list[Path] = []

@@ -40,10 +40,14 @@ import numpy as np
 
 from crabster_plan.model.compiled import Batched, compile_function
 from crabster_plan.model.constants import DEG, GRAVITY
+from crabster_plan.model.environment import current_vector
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import foot_position, leg_points_body
+from crabster_plan.posture.sweep import SweepResult, grid_points
 
 QUANTITIES = ("drag_torque", "worst_drag", "holding_torque", "holding_ratio", "current_force", "current_moment")
+UNITS = {"drag_torque": "N m", "worst_drag": "N m", "holding_torque": "N m", "holding_ratio": "",
+         "current_force": "N", "current_moment": "N m"}
 MAX_BATCH = 1_000_000  # states per batched call in the worst-drag search
 _FOOT: dict[int, Batched] = {}
 
@@ -86,11 +90,13 @@ def posture(model: LegModel, values, degrees: bool = True) -> np.ndarray:
     return q * DEG if degrees else q
 
 
-def joint_bounds(model: LegModel) -> tuple[np.ndarray, np.ndarray]:
-    """Joint limits [rad] (+-pi where the robot file gives none)."""
-    lo = np.array([j.limits.lower if j.limits.lower is not None else -math.pi for j in model.leg.joints])
-    hi = np.array([j.limits.upper if j.limits.upper is not None else math.pi for j in model.leg.joints])
-    return lo, hi
+def search_box(model: LegModel) -> tuple[np.ndarray, np.ndarray]:
+    """The box [rad] the multi-start search samples seeds in and bounds postures by: the joint limits
+    (:meth:`~crabster_plan.model.robot.Leg.position_limits`), and one turn ``[-pi, pi]`` for a joint without
+    a limit. Sampling needs a finite box; a revolute joint repeats itself after one turn, so the turn loses no
+    posture, and such a joint counts as periodic when optima are told apart."""
+    lo, hi = model.leg.position_limits()
+    return np.where(np.isfinite(lo), lo, -math.pi), np.where(np.isfinite(hi), hi, math.pi)
 
 
 def torque_limits(model: LegModel) -> np.ndarray:
@@ -304,39 +310,6 @@ def foot_height(model: LegModel, q) -> np.ndarray:
 # --------------------------------------------------------------------------------------------------------
 # grid sweeps
 # --------------------------------------------------------------------------------------------------------
-@dataclass
-class SweepResult:
-    """A 1-D or 2-D grid sweep. ``grids`` [rad] per swept joint; ``value`` and every part have the grid's
-    shape as trailing axes (parts: rows first, e.g. ``D`` is (n, len(g0), len(g1)))."""
-
-    quantity: str
-    joints: tuple[str, ...]
-    grids: tuple[np.ndarray, ...]
-    base: np.ndarray
-    value: np.ndarray
-    parts: dict[str, np.ndarray]
-    seconds: float
-
-    def postures(self) -> np.ndarray:
-        """All grid postures (n x N), in the order of ``value.ravel()``."""
-        return sweep_postures(self.base, self._index, self.grids)
-
-    _index: tuple[int, ...] = ()
-
-    def best(self, k: int = 1) -> np.ndarray:
-        """The ``k`` grid postures (n x k) with the least value, best first."""
-        order = np.argsort(self.value.ravel(), kind="stable")[:k]
-        return self.postures()[:, order]
-
-
-def sweep_postures(base: np.ndarray, index: tuple[int, ...], grids: tuple[np.ndarray, ...]) -> np.ndarray:
-    mesh = np.meshgrid(*grids, indexing="ij")
-    q = np.repeat(np.asarray(base, float).reshape(-1, 1), mesh[0].size, axis=1)
-    for i, m in zip(index, mesh, strict=True):
-        q[i] = m.ravel()
-    return q
-
-
 def sweep(model: LegModel, quantity: str, axes: dict[str, np.ndarray], base, conditions: Conditions = Conditions(),
           worst: WorstOptions = WorstOptions()) -> SweepResult:
     """Sweep 1 or 2 joints (``axes``: joint name -> grid [rad]) with the others at ``base`` [rad]; one batch."""
@@ -346,13 +319,13 @@ def sweep(model: LegModel, quantity: str, axes: dict[str, np.ndarray], base, con
     index = tuple(names.index(j) for j in axes)
     grids = tuple(np.asarray(g, float) for g in axes.values())
     shape = tuple(len(g) for g in grids)
-    q = sweep_postures(np.asarray(base, float), index, grids)
+    q = grid_points(np.asarray(base, float), index, grids)
     t0 = time.perf_counter()
     out = evaluate(model, quantity, q, conditions, worst)
     dt = time.perf_counter() - t0
     parts = {k: v.reshape(v.shape[:-1] + shape) for k, v in out.items() if k != "value"}
-    return SweepResult(quantity, tuple(axes), grids, np.asarray(base, float), out["value"].reshape(shape), parts,
-                       dt, index)
+    return SweepResult(tuple(axes), grids, out["value"].reshape(shape), dt, parts, base=np.asarray(base, float),
+                       index=index)
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -483,7 +456,8 @@ def optimise(model: LegModel, quantity: str, conditions: Conditions = Conditions
     """Local minima of ``quantity`` over postures, with IPOPT from several seeds.
 
     Joint limits bound ``q``; ``fixed`` (joint -> rad) pins joints; ``foot`` adds the foot-height constraint.
-    Seeds: ``seeds`` (n x S, e.g. :meth:`SweepResult.best`) then ``n_random`` uniform postures within the limits.
+    Seeds: ``seeds`` (n x S, e.g. :meth:`SweepResult.best`) then ``n_random`` uniform postures in
+    :func:`search_box`.
     Smooth objectives are squared norms (``|D|^2``, ``|tau|^2``, ``|F|^2``, ``|M|^2``); ``holding_ratio`` is
     ``min t`` with ``-t <= tau_i / limit_i <= t``. ``worst_drag`` is a min-max, solved by the exchange method:
     ``min t`` s.t. ``|D(q, s u_k)|^2 <= t`` for a set of directions (the coordinate axes and the worst one
@@ -501,7 +475,7 @@ def optimise(model: LegModel, quantity: str, conditions: Conditions = Conditions
         raise ValueError("drag_torque needs conditions.qd_dir")
     t_start = time.perf_counter()
     n = model.n
-    lb, ub = joint_bounds(model)
+    lb, ub = search_box(model)
     names = model.leg.joint_names
     for j, v in (fixed or {}).items():
         lb[names.index(j)] = ub[names.index(j)] = v
@@ -569,11 +543,6 @@ class CurrentCase:
     seconds: float
 
 
-def current_flow(speed: float, direction_deg: float) -> np.ndarray:
-    a = direction_deg * DEG
-    return np.array([speed * math.cos(a), speed * math.sin(a), 0.0])
-
-
 def current_sweep(model: LegModel, speeds, directions_deg, nominal, quantity: str = "current_force", *,
                   foot: FootConstraint | str | None = "nominal", fixed: dict[str, float] | None = None,
                   gravity=GRAVITY, n_samples: int = 4096, n_best: int = 4, n_random: int = 2,
@@ -587,7 +556,7 @@ def current_sweep(model: LegModel, speeds, directions_deg, nominal, quantity: st
     nominal = np.asarray(nominal, float)
     if foot == "nominal":
         foot = FootConstraint(float(foot_height(model, nominal)[0]), "equal")
-    lb, ub = joint_bounds(model)
+    lb, ub = search_box(model)
     names = model.leg.joint_names
     for j, v in (fixed or {}).items():
         lb[names.index(j)] = ub[names.index(j)] = v
@@ -601,7 +570,7 @@ def current_sweep(model: LegModel, speeds, directions_deg, nominal, quantity: st
     for v in speeds:
         for d in directions_deg:
             t0 = time.perf_counter()
-            c = Conditions(flow=tuple(current_flow(v, d)), gravity=tuple(gravity))
+            c = Conditions(flow=tuple(current_vector(v, d)), gravity=tuple(gravity))
             nom = float(evaluate(model, quantity, nominal, c)["value"][0])
             seeds = [nominal.reshape(-1, 1)]
             if Q.shape[1]:

@@ -15,8 +15,9 @@ Frames and symbols
                  direction carries the heading
 ``h``            body height [m]: the world frame has its origin at the body origin, z up; the seabed is
                  the plane ``z = -h``
-``v_c``          current [m/s], world frame (:func:`current_vector`); the body is at rest, so the flow
-                 seen in the body frame is ``R^T v_c`` and gravity there ``R^T (0, 0, -9.80665)``
+``v_c``          current [m/s], world frame (:func:`~crabster_plan.model.environment.current_from`); the
+                 body is at rest, so the flow seen in the body frame is ``R^T v_c`` and gravity there
+                 ``R^T (0, 0, -9.80665)``
 ``F_h, M_h``     hydrodynamic force [N] and moment [N m] about the body origin, world frame:
                  ``R (body.hydro(R^T v_c) + sum_l fluid_torque(q_l, 0, R^T v_c).force/moment_body)``
 ``F_w, M_w``     gravity plus buoyancy, the same way: ``R (body.weight + sum_l weight_wrench(q_l, R^T g))``
@@ -67,29 +68,16 @@ import casadi as ca
 import numpy as np
 
 from crabster_plan.model.body import BodyModel
-from crabster_plan.model.constants import DEG, G0
+from crabster_plan.model.constants import G0
 from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.kinematics import forward_kinematics
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import inverse_kinematics, leg_points_body
 from crabster_plan.model.robot import Robot
-from crabster_plan.posture.search import joint_bounds, torque_limits
+from crabster_plan.posture.search import search_box, torque_limits
 
 AT_REST = Quadrature("gauss", 1)  # exact at rest in a uniform flow (module docstring)
 LOAD_OUTPUTS = ("hydro_force", "hydro_moment", "weight_force", "weight_moment", "feet", "gaps")
-
-
-def current_vector(speed: float, towards_deg: float) -> np.ndarray:
-    """The current [m/s, world] of ``speed`` flowing TOWARDS the heading ``towards_deg`` in the world x-y plane
-    (0 = along +x, i.e. the water comes from behind the robot; 90 = towards +y, from the right side)."""
-    a = towards_deg * DEG
-    return np.array([speed * math.cos(a), speed * math.sin(a), 0.0])
-
-
-def current_from(speed: float, from_deg: float) -> np.ndarray:
-    """The current [m/s, world] coming FROM the bearing ``from_deg`` (0 = from ahead, +x; 90 = from the left,
-    +y): the YAML-facing form, ``current_vector(speed, from_deg + 180)``."""
-    return current_vector(speed, from_deg + 180.0)
 
 
 def attitude(roll, pitch):
@@ -156,7 +144,7 @@ class StanceModel:
         self.n = int(starts[-1])
         angles = [math.atan2(leg.base_xyz[1], leg.base_xyz[0]) % (2 * math.pi) for leg in robot.legs]
         self.order = [int(i) for i in np.argsort(angles, kind="stable")]
-        lo, hi = zip(*(joint_bounds(m) for m in self.legs), strict=True)
+        lo, hi = zip(*(m.leg.position_limits() for m in self.legs), strict=True)  # +-inf: no limit
         self.lower, self.upper = np.concatenate(lo), np.concatenate(hi)
         self.torque_limit = np.concatenate([torque_limits(m) for m in self.legs])
         self.mirror_leg, self.mirror_sign = self._mirror_maps()
@@ -238,7 +226,7 @@ class StanceModel:
         for m in self.legs:
             ql = ca.SX.sym("q", m.n)
             f = ca.Function("pts", [ql], [leg_points_body(m, ql, "all"), leg_points_body(m, ql, "foot")])
-            lo, hi = joint_bounds(m)
+            lo, hi = search_box(m)  # random postures need a finite box
             keep = set(range(f.size2_out(0)))
             for _ in range(3):
                 P, p = (np.asarray(v) for v in f(lo + rng.random(m.n) * (hi - lo)))
@@ -520,7 +508,7 @@ def nominal_stance(model: StanceModel, height: float = 1.0, reach: float = 1.05,
         target_world = R @ base + reach * out
         target_world[2] = -height
         target = R.T @ target_world
-        qs.append(inverse_kinematics(m, target, q_ref[model.slices[i]], *joint_bounds(m),
+        qs.append(inverse_kinematics(m, target, q_ref[model.slices[i]], *m.leg.position_limits(),
                                      where=f"legs[{i}] ({m.leg.name}) nominal stance"))
     return Stance(np.concatenate(qs), float(roll), float(pitch), float(height))
 

@@ -31,12 +31,13 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
 
 from crabster_plan.model.constants import DEG
+from crabster_plan.model.environment import current_vector
 from crabster_plan.posture.stance import (
     Stance,
     StanceConditions,
@@ -47,6 +48,8 @@ from crabster_plan.posture.stance import (
 )
 
 OBJECTIVES = ("drag_force", "overturning_moment", "tipover_margin", "friction_usage", "holding_ratio")
+UNITS = {"drag_force": "N", "overturning_moment": "N m", "tipover_margin": "m", "friction_usage": "",
+         "holding_ratio": ""}
 _EPIGRAPH = ("tipover_margin", "holding_ratio")
 NPAR = 7  # current (3), mu, objective scale, eps, u_max^2
 IPOPT = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.max_iter": 300, "ipopt.tol": 1e-8,
@@ -324,7 +327,7 @@ def _stance_vec(s: Stance) -> np.ndarray:
 @dataclass
 class SweepRow:
     """One condition of :func:`stance_current_sweep`: ``speed`` [m/s], ``direction_deg`` (the heading the
-    water flows towards, :func:`~crabster_plan.posture.stance.current_vector`), the best optimum (None when no run
+    water flows towards, :func:`~crabster_plan.model.environment.current_vector`), the best optimum (None when no run
     succeeded), the nominal stance's report, ``gain`` = (nominal - best) for minimised objectives and
     (best - nominal) for the tip-over margin, ``saving`` = gain / |nominal| (nan when nominal is 0) and
     ``runs`` (as :class:`StanceOptimisation`)."""
@@ -350,10 +353,6 @@ def stance_current_sweep(model: StanceModel, speeds, directions_deg, nominal: St
     (default: nominal and :func:`default_seeds`); every later one from the previous condition's best (warm
     start) and the nominal stance. ``conditions`` gives the rest of the conditions (its current is replaced);
     ``options`` go to :func:`optimise_stance`; ``progress(done, total, row)`` is called after each condition."""
-    from dataclasses import replace
-
-    from crabster_plan.posture.stance import current_vector
-
     nominal = nominal_stance(model) if nominal is None else nominal
     conditions = StanceConditions() if conditions is None else conditions
     cases = [(float(v), float(d)) for v in speeds for d in directions_deg]
@@ -462,10 +461,6 @@ def endurance(model: StanceModel, direction_deg: float, nominal: Stance, *, cond
     endure (:class:`Endurance`). The optimised side solves ``objective`` (default: the least friction usage,
     which keeps the stance away from sliding) at each bisection speed, warm-started from the last feasible
     stance; ``options`` go to :func:`optimise_stance`."""
-    from dataclasses import replace
-
-    from crabster_plan.posture.stance import current_vector
-
     t0 = time.perf_counter()
     base = StanceConditions() if conditions is None else conditions
 

@@ -47,31 +47,24 @@ from crabster_plan.io.atomic import write_text_atomic
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.schema import Node, load_yaml
 from crabster_plan.model.constants import DEG
+from crabster_plan.model.environment import bearing_from, current_from
 from crabster_plan.model.robot import Robot
 from crabster_plan.posture.common import check_run_args, csv_text, fmt, numbers, problem_robot, progress_line
-from crabster_plan.posture.stance import (
-    Stance,
-    StanceConditions,
-    StanceModel,
-    current_from,
-    evaluate_stance,
-    nominal_stance,
-)
+from crabster_plan.posture.jobs import run_jobs
+from crabster_plan.posture.stance import Stance, StanceConditions, StanceModel, evaluate_stance, nominal_stance
 from crabster_plan.posture.stance_optimise import (
     OBJECTIVES,
+    UNITS,
     StanceOptimisation,
     endurance,
     optimise_stance,
     stance_current_sweep,
 )
+from crabster_plan.posture.sweep import Sweep, SweepResult, read_axes
 
 
 def _fmt(x: float | None, digits: int = 4) -> str:
     return fmt(x, digits)
-
-
-UNITS = {"drag_force": "N", "overturning_moment": "N m", "tipover_margin": "m", "friction_usage": "",
-         "holding_ratio": ""}
 
 
 @dataclass(frozen=True)
@@ -90,29 +83,6 @@ class SweepSpec:
 
 
 GRID_PARAMETERS = ("height_m", "reach_m", "roll_deg", "pitch_deg")
-
-
-@dataclass(frozen=True)
-class GridAxis:
-    parameter: str
-    start: float
-    stop: float
-    step: float
-
-    @property
-    def values(self) -> np.ndarray:
-        return self.start + self.step * np.arange(round((self.stop - self.start) / self.step) + 1)
-
-
-@dataclass(frozen=True)
-class GridSpec:
-    """The quantity over a grid of nominal-type stances in one current (``from_deg``, ``speed`` [m/s])."""
-
-    name: str
-    speed: float
-    from_deg: float
-    quantity: str
-    axes: tuple[GridAxis, ...]
 
 
 @dataclass(frozen=True)
@@ -137,7 +107,7 @@ class StanceProblem:
     cases: tuple[Case, ...]
     sweep: SweepSpec | None
     endurance: EnduranceSpec | None = None
-    grids: tuple[GridSpec, ...] = ()
+    grids: tuple[Sweep, ...] = ()  # cases: ((speed [m/s], from_deg),); base: GRID_PARAMETERS of the nominal
 
 
 def load_problem(path: str | Path) -> StanceProblem:
@@ -200,18 +170,10 @@ def load_problem(path: str | Path) -> StanceProblem:
         gname = gn.string("name")
         if gname in names or gname in [g.name for g in grids]:
             raise gn.error(f"names must be unique, {gname!r} appears twice", "name")
-        axes = []
-        for an in gn.children("axes"):
-            ax = GridAxis(an.string("parameter", choices=GRID_PARAMETERS), an.number("from"), an.number("to"),
-                          an.number("step", positive=True))
-            if ax.stop <= ax.start:
-                raise an.error("expected to > from", "to")
-            an.finish()
-            axes.append(ax)
-        if len(axes) not in (1, 2) or (len(axes) == 2 and axes[0].parameter == axes[1].parameter):
-            raise gn.error("expected one axis, or two axes over two different parameters", "axes")
-        grids.append(GridSpec(gname, gn.number("speed_m_s", min=0.0), gn.number("from_deg"),
-                              gn.string("quantity", choices=OBJECTIVES), tuple(axes)))
+        axes = read_axes(gn, GRID_PARAMETERS, key="parameter", suffix="", scale=1.0)
+        current = (gn.number("speed_m_s", min=0.0), gn.number("from_deg"))
+        grids.append(Sweep(gname, axes, (height, reach, 0.0, 0.0), gn.string("quantity", choices=OBJECTIVES),
+                           (current,)))
         gn.finish()
     node.finish()
     if not cases and sweep is None and endurance is None and not grids:
@@ -227,51 +189,38 @@ def describe(problem: StanceProblem) -> str:
             f"{len(problem.cases)} cases, {n} sweep conditions, {e} endurance bearings, {len(problem.grids)} grids")
 
 
-@dataclass
-class GridResult:
-    """``value`` has the grid's shape (NaN where the feet cannot reach the seabed); ``nominal_value`` at the
-    nominal stance; ``seconds`` of compute."""
-
-    spec: GridSpec
-    values: tuple[np.ndarray, ...]
-    value: np.ndarray
-    nominal_value: float
-    unreachable: int
-    seconds: float
-
-
-def solve_grid(problem: StanceProblem, spec: GridSpec, model: StanceModel, nominal: Stance) -> GridResult:
-    """Evaluate ``spec.quantity`` at every grid stance (inverse kinematics from the nominal posture, exact model)."""
+def solve_grid(problem: StanceProblem, spec: Sweep, model: StanceModel, nominal: Stance) -> SweepResult:
+    """Evaluate ``spec.quantity`` at every grid stance (inverse kinematics from the nominal posture, exact model).
+    ``value`` has the grid's shape (NaN where the feet cannot reach the seabed: counted in ``unreachable``)."""
     t0 = time.perf_counter()
-    c = replace(problem.conditions, current=tuple(current_from(spec.speed, spec.from_deg)))
+    speed, from_deg = spec.cases[0]
+    c = replace(problem.conditions, current=tuple(current_from(speed, from_deg)))
     forces = spec.quantity == "holding_ratio"
-    base = {"height_m": problem.height, "reach_m": problem.reach, "roll_deg": 0.0, "pitch_deg": 0.0}
-    values = tuple(ax.values for ax in spec.axes)
-    out = np.full(tuple(len(v) for v in values), math.nan)
+    points = spec.points()  # rows: GRID_PARAMETERS
+    out = np.full(points.shape[1], math.nan)
     unreachable = 0
-    for idx in np.ndindex(out.shape):
-        p = dict(base)
-        for ax, v, i in zip(spec.axes, values, idx, strict=True):
-            p[ax.parameter] = float(v[i])
+    for k, (height, reach, roll_deg, pitch_deg) in enumerate(points.T):
         try:
-            st = nominal_stance(model, p["height_m"], p["reach_m"], p["roll_deg"] * DEG, p["pitch_deg"] * DEG,
+            st = nominal_stance(model, float(height), float(reach), float(roll_deg) * DEG, float(pitch_deg) * DEG,
                                 q_ref=nominal.q)
         except InputError:  # a foot cannot reach the seabed there: not a stance
             unreachable += 1
             continue
-        out[idx] = evaluate_stance(model, st, c, forces=forces).objective(spec.quantity)
+        out[k] = evaluate_stance(model, st, c, forces=forces).objective(spec.quantity)
     nom = evaluate_stance(model, nominal, c, forces=forces).objective(spec.quantity)
-    return GridResult(spec, values, out, nom, unreachable, time.perf_counter() - t0)
+    return SweepResult(spec.names, spec.grids, out.reshape(spec.shape), time.perf_counter() - t0, sweep=spec,
+                       base=np.asarray(spec.base, float), index=tuple(ax.index for ax in spec.axes),
+                       nominal_value=nom, unreachable=unreachable)
 
 
-def grid_table(result: GridResult) -> str:
-    axes = result.spec.axes
+def grid_table(result: SweepResult) -> str:
+    axes, grids = result.sweep.axes, result.grids
     if len(axes) == 1:
-        rows = [[axes[0].parameter, result.spec.quantity]]
-        rows += [[f"{v:g}", _fmt(float(y), 10)] for v, y in zip(result.values[0], result.value, strict=True)]
+        rows = [[axes[0].name, result.sweep.quantity]]
+        rows += [[f"{v:g}", _fmt(float(y), 10)] for v, y in zip(grids[0], result.value, strict=True)]
         return csv_text(rows)
-    rows = [[f"{axes[0].parameter} \\ {axes[1].parameter}", *[f"{v:g}" for v in result.values[1]]]]
-    for v, line in zip(result.values[0], result.value, strict=True):
+    rows = [[f"{axes[0].name} \\ {axes[1].name}", *[f"{v:g}" for v in grids[1]]]]
+    for v, line in zip(grids[0], result.value, strict=True):
         rows.append([f"{v:g}", *[_fmt(float(y), 10) for y in line]])
     return csv_text(rows)
 
@@ -367,7 +316,7 @@ def sweep_table(model: StanceModel, spec: SweepSpec, rows) -> str:
             "runs", "seconds", "height_m", "roll_deg", "pitch_deg"]]
     for r in rows:
         b = r.best.report if r.best else None
-        out.append([f"{r.speed:g}", f"{_from_deg(r.direction_deg):g}", spec.objective, _fmt(r.nominal_value, 8),
+        out.append([f"{r.speed:g}", f"{bearing_from(r.direction_deg):g}", spec.objective, _fmt(r.nominal_value, 8),
                     _fmt(r.value, 8), _fmt(r.gain, 8), _fmt(r.saving, 6), _fmt(r.nominal.friction_usage, 6),
                     _fmt(b.friction_usage if b else math.nan, 6), _fmt(r.nominal.tipover_margin, 6),
                     _fmt(b.tipover_margin if b else math.nan, 6), len(r.runs), f"{r.seconds:.3f}",
@@ -384,16 +333,11 @@ def endurance_table(model: StanceModel, endurances) -> str:
         b = e.best.report.stance if e.best else None
         stance = ([f"{b.height:.4f}", f"{b.roll / DEG:.3f}", f"{b.pitch / DEG:.3f}", *[f"{v / DEG:.3f}" for v in b.q]]
                   if b else [""] * (3 + model.n))
-        rows.append([f"{_from_deg(e.direction_deg):g}", f"{e.nominal_speed:.6f}", e.nominal_limit,
+        rows.append([f"{bearing_from(e.direction_deg):g}", f"{e.nominal_speed:.6f}", e.nominal_limit,
                      f"{e.best_speed:.6f}", e.limit,
                      *[f"{e.slack.get(k, math.nan):.6f}" for k in ("sliding", "lifting a foot", "torque")],
                      "; ".join(e.binding), e.solves, f"{e.seconds:.2f}", *stance])
     return csv_text(rows)
-
-
-def _from_deg(towards_deg: float) -> float:
-    """The bearing [deg, 0..360) a current comes from, given the heading it flows towards."""
-    return round((towards_deg - 180.0) % 360.0, 9) % 360.0
 
 
 def summary_markdown(problem: StanceProblem, model: StanceModel, results: list[CaseResult], sweep_rows,
@@ -449,7 +393,7 @@ def summary_markdown(problem: StanceProblem, model: StanceModel, results: list[C
                   "|---|---|---|---|---|---|---|---|"]
         for r in sweep_rows:
             b = r.best.report if r.best else None
-            lines.append(f"| {r.speed:g} | {_from_deg(r.direction_deg):g} | {_fmt(r.nominal_value)} | "
+            lines.append(f"| {r.speed:g} | {bearing_from(r.direction_deg):g} | {_fmt(r.nominal_value)} | "
                          f"{_fmt(r.value)} | {_fmt(100 * r.saving, 3)} % | {_fmt(r.nominal.friction_usage, 3)} -> "
                          f"{_fmt(b.friction_usage if b else math.nan, 3)} | {_fmt(r.nominal.tipover_margin, 3)} -> "
                          f"{_fmt(b.tipover_margin if b else math.nan, 3)} | " +
@@ -464,15 +408,17 @@ def summary_markdown(problem: StanceProblem, model: StanceModel, results: list[C
                   "|---|---|---|---|---|---|---|---|---|"]
         for g in grids:
             v = g.value
-            sign = -1.0 if g.spec.quantity == "tipover_margin" else 1.0
+            spec = g.sweep
+            speed, from_deg = spec.cases[0]
+            sign = -1.0 if spec.quantity == "tipover_margin" else 1.0
             finite = np.isfinite(v)
             if finite.any():
                 k = np.unravel_index(np.nanargmin(sign * v), v.shape)
-                at = ", ".join(f"{ax.parameter} {g.values[d][k[d]]:g}" for d, ax in enumerate(g.spec.axes))
+                at = ", ".join(f"{ax.name} {g.grids[d][k[d]]:g}" for d, ax in enumerate(spec.axes))
                 best = _fmt(float(v[k]))
             else:
                 at, best = "-", "nan"
-            lines.append(f"| {g.spec.name} | {g.spec.speed:g} m/s from {g.spec.from_deg:g}° | {g.spec.quantity} | "
+            lines.append(f"| {spec.name} | {speed:g} m/s from {from_deg:g}° | {spec.quantity} | "
                          f"{v.size} | {best} | {at} | {_fmt(g.nominal_value)} | {g.unreachable} | {g.seconds:.1f} s |")
         lines.append("")
     if endurances:
@@ -489,7 +435,7 @@ def summary_markdown(problem: StanceProblem, model: StanceModel, results: list[C
             b = e.best.report.stance if e.best else None
             sl = ", ".join(f"{v:.3f}" for v in e.slack.values()) if e.slack else "-"
             gain = f"{e.best_speed / e.nominal_speed:.2f} x" if e.nominal_speed > 0 else "-"
-            lines.append(f"| {_from_deg(e.direction_deg):g} | {e.nominal_speed:.3f} | {e.nominal_limit} | "
+            lines.append(f"| {bearing_from(e.direction_deg):g} | {e.nominal_speed:.3f} | {e.nominal_limit} | "
                          f"{e.best_speed:.3f} | {gain} | {e.limit} | {sl} | " +
                          (f"{b.height:.2f} m, roll {b.roll / DEG:.1f}°, pitch {b.pitch / DEG:.1f}° |" if b else "- |"))
         lines.append("")
@@ -511,11 +457,22 @@ class StanceRunReport:
     grids: tuple = ()
 
 
+_MODELS: dict[Robot, StanceModel] = {}
+
+
+def stance_model(robot: Robot) -> StanceModel:
+    """The robot's :class:`StanceModel`, built once per process (with it the NLPs it caches): the jobs that run
+    in one process share it."""
+    if robot not in _MODELS:
+        _MODELS[robot] = StanceModel(robot)
+    return _MODELS[robot]
+
+
 def bearing_job(problem: StanceProblem, kind: str, from_deg: float, model: StanceModel | None = None,
                 nominal: Stance | None = None):
     """One bearing of the sweep (its speeds in order, each warm-started from the previous) or of the
     endurance study; independent of the other bearings, so they can run in any process."""
-    model = StanceModel(problem.robot) if model is None else model
+    model = stance_model(problem.robot) if model is None else model
     nominal = nominal_stance(model, problem.height, problem.reach) if nominal is None else nominal
     if kind == "sweep":
         return stance_current_sweep(model, problem.sweep.speeds, [from_deg + 180.0], nominal,
@@ -525,20 +482,16 @@ def bearing_job(problem: StanceProblem, kind: str, from_deg: float, model: Stanc
                      tolerance=e.tolerance, **_options(problem))
 
 
-def _bearing_in_process(path: str, kind: str, from_deg: float):
-    return bearing_job(load_problem(path), kind, from_deg)
-
-
 def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, progress: bool = True
         ) -> StanceRunReport:
     """Run a ``kind: stance`` problem; write ``cases.csv``, ``foot_forces.csv``, ``stance_<case>.png``,
     ``sweep.csv``, ``sweep.png``, ``endurance.csv``, ``endurance.png`` and ``summary.md`` to ``output_dir``
     (atomically). ``workers > 1`` runs the sweep's and the endurance study's bearings in that many processes
-    (``spawn``); the numbers do not depend on it."""
+    (:func:`~crabster_plan.posture.jobs.run_jobs`); the numbers do not depend on it."""
     out = check_run_args(workers, output_dir)
     problem = load_problem(problem_path)
     t0 = time.perf_counter()
-    model = StanceModel(problem.robot)
+    model = stance_model(problem.robot)
     nominal = nominal_stance(model, problem.height, problem.reach)
     jobs = [("sweep", d) for d in (problem.sweep.from_deg if problem.sweep else ())]
     jobs += [("endurance", d) for d in (problem.endurance.from_deg if problem.endurance else ())]
@@ -548,23 +501,12 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
     for k, g in enumerate(problem.grids, start=1):
         grids.append(solve_grid(problem, g, model, nominal))
         _progress(f"grid {g.name}", len(problem.cases) + k, total, t0, progress)
-    done: dict[tuple[str, float], object] = {}
 
-    def finished(k: int, job, value) -> None:
-        done[job] = value
-        _progress(f"{job[0]} from {job[1]:g}°", len(problem.cases) + len(problem.grids) + k, total, t0, progress)
+    def finished(k: int, i: int, _value) -> None:
+        kind, d = jobs[i]
+        _progress(f"{kind} from {d:g}°", len(problem.cases) + len(problem.grids) + k, total, t0, progress)
 
-    if workers <= 1 or len(jobs) <= 1:
-        for k, job in enumerate(jobs, start=1):
-            finished(k, job, bearing_job(problem, *job, model=model, nominal=nominal))
-    else:
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-        from multiprocessing import get_context
-
-        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=get_context("spawn")) as pool:
-            futures = {pool.submit(_bearing_in_process, problem.file, *job): job for job in jobs}
-            for k, fut in enumerate(as_completed(futures), start=1):
-                finished(k, futures[fut], fut.result())
+    done = dict(zip(jobs, run_jobs(bearing_job, [(problem, *job) for job in jobs], workers, finished), strict=True))
     rows = []
     if problem.sweep is not None:  # speed-major, bearings in the file's order, whatever ran first
         by_bearing = {d: done[("sweep", d)] for d in problem.sweep.from_deg}
@@ -574,7 +516,8 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
     endurances = [done[("endurance", d)] for d in problem.endurance.from_deg] if problem.endurance else []
     seconds = time.perf_counter() - t0
 
-    from crabster_plan.posture import plots as posture_plots  # matplotlib stays out of the core's imports
+    # matplotlib (an optional heavy dependency) is imported only here, where the figures are drawn
+    from crabster_plan.posture import plots as posture_plots
 
     files: list[Path] = []
     if results:
@@ -586,8 +529,8 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
         files.append(write_text_atomic(out / "sweep.csv", sweep_table(model, problem.sweep, rows)))
         files.append(posture_plots.plot_stance_sweep(out / "sweep.png", problem, rows))
     for g in grids:
-        files.append(write_text_atomic(out / f"{g.spec.name}.csv", grid_table(g)))
-        files.append(posture_plots.plot_stance_grid(out / f"{g.spec.name}.png", problem, g))
+        files.append(write_text_atomic(out / f"{g.sweep.name}.csv", grid_table(g)))
+        files.append(posture_plots.plot_stance_grid(out / f"{g.sweep.name}.png", problem, g))
     if endurances:
         files.append(write_text_atomic(out / "endurance.csv", endurance_table(model, endurances)))
         files.append(posture_plots.plot_endurance(out / "endurance.png", problem, endurances))

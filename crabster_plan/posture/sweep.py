@@ -17,12 +17,15 @@ symbol         meaning
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from crabster_plan.io.schema import Node, _suggest
 from crabster_plan.model.constants import DEG
+
+NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")  # the names of cases and sweeps (they name output files)
 
 
 def _is_multiple(x: float, period: float) -> bool:
@@ -107,6 +110,42 @@ class VelocityCase:
     name: str
     label: str
     qd: tuple[float, ...]
+
+
+def joint_ref(node: Node, key: str | int, name: object, joints: tuple[str, ...]) -> int:
+    """The index of joint ``name`` among ``joints``; an error naming ``key`` and the near miss otherwise."""
+    if not isinstance(name, str):
+        raise node.error(f"expected a joint name, got {name!r}", key)
+    if name not in joints:
+        raise node.error(f"unknown joint {name!r}{_suggest(name, joints)}; the leg's joints are "
+                         f"{', '.join(joints)}", key)
+    return joints.index(name)
+
+
+def read_velocity_case(vn: Node, leg, taken: list[str]) -> VelocityCase:
+    """One entry of a ``velocities`` list, ``{name, label, qd_rad_s: {joint: value}}`` (the joints not named
+    0): the one reader of velocity cases. The name (letters, digits, '_' or '-') must not be in ``taken`` (it is
+    appended); revolute joints only; at least one non-zero velocity."""
+    joints = leg.joint_names
+    name = vn.string("name")
+    if not NAME.match(name):
+        raise vn.error("expected letters, digits, '_' or '-'", "name")
+    if name in taken:
+        raise vn.error(f"velocity names must be unique, {name!r} appears twice", "name")
+    label = vn.string("label", name)
+    qn = vn.child("qd_rad_s")
+    qd = [0.0] * len(joints)
+    for jname in list(qn.data):
+        i = joint_ref(qn, str(jname), jname, joints)
+        if leg.joints[i].type != "revolute":
+            raise qn.error("prismatic joints are not supported by posture sweeps yet", str(jname))
+        qd[i] = qn.number(jname)
+    qn.finish()
+    if not any(qd):
+        raise vn.error("expected at least one non-zero joint velocity", "qd_rad_s")
+    vn.finish()
+    taken.append(name)
+    return VelocityCase(name, label, tuple(qd))
 
 
 @dataclass(frozen=True)
