@@ -434,13 +434,13 @@ def cmd_compare(args) -> int:
     return 0
 
 
-POSTURE_KINDS = ("leg_postures", "stance")
+POSTURE_KINDS = ("postures", "leg_postures", "stance")
 
 
 def _posture_module(kind: str):
-    from crabster_plan.posture import leg, stance_problem
+    from crabster_plan.posture import leg, scara, stance_problem
 
-    return {"leg_postures": leg, "stance": stance_problem}[kind]
+    return {"postures": scara, "leg_postures": leg, "stance": stance_problem}[kind]
 
 
 def cmd_postures(args) -> int:
@@ -451,12 +451,9 @@ def cmd_postures(args) -> int:
     if args.workers < 1 or args.workers > 256:
         raise InputError(None, "--workers", f"expected a number of processes from 1 to 256, got {args.workers}")
     _check_output_dir(args.output)
-    if kind in POSTURE_KINDS:
-        _posture_module(kind).run(args.problem, args.output, workers=args.workers)
-        return 0
-    from crabster_plan.posture.scara import run_postures
-
-    run_postures(args.problem, args.output, workers=args.workers)
+    # an unknown kind is reported by the postures study's own reader, which names the key and the choices
+    _posture_module(kind if kind in POSTURE_KINDS else "postures").run(args.problem, args.output,
+                                                                        workers=args.workers)
     return 0
 
 

@@ -24,10 +24,10 @@ DPI = 130
 JOINT_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 
 
-def save_figure(fig, path: Path) -> Path:
+def save_figure(fig, path: str | Path) -> Path:
     """Write ``fig`` as PNG to ``path`` atomically and close it."""
     try:
-        return write_atomic(path, lambda p: fig.savefig(p, format="png", dpi=DPI))
+        return write_atomic(Path(path), lambda p: fig.savefig(p, format="png", dpi=DPI))
     finally:
         plt.close(fig)
 
