@@ -1,12 +1,19 @@
-"""Atomic file output: write to a temporary file in the target folder, then rename over the target.
+"""Atomic output: files and whole output folders, and the rest of the run discipline of the commands.
 
-A reader (or a crash) never sees a half-written file, and an existing output is replaced only by a
-complete new one.
+- :func:`write_atomic`: write to a temporary file in the target folder, then rename over the target. A reader
+  (or a crash) never sees a half-written file, and an existing output is replaced only by a complete new one.
+- :class:`OutputFolder`: one run, one output folder, replaced in one step on success (see below).
+- :func:`write_files_atomic`: several files (a benchmark's) as one unit.
+- :func:`raise_if_interrupt`, :func:`check_ipopt_interrupt`: Ctrl-C that CasADi or IPOPT turned into an error
+  or a solver status becomes the KeyboardInterrupt it was (the CLI: exit 130, "crabster-plan: interrupted").
+- :func:`phase`: the one-line progress messages on stderr.
 """
 
 from __future__ import annotations
 
 import os
+import shutil
+import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -33,3 +40,189 @@ def write_atomic(path: str | Path, writer: Callable[[Path], None]) -> Path:
 
 def write_text_atomic(path: str | Path, text: str) -> Path:
     return write_atomic(path, lambda p: p.write_text(text, encoding="utf-8"))
+
+
+# ---- one run, one output folder -----------------------------------------------------------------------------
+# The run discipline of every command that writes a folder (solve, retime, compare, stroke, postures):
+#
+# 1. ``OutputFolder(DIR, ...)`` before any work: DIR must be absent, empty, or an earlier output of the same
+#    command (only file names that command writes); anything else is refused with exit 2, so that `-o .` or a
+#    folder of one's own files is never replaced;
+# 2. everything is computed, then written into a hidden temporary sibling ``.DIR.tmp-<pid>`` (``with folder as
+#    tmp:``);
+# 3. on a clean exit from the ``with`` block the temporary folder replaces DIR in one rename (the previous DIR
+#    is moved aside first and deleted after: it is *replaced only on success*, no ``DIR.previous`` is kept);
+#    on any exception, KeyboardInterrupt included, the temporary folder is deleted and DIR stays byte-identical.
+#
+# A run that fails verification is a complete run of its own: it is committed (only its files, e.g.
+# ``trajectory_UNVERIFIED.*``) and the command exits 3 after the commit. A solver failure or an interrupt
+# commits nothing.
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True
+    return True
+
+
+class _DeferInterrupt:
+    """Hold SIGINT back for the few renames of a commit; deliver it (KeyboardInterrupt) right after."""
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        self.pending = False
+        self.previous = None
+        if threading.current_thread() is threading.main_thread():
+            def hold(signum, frame):
+                self.pending = True
+
+            self.previous = signal.signal(signal.SIGINT, hold)
+        return self
+
+    def __exit__(self, *exc):
+        import signal
+
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+        if self.pending and exc[0] is None:
+            raise KeyboardInterrupt
+        return False
+
+
+class OutputFolder:
+    """The output folder of one run, written as one transaction (see the comment above).
+
+    ``files``: name patterns (``fnmatch``) of the files the command writes at the top of the folder;
+    ``folders``: name patterns of its subfolders; ``markers``: file names of which an earlier output must hold
+    one (besides only owned names) to be replaced; ``command``: for the message.
+
+    ``with OutputFolder(path, ...) as tmp:`` yields the temporary folder to write into.
+    """
+
+    def __init__(self, path: str | Path, files: tuple[str, ...] = ("*",), folders: tuple[str, ...] = (),
+                 markers: tuple[str, ...] = (), command: str = "this command") -> None:
+        from .errors import InputError
+
+        self.path = Path(path)
+        self.files, self.folders, self.markers, self.command = files, folders, markers, command
+        target = self.path.resolve() if self.path.is_symlink() else self.path.absolute()
+        self.target = target
+        if target.exists() and not target.is_dir():
+            raise InputError(str(self.path), None, "expected an output folder; this is a file")
+        if target.is_dir():
+            entries = sorted(target.iterdir())
+            foreign = [e.name for e in entries if not self._owned(e)]
+            if foreign:
+                raise InputError(str(self.path), None, f"holds {foreign[0]!r}, which crabster-plan {command} does "
+                                 "not write: refusing to replace this folder; choose a new or empty output folder")
+            if entries and self.markers and not any((target / m).is_file() for m in self.markers):
+                raise InputError(str(self.path), None, f"is not an output folder of crabster-plan {command} (no "
+                                 f"{' or '.join(self.markers)}): refusing to replace it; choose a new or empty "
+                                 "output folder")
+        parent = target.parent
+        while not parent.exists() and parent != parent.parent:
+            parent = parent.parent
+        if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+            raise InputError(str(self.path), None, f"cannot create the output folder here ({parent} is not a "
+                             "writable folder)")
+        self.tmp = target.parent / f".{target.name}.tmp-{os.getpid()}"
+
+    def _owned(self, entry: Path) -> bool:
+        from fnmatch import fnmatch
+
+        if entry.name.startswith(".") and entry.is_file():  # leftover of a killed atomic write: ".NAME.xxxx"
+            return any(fnmatch(entry.name[1:], p + ".*") for p in self.files)
+        pats = self.folders if entry.is_dir() else self.files
+        return any(fnmatch(entry.name, p) for p in pats)
+
+    def __enter__(self) -> Path:
+        parent = self.target.parent
+        parent.mkdir(parents=True, exist_ok=True)
+        # temporary folders of runs that were killed (not interrupted: those clean up)
+        for stale in parent.glob(f".{self.target.name}.tmp-*"):
+            pid = stale.name.rsplit("-", 1)[-1]
+            if pid.isdigit() and int(pid) != os.getpid() and not _pid_alive(int(pid)):
+                shutil.rmtree(stale, ignore_errors=True)
+        if self.tmp.exists():
+            shutil.rmtree(self.tmp)
+        self.tmp.mkdir()
+        return self.tmp
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        if exc_type is not None:
+            shutil.rmtree(self.tmp, ignore_errors=True)
+            return False
+        try:
+            self.commit()
+        except BaseException:
+            shutil.rmtree(self.tmp, ignore_errors=True)
+            raise
+        return False
+
+    def commit(self) -> Path:
+        """Move the temporary folder into place: the previous folder (if any) is replaced in one step."""
+        old = self.target.parent / f".{self.target.name}.old-{os.getpid()}"
+        with _DeferInterrupt():
+            had_old = self.target.exists()
+            if had_old:
+                os.rename(self.target, old)
+            try:
+                os.rename(self.tmp, self.target)
+            except BaseException:
+                if had_old:
+                    os.rename(old, self.target)
+                raise
+        if had_old:
+            shutil.rmtree(old, ignore_errors=True)
+        return self.path
+
+
+def write_files_atomic(texts: dict[Path, str]) -> list[Path]:
+    """Write several text files as one unit: all are written to temporary files first, then renamed into place
+    together (SIGINT held back for the renames), so a failure or Ctrl-C leaves every one of them as it was."""
+    tmps: dict[Path, Path] = {}
+    try:
+        for path, text in texts.items():
+            path = Path(path)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
+            os.close(fd)
+            tmps[path] = Path(tmp)
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
+            Path(tmp).write_text(text, encoding="utf-8")
+        with _DeferInterrupt():
+            for path, tmp in tmps.items():
+                os.replace(tmp, path)
+    finally:
+        for tmp in tmps.values():
+            tmp.unlink(missing_ok=True)
+    return list(tmps)
+
+
+# ---- interrupts inside CasADi, progress lines -------------------------------------------------------------------
+def raise_if_interrupt(exc: BaseException) -> None:
+    """CasADi turns a Ctrl-C inside its C++ code into ``RuntimeError("... KeyboardInterrupt")``; re-raise it as
+    the KeyboardInterrupt it is (call in every ``except RuntimeError`` around CasADi)."""
+    if isinstance(exc, KeyboardInterrupt) or "KeyboardInterrupt" in str(exc):
+        raise KeyboardInterrupt from None
+
+
+def check_ipopt_interrupt(stats: dict) -> None:
+    """IPOPT stops with ``User_Requested_Stop`` when Ctrl-C arrives in an iteration callback (our callbacks
+    never ask it to stop): that is an interrupt, not a solver failure."""
+    if stats.get("return_status") == "User_Requested_Stop":
+        raise KeyboardInterrupt
+
+
+def phase(label: str, show: bool = True) -> None:
+    """One progress line on stderr (flushed, also when piped): what a command is doing now."""
+    if show:
+        print(label, file=sys.stderr, flush=True)

@@ -93,7 +93,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .atomic import write_text_atomic
+from .atomic import raise_if_interrupt, write_text_atomic
 from .model.hydrodynamics import RECOMMENDED
 
 if TYPE_CHECKING:
@@ -877,7 +877,8 @@ def _bench_baseline(problem: Any, repeats: int) -> BaselineSolve:
         try:
             sol = opti.solve()
             value = sol.value
-        except RuntimeError:  # not converged: report the last iterate and its status
+        except RuntimeError as exc:  # not converged: report the last iterate and its status
+            raise_if_interrupt(exc)
             value = opti.debug.value
         walls.append(time.perf_counter() - t0)
         stats = opti.stats()

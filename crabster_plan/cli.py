@@ -12,6 +12,7 @@ import io
 import json
 import math
 import os
+import shutil
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -233,9 +234,10 @@ def _read_path(source: str, leg, rad: bool) -> np.ndarray:
 
 
 def cmd_retime(args) -> int:
+    from .atomic import OutputFolder
     from .model.hydrodynamics import RECOMMENDED
     from .model.leg_model import GRAVITY, LegModel
-    from .pipeline import VerificationError, _path_knots, retime_path
+    from .pipeline import RETIME_FILES, VerificationError, _path_knots, retime_path
     from .robot import load_robot
     from .trajectory import Trajectory
 
@@ -245,13 +247,15 @@ def cmd_retime(args) -> int:
         raise InputError(None, "--gridpoints", "expected at least 10 grid points")
     if args.duration is not None and not args.duration > 0:
         raise InputError(None, "--duration", "expected a positive duration in seconds")
+    folder = OutputFolder(args.output, files=RETIME_FILES, markers=("retimed.json",), command="retime")
     q = _read_path(args.source, leg, args.rad)
     knots = _path_knots(Trajectory(np.arange(q.shape[1], dtype=float), q, q * 0, q * 0, leg.joint_names))
     current = _parse_vector(args.current, "--current", 3) if args.current else np.array(robot.fluid.current)
     gravity = _parse_vector(args.gravity, "--gravity", 3) if args.gravity else np.array(GRAVITY)
     model = LegModel(robot, leg, RECOMMENDED)
-    res = retime_path(model, knots, current, gravity, Path(args.output), args.duration, args.gridpoints, args.dt,
-                      envelope=not args.no_envelope, meta={"source": args.source})
+    with folder as tmp:
+        res = retime_path(model, knots, current, gravity, tmp, args.duration, args.gridpoints, args.dt,
+                          envelope=not args.no_envelope, meta={"source": args.source})
     print(f"wrote {args.output}/")
     if not res.valid:
         raise VerificationError(f"{args.source}: the retimed trajectory breaks a limit: {'; '.join(res.reasons)}")
@@ -280,7 +284,36 @@ def cmd_validate(args) -> int:
     return 0
 
 
+def _plot_problem(folder: Path, meta: dict, meta_path: Path, given: str | None) -> str:
+    """The problem file of a solve folder: ``--problem`` if given, else found from the folder (the path stored
+    relative to it, then the stored path relative to the working directory and to the folder's ancestors) and
+    refused when its SHA-256 differs from the one the run stored."""
+    import hashlib
+
+    if given is not None:
+        return given
+    stored = meta.get("problem_file")
+    if not isinstance(stored, str):
+        raise InputError(str(meta_path), "problem_file", "expected the problem file's path; give --problem FILE")
+    cands = []
+    if isinstance(meta.get("problem_file_from_output"), str):
+        cands.append(folder / meta["problem_file_from_output"])
+    cands.append(Path(stored))
+    if not Path(stored).is_absolute():
+        cands += [anc / stored for anc in folder.absolute().parents]
+    found = next((c for c in cands if c.is_file()), None)
+    if found is None:
+        raise InputError(str(meta_path), "problem_file", f"the problem file {stored} is not found from the working "
+                         f"directory or from {folder}; give --problem FILE")
+    want = meta.get("problem_sha256")
+    if want and hashlib.sha256(found.read_bytes()).hexdigest() != want:
+        raise InputError(str(found), None, f"changed since it was solved into {folder} (SHA-256 differs from "
+                         "solution.json); redraw with --problem FILE to use it as it is now")
+    return str(found)
+
+
 def cmd_plot(args) -> int:
+    from .atomic import OutputFolder
     from .export import load_warm_start
     from .pipeline import write_plots
     from .problem import load_problem
@@ -293,13 +326,29 @@ def cmd_plot(args) -> int:
         meta = json.loads(meta_path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
         raise InputError(str(meta_path), None, f"expected the solution.json of a crabster-plan solve ({exc})") from None
-    problem = load_problem(meta["problem_file"])
+    problem = load_problem(_plot_problem(folder, meta if isinstance(meta, dict) else {}, meta_path, args.problem))
     knots = load_warm_start(folder)
     traj = Trajectory(knots["t"], knots["q"], knots["qd"], knots["qdd"], problem.leg.joint_names)
     ver = verify(problem, traj, simulate_drift=False)
-    for p in write_plots(problem, traj, ver, folder):
-        print(f"wrote {p}")
+    # the redraw is a transaction of its own: the folder's files linked into a temporary sibling, the figures
+    # drawn there, then the folder replaced in one step (Ctrl-C or an error leaves it byte-identical)
+    with OutputFolder(folder, files=("*",), folders=("*",), command="plot") as tmp:
+        for entry in folder.iterdir():
+            if entry.is_dir():
+                shutil.copytree(entry, tmp / entry.name, copy_function=_link_or_copy)
+            elif not entry.name.startswith("."):
+                _link_or_copy(entry, tmp / entry.name)
+        written = write_plots(problem, traj, ver, tmp)
+    for p in written:
+        print(f"wrote {folder / p.name}")
     return 0
+
+
+def _link_or_copy(src, dst) -> None:
+    try:
+        os.link(src, dst)  # the new figures replace their links by rename: the old files stay as they were
+    except OSError:
+        shutil.copy2(src, dst)
 
 
 def cmd_compare(args) -> int:
@@ -429,6 +478,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     pl = sub.add_parser("plot", help="redraw the figures of a solve output folder")
     pl.add_argument("folder", help="output folder of crabster-plan solve")
+    pl.add_argument("--problem", help="redraw with this problem file (default: the one the folder was solved from, "
+                    "found from the folder and refused if it has changed)")
     pl.set_defaults(func=cmd_plot)
 
     co = sub.add_parser("compare", help="drag-optimal vs minimum effort vs quintic interpolation")
@@ -483,6 +534,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"crabster-plan: error: {exc}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
+        print("crabster-plan: interrupted", file=sys.stderr)
+        return 130
+    except RuntimeError as exc:  # Ctrl-C inside CasADi's C++ code arrives as RuntimeError("... KeyboardInterrupt")
+        if "KeyboardInterrupt" not in str(exc):
+            raise
         print("crabster-plan: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:

@@ -1,8 +1,10 @@
 """The planning chain as the command line runs it: problem -> solve -> verify -> export -> plots.
 
-Outputs are written only after the solver succeeded (a failure leaves an existing output folder as it
-was) and each file atomically; a trajectory that fails verification is exported under an UNVERIFIED name
-and reported with exit code 3.
+One run, one output folder (:class:`crabster_plan.atomic.OutputFolder`): everything is computed, written into a
+hidden temporary sibling of the folder and moved into place in one step, replacing the previous folder only
+then. A solver failure, an error or Ctrl-C leaves an existing output folder byte-identical; a trajectory that
+fails verification is a complete run of its own: the folder then holds only its files (``trajectory_UNVERIFIED.*``,
+``solution.json`` with ``"verified": false``) and the command exits with code 3.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from .atomic import OutputFolder, phase
 from .errors import CrabsterError
 from .export import export, load_warm_start, verification_outputs
 from .model.hydrodynamics import RECOMMENDED
@@ -86,35 +89,74 @@ def _path_knots(traj: Trajectory) -> np.ndarray:
     return q[:, keep]
 
 
+# the names a solve writes into its folder (and the markers of an earlier solve output)
+SOLVE_FILES = ("trajectory.csv", "trajectory.npz", "trajectory_UNVERIFIED.csv", "trajectory_UNVERIFIED.npz",
+               "solution.json", *(f"retimed{v}.{e}" for v in ("", "_UNVERIFIED") for e in ("csv", "npz")),
+               "retimed.json", "*.png")
+RETIME_FILES = (*(f"retimed{v}.{e}" for v in ("", "_UNVERIFIED") for e in ("csv", "npz")), "retimed.json",
+                "phase_plane.png", "retimed_limits.png")
+
+
+def solve_folder(out_dir: str | Path) -> OutputFolder:
+    return OutputFolder(out_dir, files=SOLVE_FILES, markers=("solution.json",), command="solve")
+
+
 def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose: bool = False,
               warm: str | None = None, plots: bool = True, progress: bool = True, retime: bool = True,
               gridpoints: int = 1000) -> tuple[Solution, Verification]:
     """Solve, verify and export one problem file; raises :class:`SolveError` or :class:`VerificationError`
-    (the latter after writing the UNVERIFIED export). When every joint has an actuator model, the planned
-    path is also retimed for the actuators (TOPP-RA, same duration) into ``retimed.*``."""
+    (the latter after committing the UNVERIFIED export). When every joint has an actuator model, the planned
+    path is also retimed for the actuators (TOPP-RA, same duration) into ``retimed.*`` in the same folder.
+
+    ``out_dir`` is one transaction (:class:`~crabster_plan.atomic.OutputFolder`): checked before any work,
+    written into a temporary sibling, and replacing the previous folder only when the run completes (verified or
+    not); a solver failure, an error or Ctrl-C leaves the previous folder byte-identical."""
     problem = load_problem(problem_path)
-    tr = Transcription(problem)
+    out = Path(out_dir)
+    folder = solve_folder(out)
     ws = load_warm_start(warm) if warm else None
+    phase(f"{problem.name}: building the NLP", progress)
+    tr = Transcription(problem)
+    phase(f"{problem.name}: solving ({problem.intervals} intervals)", progress)
     sol = tr.solve(warm=ws, verbose=verbose, progress=progress)
     traj = trajectory_of(sol)
+    phase(f"{problem.name}: verifying (re-simulating with the exact model)", progress)
     ver = verify(problem, traj, max_defect=sol.max_defect)
-    out = Path(out_dir)
-    export(problem, traj, ver, out, dt=dt, solution=sol)
-    if plots:
-        write_plots(problem, traj, ver, out)
-    _report(problem, sol, ver, out)
-    if retime and has_actuators(problem):
-        model = LegModel(problem.robot, problem.leg, RECOMMENDED)
-        res = retime_path(model, _path_knots(traj), problem.robot.fluid.current, problem.gravity_body, out,
-                          duration=sol.duration, gridpoints=gridpoints, dt=dt if dt is not None else problem.dt,
-                          plots=plots, meta={"problem_file": problem.file, "problem_sha256": problem.file_sha256})
-        if not res.valid:
-            raise VerificationError(f"{problem.file}: the retimed trajectory breaks a limit: "
-                                    f"{'; '.join(res.reasons)}; exported as {out / 'retimed_UNVERIFIED.csv'}")
+    res = None
+    with folder as tmp:
+        phase(f"{problem.name}: exporting", progress)
+        export(problem, traj, ver, tmp, dt=dt, solution=sol, extra=_problem_link(problem, out))
+        if plots:
+            phase(f"{problem.name}: plotting", progress)
+            write_plots(problem, traj, ver, tmp)
+        _report(problem, sol, ver, out)
+        if retime and has_actuators(problem):
+            phase(f"{problem.name}: retiming for the actuators (TOPP-RA)", progress)
+            model = LegModel(problem.robot, problem.leg, RECOMMENDED)
+            res = retime_path(model, _path_knots(traj), problem.robot.fluid.current, problem.gravity_body, tmp,
+                              duration=sol.duration, gridpoints=gridpoints,
+                              dt=dt if dt is not None else problem.dt, plots=plots,
+                              meta={"problem_file": problem.file, "problem_sha256": problem.file_sha256,
+                                    "verified_plan": ver.passed})
+    print(f"  wrote {out}/")
+    if res is not None and not res.valid:
+        raise VerificationError(f"{problem.file}: the retimed trajectory breaks a limit: "
+                                f"{'; '.join(res.reasons)}; exported as {out / 'retimed_UNVERIFIED.csv'}")
     if not ver.passed:
         raise VerificationError(f"{problem.file}: the solution fails verification: {'; '.join(ver.reasons)}; "
                                  f"exported as {out / 'trajectory_UNVERIFIED.csv'}")
     return sol, ver
+
+
+def _problem_link(problem: PlanProblem, out: Path) -> dict:
+    """Where the problem file is, seen from the output folder (``plot`` finds it from any working directory)."""
+    import os
+
+    try:
+        rel = os.path.relpath(Path(problem.file).absolute(), out.absolute())
+    except ValueError:  # another drive (Windows)
+        rel = None
+    return {"problem_file_from_output": rel}
 
 
 def _report(problem: PlanProblem, sol: Solution, ver: Verification, out: Path) -> None:
@@ -127,32 +169,38 @@ def _report(problem: PlanProblem, sol: Solution, ver: Verification, out: Path) -
           f"{s['worst_torque_ratio']:.4f}, speed ratio {s['worst_speed_ratio']:.4f}, state drift "
           f"{np.degrees(ver.state_drift):.3g} deg within {problem.drift_horizon:g} s (whole horizon open loop "
           f"{np.degrees(ver.open_loop_drift):.3g} deg), max defect {sol.max_defect:.2e}")
-    print(f"  wrote {out}/")
 
 
 # ---- comparison against the naive baseline and minimum effort -------------------------------------------
 def compare(problem_paths: list[str], out_dir: str, progress: bool = True) -> Path:
     """For each problem: its own objective (drag-optimal), minimum effort, and the quintic joint
     interpolation a user would otherwise run, with the same start, goal and time; all verified with the
-    exact model. Writes ``comparison.md``, ``comparison.csv`` and ``comparison.png``."""
+    exact model. Writes ``comparison.md``, ``comparison.csv`` and ``comparison.png`` into ``out_dir``, one
+    transaction like :func:`run_solve` (the previous folder replaced only when every plan is done)."""
     from .atomic import write_text_atomic
     from .plots import plot_comparison
 
-    rows = []
-    for path in problem_paths:
-        problem = load_problem(path)
+    folder = OutputFolder(out_dir, files=("comparison.md", "comparison.csv", "comparison.png"),
+                          markers=("comparison.md",), command="compare")
+    problems = [load_problem(path) for path in problem_paths]
+    for path, problem in zip(problem_paths, problems, strict=True):
         if problem.free_time:
             raise CrabsterError(f"{path}: comparison needs a fixed duration")
+    rows = []
+    for problem in problems:
         variants = [("drag-optimal (as in the file)", problem),
                     ("minimum effort", dataclasses.replace(problem, objective=(ObjectiveTerm("effort", 1.0),)))]
         for label, pb in variants:
+            phase(f"compare: {problem.name}, {label}: building the NLP and solving", progress)
             tr = Transcription(pb)
             sol = tr.solve(progress=progress)
+            phase(f"compare: {problem.name}, {label}: verifying (re-simulating)", progress)
             ver = verify(pb, trajectory_of(sol), max_defect=sol.max_defect)
             rows.append(_row(problem, label, ver, sol.solve_time, sol.iterations))
             if label.startswith("drag"):
                 q0, q1 = tr.q_start, tr.q_goal
         base = quintic_rest_to_rest(q0, q1, problem.duration, 8 * problem.intervals + 1, problem.leg.joint_names)
+        phase(f"compare: {problem.name}, quintic baseline: verifying (re-simulating)", progress)
         ver = verify(problem, base)
         rows.append(_row(problem, "quintic joint interpolation (baseline)", ver, None, None))
     lines = ["# Drag-optimal planning against the naive baseline and minimum effort", "",
@@ -170,12 +218,14 @@ def compare(problem_paths: list[str], out_dir: str, progress: bool = True) -> Pa
                      f"{_fmt(r['solve_s'], '.3f')} | "
                      f"{'' if r['iterations'] is None else r['iterations']} |")
     out = Path(out_dir)
-    write_text_atomic(out / "comparison.md", "\n".join(lines) + "\n")
     csv_lines = ["problem,plan,drag_energy_J,electrical_energy_J,peak_torque_ratio,verified"]
     csv_lines += [f"{r['problem']},{r['plan']},{r['drag_energy_J']:.10g},{r['electrical_energy_J']:.10g},"
                   f"{r['peak_torque_ratio']:.10g},{r['verified']}" for r in rows]
-    write_text_atomic(out / "comparison.csv", "\n".join(csv_lines) + "\n")
-    plot_comparison(out / "comparison.png", rows, "drag-optimal vs minimum effort vs quintic baseline")
+    phase("compare: writing the table and the figure", progress)
+    with folder as tmp:
+        write_text_atomic(tmp / "comparison.md", "\n".join(lines) + "\n")
+        write_text_atomic(tmp / "comparison.csv", "\n".join(csv_lines) + "\n")
+        plot_comparison(tmp / "comparison.png", rows, "drag-optimal vs minimum effort vs quintic baseline")
     if progress:
         print(f"wrote {out}/comparison.md", file=sys.stderr)
     return out / "comparison.md"

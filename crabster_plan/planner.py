@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from .atomic import check_ipopt_interrupt
 from .collocation import Scheme, lagrange_coefficients, make_scheme
 from .compiled import compile_library
 from .errors import CrabsterError, InputError
@@ -488,6 +489,7 @@ class Transcription:
                 sys.stderr.write("\n")
         solve_time = time.perf_counter() - t0
         stats = solver.stats()
+        check_ipopt_interrupt(stats)
         sol = self._solution(np.asarray(res["x"]).ravel(), stats, solve_time)
         if not stats["success"]:
             raise SolveError(self._failure_message(np.asarray(res["x"]).ravel(), stats), stats["return_status"],

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .atomic import raise_if_interrupt
 from .errors import CrabsterError
 from .model.leg_model import GRAVITY, LegModel
 
@@ -98,6 +99,7 @@ def simulate(model: LegModel, t, tau, q0, qd0, flow=(0.0, 0.0, 0.0), gravity=GRA
     try:
         X = np.asarray(step.mapaccum("sim", K)(x0, P))
     except RuntimeError as exc:
+        raise_if_interrupt(exc)  # Ctrl-C inside CasADi: an interrupt, not a failed simulation
         raise SimulationError(f"simulation with {method} failed: {str(exc).splitlines()[-1][:200]}") from None
     bad = np.where(~np.all(np.isfinite(X), axis=0))[0]
     if bad.size:

@@ -51,6 +51,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from .atomic import check_ipopt_interrupt
 from .collocation import Scheme, make_scheme
 from .compiled import compile_library
 from .model.actuators import electrical_power
@@ -669,6 +670,7 @@ class StrokeTranscription:
                 sys.stderr.write("\n")
         solve_time = time.perf_counter() - t0
         stats = solver.stats()
+        check_ipopt_interrupt(stats)
         xs = np.asarray(res["x"]).ravel()
         sol = self._solution(xs, stats, solve_time)
         if not stats["success"]:

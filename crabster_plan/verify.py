@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .atomic import raise_if_interrupt
 from .model.actuators import electrical_power, envelope_ratio, motor_current
 from .model.hydrodynamics import RECOMMENDED
 from .model.leg_model import TERM_OUTPUTS, LegModel
@@ -101,7 +102,11 @@ def _restart_drift(model: LegModel, traj: Trajectory, flow, g, horizon: float, s
     window = step.mapaccum("window", L)
     xs, ps = ca.MX.sym("x", X0.shape[0]), ca.MX.sym("p", P.shape[0], L)
     last = ca.Function("last", [xs, ps], [window(xs, ps)[:, -1]])
-    Xe = np.asarray(last.map(starts.size)(X0, P))
+    try:
+        Xe = np.asarray(last.map(starts.size)(X0, P))
+    except RuntimeError as exc:
+        raise_if_interrupt(exc)  # Ctrl-C inside CasADi: an interrupt, not a failed verification
+        raise
     if not np.all(np.isfinite(Xe)):
         raise SimulationError("the restart windows diverged")
     dq = np.abs(Xe[:n] - traj.q[:, starts + L])
