@@ -42,7 +42,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .atomic import write_atomic, write_text_atomic
+from .atomic import OutputFolder, phase, write_atomic, write_text_atomic
 from .compiled import version_info
 from .errors import CrabsterError
 from .model.actuators import electrical_power
@@ -625,39 +625,56 @@ class StrokeRun:
     retimed: list
 
 
+STROKE_FILES = ("stroke.csv", "stroke.npz", "stroke_UNVERIFIED.csv", "stroke_UNVERIFIED.npz", "stroke.json", "*.png")
+
+
 def run_stroke(problem_path: str, out_dir: str | None, plots: bool = True, retime: bool = True,
-               baseline: bool = True, verbose: bool = False, progress: bool = True, intervals: int | None = None
-               ) -> StrokeRun:
+               baseline: bool = True, verbose: bool = False, progress: bool = True, intervals: int | None = None,
+               shown_dir: str | None = None) -> StrokeRun:
     """Solve, evaluate, verify, compare with the baseline, retime, export and plot one stroke problem. Raises
-    :class:`~crabster_plan.planner.SolveError` or :class:`StrokeVerificationError` (after writing the
-    UNVERIFIED export)."""
+    :class:`~crabster_plan.planner.SolveError` or :class:`StrokeVerificationError` (after committing the
+    UNVERIFIED export). ``out_dir`` is one transaction (:class:`~crabster_plan.atomic.OutputFolder`): the
+    previous folder is replaced only when the run completes; ``shown_dir`` is the folder named in messages
+    (default ``out_dir``)."""
     import dataclasses
 
     problem = load_stroke_problem(problem_path)
     if intervals is not None:
         problem = dataclasses.replace(problem, intervals=intervals)
+    folder = None if out_dir is None else OutputFolder(out_dir, files=STROKE_FILES, folders=("retimed",),
+                                                       markers=("stroke.json",), command="stroke")
+    shown = shown_dir or out_dir
+    phase(f"{problem.name}: building the NLP", progress)
     tr = StrokeTranscription(problem)
+    phase(f"{problem.name}: solving ({problem.intervals} intervals)", progress)
     sol = tr.solve(verbose=verbose, progress=progress)
+    phase(f"{problem.name}: evaluating and verifying with the exact model", progress)
     ex = ExactModels(problem)
     ev = evaluate(problem, motion_of_solution(sol), ex)
     ver = verify_stroke(problem, sol, ev, ex)
+    if baseline:
+        phase(f"{problem.name}: evaluating the sinusoidal baseline", progress)
     base = evaluate(problem, baseline_stroke(problem, sol), ex) if baseline else None
+    if retime and _has_actuators(problem):
+        phase(f"{problem.name}: retiming for the actuators (TOPP-RA)", progress)
     retimed = retime_stroke(problem, sol, ex) if retime and _has_actuators(problem) else []
-    if out_dir is not None:
-        out = Path(out_dir)
-        export_stroke(problem, sol, ev, ver, out, base, retimed)
-        if retimed:
-            export_retimed_periods(problem, retimed, ex, float(np.mean(sol.U)), out)
-        if plots:
-            from .stroke_plots import plot_stroke
+    if folder is not None:
+        with folder as out:
+            phase(f"{problem.name}: exporting", progress)
+            export_stroke(problem, sol, ev, ver, out, base, retimed)
+            if retimed:
+                export_retimed_periods(problem, retimed, ex, float(np.mean(sol.U)), out)
+            if plots:
+                from .stroke_plots import plot_stroke
 
-            plot_stroke(out, problem, ev, base, ex)
+                phase(f"{problem.name}: plotting", progress)
+                plot_stroke(out, problem, ev, base, ex)
     run = StrokeRun(problem, sol, ev, ver, base, retimed)
     if progress:
-        print(report_text(run) + (f"\n  wrote {out_dir}/" if out_dir else ""))
+        print(report_text(run) + (f"\n  wrote {shown}/" if out_dir else ""))
     if not ver.passed:
         raise StrokeVerificationError(f"{problem.file}: the stroke fails verification: {'; '.join(ver.reasons)}"
-                                      + (f"; exported as {Path(out_dir) / 'stroke_UNVERIFIED.csv'}" if out_dir
+                                      + (f"; exported as {Path(shown) / 'stroke_UNVERIFIED.csv'}" if out_dir
                                          else ""))
     return run
 
@@ -691,25 +708,35 @@ def run_strokes(problem_paths: list[str], out_dir: str, plots: bool = True, reti
                 progress: bool = True, intervals: int | None = None) -> Path:
     """:func:`run_stroke` for each problem into ``out_dir/<problem name>/``, then ``out_dir/summary.md`` and
     ``summary.csv``: per problem the optimised stroke and the baseline with the exact model, and the gains.
-    Every problem is attempted; the first failure is raised after the table of the others is written."""
+    Every problem is attempted; the first failure is raised after the table of the others is written.
+
+    ``out_dir`` as a whole is one transaction (:class:`~crabster_plan.atomic.OutputFolder`): it then holds
+    exactly this run (the problems' folders, an UNVERIFIED one included, and a summary naming the failures) and
+    replaces the previous folder in one step; when no problem got as far as an export (solver failures), or on
+    an error or Ctrl-C, the previous folder stays byte-identical."""
+    names = [load_stroke_problem(path).name for path in problem_paths]
+    folder = OutputFolder(out_dir, files=("summary.md", "summary.csv"), folders=("*",), markers=("summary.md",),
+                          command="stroke")
     rows, failures = [], []
-    for path in problem_paths:
-        name = load_stroke_problem(path).name
-        try:
-            run = run_stroke(path, str(Path(out_dir) / name), plots=plots, retime=retime, progress=progress,
-                             intervals=intervals)
-        except CrabsterError as exc:
-            failures.append(exc)
-            print(f"crabster-plan: {exc}", file=sys.stderr)
-            continue
-        rows.append(run)
     cmd = "crabster-plan stroke " + " ".join(problem_paths) + f" -o {out_dir}"
     if intervals is not None:
         cmd += f" --intervals {intervals}"
-    path = write_summary(rows, Path(out_dir), cmd)
+    with folder as tmp:
+        for path, name in zip(problem_paths, names, strict=True):
+            try:
+                run = run_stroke(path, str(tmp / name), plots=plots, retime=retime, progress=progress,
+                                 intervals=intervals, shown_dir=str(Path(out_dir) / name))
+            except CrabsterError as exc:
+                failures.append(exc)
+                print(f"crabster-plan: {exc}", file=sys.stderr)
+                continue
+            rows.append(run)
+        if not any((tmp / name).exists() for name in names):
+            raise failures[0]  # nothing to commit: the previous folder stays as it was
+        path = write_summary(rows, tmp, cmd, failed=[str(e) for e in failures])
     if failures:
         raise failures[0]
-    return path
+    return Path(out_dir) / path.name
 
 
 def _gain(a: float, b: float) -> str:
@@ -718,7 +745,7 @@ def _gain(a: float, b: float) -> str:
     return f"n/a (baseline {b:.3g})"
 
 
-def write_summary(runs: list[StrokeRun], out: Path, command: str) -> Path:
+def write_summary(runs: list[StrokeRun], out: Path, command: str, failed: list[str] | tuple = ()) -> Path:
     lines = ["# Swimming strokes: optimised vs the naive sinusoidal baseline", "",
              "Every figure is recomputed with the exact model (eps = 0, recommended quadrature) over one period. "
              "Baseline: per joint a symmetric sinusoid with the optimised stroke's centre, half range and "
@@ -784,6 +811,8 @@ def write_summary(runs: list[StrokeRun], out: Path, command: str) -> Path:
             lines.append(f"| {name} | {r.leg} | {r.period:.4g} | {run.solution.period:.4g} | {r.sd_mismatch:.1e} | "
                          f"{'yes' if r.valid else 'NO: ' + '; '.join(r.reasons)} |")
         lines.append("")
+    if failed:
+        lines += ["## Not in the table (this run)", "", *(f"- {msg}" for msg in failed), ""]
     write_text_atomic(out / "summary.csv", "\n".join(csv_rows) + "\n")
     return write_text_atomic(out / "summary.md", "\n".join(lines))
 
