@@ -1026,7 +1026,13 @@ def bench_solve(output_dir: Path, s: Settings) -> Path:
             "wall time of the benchmark": f"{(datetime.now().astimezone() - started).total_seconds():.0f} s"}
     md = _render_solve(info, s, repeats, rear, rear_case, forward_case, scaling, baseline, rear_lowest,
                        build_rows, build_repeats)
-    path = write_text_atomic(Path(output_dir) / "bench_solve.md", md)
+    from .bench_stroke import strokes_section
+
+    path = Path(output_dir) / "bench_solve.md"
+    kept = strokes_section(path)  # `bench stroke`'s section of the file: the two benchmarks stay consistent
+    if kept is not None:
+        md = md.rstrip("\n") + "\n\n" + kept + "\n"
+    path = write_text_atomic(path, md)
     _progress(f"wrote {path}", "solve")
     return path
 

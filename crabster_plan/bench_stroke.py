@@ -30,7 +30,7 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from .atomic import write_text_atomic
+from .atomic import write_files_atomic
 from .bench import _cpu_name, _table, _verdict
 
 CASES = (("stroke_rear_leg.yaml", "single 4-DOF leg, 60 intervals", 3.0),
@@ -89,8 +89,10 @@ def bench_stroke(output_dir: Path, s) -> Path:
     load1 = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     section = _render(rows, gains, repeats, load0, load1)
     out = Path(output_dir)
-    path = write_text_atomic(out / "bench_stroke.md", "# Stroke solver benchmark\n\n" + section + "\n")
-    _splice(out / "bench_solve.md", section)
+    # the two files are one unit: both replaced together, or (error, Ctrl-C) neither
+    path = out / "bench_stroke.md"
+    write_files_atomic({path: "# Stroke solver benchmark\n\n" + section + "\n",
+                        out / "bench_solve.md": _spliced(out / "bench_solve.md", section)})
     _progress(f"wrote {path} and the strokes section of {out / 'bench_solve.md'}")
     return path
 
@@ -129,8 +131,8 @@ def _render(rows, gains, repeats, load0, load1) -> str:
     return "\n".join(lines)
 
 
-def _splice(path: Path, section: str) -> None:
-    """Replace (or append) the strokes section of ``path``, leaving the rest of the file as it is."""
+def _spliced(path: Path, section: str) -> str:
+    """The text of ``path`` with its strokes section replaced (or appended), the rest of the file as it is."""
     text = path.read_text(encoding="utf-8") if path.exists() else ""
     if BEGIN in text and END in text:
         head, rest = text.split(BEGIN, 1)
@@ -138,4 +140,12 @@ def _splice(path: Path, section: str) -> None:
         text = head + section + tail
     else:
         text = text.rstrip("\n") + ("\n\n" if text else "") + section + "\n"
-    write_text_atomic(path, text)
+    return text
+
+
+def strokes_section(path: Path) -> str | None:
+    """The strokes section of ``path`` (``bench solve`` keeps it when it rewrites ``bench_solve.md``)."""
+    text = path.read_text(encoding="utf-8") if path.exists() else ""
+    if BEGIN in text and END in text:
+        return BEGIN + text.split(BEGIN, 1)[1].split(END, 1)[0] + END
+    return None

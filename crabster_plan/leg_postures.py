@@ -57,7 +57,17 @@ from .model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature
 from .model.leg_model import GRAVITY, LegModel
 from .robot import Robot
 from .schema import Node, load_yaml
-from .study_io import check_run_args, csv_text, fmt, numbers, problem_leg, problem_robot, progress_line
+from .study_io import (
+    check_run_args,
+    csv_text,
+    fmt,
+    numbers,
+    phase,
+    posture_folder,
+    problem_leg,
+    problem_robot,
+    progress_line,
+)
 
 DEG = math.pi / 180.0
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
@@ -589,6 +599,7 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
     ``currents.csv`` and ``currents.png``, ``best_postures.png`` (the leg drawn in its best postures) and
     ``summary.md``."""
     out = check_run_args(workers, output_dir)
+    folder = posture_folder(out)
     problem = load_problem(problem_path)
     t0 = time.perf_counter()
     results = solve_all(problem, workers, progress)
@@ -598,21 +609,24 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
 
     model = problem.model()
     cases = [r for r in results if isinstance(r, SearchCase)]
-    files: list[Path] = []
-    if cases:
-        files.append(write_text_atomic(out / "searches.csv", searches_table(problem, cases)))
-        files.append(posture_plots.plot_leg_postures(out / "best_postures.png", model, problem, cases))
-    for r in results:
-        if isinstance(r, SweepOutcome):
-            files.append(write_text_atomic(out / f"{r.spec.name}.csv", sweep_table(r)))
-            marks = [c for c in cases if c.quantity == r.spec.quantity and c.velocity == r.spec.velocity]
-            files.append(posture_plots.plot_leg_sweep(out / f"{r.spec.name}.png", problem, r, marks))
-    currents = [r for r in results if isinstance(r, CurrentResult)]
-    if currents:
-        files.append(write_text_atomic(out / "currents.csv", currents_table(problem, currents)))
-        files.append(posture_plots.plot_leg_currents(out / "currents.png", problem, currents))
-    names = [f.name for f in files] + ["summary.md"]
-    files.append(write_text_atomic(out / "summary.md", summary_markdown(problem, results, names, seconds, workers)))
+    phase("postures: writing the tables and figures", progress)
+    with folder as tmp:
+        files: list[Path] = []
+        if cases:
+            files.append(write_text_atomic(tmp / "searches.csv", searches_table(problem, cases)))
+            files.append(posture_plots.plot_leg_postures(tmp / "best_postures.png", model, problem, cases))
+        for r in results:
+            if isinstance(r, SweepOutcome):
+                files.append(write_text_atomic(tmp / f"{r.spec.name}.csv", sweep_table(r)))
+                marks = [c for c in cases if c.quantity == r.spec.quantity and c.velocity == r.spec.velocity]
+                files.append(posture_plots.plot_leg_sweep(tmp / f"{r.spec.name}.png", problem, r, marks))
+        currents = [r for r in results if isinstance(r, CurrentResult)]
+        if currents:
+            files.append(write_text_atomic(tmp / "currents.csv", currents_table(problem, currents)))
+            files.append(posture_plots.plot_leg_currents(tmp / "currents.png", problem, currents))
+        names = [f.name for f in files] + ["summary.md"]
+        files.append(write_text_atomic(tmp / "summary.md", summary_markdown(problem, results, names, seconds, workers)))
+    files = [out / f.name for f in files]
     if progress:
         print(f"postures: wrote {len(files)} files to {out}", file=sys.stderr, flush=True)
     return LegPostureReport(problem, tuple(results), tuple(files), seconds)

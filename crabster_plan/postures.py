@@ -62,7 +62,7 @@ from .model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature
 from .model.leg_model import LegModel
 from .robot import Robot
 from .schema import Node, _suggest, load_yaml
-from .study_io import check_run_args, csv_text, problem_leg, problem_robot
+from .study_io import check_run_args, csv_text, phase, posture_folder, problem_leg, problem_robot
 
 DEG = math.pi / 180.0
 QUANTITIES = ("tau_fluid", "tau_drag", "tau_lift", "D")
@@ -1159,6 +1159,7 @@ def run_postures(problem_path: str | Path, output_dir: str | Path, workers: int 
     in parallel processes.
     """
     out = check_run_args(workers, output_dir)
+    folder = posture_folder(out)
     problem = load_problem(problem_path)
     results = solve_all(problem, workers, progress)
     checks = check_claims(problem, results, progress=progress and len(problem.sweeps) > 1)
@@ -1166,24 +1167,27 @@ def run_postures(problem_path: str | Path, output_dir: str | Path, workers: int 
 
     from . import plots  # matplotlib stays out of the core's imports
 
-    by_name = {r.sweep.name: r for r in results}
-    files: list[Path] = []
-    for r in results:
-        name = r.sweep.name
-        if len(r.sweep.axes) == 1:
-            files.append(write_text_atomic(out / f"{name}.csv", sweep_table(r, problem.quantity)))
-            marks = [(c.velocity, c.at_deg, f"paper {c.at_deg:g}°") for c in problem.claims
-                     if c.sweep == name and c.at_deg is not None and c.feature != "max_abs"]
-            files.append(plots.plot_sweep(out / f"{name}.png", r, problem.quantity, marks))
-        else:
-            lines = [(s, by_name[s.line]) for s in slices if s.map == name]
-            files.append(plots.plot_map(out / f"{name}.png", r, problem.quantity, lines))
-            if r.sweep.save_npz:
-                files.append(_write_npz(out / f"{name}.npz", r, problem.quantity))
-        files.append(write_text_atomic(out / f"{name}_features.csv", feature_table(r)))
-    names = [f.name for f in files] + ["summary.md"]
-    text = summary_markdown(problem, results, checks, slices, names)
-    files.append(write_text_atomic(out / "summary.md", text))
+    phase("postures: writing the tables and figures", progress)
+    with folder as tmp:
+        by_name = {r.sweep.name: r for r in results}
+        files: list[Path] = []
+        for r in results:
+            name = r.sweep.name
+            if len(r.sweep.axes) == 1:
+                files.append(write_text_atomic(tmp / f"{name}.csv", sweep_table(r, problem.quantity)))
+                marks = [(c.velocity, c.at_deg, f"paper {c.at_deg:g}°") for c in problem.claims
+                         if c.sweep == name and c.at_deg is not None and c.feature != "max_abs"]
+                files.append(plots.plot_sweep(tmp / f"{name}.png", r, problem.quantity, marks))
+            else:
+                lines = [(s, by_name[s.line]) for s in slices if s.map == name]
+                files.append(plots.plot_map(tmp / f"{name}.png", r, problem.quantity, lines))
+                if r.sweep.save_npz:
+                    files.append(_write_npz(tmp / f"{name}.npz", r, problem.quantity))
+            files.append(write_text_atomic(tmp / f"{name}_features.csv", feature_table(r)))
+        names = [f.name for f in files] + ["summary.md"]
+        text = summary_markdown(problem, results, checks, slices, names)
+        files.append(write_text_atomic(tmp / "summary.md", text))
+    files = [out / f.name for f in files]
     if progress:
         print(f"postures: wrote {len(files)} files to {out}", file=sys.stderr, flush=True)
     return PostureReport(problem, tuple(results), tuple(checks), tuple(slices), tuple(files))

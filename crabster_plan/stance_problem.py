@@ -48,7 +48,7 @@ from .robot import Robot
 from .schema import Node, load_yaml
 from .stance import DEG, Stance, StanceConditions, StanceModel, current_from, evaluate_stance, nominal_stance
 from .stance_optimise import OBJECTIVES, StanceOptimisation, endurance, optimise_stance, stance_current_sweep
-from .study_io import check_run_args, csv_text, fmt, numbers, problem_robot, progress_line
+from .study_io import check_run_args, csv_text, fmt, numbers, phase, posture_folder, problem_robot, progress_line
 
 
 def _fmt(x: float | None, digits: int = 4) -> str:
@@ -521,6 +521,7 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
     (atomically). ``workers > 1`` runs the sweep's and the endurance study's bearings in that many processes
     (``spawn``); the numbers do not depend on it."""
     out = check_run_args(workers, output_dir)
+    folder = posture_folder(out)
     problem = load_problem(problem_path)
     t0 = time.perf_counter()
     model = StanceModel(problem.robot)
@@ -561,27 +562,30 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
 
     from . import posture_plots  # matplotlib stays out of the core's imports
 
-    files: list[Path] = []
-    if results:
-        files.append(write_text_atomic(out / "cases.csv", cases_table(model, results)))
-        files.append(write_text_atomic(out / "foot_forces.csv", foot_forces_table(model, results)))
-        for r in results:
-            files.append(posture_plots.plot_stance(out / f"stance_{r.case.name}.png", model, r))
-    if rows:
-        files.append(write_text_atomic(out / "sweep.csv", sweep_table(model, problem.sweep, rows)))
-        files.append(posture_plots.plot_stance_sweep(out / "sweep.png", problem, rows))
-    for g in grids:
-        files.append(write_text_atomic(out / f"{g.spec.name}.csv", grid_table(g)))
-        files.append(posture_plots.plot_stance_grid(out / f"{g.spec.name}.png", problem, g))
-    if endurances:
-        files.append(write_text_atomic(out / "endurance.csv", endurance_table(model, endurances)))
-        files.append(posture_plots.plot_endurance(out / "endurance.png", problem, endurances))
-    names = [f.name for f in files] + ["summary.md"]
-    files.append(write_text_atomic(out / "summary.md", summary_markdown(problem, model, results, rows,
-                                                                         sweep_seconds, names, seconds,
-                                                                         endurances,
-                                                                         sum(e.seconds for e in endurances),
-                                                                         workers, grids)))
+    phase("postures: writing the tables and figures", progress)
+    with folder as tmp:
+        files: list[Path] = []
+        if results:
+            files.append(write_text_atomic(tmp / "cases.csv", cases_table(model, results)))
+            files.append(write_text_atomic(tmp / "foot_forces.csv", foot_forces_table(model, results)))
+            for r in results:
+                files.append(posture_plots.plot_stance(tmp / f"stance_{r.case.name}.png", model, r))
+        if rows:
+            files.append(write_text_atomic(tmp / "sweep.csv", sweep_table(model, problem.sweep, rows)))
+            files.append(posture_plots.plot_stance_sweep(tmp / "sweep.png", problem, rows))
+        for g in grids:
+            files.append(write_text_atomic(tmp / f"{g.spec.name}.csv", grid_table(g)))
+            files.append(posture_plots.plot_stance_grid(tmp / f"{g.spec.name}.png", problem, g))
+        if endurances:
+            files.append(write_text_atomic(tmp / "endurance.csv", endurance_table(model, endurances)))
+            files.append(posture_plots.plot_endurance(tmp / "endurance.png", problem, endurances))
+        names = [f.name for f in files] + ["summary.md"]
+        files.append(write_text_atomic(tmp / "summary.md", summary_markdown(problem, model, results, rows,
+                                                                             sweep_seconds, names, seconds,
+                                                                             endurances,
+                                                                             sum(e.seconds for e in endurances),
+                                                                             workers, grids)))
+    files = [out / f.name for f in files]
     if progress:
         print(f"postures: wrote {len(files)} files to {out}", file=sys.stderr, flush=True)
     return StanceRunReport(problem, tuple(results), tuple(rows), tuple(files), seconds, sweep_seconds,

@@ -9,6 +9,7 @@ import io
 import math
 from pathlib import Path
 
+from .atomic import OutputFolder, phase  # noqa: F401 (phase: for the studies)
 from .errors import InputError
 from .robot import Robot, load_robot
 from .schema import Node, check_number
@@ -48,6 +49,14 @@ def check_run_args(workers: object, output_dir: str | Path) -> Path:
     if out.exists() and not out.is_dir():
         raise InputError(None, "--output", f"expected a folder, {out} is a file")
     return out
+
+
+def posture_folder(out: Path) -> OutputFolder:
+    """The output folder of a posture study as one transaction (:class:`~crabster_plan.atomic.OutputFolder`):
+    checked now, before any work; written into a temporary sibling; replacing the previous folder in one step
+    when the study completes (an error or Ctrl-C leaves it byte-identical)."""
+    return OutputFolder(out, files=("*.csv", "*.png", "*.npz", "summary.md"), markers=("summary.md",),
+                        command="postures")
 
 
 def csv_text(rows: list[list]) -> str:

@@ -304,3 +304,66 @@ def test_solve_says_what_it_is_doing_when_piped(verified, tmp_path, capsys):
     err = capsys.readouterr().err
     for phase in ("building the NLP", "solving", "verifying", "exporting", "retiming"):
         assert f"rear_leg_swing: {phase}" in err, err
+
+
+# ---- compare and stroke: the same discipline ------------------------------------------------------------------
+def fake_folder(folder: Path, files: dict[str, str]) -> dict[str, str]:
+    for name, text in files.items():
+        (folder / name).parent.mkdir(parents=True, exist_ok=True)
+        (folder / name).write_text(text, encoding="utf-8")
+    return snapshot(folder)
+
+
+def test_compare_interrupted_while_plotting_leaves_the_previous_folder(tmp_path, capsys, monkeypatch):
+    import crabster_plan.plots as plots
+
+    problem = swing(tmp_path)
+    out = tmp_path / "plans"
+    snap = fake_folder(out, {"comparison.md": "# previous\n", "comparison.csv": "problem\n", "comparison.png": "png"})
+    monkeypatch.setattr(plots, "plot_comparison", _interrupt)
+    capsys.readouterr()
+    assert main(["compare", str(problem), "-o", str(out), "--quiet"]) == 130
+    assert capsys.readouterr().err.strip() == "crabster-plan: interrupted"
+    assert snapshot(out) == snap
+    assert leftovers(out) == []
+
+
+def test_stroke_interrupted_while_exporting_leaves_the_previous_folder(tmp_path, capsys, monkeypatch):
+    import crabster_plan.stroke as stroke
+
+    out = tmp_path / "strokes"
+    snap = fake_folder(out, {"summary.md": "# previous\n", "summary.csv": "problem\n",
+                             "rear_leg_stroke/stroke.json": "{}\n", "rear_leg_stroke/stroke.csv": "t\n"})
+    monkeypatch.setattr(stroke, "export_stroke", _interrupt)
+    capsys.readouterr()
+    assert main(["stroke", str(PROBLEMS / "stroke_rear_leg.yaml"), "-o", str(out), "--intervals", "10",
+                 "--no-retime", "--no-plots", "--quiet"]) == 130
+    assert capsys.readouterr().err.strip() == "crabster-plan: interrupted"
+    assert snapshot(out) == snap
+    assert leftovers(out) == [] and leftovers(out / "rear_leg_stroke") == []
+
+
+def test_bench_files_are_written_as_one_unit(tmp_path, monkeypatch):
+    """``bench stroke`` writes bench_stroke.md and its section of bench_solve.md together, or neither."""
+    import crabster_plan.atomic as atomic
+
+    a, b = tmp_path / "bench_stroke.md", tmp_path / "bench_solve.md"
+    a.write_text("old a\n", encoding="utf-8")
+    b.write_text("old b\n", encoding="utf-8")
+    real = Path.write_text
+    calls = []
+
+    def flaky(self, *args, **kwargs):
+        calls.append(self)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(atomic.Path, "write_text", flaky)
+    with pytest.raises(KeyboardInterrupt):
+        atomic.write_files_atomic({a: "new a\n", b: "new b\n"})
+    monkeypatch.setattr(atomic.Path, "write_text", real)
+    assert a.read_text(encoding="utf-8") == "old a\n" and b.read_text(encoding="utf-8") == "old b\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bench_solve.md", "bench_stroke.md"]
+    atomic.write_files_atomic({a: "new a\n", b: "new b\n"})
+    assert a.read_text(encoding="utf-8") == "new a\n" and b.read_text(encoding="utf-8") == "new b\n"
