@@ -226,3 +226,37 @@ def phase(label: str, show: bool = True) -> None:
     """One progress line on stderr (flushed, also when piped): what a command is doing now."""
     if show:
         print(label, file=sys.stderr, flush=True)
+
+
+def _ignore_sigint() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+class worker_pool:  # noqa: N801 (used like a function: ``with worker_pool(n) as pool``)
+    """A ``spawn`` process pool for the long studies whose workers leave Ctrl-C to the main process: on Ctrl-C
+    (or any error) in the main process the pending jobs are cancelled and the workers stopped at once, so the
+    command ends with the single "interrupted" line instead of waiting for them or printing their tracebacks."""
+
+    def __init__(self, max_workers: int) -> None:
+        from concurrent.futures import ProcessPoolExecutor
+        from multiprocessing import get_context
+
+        self.pool = ProcessPoolExecutor(max_workers=max_workers, mp_context=get_context("spawn"),
+                                        initializer=_ignore_sigint)
+
+    def __enter__(self):
+        return self.pool
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        if exc_type is None:
+            self.pool.shutdown(wait=True)
+            return False
+        procs = list((getattr(self.pool, "_processes", None) or {}).values())
+        self.pool.shutdown(wait=False, cancel_futures=True)
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            p.join(5)
+        return False

@@ -43,15 +43,14 @@ import math
 import re
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass
-from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
 
 from . import posture_search as ps
-from .atomic import write_text_atomic
+from .atomic import worker_pool, write_text_atomic
 from .errors import InputError
 from .model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature
 from .model.leg_model import GRAVITY, LegModel
@@ -441,7 +440,7 @@ def solve_all(problem: LegPostureProblem, workers: int = 1, progress: bool = Tru
             results[k - 1] = run_job(problem, job, model)
             report(k, job)
     else:
-        with ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=get_context("spawn")) as pool:
+        with worker_pool(min(workers, len(todo))) as pool:
             futures = {pool.submit(_job_in_process, problem.file, job): n for n, job in enumerate(todo)}
             for k, fut in enumerate(as_completed(futures), start=1):
                 n = futures[fut]

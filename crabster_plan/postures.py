@@ -49,14 +49,13 @@ import math
 import re
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass, replace
-from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
 
-from .atomic import write_atomic, write_text_atomic
+from .atomic import worker_pool, write_atomic, write_text_atomic
 from .errors import InputError
 from .model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature
 from .model.leg_model import LegModel
@@ -651,7 +650,7 @@ def solve_all(problem: PostureProblem, workers: int = 1, progress: bool = True) 
             results[i] = solve_sweep(problem, problem.sweeps[i])
             report(i + 1, results[i])
     else:
-        with ProcessPoolExecutor(max_workers=min(workers, total), mp_context=get_context("spawn")) as pool:
+        with worker_pool(min(workers, total)) as pool:
             futures = {pool.submit(_solve_job, problem, i): i for i in range(total)}
             for k, fut in enumerate(as_completed(futures), start=1):
                 results[futures[fut]] = fut.result()

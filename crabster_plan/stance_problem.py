@@ -544,10 +544,11 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
         for k, job in enumerate(jobs, start=1):
             finished(k, job, bearing_job(problem, *job, model=model, nominal=nominal))
     else:
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-        from multiprocessing import get_context
+        from concurrent.futures import as_completed
 
-        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=get_context("spawn")) as pool:
+        from .atomic import worker_pool
+
+        with worker_pool(min(workers, len(jobs))) as pool:
             futures = {pool.submit(_bearing_in_process, problem.file, *job): job for job in jobs}
             for k, fut in enumerate(as_completed(futures), start=1):
                 finished(k, futures[fut], fut.result())

@@ -367,3 +367,20 @@ def test_bench_files_are_written_as_one_unit(tmp_path, monkeypatch):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bench_solve.md", "bench_stroke.md"]
     atomic.write_files_atomic({a: "new a\n", b: "new b\n"})
     assert a.read_text(encoding="utf-8") == "new a\n" and b.read_text(encoding="utf-8") == "new b\n"
+
+
+def test_worker_pool_stops_its_workers_on_ctrl_c():
+    """The posture studies' process pool: Ctrl-C in the main process stops the workers at once (no waiting for
+    their jobs, no tracebacks from them)."""
+    import time
+
+    from crabster_plan.atomic import worker_pool
+
+    t0 = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt), worker_pool(1) as pool:
+        pool.submit(time.sleep, 60)
+        time.sleep(0.5)
+        procs = list(pool._processes.values())
+        raise KeyboardInterrupt
+    assert time.perf_counter() - t0 < 20
+    assert procs and not any(p.is_alive() for p in procs)
