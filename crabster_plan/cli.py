@@ -313,7 +313,7 @@ def _plot_problem(folder: Path, meta: dict, meta_path: Path, given: str | None) 
 
 
 def cmd_plot(args) -> int:
-    from .atomic import OutputFolder
+    from .atomic import OutputFolder, phase
     from .export import load_warm_start
     from .pipeline import write_plots
     from .problem import load_problem
@@ -329,7 +329,9 @@ def cmd_plot(args) -> int:
     problem = load_problem(_plot_problem(folder, meta if isinstance(meta, dict) else {}, meta_path, args.problem))
     knots = load_warm_start(folder)
     traj = Trajectory(knots["t"], knots["q"], knots["qd"], knots["qdd"], problem.leg.joint_names)
+    phase(f"{problem.name}: evaluating the exact model on the fine grid")
     ver = verify(problem, traj, simulate_drift=False)
+    phase(f"{problem.name}: plotting")
     # the redraw is a transaction of its own: the folder's files linked into a temporary sibling, the figures
     # drawn there, then the folder replaced in one step (Ctrl-C or an error leaves it byte-identical)
     with OutputFolder(folder, files=("*",), folders=("*",), command="plot") as tmp:

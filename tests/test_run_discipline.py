@@ -291,7 +291,9 @@ def test_ctrl_c_while_plotting_leaves_the_folder_byte_identical(verified, tmp_pa
     monkeypatch.setattr(plots, "plot_stick_strip", _interrupt)
     capsys.readouterr()
     assert main(["plot", str(out)]) == 130
-    assert capsys.readouterr().err.strip() == "crabster-plan: interrupted"
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1] == "crabster-plan: interrupted" and err[:-1] == ["rear_leg_swing: evaluating the exact model on "
+                                                                   "the fine grid", "rear_leg_swing: plotting"], err
     assert snapshot(out) == snap
     assert leftovers(out) == []
 
