@@ -386,3 +386,26 @@ def test_worker_pool_stops_its_workers_on_ctrl_c():
         raise KeyboardInterrupt
     assert time.perf_counter() - t0 < 20
     assert procs and not any(p.is_alive() for p in procs)
+
+
+def test_postures_interrupted_while_writing_leaves_the_previous_folder(tmp_path, capsys, monkeypatch):
+    import crabster_plan.postures as postures
+
+    out = tmp_path / "scara"
+    snap = fake_folder(out, {"summary.md": "# previous\n", "fig7.csv": "angle_deg\n", "fig7.png": "png"})
+    monkeypatch.setattr(postures, "summary_markdown", _interrupt)
+    capsys.readouterr()
+    assert main(["postures", str(PROBLEMS / "scara_paper.yaml"), "-o", str(out)]) == 130
+    assert capsys.readouterr().err.strip().splitlines()[-1] == "crabster-plan: interrupted"
+    assert snapshot(out) == snap
+    assert leftovers(out) == []
+
+
+def test_postures_refuses_a_folder_of_other_files(tmp_path, capsys):
+    out = tmp_path / "mine"
+    fake_folder(out, {"notes.txt": "mine\n"})
+    capsys.readouterr()
+    assert main(["postures", str(PROBLEMS / "scara_paper.yaml"), "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "notes.txt" in err[0], err
+    assert (out / "notes.txt").read_text(encoding="utf-8") == "mine\n"
