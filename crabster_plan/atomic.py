@@ -113,6 +113,7 @@ class OutputFolder:
         self.files, self.folders, self.markers, self.command = files, folders, markers, command
         target = self.path.resolve() if self.path.is_symlink() else self.path.absolute()
         self.target = target
+        self._recover()
         if target.exists() and not target.is_dir():
             raise InputError(str(self.path), None, "expected an output folder; this is a file")
         if target.is_dir():
@@ -132,6 +133,21 @@ class OutputFolder:
             raise InputError(str(self.path), None, f"cannot create the output folder here ({parent} is not a "
                              "writable folder)")
         self.tmp = target.parent / f".{target.name}.tmp-{os.getpid()}"
+
+    def _recover(self) -> None:
+        """A run killed outright (SIGKILL, power) between the two renames of its commit left the previous folder
+        as ``.DIR.old-<pid>`` and no DIR: put it back. Old folders beside a DIR are deleted."""
+        parent, name = self.target.parent, self.target.name
+        if not parent.is_dir():
+            return
+        for old in sorted(parent.glob(f".{name}.old-*")):
+            pid = old.name.rsplit("-", 1)[-1]
+            if not pid.isdigit() or _pid_alive(int(pid)):
+                continue
+            if not self.target.exists():
+                os.rename(old, self.target)
+            else:
+                shutil.rmtree(old, ignore_errors=True)
 
     def _owned(self, entry: Path) -> bool:
         from fnmatch import fnmatch

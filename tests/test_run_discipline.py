@@ -409,3 +409,21 @@ def test_postures_refuses_a_folder_of_other_files(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "notes.txt" in err[0], err
     assert (out / "notes.txt").read_text(encoding="utf-8") == "mine\n"
+
+
+def test_a_commit_killed_between_its_renames_is_recovered(tmp_path):
+    """SIGKILL between moving the previous folder aside and moving the new one in: the next run puts the
+    previous folder back before anything else."""
+    from crabster_plan.atomic import OutputFolder
+
+    out = tmp_path / "out"
+    old = tmp_path / ".out.old-999999999"  # a process that does not exist
+    fake_folder(old, {"solution.json": "{}\n", "trajectory.csv": "t\n"})
+    stale = tmp_path / ".out.tmp-999999999"
+    fake_folder(stale, {"trajectory.csv": "half\n"})
+    folder = OutputFolder(out, files=("solution.json", "trajectory.csv"), markers=("solution.json",))
+    assert sorted(p.name for p in out.iterdir()) == ["solution.json", "trajectory.csv"]
+    with folder as tmp:
+        (tmp / "solution.json").write_text("{\"new\": true}\n", encoding="utf-8")
+    assert sorted(p.name for p in out.iterdir()) == ["solution.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
