@@ -238,6 +238,37 @@ def check_ipopt_interrupt(stats: dict) -> None:
         raise KeyboardInterrupt
 
 
+class watch_interrupts:  # noqa: N801 (used like a function: ``with watch_interrupts():``)
+    """Around a CasADi/IPOPT call: a Ctrl-C inside it may come back as a solver status
+    (``NonIpopt_Exception_Thrown`` when it hit a function evaluation, ``User_Requested_Stop`` in a callback) or a
+    RuntimeError; note the signal and raise KeyboardInterrupt after the call whatever it returned."""
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        self.hit, self.previous = False, None
+        if threading.current_thread() is threading.main_thread():
+            prev = signal.getsignal(signal.SIGINT)
+            if callable(prev):
+                def note(signum, frame):
+                    self.hit = True
+                    prev(signum, frame)
+
+                self.previous = prev
+                signal.signal(signal.SIGINT, note)
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        import signal
+
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+        if self.hit and exc_type is not KeyboardInterrupt:
+            raise KeyboardInterrupt from None
+        return False
+
+
 def phase(label: str, show: bool = True) -> None:
     """One progress line on stderr (flushed, also when piped): what a command is doing now."""
     if show:

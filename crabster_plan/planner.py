@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from .atomic import check_ipopt_interrupt
+from .atomic import check_ipopt_interrupt, watch_interrupts
 from .collocation import Scheme, lagrange_coefficients, make_scheme
 from .compiled import compile_library
 from .errors import CrabsterError, InputError
@@ -483,7 +483,8 @@ class Transcription:
         solver = ca.nlpsol("plan", "ipopt", self.nlp, opts)
         t0 = time.perf_counter()
         try:
-            res = solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
+            with watch_interrupts():
+                res = solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
         finally:
             if cb is not None and sys.stderr.isatty():
                 sys.stderr.write("\n")

@@ -427,3 +427,34 @@ def test_a_commit_killed_between_its_renames_is_recovered(tmp_path):
         (tmp / "solution.json").write_text("{\"new\": true}\n", encoding="utf-8")
     assert sorted(p.name for p in out.iterdir()) == ["solution.json"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_ctrl_c_swallowed_by_ipopt_is_an_interrupt(verified, tmp_path, capsys, monkeypatch):
+    """Ctrl-C that lands in a function evaluation inside IPOPT comes back as NonIpopt_Exception_Thrown (seen with a
+    real SIGINT on `stroke`): still exit 130, not a solver failure."""
+    import contextlib
+    import signal
+
+    import crabster_plan.planner as planner
+
+    problem, out, snap = fresh_copy(verified, tmp_path)
+
+    class Swallowing:
+        def __init__(self, *args, **kwargs):
+            pass
+
+        def __call__(self, **kwargs):
+            import numpy as np
+
+            with contextlib.suppress(KeyboardInterrupt):  # what CasADi does with a Ctrl-C in its callbacks
+                signal.raise_signal(signal.SIGINT)
+            return {"x": np.zeros(1)}
+
+        def stats(self):
+            return {"return_status": "NonIpopt_Exception_Thrown", "success": False}
+
+    monkeypatch.setattr(planner.ca, "nlpsol", Swallowing)
+    capsys.readouterr()
+    assert main(["solve", str(problem), "-o", str(out), "--quiet"]) == 130
+    assert capsys.readouterr().err.strip() == "crabster-plan: interrupted"
+    assert snapshot(out) == snap
