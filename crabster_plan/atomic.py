@@ -184,6 +184,7 @@ class OutputFolder:
     def commit(self) -> Path:
         """Move the temporary folder into place: the previous folder (if any) is replaced in one step."""
         old = self.target.parent / f".{self.target.name}.old-{os.getpid()}"
+        check_interrupted()  # a Ctrl-C swallowed during the run: never commit it
         with _DeferInterrupt():
             had_old = self.target.exists()
             if had_old:
@@ -269,8 +270,53 @@ class watch_interrupts:  # noqa: N801 (used like a function: ``with watch_interr
         return False
 
 
+_noted = {"interrupt": False}
+
+
+class note_interrupts:  # noqa: N801 (used like a function: ``with note_interrupts():``)
+    """For the whole of a command (the CLI's ``main``): remember every Ctrl-C, so that one swallowed on the way
+    (CasADi catches exceptions in some of its C++ paths) still ends the command: :func:`phase` and the commit
+    of an :class:`OutputFolder` raise KeyboardInterrupt once a Ctrl-C was noted, and so does the end of the
+    block."""
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        _noted["interrupt"] = False
+        self.previous = None
+        if threading.current_thread() is threading.main_thread():
+            prev = signal.getsignal(signal.SIGINT)
+            if callable(prev):
+                def note(signum, frame):
+                    _noted["interrupt"] = True
+                    prev(signum, frame)
+
+                self.previous = prev
+                signal.signal(signal.SIGINT, note)
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        import signal
+
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+        hit, _noted["interrupt"] = _noted["interrupt"], False
+        if hit and exc_type is not KeyboardInterrupt:  # also when the swallowed Ctrl-C became an error
+            raise KeyboardInterrupt from None
+        return False
+
+
+def check_interrupted() -> None:
+    """Raise KeyboardInterrupt if a Ctrl-C was noted (and perhaps swallowed) since the command started."""
+    if _noted["interrupt"]:
+        raise KeyboardInterrupt
+
+
 def phase(label: str, show: bool = True) -> None:
-    """One progress line on stderr (flushed, also when piped): what a command is doing now."""
+    """One progress line on stderr (flushed, also when piped): what a command is doing now. Also the place where a
+    Ctrl-C that was swallowed on the way ends the command (:func:`check_interrupted`)."""
+    check_interrupted()
     if show:
         print(label, file=sys.stderr, flush=True)
 

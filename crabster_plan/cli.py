@@ -530,8 +530,11 @@ def _join_negative_vectors(argv: list[str]) -> list[str]:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(_join_negative_vectors(list(sys.argv[1:] if argv is None else argv)))
+    from .atomic import note_interrupts
+
     try:
-        return args.func(args)
+        with note_interrupts():
+            return args.func(args)
     except CrabsterError as exc:
         print(f"crabster-plan: error: {exc}", file=sys.stderr)
         return exc.exit_code

@@ -458,3 +458,27 @@ def test_ctrl_c_swallowed_by_ipopt_is_an_interrupt(verified, tmp_path, capsys, m
     assert main(["solve", str(problem), "-o", str(out), "--quiet"]) == 130
     assert capsys.readouterr().err.strip() == "crabster-plan: interrupted"
     assert snapshot(out) == snap
+
+
+def test_a_ctrl_c_swallowed_anywhere_still_ends_the_command(verified, tmp_path, capsys, monkeypatch):
+    """A real SIGINT whose KeyboardInterrupt something swallows (as some CasADi paths do) is noted: the command
+    ends with exit 130 at the next phase, before any commit."""
+    import contextlib
+    import signal
+
+    import crabster_plan.pipeline as pipeline
+
+    problem, out, snap = fresh_copy(verified, tmp_path)
+    real = pipeline.Transcription
+
+    def swallowing(*args, **kwargs):
+        with contextlib.suppress(KeyboardInterrupt):
+            signal.raise_signal(signal.SIGINT)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(pipeline, "Transcription", swallowing)
+    capsys.readouterr()
+    assert main(["solve", str(problem), "-o", str(out), "--quiet"]) == 130
+    assert capsys.readouterr().err.strip() == "crabster-plan: interrupted"
+    assert snapshot(out) == snap
+    assert leftovers(out) == []
