@@ -12,6 +12,7 @@ import io
 import json
 import math
 import os
+import shutil
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -334,13 +335,14 @@ def _check_path_limits(source: str, leg, q: np.ndarray) -> None:
 
 
 def cmd_retime(args) -> int:
+    from crabster_plan.io.atomic import OutputFolder
     from crabster_plan.io.errors import VerificationError
     from crabster_plan.model.constants import GRAVITY
     from crabster_plan.model.hydrodynamics import RECOMMENDED
     from crabster_plan.model.leg_model import LegModel
     from crabster_plan.model.robot import load_robot
     from crabster_plan.motion.trajectory import Trajectory
-    from crabster_plan.plan.run import _path_knots, retime_path
+    from crabster_plan.plan.run import RETIME_FILES, _path_knots, retime_path
 
     robot = load_robot(args.robot)
     leg = _choose_leg(robot, args.leg)
@@ -351,6 +353,7 @@ def cmd_retime(args) -> int:
         raise InputError(None, "--duration", f"expected a positive duration in seconds, got {args.duration}")
     if args.dt is not None and not (args.dt > 0 and math.isfinite(args.dt)):
         raise InputError(None, "--dt", f"expected a positive time step in seconds, got {args.dt}")
+    folder = OutputFolder(args.output, files=RETIME_FILES, markers=("retimed.json",), command="retime")
     q = _read_path(args.source, leg, args.rad)
     if q.shape[0] != leg.dof:
         raise InputError(args.source, None, f"expected a path of leg {leg.name} ({leg.dof} joints), got "
@@ -363,8 +366,9 @@ def cmd_retime(args) -> int:
         raise InputError(args.source, None, "expected at least two distinct waypoints")
     _check_output_dir(args.output)
     model = LegModel(robot, leg, RECOMMENDED)
-    res = retime_path(model, knots, flow, gravity, Path(args.output), args.duration, args.gridpoints, args.dt,
-                      envelope=not args.no_envelope, meta={"source": args.source})
+    with folder as tmp:
+        res = retime_path(model, knots, flow, gravity, tmp, args.duration, args.gridpoints, args.dt,
+                          envelope=not args.no_envelope, meta={"source": args.source})
     print(f"wrote {args.output}/")
     if not res.valid:
         raise VerificationError(f"{args.source}: the retimed trajectory breaks a limit: {'; '.join(res.reasons)}")
@@ -400,7 +404,36 @@ def cmd_validate(args) -> int:
     return 2 if failed else 0
 
 
+def _plot_problem(folder: Path, meta: dict, meta_path: Path, given: str | None) -> str:
+    """The problem file of a solve folder: ``--problem`` if given, else found from the folder (the path stored
+    relative to it, then the stored path relative to the working directory and to the folder's ancestors) and
+    refused when its SHA-256 differs from the one the run stored."""
+    import hashlib
+
+    if given is not None:
+        return given
+    stored = meta.get("problem_file")
+    if not isinstance(stored, str):
+        raise InputError(str(meta_path), "problem_file", "expected the problem file's path; give --problem FILE")
+    cands = []
+    if isinstance(meta.get("problem_file_from_output"), str):
+        cands.append(folder / meta["problem_file_from_output"])
+    cands.append(Path(stored))
+    if not Path(stored).is_absolute():
+        cands += [anc / stored for anc in folder.absolute().parents]
+    found = next((c for c in cands if c.is_file()), None)
+    if found is None:
+        raise InputError(str(meta_path), "problem_file", f"the problem file {stored} is not found from the working "
+                         f"directory or from {folder}; give --problem FILE")
+    want = meta.get("problem_sha256")
+    if want and hashlib.sha256(found.read_bytes()).hexdigest() != want:
+        raise InputError(str(found), None, f"changed since it was solved into {folder} (SHA-256 differs from "
+                         "solution.json); redraw with --problem FILE to use it as it is now")
+    return str(found)
+
+
 def cmd_plot(args) -> int:
+    from crabster_plan.io.atomic import OutputFolder, phase
     from crabster_plan.motion.trajectory import Trajectory
     from crabster_plan.plan.export import load_warm_start
     from crabster_plan.plan.problem import load_problem
@@ -413,13 +446,31 @@ def cmd_plot(args) -> int:
         meta = json.loads(meta_path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
         raise InputError(str(meta_path), None, f"expected the solution.json of a crabster-plan solve ({exc})") from None
-    problem = load_problem(meta["problem_file"])
+    problem = load_problem(_plot_problem(folder, meta if isinstance(meta, dict) else {}, meta_path, args.problem))
     knots = load_warm_start(folder)
     traj = Trajectory(knots["t"], knots["q"], knots["qd"], knots["qdd"], problem.leg.joint_names)
+    phase(f"{problem.name}: evaluating the exact model on the fine grid")
     ver = verify(problem, traj, simulate_drift=False)
-    for p in write_plots(problem, traj, ver, folder):
-        print(f"wrote {p}")
+    phase(f"{problem.name}: plotting")
+    # the redraw is a transaction of its own: the folder's files linked into a temporary sibling, the figures
+    # drawn there, then the folder replaced in one step (Ctrl-C or an error leaves it byte-identical)
+    with OutputFolder(folder, files=("*",), folders=("*",), command="plot") as tmp:
+        for entry in folder.iterdir():
+            if entry.is_dir():
+                shutil.copytree(entry, tmp / entry.name, copy_function=_link_or_copy)
+            elif not entry.name.startswith("."):
+                _link_or_copy(entry, tmp / entry.name)
+        written = write_plots(problem, traj, ver, tmp)
+    for p in written:
+        print(f"wrote {folder / p.name}")
     return 0
+
+
+def _link_or_copy(src, dst) -> None:
+    try:
+        os.link(src, dst)  # the new figures replace their links by rename: the old files stay as they were
+    except OSError:
+        shutil.copy2(src, dst)
 
 
 def cmd_compare(args) -> int:
@@ -562,6 +613,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     pl = sub.add_parser("plot", help="redraw the figures of a solve output folder")
     pl.add_argument("folder", help="output folder of crabster-plan solve")
+    pl.add_argument("--problem", help="redraw with this problem file (default: the one the folder was solved from, "
+                    "found from the folder and refused if it has changed)")
     pl.set_defaults(func=cmd_plot)
 
     co = sub.add_parser("compare", help="drag-optimal vs minimum effort vs quintic interpolation")
@@ -610,12 +663,20 @@ def _join_negative_vectors(argv: list[str]) -> list[str]:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(_join_negative_vectors(list(sys.argv[1:] if argv is None else argv)))
+    from crabster_plan.io.atomic import note_interrupts
+
     try:
-        return args.func(args)
+        with note_interrupts():
+            return args.func(args)
     except CrabsterError as exc:
         print(f"crabster-plan: error: {exc}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
+        print("crabster-plan: interrupted", file=sys.stderr)
+        return 130
+    except RuntimeError as exc:  # Ctrl-C inside CasADi's C++ code arrives as RuntimeError("... KeyboardInterrupt")
+        if "KeyboardInterrupt" not in str(exc):
+            raise
         print("crabster-plan: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:

@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from crabster_plan.io.atomic import check_ipopt_interrupt, watch_interrupts
 from crabster_plan.io.errors import SolveError
 from crabster_plan.model.compiled import compile_library
 from crabster_plan.ocp.collocation import Scheme
@@ -389,11 +390,14 @@ class CollocationNLP:
         solver = ca.nlpsol(name, "ipopt", nlp, opts)
         t0 = time.perf_counter()
         try:
-            res = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
+            with watch_interrupts():
+                res = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
         finally:
             if cb is not None and sys.stderr.isatty():
                 sys.stderr.write("\n")
-        return Solved(np.asarray(res["x"]).ravel(), solver.stats(), time.perf_counter() - t0)
+        stats = solver.stats()
+        check_ipopt_interrupt(stats)  # Ctrl-C inside IPOPT comes back as a status, not as an exception
+        return Solved(np.asarray(res["x"]).ravel(), stats, time.perf_counter() - t0)
 
     def constraints(self, x: np.ndarray) -> np.ndarray:
         """``g(x)``, numeric."""

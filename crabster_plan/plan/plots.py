@@ -12,9 +12,7 @@ from pathlib import Path
 
 import numpy as np  # noqa: E402
 
-from crabster_plan.io.figures import JOINT_COLOURS, plt, save_figure  # noqa: E402
-
-
+from crabster_plan.io.figures import plt, save_figure  # noqa: E402
 
 
 # ---- planned trajectories ---------------------------------------------------------------------------------

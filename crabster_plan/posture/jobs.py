@@ -7,6 +7,7 @@ values back in the jobs' order, ``done`` called as each one finishes (for progre
 
 from __future__ import annotations
 
+import signal
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from multiprocessing import get_context
@@ -28,7 +29,7 @@ def run_jobs(fn: Callable, jobs: Sequence[tuple], workers: int = 1,
             if done is not None:
                 done(i + 1, i, values[i])
         return values
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=get_context("spawn")) as pool:
+    with worker_pool(min(workers, len(jobs))) as pool:
         futures = {pool.submit(fn, *job): i for i, job in enumerate(jobs)}
         for k, fut in enumerate(as_completed(futures), start=1):
             i = futures[fut]
@@ -36,3 +37,32 @@ def run_jobs(fn: Callable, jobs: Sequence[tuple], workers: int = 1,
             if done is not None:
                 done(k, i, values[i])
     return values
+
+
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+class worker_pool:  # noqa: N801 (used like a function: ``with worker_pool(n) as pool``)
+    """A ``spawn`` process pool for the long studies whose workers leave Ctrl-C to the main process: on Ctrl-C
+    (or any error) in the main process the pending jobs are cancelled and the workers stopped at once, so the
+    command ends with the single "interrupted" line instead of waiting for them or printing their tracebacks."""
+
+    def __init__(self, max_workers: int) -> None:
+        self.pool = ProcessPoolExecutor(max_workers=max_workers, mp_context=get_context("spawn"),
+                                        initializer=_ignore_sigint)
+
+    def __enter__(self):
+        return self.pool
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        if exc_type is None:
+            self.pool.shutdown(wait=True)
+            return False
+        procs = list((getattr(self.pool, "_processes", None) or {}).values())
+        self.pool.shutdown(wait=False, cancel_futures=True)
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            p.join(5)
+        return False

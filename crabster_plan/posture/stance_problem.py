@@ -49,7 +49,16 @@ from crabster_plan.io.schema import Node, load_yaml
 from crabster_plan.model.constants import DEG
 from crabster_plan.model.environment import bearing_from, current_from
 from crabster_plan.model.robot import Robot
-from crabster_plan.posture.common import check_run_args, csv_text, fmt, numbers, problem_robot, progress_line
+from crabster_plan.posture.common import (
+    check_run_args,
+    csv_text,
+    fmt,
+    numbers,
+    phase,
+    posture_folder,
+    problem_robot,
+    progress_line,
+)
 from crabster_plan.posture.jobs import run_jobs
 from crabster_plan.posture.stance import Stance, StanceConditions, StanceModel, evaluate_stance, nominal_stance
 from crabster_plan.posture.stance_optimise import (
@@ -489,6 +498,7 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
     (atomically). ``workers > 1`` runs the sweep's and the endurance study's bearings in that many processes
     (:func:`~crabster_plan.posture.jobs.run_jobs`); the numbers do not depend on it."""
     out = check_run_args(workers, output_dir)
+    folder = posture_folder(out)
     problem = load_problem(problem_path)
     t0 = time.perf_counter()
     model = stance_model(problem.robot)
@@ -519,27 +529,30 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
     # matplotlib (an optional heavy dependency) is imported only here, where the figures are drawn
     from crabster_plan.posture import plots as posture_plots
 
-    files: list[Path] = []
-    if results:
-        files.append(write_text_atomic(out / "cases.csv", cases_table(model, results)))
-        files.append(write_text_atomic(out / "foot_forces.csv", foot_forces_table(model, results)))
-        for r in results:
-            files.append(posture_plots.plot_stance(out / f"stance_{r.case.name}.png", model, r))
-    if rows:
-        files.append(write_text_atomic(out / "sweep.csv", sweep_table(model, problem.sweep, rows)))
-        files.append(posture_plots.plot_stance_sweep(out / "sweep.png", problem, rows))
-    for g in grids:
-        files.append(write_text_atomic(out / f"{g.sweep.name}.csv", grid_table(g)))
-        files.append(posture_plots.plot_stance_grid(out / f"{g.sweep.name}.png", problem, g))
-    if endurances:
-        files.append(write_text_atomic(out / "endurance.csv", endurance_table(model, endurances)))
-        files.append(posture_plots.plot_endurance(out / "endurance.png", problem, endurances))
-    names = [f.name for f in files] + ["summary.md"]
-    files.append(write_text_atomic(out / "summary.md", summary_markdown(problem, model, results, rows,
-                                                                         sweep_seconds, names, seconds,
-                                                                         endurances,
-                                                                         sum(e.seconds for e in endurances),
-                                                                         workers, grids)))
+    phase("postures: writing the tables and figures", progress)
+    with folder as tmp:
+        files: list[Path] = []
+        if results:
+            files.append(write_text_atomic(tmp / "cases.csv", cases_table(model, results)))
+            files.append(write_text_atomic(tmp / "foot_forces.csv", foot_forces_table(model, results)))
+            for r in results:
+                files.append(posture_plots.plot_stance(tmp / f"stance_{r.case.name}.png", model, r))
+        if rows:
+            files.append(write_text_atomic(tmp / "sweep.csv", sweep_table(model, problem.sweep, rows)))
+            files.append(posture_plots.plot_stance_sweep(tmp / "sweep.png", problem, rows))
+        for g in grids:
+            files.append(write_text_atomic(tmp / f"{g.sweep.name}.csv", grid_table(g)))
+            files.append(posture_plots.plot_stance_grid(tmp / f"{g.sweep.name}.png", problem, g))
+        if endurances:
+            files.append(write_text_atomic(tmp / "endurance.csv", endurance_table(model, endurances)))
+            files.append(posture_plots.plot_endurance(tmp / "endurance.png", problem, endurances))
+        names = [f.name for f in files] + ["summary.md"]
+        files.append(write_text_atomic(tmp / "summary.md", summary_markdown(problem, model, results, rows,
+                                                                             sweep_seconds, names, seconds,
+                                                                             endurances,
+                                                                             sum(e.seconds for e in endurances),
+                                                                             workers, grids)))
+    files = [out / f.name for f in files]
     if progress:
         print(f"postures: wrote {len(files)} files to {out}", file=sys.stderr, flush=True)
     return StanceRunReport(problem, tuple(results), tuple(rows), tuple(files), seconds, sweep_seconds,
