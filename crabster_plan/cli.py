@@ -8,20 +8,38 @@ from __future__ import annotations
 
 import argparse
 import csv
+import hashlib
 import io
 import json
 import math
 import os
 import shutil
 import sys
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
-from crabster_plan.io.errors import CrabsterError, InputError
-from crabster_plan.model.constants import DEG
+from crabster_plan.bench.core import run_bench
+from crabster_plan.io.atomic import OutputFolder, note_interrupts, phase
+from crabster_plan.io.errors import CrabsterError, InputError, VerificationError
+from crabster_plan.io.schema import MAX_GRIDPOINTS, MAX_QUADRATURE_POINTS, check_integer, load_yaml, read_text
+from crabster_plan.model.constants import DEG, GRAVITY
 from crabster_plan.model.environment import Environment
+from crabster_plan.model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature
+from crabster_plan.model.leg_model import FLUID_OUTPUTS, TERM_OUTPUTS, LegModel
+from crabster_plan.model.mjcf import export_mjcf
+from crabster_plan.model.robot import load_robot
+from crabster_plan.motion.trajectory import Trajectory
+from crabster_plan.plan.export import load_warm_start
+from crabster_plan.plan.problem import describe, load_problem
+from crabster_plan.plan.run import RETIME_FILES, _path_knots, compare, retime_path, run_solve, write_plots
+from crabster_plan.plan.verify import verify
+from crabster_plan.posture import leg, scara, stance_problem
+from crabster_plan.posture import scara as postures
+from crabster_plan.stroke.problem import describe_stroke, load_stroke_problem
+from crabster_plan.stroke.run import run_strokes
 
 
 def _parse_vector(text: str, option: str, n: int | None) -> np.ndarray:
@@ -44,7 +62,6 @@ def _angle_scale(leg, rad: bool) -> np.ndarray:
 
 def _csv_rows(path: str, what: str) -> tuple[list[str], list[list[str]]]:
     """Header and data rows of a CSV file (lines starting with '#' skipped)."""
-    from crabster_plan.io.schema import read_text
 
     text = read_text(path, what)
     rows = [r for r in csv.reader(io.StringIO(text)) if r and not r[0].lstrip().startswith("#")]
@@ -85,7 +102,6 @@ def _read_states(path: str, n: int) -> tuple[np.ndarray, np.ndarray]:
 def _check_output_dir(out: str, option: str = "-o") -> Path:
     """Refuse, before any work, an output folder that names an existing file or a place that cannot be written
     (the nearest existing ancestor is tried with a temporary folder, removed at once)."""
-    import tempfile
 
     p = Path(out)
     key = f"{option} {out}"
@@ -105,7 +121,6 @@ def _check_output_dir(out: str, option: str = "-o") -> Path:
 
 
 def _check_count(value: int, option: str, low: int, high: int, why: str) -> int:
-    from crabster_plan.io.schema import check_integer
 
     return check_integer(value, None, option, min=low, max=high, why=why)
 
@@ -118,22 +133,17 @@ def _choose_leg(robot, name: str | None):
 
 
 def _load_model(args):
-    from crabster_plan.model.hydrodynamics import QUADRATURES, Quadrature
-    from crabster_plan.model.leg_model import LegModel
-    from crabster_plan.model.robot import load_robot
 
     robot = load_robot(args.robot)
     leg = _choose_leg(robot, args.leg)
     if args.quadrature not in QUADRATURES:
         raise InputError(None, "--quadrature", f"expected one of {', '.join(QUADRATURES)}")
-    from crabster_plan.io.schema import MAX_QUADRATURE_POINTS
 
     _check_count(args.n, "-n", 1, MAX_QUADRATURE_POINTS, "strips or Gauss points per segment")
     return robot, leg, LegModel(robot, leg, Quadrature(args.quadrature, args.n))
 
 
 def cmd_torque(args) -> int:
-    from crabster_plan.model.leg_model import FLUID_OUTPUTS
 
     robot, leg, model = _load_model(args)
     n = leg.dof
@@ -180,8 +190,6 @@ def cmd_torque(args) -> int:
 
 
 def cmd_dynamics(args) -> int:
-    from crabster_plan.model.constants import GRAVITY
-    from crabster_plan.model.leg_model import TERM_OUTPUTS
 
     robot, leg, model = _load_model(args)
     n = leg.dof
@@ -211,8 +219,6 @@ def cmd_dynamics(args) -> int:
 
 
 def cmd_mjcf(args) -> int:
-    from crabster_plan.model.mjcf import export_mjcf
-    from crabster_plan.model.robot import load_robot
 
     robot = load_robot(args.robot)
     legs = [robot.leg(args.leg).name] if args.leg else None
@@ -227,9 +233,6 @@ def cmd_mjcf(args) -> int:
 
 
 def cmd_solve(args) -> int:
-    from crabster_plan.io.schema import MAX_GRIDPOINTS
-    from crabster_plan.plan.problem import load_problem
-    from crabster_plan.plan.run import run_solve
 
     if args.dt is not None and not (args.dt > 0 and math.isfinite(args.dt)):
         raise InputError(None, "--dt", f"expected a positive time step in seconds, got {args.dt}")
@@ -247,7 +250,6 @@ def cmd_solve(args) -> int:
 def _check_warm(source: str, leg) -> None:
     """A warm start must come from this leg: as many joints (and the same names, where the NPZ has them) and
     consistent, finite arrays."""
-    from crabster_plan.plan.export import load_warm_start
 
     ws = load_warm_start(source)
     q = np.asarray(ws["q"])
@@ -278,7 +280,6 @@ def _check_warm(source: str, leg) -> None:
 def _read_path(source: str, leg, rad: bool) -> np.ndarray:
     """Joint-space waypoints (n x K) [rad] from a solve folder / NPZ, an exported CSV (``q_<joint>_rad``
     columns) or a waypoint CSV (columns ``q1..qn``, degrees unless ``--rad``)."""
-    from crabster_plan.plan.export import load_warm_start
 
     p = Path(source)
     if p.is_dir() or p.suffix == ".npz":
@@ -303,7 +304,6 @@ def _read_path(source: str, leg, rad: bool) -> np.ndarray:
 def _data_lines(path: str) -> list[int]:
     """Line numbers (from 1) of the data rows :func:`_csv_rows` returns (comments, blank lines and the header
     skipped)."""
-    from crabster_plan.io.schema import read_text
 
     reader = csv.reader(io.StringIO(read_text(path)))
     lines = []
@@ -335,18 +335,9 @@ def _check_path_limits(source: str, leg, q: np.ndarray) -> None:
 
 
 def cmd_retime(args) -> int:
-    from crabster_plan.io.atomic import OutputFolder
-    from crabster_plan.io.errors import VerificationError
-    from crabster_plan.model.constants import GRAVITY
-    from crabster_plan.model.hydrodynamics import RECOMMENDED
-    from crabster_plan.model.leg_model import LegModel
-    from crabster_plan.model.robot import load_robot
-    from crabster_plan.motion.trajectory import Trajectory
-    from crabster_plan.plan.run import RETIME_FILES, _path_knots, retime_path
 
     robot = load_robot(args.robot)
     leg = _choose_leg(robot, args.leg)
-    from crabster_plan.io.schema import MAX_GRIDPOINTS
 
     _check_count(args.gridpoints, "--gridpoints", 10, MAX_GRIDPOINTS, "TOPP-RA's time grows with it")
     if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
@@ -376,9 +367,6 @@ def cmd_retime(args) -> int:
 
 
 def cmd_validate(args) -> int:
-    from crabster_plan.io.schema import load_yaml
-    from crabster_plan.plan.problem import describe, load_problem
-    from crabster_plan.posture import scara as postures
 
     failed = 0
     for path in args.problems:  # every file checked and reported, a bad one does not stop the others
@@ -389,7 +377,6 @@ def cmd_validate(args) -> int:
                 pp = postures.load_problem(path)
                 print(f"{path}: ok: posture study {pp.name} ({len(pp.sweeps)} sweeps)")
             elif kind == "stroke":
-                from crabster_plan.stroke.problem import describe_stroke, load_stroke_problem
 
                 print(describe_stroke(load_stroke_problem(path)))
             elif kind in POSTURE_KINDS:
@@ -408,7 +395,6 @@ def _plot_problem(folder: Path, meta: dict, meta_path: Path, given: str | None) 
     """The problem file of a solve folder: ``--problem`` if given, else found from the folder (the path stored
     relative to it, then the stored path relative to the working directory and to the folder's ancestors) and
     refused when its SHA-256 differs from the one the run stored."""
-    import hashlib
 
     if given is not None:
         return given
@@ -433,12 +419,6 @@ def _plot_problem(folder: Path, meta: dict, meta_path: Path, given: str | None) 
 
 
 def cmd_plot(args) -> int:
-    from crabster_plan.io.atomic import OutputFolder, phase
-    from crabster_plan.motion.trajectory import Trajectory
-    from crabster_plan.plan.export import load_warm_start
-    from crabster_plan.plan.problem import load_problem
-    from crabster_plan.plan.run import write_plots
-    from crabster_plan.plan.verify import verify
 
     folder = Path(args.folder)
     meta_path = folder / "solution.json"
@@ -474,8 +454,6 @@ def _link_or_copy(src, dst) -> None:
 
 
 def cmd_compare(args) -> int:
-    from crabster_plan.plan.problem import load_problem
-    from crabster_plan.plan.run import compare
 
     for path in args.problems:
         if load_problem(path).free_time:
@@ -489,13 +467,11 @@ POSTURE_KINDS = ("postures", "leg_postures", "stance")
 
 
 def _posture_module(kind: str):
-    from crabster_plan.posture import leg, scara, stance_problem
 
     return {"postures": scara, "leg_postures": leg, "stance": stance_problem}[kind]
 
 
 def cmd_postures(args) -> int:
-    from crabster_plan.io.schema import load_yaml
 
     data = load_yaml(args.problem)
     kind = data.get("kind", "postures") if isinstance(data, dict) else "postures"
@@ -509,8 +485,6 @@ def cmd_postures(args) -> int:
 
 
 def cmd_stroke(args) -> int:
-    from crabster_plan.stroke.problem import load_stroke_problem
-    from crabster_plan.stroke.run import run_strokes
 
     for path in args.problems:  # every file, with the --intervals override, checked before any work
         load_stroke_problem(path, intervals=args.intervals)
@@ -533,7 +507,6 @@ def _stroke_parser(sub) -> None:
 
 
 def cmd_bench(args) -> int:
-    from crabster_plan.bench.core import run_bench
 
     if args.repeats < 1 or args.repeats > 1000:
         raise InputError(None, "--repeats", f"expected a number of timed runs from 1 to 1000, got {args.repeats}")
@@ -663,7 +636,6 @@ def _join_negative_vectors(argv: list[str]) -> list[str]:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(_join_negative_vectors(list(sys.argv[1:] if argv is None else argv)))
-    from crabster_plan.io.atomic import note_interrupts
 
     try:
         with note_interrupts():

@@ -78,9 +78,11 @@ baseline                   the formulation a user writes first, on the same rear
 
 from __future__ import annotations
 
+import base64
 import json
 import math
 import os
+import pickle
 import platform
 import statistics
 import subprocess
@@ -91,17 +93,30 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+import casadi as ca
+import numpy as np
+
+from crabster_plan.bench.harness import _cpu_name, _num, _table, _verdict
+from crabster_plan.bench.retime import bench_retime
+from crabster_plan.bench.stroke import bench_stroke, strokes_section
 from crabster_plan.io.atomic import raise_if_interrupt, write_text_atomic
-from crabster_plan.model.hydrodynamics import RECOMMENDED
+from crabster_plan.io.errors import SolveError
+from crabster_plan.model.compiled import Batched, cache_dir, version_info
+from crabster_plan.model.constants import GRAVITY
+from crabster_plan.model.hydrodynamics import RECOMMENDED, Quadrature
+from crabster_plan.model.leg_model import LegModel
+from crabster_plan.model.mjcf import to_mjcf
+from crabster_plan.model.points import leg_points_body
+from crabster_plan.model.reference import fluid_torque_strips
+from crabster_plan.model.robot import Leg, load_robot
+from crabster_plan.motion.trajectory import quintic_guess
+from crabster_plan.plan import transcription as planner
+from crabster_plan.plan.problem import load_problem
+from crabster_plan.plan.transcription import REGULARIZATION, Transcription
 
-if TYPE_CHECKING:
-    import numpy as np
-
-    from crabster_plan.model.robot import Leg
-
-ROBOTS_DIR = Path(__file__).resolve().parent.parent / "problems" / "robots"
+ROBOTS_DIR = Path(__file__).resolve().parents[2] / "problems" / "robots"
 ROBOT_FILES = ("scara_paper.yaml", "cr6000_rear_leg.yaml", "cr6000_forward_leg.yaml")
 QUADRATURES = (("strips", 10), ("strips", 50), ("gauss", 10), (RECOMMENDED.method, RECOMMENDED.n))
 RECOMMENDED_LABEL = RECOMMENDED.label
@@ -166,8 +181,6 @@ class BaselineCase:
 def run_bench(what: str, output_dir: Path, repeats: int = 7, quick: bool = False) -> Path:
     """Run the benchmark ``what`` (``"torque"``, ``"solve"``), write its markdown to ``output_dir`` and return
     the path."""
-    from crabster_plan.bench.retime import bench_retime
-    from crabster_plan.bench.stroke import bench_stroke
 
     benches: dict[str, Callable[[Path, Settings], Path]] = {"torque": bench_torque, "solve": bench_solve,
                                                              "retime": bench_retime, "stroke": bench_stroke}
@@ -201,7 +214,6 @@ def _interleaved(fns: Sequence[tuple[Callable[..., Any], Sequence[Any]]], calls:
 
 def _random_states(leg: Leg, count: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """``q, qd`` (n x count): positions within the joint limits, velocities within the velocity limits."""
-    import numpy as np
 
     lo, hi, vmax = [], [], []
     for j in leg.joints:
@@ -217,15 +229,12 @@ def _random_states(leg: Leg, count: int, rng: np.random.Generator) -> tuple[np.n
 
 def _rel_error(tau: np.ndarray, ref: np.ndarray) -> float:
     """Max over states (columns) of the 2-norm error relative to the reference's 2-norm."""
-    import numpy as np
 
     return float(np.max(np.linalg.norm(tau - ref, axis=0) / np.linalg.norm(ref, axis=0)))
 
 
 def _strips_tau(leg: Leg, rho: float, q: np.ndarray, qd: np.ndarray, strips: int) -> np.ndarray:
-    import numpy as np
 
-    from crabster_plan.model.reference import fluid_torque_strips
 
     return np.column_stack([fluid_torque_strips(leg, rho, q[:, k], qd[:, k], strips=strips)["tau_fluid"]
                             for k in range(q.shape[1])])
@@ -234,7 +243,6 @@ def _strips_tau(leg: Leg, rho: float, q: np.ndarray, qd: np.ndarray, strips: int
 def _baseline_per_state(leg: Leg, rho: float, q: np.ndarray, qd: np.ndarray, strips: int,
                         repeats: int) -> float:
     """Median seconds per state of the numpy strip loop over the columns of ``q, qd``."""
-    from crabster_plan.model.reference import fluid_torque_strips
 
     cols = [(q[:, k].copy(), qd[:, k].copy()) for k in range(q.shape[1])]
     for qk, qdk in cols[:5]:
@@ -255,11 +263,7 @@ def _baseline_per_state(leg: Leg, rho: float, q: np.ndarray, qd: np.ndarray, str
 def _first_results(cases: list[list]) -> list[dict[str, float]]:
     """In this process: for each ``[robot file, method, n]``, seconds from ``LegModel(...)`` to the first
     ``evaluate_fluid`` result, split into SX graph, compile-or-load, and first call."""
-    import numpy as np
 
-    from crabster_plan.model.hydrodynamics import Quadrature
-    from crabster_plan.model.leg_model import LegModel
-    from crabster_plan.model.robot import load_robot
 
     out = []
     for path, method, n in cases:
@@ -284,7 +288,7 @@ def _child_main() -> None:
 def _in_fresh_process(cases: list, cache: Path, entry: str = "_child_main", env_extra: dict[str, str] | None = None
                       ) -> list[dict[str, Any]]:
     env = dict(os.environ, CRABSTER_PLAN_CACHE=str(cache), **(env_extra or {}))
-    root = str(Path(__file__).resolve().parent.parent)
+    root = str(Path(__file__).resolve().parents[2])
     env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
     code = f"from crabster_plan.bench.core import {entry}; {entry}()"
     proc = subprocess.run([sys.executable, "-c", code], input=json.dumps(cases), capture_output=True,
@@ -328,13 +332,7 @@ def _bench_robot(file: str, s: Settings, trivial: Any
                  ) -> tuple[list[Case], list[BaselineCase], float, list[float]]:
     """One robot: its cases, its numpy baselines, the estimated error of the reference and the bare-call
     samples [s]."""
-    import casadi as ca
-    import numpy as np
 
-    from crabster_plan.model.compiled import Batched
-    from crabster_plan.model.hydrodynamics import Quadrature
-    from crabster_plan.model.leg_model import LegModel
-    from crabster_plan.model.robot import load_robot
 
     robot = load_robot(_robot_path(file))
     leg, rho = robot.leg(), robot.fluid.density
@@ -388,10 +386,7 @@ def _bench_robot(file: str, s: Settings, trivial: Any
 
 def bench_torque(output_dir: Path, s: Settings) -> Path:
     """Measure ``D(q, qd)`` as described in the module docstring; write ``output_dir/bench_torque.md``."""
-    import casadi as ca
 
-    from crabster_plan.model.compiled import Batched, version_info
-    from crabster_plan.model.robot import load_robot
 
     started = datetime.now().astimezone()
     load_start = os.getloadavg()
@@ -428,40 +423,6 @@ def bench_torque(output_dir: Path, s: Settings) -> Path:
     path = write_text_atomic(Path(output_dir) / "bench_torque.md", md)
     _progress(f"wrote {path}")
     return path
-
-
-def _cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
-
-
-# --------------------------------------------------------------------------------------------------------
-# markdown
-# --------------------------------------------------------------------------------------------------------
-
-def _num(x: float) -> str:
-    """Three significant digits, without an exponent in the usual range."""
-    if x == 0 or not math.isfinite(x):
-        return f"{x:g}"
-    if 100 <= abs(x) < 1e6:
-        return f"{x:.0f}"
-    if 1e-3 <= abs(x) < 100:
-        return f"{x:.3g}"
-    return f"{x:.2e}"
-
-
-def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
-    return ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|",
-            *("| " + " | ".join(r) + " |" for r in rows)]
-
-
-def _verdict(ok: bool) -> str:
-    return "**PASS**" if ok else "**FAIL**"
 
 
 def _render(info: dict[str, str], s: Settings, cases: list[Case], baselines: list[BaselineCase],
@@ -544,13 +505,7 @@ DYNAMICS_ROBOT = "cr6000_forward_leg.yaml"
 def _bench_dynamics(s: Settings) -> str:
     """``inverse_dynamics`` of the 6-DOF forward leg (rigid body, added mass, drag and lift, gravity and
     buoyancy) batched per state, against MuJoCo's ``mj_inverse`` on the exported MJCF in the same run."""
-    import numpy as np
 
-    from crabster_plan.model.constants import GRAVITY
-    from crabster_plan.model.hydrodynamics import Quadrature
-    from crabster_plan.model.leg_model import LegModel
-    from crabster_plan.model.mjcf import to_mjcf
-    from crabster_plan.model.robot import load_robot
 
     robot = load_robot(_robot_path(DYNAMICS_ROBOT))
     rng = np.random.default_rng(7)
@@ -694,7 +649,6 @@ class _NlpsolSpy:
     so that their statistics can be read after the call; ``casadi.nlpsol`` is restored on exit."""
 
     def __enter__(self) -> _NlpsolSpy:
-        import casadi as ca
 
         self.made: list[Any] = []
         self._orig = orig = ca.nlpsol
@@ -708,7 +662,6 @@ class _NlpsolSpy:
         return self
 
     def __exit__(self, *exc: object) -> None:
-        import casadi as ca
 
         ca.nlpsol = self._orig
 
@@ -718,7 +671,6 @@ class _NlpsolSpy:
 
 def _solve_once(tr: Any) -> tuple[float, Any, dict[str, Any]]:
     """Wall time of one ``tr.solve(progress=False)``, its Solution and the IPOPT statistics."""
-    from crabster_plan.io.errors import SolveError
 
     with _NlpsolSpy() as spy:
         t0 = time.perf_counter()
@@ -740,7 +692,6 @@ def _time_solves(items: list[tuple[Any, str]], repeats: int) -> list[tuple[Solve
     """Timings of each ``(problem, label)`` and its last Solution. The problems take turns within each timed
     run, so a slow spell of the shared machine hits all of them alike (their ratios are what the scaling
     verdict compares)."""
-    from crabster_plan.plan.transcription import Transcription
 
     trs, firsts, sols = [], [], []
     for problem, label in items:
@@ -779,11 +730,7 @@ def _time_solves(items: list[tuple[Any, str]], repeats: int) -> list[tuple[Solve
 
 def _lowest_point(problem: Any, q: np.ndarray) -> float:
     """Lowest z [m, body frame] over the leg points the seabed constraint checks, at the columns of ``q``."""
-    import casadi as ca
-    import numpy as np
 
-    from crabster_plan.model.leg_model import LegModel
-    from crabster_plan.model.points import leg_points_body
 
     model = LegModel(problem.robot, problem.leg, problem.quadrature)
     qs = ca.SX.sym("q", problem.n)
@@ -795,11 +742,7 @@ def _lowest_point(problem: Any, q: np.ndarray) -> float:
 
 def _opti_baseline(problem: Any) -> dict[str, Any]:
     """The rear-leg OCP as a user writes it first with ``casadi.Opti`` (see the module docstring)."""
-    import casadi as ca
-    import numpy as np
 
-    from crabster_plan.model.leg_model import LegModel
-    from crabster_plan.motion.trajectory import quintic_guess
 
     p = problem
     n, N, T = p.n, p.intervals, p.duration
@@ -863,7 +806,6 @@ def _opti_baseline(problem: Any) -> dict[str, Any]:
 
 def _bench_baseline(problem: Any, repeats: int) -> BaselineSolve:
     """Each run: one timed solve of ours, then a new ``Opti`` built (timed) and solved (timed)."""
-    from crabster_plan.plan.transcription import Transcription
 
     tr = Transcription(problem)
     _solve_once(tr)
@@ -904,10 +846,7 @@ def _solve_child_main() -> None:
     """Entry point of the build-time subprocess: problems (pickled, base64) as JSON on stdin; per problem the
     seconds of ``Transcription(problem)`` and of its first solve as JSON on stdout. The parent's problem
     objects are passed rather than file names, so the child builds exactly what the parent measured."""
-    import base64
-    import pickle
 
-    from crabster_plan.plan.transcription import Transcription
 
     out = []
     for blob in json.loads(sys.stdin.read()):
@@ -937,8 +876,6 @@ def _solve_build_times(problems: list[Any], repeats: int, upgrades: bool) -> lis
     competes with nothing but that process' own first solve; it is waited for (and timed from the cold
     process' exit) before the disk-cache process starts, which then loads the upgraded library, as a user's
     second run does. ``upgrades=False`` disables the background builds (quick runs)."""
-    import base64
-    import pickle
 
     blobs = [base64.b64encode(pickle.dumps(p)).decode("ascii") for p in problems]
     env = None if upgrades else {"CRABSTER_PLAN_NO_UPGRADE": "1"}
@@ -970,11 +907,7 @@ def _solve_build_times(problems: list[Any], repeats: int, upgrades: bool) -> lis
 
 def bench_solve(output_dir: Path, s: Settings) -> Path:
     """Time the planner as described in the module docstring; write ``output_dir/bench_solve.md``."""
-    import casadi as ca
 
-    from crabster_plan.model.compiled import version_info
-    from crabster_plan.plan import transcription as planner
-    from crabster_plan.plan.problem import load_problem
 
     started = datetime.now().astimezone()
     load_start = os.getloadavg()
@@ -988,8 +921,6 @@ def bench_solve(output_dir: Path, s: Settings) -> Path:
     if not s.quick:
         # the NLP libraries are upgraded to -O1 by a background build on first use: let it finish (or find
         # it done) before timing, so that no gcc competes with the solves and the upgraded code is timed
-        from crabster_plan.model.compiled import cache_dir
-        from crabster_plan.plan.transcription import Transcription
 
         Transcription(rear), Transcription(forward)
         t0 = time.perf_counter()
@@ -1026,7 +957,6 @@ def bench_solve(output_dir: Path, s: Settings) -> Path:
             "wall time of the benchmark": f"{(datetime.now().astimezone() - started).total_seconds():.0f} s"}
     md = _render_solve(info, s, repeats, rear, rear_case, forward_case, scaling, baseline, rear_lowest,
                        build_rows, build_repeats)
-    from .bench_stroke import strokes_section
 
     path = Path(output_dir) / "bench_solve.md"
     kept = strokes_section(path)  # `bench stroke`'s section of the file: the two benchmarks stay consistent
@@ -1209,6 +1139,5 @@ def _render_solve(info: dict[str, str], s: Settings, repeats: int, rear: Any, re
 
 
 def _regularization_label() -> str:
-    from crabster_plan.plan.transcription import REGULARIZATION
 
     return f"{REGULARIZATION:g} / T"

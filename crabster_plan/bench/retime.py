@@ -56,11 +56,23 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-from crabster_plan.bench.core import _cpu_name, _table, _verdict  # one machine reading and one markdown style for all
-from crabster_plan.io.atomic import write_text_atomic
-from crabster_plan.model.constants import GRAVITY
+import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
+from crabster_plan.bench.harness import (  # one machine reading and one markdown style for all
+    _cpu_name,
+    _table,
+    _verdict,
+)
+from crabster_plan.io.atomic import write_text_atomic
+from crabster_plan.model.compiled import Batched, version_info
+from crabster_plan.model.constants import GRAVITY
+from crabster_plan.model.hydrodynamics import RECOMMENDED
+from crabster_plan.model.leg_model import LegModel
+from crabster_plan.model.robot import load_robot
+from crabster_plan.motion.trajectory import quintic_guess
+from crabster_plan.plan.problem import load_problem
+
+ROOT = Path(__file__).resolve().parents[2]
 ROBOT_FILE = "cr6000_forward_leg.yaml"
 PROBLEM_FILE = "forward_leg_swing.yaml"
 KNOTS = 30
@@ -88,10 +100,7 @@ def _file(folder: str, name: str) -> Path:
 def bench_path(leg, knots: int = KNOTS):
     """The benchmark's joint path (n x knots) [rad]: minimum-jerk start -> goal of the forward-leg problem plus
     a smooth detour; raises if a knot leaves the joint limits."""
-    import numpy as np
 
-    from crabster_plan.motion.trajectory import quintic_guess
-    from crabster_plan.plan.problem import load_problem
 
     problem = load_problem(_file("", PROBLEM_FILE))
     q0, q1 = np.array(problem.start.q), np.array(problem.goal.q)
@@ -123,7 +132,6 @@ def _num(x: float) -> str:
 
 def _worst_ratio(model, q, qd, qdd, limits) -> tuple[float, Any]:
     """Worst ``|tau| / limit`` over samples (per joint and overall), still water."""
-    import numpy as np
 
     tau = model.batched("inverse_dynamics")(q, qd, qdd, np.zeros(3), np.array(GRAVITY), 0.0)[0]
     per_joint = np.max(np.abs(tau), axis=1) / limits
@@ -143,14 +151,9 @@ def bench_retime(output_dir: Path, s) -> Path:
 
 
 def _bench(output_dir: Path, s) -> Path:
-    import numpy as np
     import toppra.algorithm as ta
     import toppra.constraint as tc
 
-    from crabster_plan.model.compiled import Batched, version_info
-    from crabster_plan.model.hydrodynamics import RECOMMENDED
-    from crabster_plan.model.leg_model import LegModel
-    from crabster_plan.model.robot import load_robot
     from crabster_plan.motion.retime import canonical_coefficients, joint_path, retime
 
     started = datetime.now().astimezone()

@@ -30,8 +30,13 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from crabster_plan.bench.core import _cpu_name, _table, _verdict
+import numpy as np
+
+from crabster_plan.bench.harness import _cpu_name, _table, _verdict
 from crabster_plan.io.atomic import write_files_atomic
+from crabster_plan.stroke.problem import load_stroke_problem
+from crabster_plan.stroke.run import ExactModels, baseline_stroke, evaluate, motion_of_solution
+from crabster_plan.stroke.transcription import StrokeTranscription
 
 CASES = (("stroke_rear_leg.yaml", "single 4-DOF leg, 60 intervals", 3.0),
          ("stroke_four_legs_surge.yaml", "four legs (16 joints) with body surge", 60.0))
@@ -43,14 +48,11 @@ def _progress(msg: str) -> None:
 
 
 def _root() -> Path:
-    return Path(__file__).resolve().parent.parent / "problems"
+    return Path(__file__).resolve().parents[2] / "problems"
 
 
 def bench_stroke(output_dir: Path, s) -> Path:
     """Run the benchmark with ``s.repeats`` timed solves per case (3 with ``s.quick``)."""
-    from crabster_plan.stroke.problem import load_stroke_problem
-    from crabster_plan.stroke.run import ExactModels, baseline_stroke, evaluate, motion_of_solution
-    from crabster_plan.stroke.transcription import StrokeTranscription
 
     repeats = 3 if s.quick else s.repeats
     load0 = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
@@ -98,7 +100,6 @@ def bench_stroke(output_dir: Path, s) -> Path:
 
 
 def _render(rows, gains, repeats, load0, load1) -> str:
-    import numpy as np
 
     lines = [BEGIN, "## Swimming strokes (periodic collocation)", "",
              f"Machine: {_cpu_name()}, {os.cpu_count()} cores, {platform.python_version()}; "

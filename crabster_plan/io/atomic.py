@@ -13,10 +13,15 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import sys
 import tempfile
+import threading
 from collections.abc import Callable
+from fnmatch import fnmatch
 from pathlib import Path
+
+from crabster_plan.io.errors import InputError
 
 
 def write_atomic(path: str | Path, writer: Callable[[Path], None]) -> Path:
@@ -73,8 +78,6 @@ class _DeferInterrupt:
     """Hold SIGINT back for the few renames of a commit; deliver it (KeyboardInterrupt) right after."""
 
     def __enter__(self):
-        import signal
-        import threading
 
         self.pending = False
         self.previous = None
@@ -86,7 +89,6 @@ class _DeferInterrupt:
         return self
 
     def __exit__(self, *exc):
-        import signal
 
         if self.previous is not None:
             signal.signal(signal.SIGINT, self.previous)
@@ -107,8 +109,6 @@ class OutputFolder:
 
     def __init__(self, path: str | Path, files: tuple[str, ...] = ("*",), folders: tuple[str, ...] = (),
                  markers: tuple[str, ...] = (), command: str = "this command") -> None:
-        from .errors import InputError
-
         self.path = Path(path)
         self.files, self.folders, self.markers, self.command = files, folders, markers, command
         target = self.path.resolve() if self.path.is_symlink() else self.path.absolute()
@@ -150,7 +150,6 @@ class OutputFolder:
                 shutil.rmtree(old, ignore_errors=True)
 
     def _owned(self, entry: Path) -> bool:
-        from fnmatch import fnmatch
 
         if entry.name.startswith(".") and entry.is_file():  # leftover of a killed atomic write: ".NAME.xxxx"
             return any(fnmatch(entry.name[1:], p + ".*") for p in self.files)
@@ -245,8 +244,6 @@ class watch_interrupts:  # noqa: N801 (used like a function: ``with watch_interr
     RuntimeError; note the signal and raise KeyboardInterrupt after the call whatever it returned."""
 
     def __enter__(self):
-        import signal
-        import threading
 
         self.hit, self.previous = False, None
         if threading.current_thread() is threading.main_thread():
@@ -261,7 +258,6 @@ class watch_interrupts:  # noqa: N801 (used like a function: ``with watch_interr
         return self
 
     def __exit__(self, exc_type, exc, tb) -> bool:
-        import signal
 
         if self.previous is not None:
             signal.signal(signal.SIGINT, self.previous)
@@ -280,8 +276,6 @@ class note_interrupts:  # noqa: N801 (used like a function: ``with note_interrup
     block."""
 
     def __enter__(self):
-        import signal
-        import threading
 
         _noted["interrupt"] = False
         self.previous = None
@@ -297,7 +291,6 @@ class note_interrupts:  # noqa: N801 (used like a function: ``with note_interrup
         return self
 
     def __exit__(self, exc_type, exc, tb) -> bool:
-        import signal
 
         if self.previous is not None:
             signal.signal(signal.SIGINT, self.previous)

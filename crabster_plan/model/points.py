@@ -55,3 +55,15 @@ def inverse_kinematics(model: LegModel, target, q_ref: np.ndarray, lower: np.nda
         raise InputError(model.robot.file, where, f"the foot cannot reach {list(target)} m within the joint "
                          f"limits (IPOPT: {S.stats()['return_status']})")
     return np.asarray(r["x"]).ravel()
+
+
+def feathering_joints(leg) -> list[int]:
+    """Indices of the joints that turn a non-circular segment about its own axis (the roll joints): joint j's
+    axis z_{j-1} equals z_j (``alpha = 0``) and every segment of link j lies along z_j."""
+    out = []
+    for j, joint in enumerate(leg.joints):
+        if not joint.segments or abs(joint.alpha) > 1e-9 or abs(joint.a) > 1e-12:
+            continue
+        if all(not s.section.circular and abs(abs(float(np.asarray(s.axis)[2])) - 1) < 1e-9 for s in joint.segments):
+            out.append(j)
+    return out

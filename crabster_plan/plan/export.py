@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from crabster_plan.io.atomic import write_atomic, write_text_atomic
+from crabster_plan.io.errors import InputError
 from crabster_plan.io.versions import package_version
 from crabster_plan.model.compiled import version_info
 from crabster_plan.model.hydrodynamics import RECOMMENDED
@@ -120,7 +121,6 @@ def load_warm_start(path: str | Path) -> dict[str, np.ndarray]:
     if p.is_dir():
         cands = [p / "trajectory.npz", p / "trajectory_UNVERIFIED.npz"]
         p = next((c for c in cands if c.exists()), cands[0])
-    from crabster_plan.io.errors import InputError
 
     try:
         with np.load(p) as z:

@@ -10,19 +10,20 @@ fails verification is a complete run of its own: the folder then holds only its 
 from __future__ import annotations
 
 import dataclasses
+import os
 import sys
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-from crabster_plan.io.atomic import OutputFolder, phase
+from crabster_plan.io.atomic import OutputFolder, phase, write_text_atomic
 from crabster_plan.io.errors import CrabsterError, SolveError, VerificationError
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import leg_points_body
 from crabster_plan.motion.trajectory import Trajectory, quintic_rest_to_rest
-from crabster_plan.plan.export import export, load_warm_start, verification_outputs
+from crabster_plan.plan.export import export, export_retimed, load_warm_start, verification_outputs
 from crabster_plan.plan.problem import ObjectiveTerm, PlanProblem, load_problem
 from crabster_plan.plan.transcription import Solution, Transcription
 from crabster_plan.plan.verify import Verification, verify
@@ -65,7 +66,6 @@ def retime_path(model: LegModel, knots_q: np.ndarray, flow, gravity, out_dir: Pa
     ``torque_limits`` [N m] and ``velocity_limits`` [rad/s] (n,) tighten the actuators' limits (a problem's
     ``bounds``; ``inf`` where the problem sets none)."""
     from crabster_plan.motion.retime import retime
-    from crabster_plan.plan.export import export_retimed
 
     res = retime(model, knots_q, flow=flow, gravity=gravity, duration=duration, gridpoints=gridpoints,
                  envelope=envelope, torque_limits=torque_limits, velocity_limits=velocity_limits)
@@ -156,7 +156,6 @@ def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose:
 
 def _problem_link(problem: PlanProblem, out: Path) -> dict:
     """Where the problem file is, seen from the output folder (``plot`` finds it from any working directory)."""
-    import os
 
     try:
         rel = os.path.relpath(Path(problem.file).absolute(), out.absolute())
@@ -183,7 +182,6 @@ def compare(problem_paths: list[str], out_dir: str, progress: bool = True) -> Pa
     interpolation a user would otherwise run, with the same start, goal and time; all verified with the
     exact model. Writes ``comparison.md``, ``comparison.csv`` and ``comparison.png`` into ``out_dir``, one
     transaction like :func:`run_solve` (the previous folder replaced only when every plan is done)."""
-    from crabster_plan.io.atomic import write_text_atomic
     from crabster_plan.plan.plots import plot_comparison
 
     folder = OutputFolder(out_dir, files=("comparison.md", "comparison.csv", "comparison.png"),

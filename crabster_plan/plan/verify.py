@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import casadi as ca
 import numpy as np
 
 from crabster_plan.io.atomic import raise_if_interrupt
@@ -27,7 +28,8 @@ from crabster_plan.io.errors import SimulationError
 from crabster_plan.model.actuators import electrical_power, envelope_ratio, motor_current
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.leg_model import TERM_OUTPUTS, LegModel
-from crabster_plan.motion.simulate import simulate
+from crabster_plan.model.points import leg_points_body
+from crabster_plan.motion.simulate import simulate, step_function
 from crabster_plan.motion.trajectory import Trajectory
 from crabster_plan.plan.problem import PlanProblem
 
@@ -81,9 +83,7 @@ def _restart_drift(model: LegModel, traj: Trajectory, flow, g, horizon: float, s
     """Worst drift [rad, rad/s] of the exact dynamics restarted from the plan at each point and driven for
     ``horizon`` [s] by the exact-model torques at the plan's points, piecewise linear. All windows run in
     one batched CasADi call (``mapaccum`` over the window, ``map`` over the starts)."""
-    import casadi as ca
 
-    from crabster_plan.motion.simulate import step_function
 
     t, K = traj.t, traj.t.size
     tau = model.batched("inverse_dynamics")(traj.q, traj.qd, traj.qdd, flow, g, 0.0)[0]
@@ -144,9 +144,7 @@ def verify(problem: PlanProblem, traj: Trajectory, samples: int | None = None, m
                                                                           axis=1))
     min_clear = None
     if problem.seabed_z is not None:
-        import casadi as ca
 
-        from crabster_plan.model.points import leg_points_body
 
         qq = ca.SX.sym("q", model.n)
         zf = ca.Function("z", [qq], [leg_points_body(model, qq, problem.clearance_points)[2, :]])

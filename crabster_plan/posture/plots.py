@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from matplotlib.colors import LogNorm
@@ -26,8 +26,10 @@ from crabster_plan.posture.sweep import SweepResult
 
 if TYPE_CHECKING:
     from crabster_plan.model.leg_model import LegModel
-    from crabster_plan.posture.leg import CurrentResult, LegPostureProblem, SearchCase
-    from crabster_plan.posture.scara import SliceCheck
+
+# The studies' own result types (posture.leg, posture.scara): not imported, because those studies import this
+# module (lazily, when they draw); figures take the results as they come.
+CurrentResult = LegPostureProblem = SearchCase = SliceCheck = Any
 
 _COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive")
 _JOINT_COLOURS = _COLOURS[:6]

@@ -11,7 +11,7 @@ import casadi as ca
 import numpy as np
 
 from crabster_plan.io.figures import plot_stick_strip, plt, save_figure
-from crabster_plan.model.points import leg_points_body
+from crabster_plan.model.points import feathering_joints, leg_points_body
 from crabster_plan.stroke.transcription import base_pose
 
 
@@ -119,7 +119,6 @@ def plot_thrust(path: Path, problem, ev, baseline=None) -> Path:
 
 
 def plot_incidence(path: Path, problem, ev, baseline=None) -> Path:
-    from crabster_plan.stroke.run import feathering_joints
 
     fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
     t = ev.motion.t

@@ -43,16 +43,24 @@ import casadi as ca
 import numpy as np
 
 from crabster_plan.io.atomic import OutputFolder, phase, write_atomic, write_text_atomic
-from crabster_plan.io.errors import CrabsterError, SolveError, VerificationError
+from crabster_plan.io.errors import CrabsterError, RetimeError, SolveError, VerificationError
 from crabster_plan.model.actuators import electrical_power
+from crabster_plan.model.body import BodyModel, box_depth
 from crabster_plan.model.compiled import version_info
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.kinematics import forward_kinematics, link_twists
-from crabster_plan.model.points import leg_points_body
+from crabster_plan.model.points import feathering_joints, leg_points_body
 from crabster_plan.motion.export import csv_text, jsonable, model_outputs
 from crabster_plan.motion.trajectory import Trajectory
 from crabster_plan.stroke.problem import StrokeProblem, load_stroke_problem
-from crabster_plan.stroke.transcription import StrokeModels, StrokeSolution, StrokeTranscription, base_pose, surge_mass
+from crabster_plan.stroke.transcription import (
+    StrokeModels,
+    StrokeSolution,
+    StrokeTranscription,
+    base_pose,
+    body_point_indices,
+    surge_mass,
+)
 
 
 @dataclass(frozen=True)
@@ -148,7 +156,6 @@ class ExactModels:
 
     @cached_property
     def body_hydro(self) -> ca.Function:
-        from crabster_plan.model.body import BodyModel
 
         return BodyModel(self.problem.robot).hydro
 
@@ -190,7 +197,6 @@ class ExactModels:
 
     def body_points(self, name: str) -> ca.Function:
         """``points(q) -> 3 x m`` [m, body frame]: the leg's points that must keep out of the body."""
-        from crabster_plan.stroke.transcription import body_point_indices
 
         if name not in self._body_points:
             q, P = self._placed_points(name, body_point_indices(self.models.of[name].leg))
@@ -249,7 +255,6 @@ def evaluate(problem: StrokeProblem, motion: StrokeMotion, exact: ExactModels | 
         low = ex.lowest(k)
         height[k] = np.asarray(low.map(t.size)(q)).ravel()
         if p.body_clearance is not None:
-            from crabster_plan.model.body import box_depth
 
             pts = ex.body_points(k)
             clear[k] = np.array([-float(np.max(box_depth(np.asarray(pts(q[:, i])), p.robot.body)))
@@ -262,7 +267,6 @@ def evaluate(problem: StrokeProblem, motion: StrokeMotion, exact: ExactModels | 
     total_power = sum(power.values())
     body_force = np.zeros((3, t.size))
     if p.robot.body is not None:
-        from crabster_plan.model.body import BodyModel
 
         body_force = np.asarray(BodyModel(p.robot).hydro.map(t.size)(ex.flow(U), 0.0)[0])
     mean_force = period_mean(t, total)
@@ -408,18 +412,6 @@ def verify_stroke(problem: StrokeProblem, sol: StrokeSolution, ev: StrokeEvaluat
 
 
 # ---- baseline ---------------------------------------------------------------------------------------------------
-def feathering_joints(leg) -> list[int]:
-    """Indices of the joints that turn a non-circular segment about its own axis (the roll joints): joint j's
-    axis z_{j-1} equals z_j (``alpha = 0``) and every segment of link j lies along z_j."""
-    out = []
-    for j, joint in enumerate(leg.joints):
-        if not joint.segments or abs(joint.alpha) > 1e-9 or abs(joint.a) > 1e-12:
-            continue
-        if all(not s.section.circular and abs(abs(float(np.asarray(s.axis)[2])) - 1) < 1e-9 for s in joint.segments):
-            out.append(j)
-    return out
-
-
 def baseline_stroke(problem: StrokeProblem, sol: StrokeSolution, samples_per_interval: int | None = None
                     ) -> StrokeMotion:
     """The naive stroke: symmetric sinusoids of the optimised stroke's amplitude, centre and first-harmonic
@@ -483,7 +475,6 @@ class RetimedPeriod:
 
 def retime_stroke(problem: StrokeProblem, sol: StrokeSolution, exact: ExactModels | None = None,
                   gridpoints: int | None = None) -> list[RetimedPeriod]:
-    from crabster_plan.io.errors import RetimeError
     from crabster_plan.motion.retime import retime
 
     ex = exact or ExactModels(problem)
