@@ -40,7 +40,7 @@ from crabster_plan.stroke.run import (
 )
 from crabster_plan.stroke.transcription import StrokeTranscription, canonical_leg, surge_mass
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 PROBLEMS = ROOT / "problems"
 REAR = PROBLEMS / "stroke_rear_leg.yaml"
 FOUR = PROBLEMS / "stroke_four_legs_surge.yaml"

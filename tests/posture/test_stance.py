@@ -36,7 +36,7 @@ from crabster_plan.posture.stance import (
 )
 from crabster_plan.posture.stance_optimise import OBJECTIVES, optimise_stance, stance_current_sweep
 
-ROBOT = Path(__file__).resolve().parents[1] / "problems" / "robots" / "cr6000.yaml"
+ROBOT = Path(__file__).resolve().parents[2] / "problems" / "robots" / "cr6000.yaml"
 MIRROR_MOMENT = np.array([-1.0, 1.0, -1.0])  # a moment (axial vector) mirrors as -M m
 
 

@@ -16,7 +16,7 @@ from crabster_plan.model.environment import current_from
 from crabster_plan.posture import stance_problem as sp
 from crabster_plan.posture.stance import evaluate_stance, mirror_stance
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ROBOT = (ROOT / "problems" / "robots" / "cr6000.yaml").as_posix()
 
 SMALL = """kind: stance

@@ -25,7 +25,7 @@ import yaml
 from crabster_plan.cli import main
 from crabster_plan.model.robot import load_robot
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 REAR = str(ROOT / "problems" / "robots" / "cr6000_rear_leg.yaml")
 PROBLEM = ROOT / "problems" / "rear_leg_swing.yaml"
 RETIMED_FILES = ("retimed.csv", "retimed.npz", "retimed.json", "phase_plane.png", "retimed_limits.png")

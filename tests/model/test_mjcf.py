@@ -25,7 +25,7 @@ from crabster_plan.cli import main
 from crabster_plan.model.inertia import link_inertia
 from crabster_plan.model.mjcf import export_mjcf, to_mjcf
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ROBOTS = ROOT / "problems" / "robots"
 LEG_FILES = {"rear": ROBOTS / "cr6000_rear_leg.yaml", "forward": ROBOTS / "cr6000_forward_leg.yaml"}
 WHOLE = ROBOTS / "cr6000.yaml"

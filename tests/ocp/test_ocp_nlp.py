@@ -21,7 +21,7 @@ from crabster_plan.ocp.nlp import BIG, CollocationNLP, Horizon, PointRows, Point
 from crabster_plan.plan.problem import load_problem
 from crabster_plan.plan.transcription import Transcription
 
-PROBLEMS = Path(__file__).resolve().parents[1] / "problems"
+PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
 
 
 def _mass_stage() -> ca.Function:
@@ -109,7 +109,7 @@ def test_an_infeasible_bound_raises_with_the_binding_rows():
 
 def test_a_plan_solves_the_same_with_compiled_and_automatic_derivatives():
     """The plan transcription is a client of the core: CasADi's own derivatives of its symbolic stage give the
-    same solution as the assembled compiled ones (the stroke's twin: tests/test_stroke.py)."""
+    same solution as the assembled compiled ones (the stroke's twin: tests/stroke/test_stroke.py)."""
     p = dataclasses.replace(load_problem(PROBLEMS / "rear_leg_swing.yaml"), intervals=6)
     tr = Transcription(p)
     a = tr.solve(progress=False)

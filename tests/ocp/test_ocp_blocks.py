@@ -21,7 +21,7 @@ from crabster_plan.ocp.blocks import (
     parse_verify,
 )
 
-ROBOTS = Path(__file__).resolve().parents[1] / "problems" / "robots"
+ROBOTS = Path(__file__).resolve().parents[2] / "problems" / "robots"
 
 
 @pytest.mark.parametrize("data, name, fixed, bounds", [

@@ -17,7 +17,7 @@ from crabster_plan.posture import leg as lp
 from crabster_plan.posture import search as ps
 from crabster_plan.posture.sweep import SweepResult
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ROBOT = (ROOT / "problems" / "robots" / "cr6000.yaml").as_posix()
 DEG = math.pi / 180.0
 

@@ -32,7 +32,7 @@ SCARA = "scara_paper.yaml"
 REAR = "cr6000_rear_leg.yaml"
 FORWARD = "cr6000_forward_leg.yaml"
 WHOLE = "cr6000.yaml"
-ROBOTS = Path(__file__).resolve().parent.parent / "problems" / "robots"
+ROBOTS = Path(__file__).resolve().parents[2] / "problems" / "robots"
 
 
 def sx_eval(model: LegModel, q, qd, flow=(0.0, 0.0, 0.0), eps=0.0) -> dict[str, np.ndarray]:

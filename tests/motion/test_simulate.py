@@ -21,7 +21,7 @@ import pytest
 from crabster_plan import LegModel, load_robot
 from crabster_plan.motion.simulate import METHODS, simulate
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 REAR = ROOT / "problems" / "robots" / "cr6000_rear_leg.yaml"
 G0 = np.array([0.0, 0.0, -9.80665])
 ZERO3 = np.zeros(3)

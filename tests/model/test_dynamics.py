@@ -31,7 +31,7 @@ from crabster_plan.cli import main
 from crabster_plan.model.inertia import section_added_mass
 from crabster_plan.model.robot import rpy_matrix
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ROBOTS = ROOT / "problems" / "robots"
 REAR = ROBOTS / "cr6000_rear_leg.yaml"
 FORWARD = ROBOTS / "cr6000_forward_leg.yaml"

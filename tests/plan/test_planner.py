@@ -38,7 +38,7 @@ from crabster_plan.plan.run import run_solve, trajectory_of
 from crabster_plan.plan.transcription import Transcription
 from crabster_plan.plan.verify import verify
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PROBLEMS = ROOT / "problems"
 REAR = PROBLEMS / "rear_leg_swing.yaml"
 REAR_ROBOT = str(PROBLEMS / "robots" / "cr6000_rear_leg.yaml")

@@ -31,7 +31,7 @@ from crabster_plan.posture.scara import (
     solve_sweep,
 )
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PROBLEM = ROOT / "problems" / "scara_paper.yaml"
 ROBOT = ROOT / "problems" / "robots" / "scara_paper.yaml"
 LEG = load_robot(ROBOT).leg()

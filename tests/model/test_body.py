@@ -15,7 +15,7 @@ from crabster_plan.model.kinematics import forward_kinematics
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.robot import load_robot
 
-ROBOTS = Path(__file__).resolve().parents[1] / "problems" / "robots"
+ROBOTS = Path(__file__).resolve().parents[2] / "problems" / "robots"
 
 
 @pytest.fixture(scope="module")

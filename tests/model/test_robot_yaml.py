@@ -15,7 +15,7 @@ import yaml
 from crabster_plan.io.errors import InputError
 from crabster_plan.model.robot import load_robot
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ROBOTS = ROOT / "problems" / "robots"
 SHIPPED = sorted(ROBOTS.glob("*.yaml"))
 

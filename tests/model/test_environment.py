@@ -22,7 +22,7 @@ from crabster_plan.plan.run import run_solve
 from crabster_plan.plan.transcription import Transcription
 from crabster_plan.stroke.problem import load_stroke_problem
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 REAR = ROOT / "problems" / "rear_leg_swing.yaml"
 
 

@@ -11,7 +11,7 @@ from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.robot import load_robot
 from crabster_plan.posture import search as ps
 
-ROBOTS = Path(__file__).resolve().parents[1] / "problems" / "robots"
+ROBOTS = Path(__file__).resolve().parents[2] / "problems" / "robots"
 
 
 @pytest.fixture(scope="module")
