@@ -21,12 +21,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from crabster_plan.model.environment import current_from
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.robot import load_robot
 from crabster_plan.plan.problem import load_problem
 from crabster_plan.plan.transcription import Transcription
 from crabster_plan.posture import search as ps
-from crabster_plan.posture.stance import StanceConditions, StanceModel, current_from, nominal_stance
+from crabster_plan.posture.stance import StanceConditions, StanceModel, nominal_stance
 from crabster_plan.posture.stance_optimise import optimise_stance
 from crabster_plan.stroke.problem import load_stroke_problem
 from crabster_plan.stroke.transcription import StrokeTranscription
