@@ -335,7 +335,6 @@ def _check_path_limits(source: str, leg, q: np.ndarray) -> None:
 
 
 def cmd_retime(args) -> int:
-
     robot = load_robot(args.robot)
     leg = _choose_leg(robot, args.leg)
 
@@ -344,6 +343,7 @@ def cmd_retime(args) -> int:
         raise InputError(None, "--duration", f"expected a positive duration in seconds, got {args.duration}")
     if args.dt is not None and not (args.dt > 0 and math.isfinite(args.dt)):
         raise InputError(None, "--dt", f"expected a positive time step in seconds, got {args.dt}")
+    _check_output_dir(args.output)
     folder = OutputFolder(args.output, files=RETIME_FILES, markers=("retimed.json",), command="retime")
     q = _read_path(args.source, leg, args.rad)
     if q.shape[0] != leg.dof:
@@ -355,7 +355,6 @@ def cmd_retime(args) -> int:
     gravity = _parse_vector(args.gravity, "--gravity", 3) if args.gravity else np.array(GRAVITY)
     if knots.shape[1] < 2:
         raise InputError(args.source, None, "expected at least two distinct waypoints")
-    _check_output_dir(args.output)
     model = LegModel(robot, leg, RECOMMENDED)
     with folder as tmp:
         res = retime_path(model, knots, flow, gravity, tmp, args.duration, args.gridpoints, args.dt,
