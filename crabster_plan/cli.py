@@ -121,7 +121,6 @@ def _check_output_dir(out: str, option: str = "-o") -> Path:
 
 
 def _check_count(value: int, option: str, low: int, high: int, why: str) -> int:
-
     return check_integer(value, None, option, min=low, max=high, why=why)
 
 
@@ -133,7 +132,6 @@ def _choose_leg(robot, name: str | None):
 
 
 def _load_model(args):
-
     robot = load_robot(args.robot)
     leg = _choose_leg(robot, args.leg)
     if args.quadrature not in QUADRATURES:
@@ -144,7 +142,6 @@ def _load_model(args):
 
 
 def cmd_torque(args) -> int:
-
     robot, leg, model = _load_model(args)
     n = leg.dof
     scale = _angle_scale(leg, args.rad)
@@ -190,7 +187,6 @@ def cmd_torque(args) -> int:
 
 
 def cmd_dynamics(args) -> int:
-
     robot, leg, model = _load_model(args)
     n = leg.dof
     scale = _angle_scale(leg, args.rad)
@@ -219,7 +215,6 @@ def cmd_dynamics(args) -> int:
 
 
 def cmd_mjcf(args) -> int:
-
     robot = load_robot(args.robot)
     legs = [robot.leg(args.leg).name] if args.leg else None
     try:
@@ -233,7 +228,6 @@ def cmd_mjcf(args) -> int:
 
 
 def cmd_solve(args) -> int:
-
     if args.dt is not None and not (args.dt > 0 and math.isfinite(args.dt)):
         raise InputError(None, "--dt", f"expected a positive time step in seconds, got {args.dt}")
     _check_count(args.gridpoints, "--gridpoints", 10, MAX_GRIDPOINTS, "TOPP-RA's time grows with it")
@@ -366,7 +360,6 @@ def cmd_retime(args) -> int:
 
 
 def cmd_validate(args) -> int:
-
     failed = 0
     for path in args.problems:  # every file checked and reported, a bad one does not stop the others
         try:
@@ -418,7 +411,6 @@ def _plot_problem(folder: Path, meta: dict, meta_path: Path, given: str | None) 
 
 
 def cmd_plot(args) -> int:
-
     folder = Path(args.folder)
     meta_path = folder / "solution.json"
     try:
@@ -453,7 +445,6 @@ def _link_or_copy(src, dst) -> None:
 
 
 def cmd_compare(args) -> int:
-
     for path in args.problems:
         if load_problem(path).free_time:
             raise InputError(path, "task.duration", "compare needs a fixed duration (task.duration_s)")
@@ -466,12 +457,10 @@ POSTURE_KINDS = ("postures", "leg_postures", "stance")
 
 
 def _posture_module(kind: str):
-
     return {"postures": scara, "leg_postures": leg, "stance": stance_problem}[kind]
 
 
 def cmd_postures(args) -> int:
-
     data = load_yaml(args.problem)
     kind = data.get("kind", "postures") if isinstance(data, dict) else "postures"
     if args.workers < 1 or args.workers > 256:
@@ -484,7 +473,6 @@ def cmd_postures(args) -> int:
 
 
 def cmd_stroke(args) -> int:
-
     for path in args.problems:  # every file, with the --intervals override, checked before any work
         load_stroke_problem(path, intervals=args.intervals)
     _check_output_dir(args.output)
@@ -506,7 +494,6 @@ def _stroke_parser(sub) -> None:
 
 
 def cmd_bench(args) -> int:
-
     if args.repeats < 1 or args.repeats > 1000:
         raise InputError(None, "--repeats", f"expected a number of timed runs from 1 to 1000, got {args.repeats}")
     _check_output_dir(args.output)

@@ -234,8 +234,6 @@ def _rel_error(tau: np.ndarray, ref: np.ndarray) -> float:
 
 
 def _strips_tau(leg: Leg, rho: float, q: np.ndarray, qd: np.ndarray, strips: int) -> np.ndarray:
-
-
     return np.column_stack([fluid_torque_strips(leg, rho, q[:, k], qd[:, k], strips=strips)["tau_fluid"]
                             for k in range(q.shape[1])])
 
@@ -649,7 +647,6 @@ class _NlpsolSpy:
     so that their statistics can be read after the call; ``casadi.nlpsol`` is restored on exit."""
 
     def __enter__(self) -> _NlpsolSpy:
-
         self.made: list[Any] = []
         self._orig = orig = ca.nlpsol
 
@@ -662,7 +659,6 @@ class _NlpsolSpy:
         return self
 
     def __exit__(self, *exc: object) -> None:
-
         ca.nlpsol = self._orig
 
     def stats(self) -> dict[str, Any]:
@@ -1139,5 +1135,4 @@ def _render_solve(info: dict[str, str], s: Settings, repeats: int, rear: Any, re
 
 
 def _regularization_label() -> str:
-
     return f"{REGULARIZATION:g} / T"

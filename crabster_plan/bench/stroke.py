@@ -100,7 +100,6 @@ def bench_stroke(output_dir: Path, s) -> Path:
 
 
 def _render(rows, gains, repeats, load0, load1) -> str:
-
     lines = [BEGIN, "## Swimming strokes (periodic collocation)", "",
              f"Machine: {_cpu_name()}, {os.cpu_count()} cores, {platform.python_version()}; "
              f"{datetime.now().strftime('%Y-%m-%d %H:%M')}; load average {load0:.2f} at start, {load1:.2f} at end. "

@@ -78,7 +78,6 @@ class _DeferInterrupt:
     """Hold SIGINT back for the few renames of a commit; deliver it (KeyboardInterrupt) right after."""
 
     def __enter__(self):
-
         self.pending = False
         self.previous = None
         if threading.current_thread() is threading.main_thread():
@@ -89,7 +88,6 @@ class _DeferInterrupt:
         return self
 
     def __exit__(self, *exc):
-
         if self.previous is not None:
             signal.signal(signal.SIGINT, self.previous)
         if self.pending and exc[0] is None:
@@ -150,7 +148,6 @@ class OutputFolder:
                 shutil.rmtree(old, ignore_errors=True)
 
     def _owned(self, entry: Path) -> bool:
-
         if entry.name.startswith(".") and entry.is_file():  # leftover of a killed atomic write: ".NAME.xxxx"
             return any(fnmatch(entry.name[1:], p + ".*") for p in self.files)
         pats = self.folders if entry.is_dir() else self.files
@@ -238,19 +235,16 @@ def check_ipopt_interrupt(stats: dict) -> None:
         raise KeyboardInterrupt
 
 
-class watch_interrupts:  # noqa: N801 (used like a function: ``with watch_interrupts():``)
-    """Around a CasADi/IPOPT call: a Ctrl-C inside it may come back as a solver status
-    (``NonIpopt_Exception_Thrown`` when it hit a function evaluation, ``User_Requested_Stop`` in a callback) or a
-    RuntimeError; note the signal and raise KeyboardInterrupt after the call whatever it returned."""
+class _NotingSigint:
+    """While active (main thread only), a Ctrl-C first calls :meth:`noted`, then the handler that was there."""
 
     def __enter__(self):
-
-        self.hit, self.previous = False, None
+        self.previous = None
         if threading.current_thread() is threading.main_thread():
             prev = signal.getsignal(signal.SIGINT)
             if callable(prev):
                 def note(signum, frame):
-                    self.hit = True
+                    self.noted()
                     prev(signum, frame)
 
                 self.previous = prev
@@ -258,46 +252,48 @@ class watch_interrupts:  # noqa: N801 (used like a function: ``with watch_interr
         return self
 
     def __exit__(self, exc_type, exc, tb) -> bool:
-
         if self.previous is not None:
             signal.signal(signal.SIGINT, self.previous)
-        if self.hit and exc_type is not KeyboardInterrupt:
+        if self.take() and exc_type is not KeyboardInterrupt:  # also when the swallowed Ctrl-C became an error
             raise KeyboardInterrupt from None
         return False
+
+
+class watch_interrupts(_NotingSigint):  # noqa: N801 (used like a function: ``with watch_interrupts():``)
+    """Around a CasADi/IPOPT call: a Ctrl-C inside it may come back as a solver status
+    (``NonIpopt_Exception_Thrown`` when it hit a function evaluation, ``User_Requested_Stop`` in a callback) or a
+    RuntimeError; note the signal and raise KeyboardInterrupt after the call whatever it returned."""
+
+    def __enter__(self):
+        self.hit = False
+        return super().__enter__()
+
+    def noted(self) -> None:
+        self.hit = True
+
+    def take(self) -> bool:
+        return self.hit
 
 
 _noted = {"interrupt": False}
 
 
-class note_interrupts:  # noqa: N801 (used like a function: ``with note_interrupts():``)
+class note_interrupts(_NotingSigint):  # noqa: N801 (used like a function: ``with note_interrupts():``)
     """For the whole of a command (the CLI's ``main``): remember every Ctrl-C, so that one swallowed on the way
     (CasADi catches exceptions in some of its C++ paths) still ends the command: :func:`phase` and the commit
     of an :class:`OutputFolder` raise KeyboardInterrupt once a Ctrl-C was noted, and so does the end of the
     block."""
 
     def __enter__(self):
-
         _noted["interrupt"] = False
-        self.previous = None
-        if threading.current_thread() is threading.main_thread():
-            prev = signal.getsignal(signal.SIGINT)
-            if callable(prev):
-                def note(signum, frame):
-                    _noted["interrupt"] = True
-                    prev(signum, frame)
+        return super().__enter__()
 
-                self.previous = prev
-                signal.signal(signal.SIGINT, note)
-        return self
+    def noted(self) -> None:
+        _noted["interrupt"] = True
 
-    def __exit__(self, exc_type, exc, tb) -> bool:
-
-        if self.previous is not None:
-            signal.signal(signal.SIGINT, self.previous)
+    def take(self) -> bool:
         hit, _noted["interrupt"] = _noted["interrupt"], False
-        if hit and exc_type is not KeyboardInterrupt:  # also when the swallowed Ctrl-C became an error
-            raise KeyboardInterrupt from None
-        return False
+        return hit
 
 
 def check_interrupted() -> None:

@@ -119,7 +119,6 @@ def plot_thrust(path: Path, problem, ev, baseline=None) -> Path:
 
 
 def plot_incidence(path: Path, problem, ev, baseline=None) -> Path:
-
     fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
     t = ev.motion.t
     for sl in problem.legs:

@@ -156,7 +156,6 @@ class ExactModels:
 
     @cached_property
     def body_hydro(self) -> ca.Function:
-
         return BodyModel(self.problem.robot).hydro
 
     def flow(self, U: np.ndarray) -> np.ndarray:
