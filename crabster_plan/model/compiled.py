@@ -17,7 +17,6 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import time
 import warnings
 from pathlib import Path
 
@@ -106,22 +105,6 @@ def _spawn_upgrade(fs: list[ca.Function], flags: tuple[str, ...], key: str) -> N
               f'rm -f "{src}" "{tmp}" "{lock}"')
     subprocess.Popen(["sh", "-c", script], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                      stderr=subprocess.DEVNULL, start_new_session=True)
-
-
-def upgrades_pending() -> list[str]:
-    """Background library builds still running (their lock files)."""
-    return sorted(p.name for p in cache_dir().glob("*.building")) if cache_dir().exists() else []
-
-
-def wait_for_upgrades(timeout: float = 600.0) -> bool:
-    """Wait until no background build is pending (True) or the timeout [s] passes (False)."""
-
-    end = time.monotonic() + timeout
-    while upgrades_pending():
-        if time.monotonic() > end:
-            return False
-        time.sleep(0.5)
-    return True
 
 
 def _compile(fs: list[ca.Function], flags: tuple[str, ...]) -> list[ca.Function]:
