@@ -62,7 +62,11 @@ def rear_run():
 @pytest.fixture(scope="module")
 def four_run():
     p = coarse(FOUR, 20)
-    sol = StrokeTranscription(p).solve(progress=False)
+    # CasADi's virtual machine: the same numbers bit for bit (tests/test_repeatability.py), without the ~80 s of
+    # gcc that the four-leg per-point Hessian costs on a cold compile cache (compiling is tested elsewhere)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("CRABSTER_PLAN_NO_COMPILE", "1")
+        sol = StrokeTranscription(p).solve(progress=False)
     ex = ExactModels(p)
     return p, sol, ex, evaluate(p, motion_of_solution(sol), ex)
 
