@@ -65,4 +65,7 @@ class worker_pool:  # noqa: N801 (used like a function: ``with worker_pool(n) as
             p.terminate()
         for p in procs:
             p.join(5)
+            if p.is_alive():  # still starting up on a loaded machine, or stuck in C code: SIGKILL
+                p.kill()
+                p.join(5)
         return False
