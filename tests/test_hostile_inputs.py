@@ -420,3 +420,17 @@ def test_compare_needs_a_fixed_duration(tmp_path, capsys):
     assert_one_line(*run(capsys, "compare", PLAN, p, "-o", out)[::2], re.escape(str(p)),
                     r"task\.duration: compare needs a fixed duration")
     assert not out.exists()
+
+
+def test_cache_folder_that_cannot_be_a_folder(tmp_path, capsys, monkeypatch):
+    """CRABSTER_PLAN_CACHE under a file: one line naming the variable, not a traceback from inside gcc's setup."""
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x", encoding="utf-8")
+    monkeypatch.setenv("CRABSTER_PLAN_CACHE", str(blocker / "cache"))
+    monkeypatch.delenv("CRABSTER_PLAN_NO_COMPILE", raising=False)
+    capsys.readouterr()
+    code = main(["torque", str(ROOT / "problems" / "robots" / "scara_paper.yaml"), "--q", "0,0,0", "--qd", "1,2,3",
+                 "-n", "7"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    assert "CRABSTER_PLAN_CACHE" in err[0] and "writable folder" in err[0]

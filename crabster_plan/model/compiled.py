@@ -23,6 +23,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from crabster_plan.io.errors import InputError
+
 # -ffp-contract=off: no fused multiply-adds, which gcc forms only when optimising and only on targets that
 # have them (aarch64, or an -march with FMA): every optimisation level then rounds exactly like the CasADi
 # virtual machine, so the -O0 and -O1 builds of one function and CRABSTER_PLAN_NO_COMPILE=1 give the same
@@ -33,6 +35,18 @@ _loaded: dict[str, str] = {}  # cache key -> loaded library path
 
 def cache_dir() -> Path:
     return Path(os.environ.get("CRABSTER_PLAN_CACHE", Path.home() / ".cache" / "crabster_plan"))
+
+
+def _ready_cache_dir() -> Path:
+    """The cache folder, created if needed; a place that cannot be a folder is an input error naming the
+    variable (not a traceback from deep inside a solve)."""
+    folder = cache_dir()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(None, "CRABSTER_PLAN_CACHE", f"expected a writable folder for the compiled-function "
+                         f"cache, got {folder} ({exc.strerror})") from None
+    return folder
 
 
 def _key(fs: list[ca.Function], flags: tuple[str, ...]) -> str:
@@ -89,12 +103,11 @@ def _compiler() -> str | None:
 
 
 def _spawn_upgrade(fs: list[ca.Function], flags: tuple[str, ...], key: str) -> None:
-    folder = cache_dir()
+    folder = _ready_cache_dir()
     lock = folder / f"{key}.building"
     cc = _compiler()
     if cc is None or lock.exists():
         return
-    folder.mkdir(parents=True, exist_ok=True)
     lock.write_text(str(os.getpid()))
     src = folder / f"{key}.c"
     _generate(fs, str(folder), src.name)
@@ -119,7 +132,7 @@ def _compile(fs: list[ca.Function], flags: tuple[str, ...]) -> list[ca.Function]
         if cc is None:
             warnings.warn("no C compiler found; using CasADi's virtual machine (slower)", stacklevel=3)
             return list(fs)
-        folder.mkdir(parents=True, exist_ok=True)
+        _ready_cache_dir()
         with tempfile.TemporaryDirectory(dir=folder) as tmp:
             cname = f"{key}.c"
             _generate(fs, tmp, cname)
