@@ -12,12 +12,26 @@ from pathlib import Path
 
 from crabster_plan.io.atomic import OutputFolder, phase  # noqa: F401 (phase: for the studies)
 from crabster_plan.io.errors import InputError
-from crabster_plan.io.schema import Node, check_number
+from crabster_plan.io.schema import Node, check_number, load_yaml
 from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.robot import Robot, load_robot
 
 _LEG_MODELS: dict[tuple, LegModel] = {}
+
+
+def problem_header(path: str | Path, kind: str, default_kind: str | None = None
+                   ) -> tuple[Path, Node, str, str, Robot]:
+    """The part every posture problem file starts with: the file read as a :class:`Node`, its ``kind`` checked
+    (``default_kind`` when the key may be left out), ``name``, ``description`` and the robot it names.
+    Returns ``(path, node, name, description, robot)``."""
+    path = Path(path)
+    node = Node(load_yaml(path), str(path))
+    if default_kind is None:
+        node.string("kind", choices=(kind,))
+    else:
+        node.string("kind", default_kind, choices=(kind,))
+    return path, node, node.string("name"), node.string("description", ""), problem_robot(node, path)
 
 
 def problem_robot(node: Node, path: Path) -> Robot:

@@ -49,7 +49,7 @@ import numpy as np
 
 from crabster_plan.io.atomic import write_text_atomic
 from crabster_plan.io.errors import InputError
-from crabster_plan.io.schema import Node, load_yaml
+from crabster_plan.io.schema import Node
 from crabster_plan.model.constants import DEG, GRAVITY
 from crabster_plan.model.environment import bearing_from
 from crabster_plan.model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature
@@ -64,8 +64,8 @@ from crabster_plan.posture.common import (
     numbers,
     phase,
     posture_folder,
+    problem_header,
     problem_leg,
-    problem_robot,
     progress_line,
 )
 from crabster_plan.posture.jobs import run_jobs
@@ -177,12 +177,7 @@ def _velocity_refs(node: Node, key: str, velocities: dict[str, VelocityCase], ma
 
 def load_problem(path: str | Path) -> LegPostureProblem:
     """Read and validate a ``kind: leg_postures`` file. Raises :class:`InputError` (file, key, expectation)."""
-    path = Path(path)
-    node = Node(load_yaml(path), str(path))
-    node.string("kind", choices=("leg_postures",))
-    name = node.string("name")
-    description = node.string("description", "")
-    robot = problem_robot(node, path)
+    path, node, name, description, robot = problem_header(path, "leg_postures")
     leg = problem_leg(node, robot)
     leg_obj = robot.leg(leg)
     joints = leg_obj.joint_names

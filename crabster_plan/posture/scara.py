@@ -55,7 +55,7 @@ import numpy as np
 
 from crabster_plan.io.atomic import write_atomic, write_text_atomic
 from crabster_plan.io.errors import InputError
-from crabster_plan.io.schema import Node, _suggest, load_yaml
+from crabster_plan.io.schema import Node, _suggest
 from crabster_plan.model.constants import DEG
 from crabster_plan.model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature
 from crabster_plan.model.leg_model import LegModel
@@ -66,8 +66,8 @@ from crabster_plan.posture.common import (
     leg_model,
     phase,
     posture_folder,
+    problem_header,
     problem_leg,
-    problem_robot,
 )
 from crabster_plan.posture.jobs import run_jobs
 from crabster_plan.posture.sweep import NAME, Sweep, SweepResult, VelocityCase, joint_ref, read_axes, read_velocity_case
@@ -164,12 +164,8 @@ def load_problem(path: str | Path) -> PostureProblem:
     Raises :class:`~crabster_plan.io.errors.InputError` naming the file, the key path and the expectation;
     errors inside the robot file name the robot file.
     """
-    path = Path(path)
-    node = Node(load_yaml(path), str(path))
-    node.string("kind", "postures", choices=("postures",))  # lets a reader of problems/*.yaml dispatch
-    name = node.string("name")
-    description = node.string("description", "")
-    robot = problem_robot(node, path)
+    # kind may be left out: it lets a reader of problems/*.yaml dispatch
+    path, node, name, description, robot = problem_header(path, "postures", default_kind="postures")
     leg = problem_leg(node, robot)
     leg_obj = robot.leg(leg)
     joints = leg_obj.joint_names

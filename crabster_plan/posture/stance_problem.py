@@ -45,7 +45,6 @@ import numpy as np
 
 from crabster_plan.io.atomic import write_text_atomic
 from crabster_plan.io.errors import InputError
-from crabster_plan.io.schema import Node, load_yaml
 from crabster_plan.model.constants import DEG
 from crabster_plan.model.environment import bearing_from, current_from
 from crabster_plan.model.robot import Robot
@@ -56,7 +55,7 @@ from crabster_plan.posture.common import (
     numbers,
     phase,
     posture_folder,
-    problem_robot,
+    problem_header,
     progress_line,
 )
 from crabster_plan.posture.jobs import run_jobs
@@ -121,12 +120,7 @@ class StanceProblem:
 
 def load_problem(path: str | Path) -> StanceProblem:
     """Read and validate a ``kind: stance`` file. Raises :class:`InputError` naming file, key and expectation."""
-    path = Path(path)
-    node = Node(load_yaml(path), str(path))
-    node.string("kind", choices=("stance",))
-    name = node.string("name")
-    description = node.string("description", "")
-    robot = problem_robot(node, path)
+    path, node, name, description, robot = problem_header(path, "stance")
     if robot.body is None:
         raise node.error(f"{robot.file} has no body block; a stance needs the body's mass, buoyancy and drag",
                          "robot")
