@@ -1,34 +1,55 @@
 """Actuator models: motor through a gear (MODEL.md §9).
 
 Per joint, with gear ratio G, gear efficiency eta, motor torque constant k_t [N m/A] and winding resistance
-R [ohm]:
+R [ohm], mechanical (joint) power ``p = tau qd`` [W]:
 
 =====================  =========================================================================
 torque limit           ``|tau| <= G eta tau_peak``
 speed limit            ``|qd| <= omega_nl / G``
 torque-speed envelope  ``|tau| <= G eta tau_stall (1 - |qd| / (omega_nl / G))``
 motor current          ``i = tau / (G eta k_t)``  [A]
-electrical power       ``P = tau qd / eta + R i^2``  [W]: shaft power through the gear plus copper loss
+electrical power       motoring (``p > 0``): ``P = p / eta + R i^2``  [W]
+                       generating (``p < 0``), drive that feeds back (``regeneration: true``):
+                       ``P = eta p + R i^2``; drive that cannot (``regeneration: false``):
+                       ``P = max(p, 0) / eta + R i^2``, so ``P >= R i^2``
 =====================  =========================================================================
 
-Electrical power uses one efficiency both ways, so braking is credited as regeneration at the same
-efficiency: smooth for the optimiser and, for rest-to-rest moves, a lower bound of the energy drawn.
+Both cases are one formula in the positive part ``p+ = max(p, 0)``:
+
+    regeneration:     P = eta p + (1/eta - eta) p+ + R i^2
+    no regeneration:  P = p+ / eta + R i^2
+
+so ``P >= p`` at every instant (the gear loses ``(1/eta - 1) p`` motoring and ``(1 - eta)|p|`` braking):
+a motion never returns more energy than it absorbed.
+
+**Smoothing.** ``p+`` has a kink at ``p = 0``, which IPOPT does not like. Inside an NLP it is replaced by
+the smooth maximum ``p+_s = (p + sqrt(p^2 + s^2)) / 2`` with scale ``s`` [W] (:data:`POWER_SMOOTHING_W`,
+1 W, unless given). ``p+_s >= p+`` and ``p+_s - p+ <= s/2`` (largest at ``p = 0``, falling like
+``s^2 / (4|p|)``), so the smoothed power is an *upper* bound of the exact one, by at most
+``(1/eta - eta) s/2`` per joint (``s/(2 eta)`` without regeneration): a power budget met by the optimiser
+is met by the exact model. It is exact at ``s = 0``, which is what numeric callers (verification, export,
+stroke evaluation) get by default.
 """
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 
 from crabster_plan.model.robot import Leg
+
+POWER_SMOOTHING_W = 1.0
+"""Default scale ``s`` [W] of the smooth positive part of the joint power in CasADi expressions."""
 
 
 def actuator_arrays(leg: Leg) -> dict[str, np.ndarray]:
     """Per-joint arrays (NaN where a joint has no such data): ``torque_limit`` [N m], ``velocity_limit``
     [rad/s], ``stall`` [N m], ``no_load`` [rad/s], ``current_per_torque`` [A/(N m)], ``resistance`` [ohm],
-    ``efficiency``."""
+    ``efficiency``, ``regeneration`` (1 where the drive can feed back, 0 where it cannot)."""
     nan = float("nan")
     out: dict[str, list[float]] = {k: [] for k in ("torque_limit", "velocity_limit", "stall", "no_load",
-                                                    "current_per_torque", "resistance", "efficiency")}
+                                                    "current_per_torque", "resistance", "efficiency",
+                                                    "regeneration")}
     for j in leg.joints:
         a = j.actuator
         out["torque_limit"].append(j.torque_limit if j.torque_limit is not None else nan)
@@ -39,6 +60,7 @@ def actuator_arrays(leg: Leg) -> dict[str, np.ndarray]:
         out["current_per_torque"].append(1.0 / (a.gear_ratio * a.efficiency * a.torque_constant) if ok else nan)
         out["resistance"].append(a.resistance if a is not None and a.resistance is not None else nan)
         out["efficiency"].append(a.efficiency if a else 1.0)
+        out["regeneration"].append(1.0 if a is None or a.regeneration else 0.0)
     return {k: np.array(v) for k, v in out.items()}
 
 
@@ -47,18 +69,42 @@ def has_copper_model(leg: Leg) -> bool:
     return bool(np.all(np.isfinite(a["current_per_torque"])) and np.all(np.isfinite(a["resistance"])))
 
 
-def electrical_power(leg: Leg, tau, qd):
-    """Electrical power [W] summed over the joints (numbers or CasADi expressions, vectors of length n).
+def _is_symbolic(x) -> bool:
+    return isinstance(x, ca.SX | ca.MX)
 
-    Joints without a winding model contribute their shaft power ``tau qd / eta`` only."""
+
+def positive_part(p, smoothing_W=0.0):
+    """``max(p, 0)`` for ``smoothing_W = 0``, else the smooth maximum ``(p + sqrt(p^2 + s^2)) / 2`` [W].
+
+    Numbers, numpy arrays or CasADi expressions; ``smoothing_W`` may be a CasADi symbol (an NLP parameter)."""
+    if _is_symbolic(p) or _is_symbolic(smoothing_W):
+        return 0.5 * (p + ca.sqrt(p * p + smoothing_W * smoothing_W))
+    if np.all(np.asarray(smoothing_W) == 0):
+        return ca.fmax(p, 0.0) if isinstance(p, ca.DM) else np.maximum(p, 0.0)
+    return 0.5 * (p + np.sqrt(p * p + smoothing_W * smoothing_W))
+
+
+def electrical_power(leg: Leg, tau, qd, smoothing_W=None):
+    """Electrical power [W] summed over the joints (numbers, numpy arrays of n x K, or CasADi expressions of
+    length n): ``P = eta p + (1/eta - eta) p+ + R i^2`` with regeneration, ``P = p+ / eta + R i^2`` without
+    (module docstring; MODEL.md §9).
+
+    ``smoothing_W`` [W] is the scale of the smooth ``p+``; ``None`` (default) means
+    :data:`POWER_SMOOTHING_W` when ``tau`` or ``qd`` is symbolic (the NLPs) and 0, exact, for numbers (the
+    verification and export). Joints without a winding model have no copper term."""
+    if smoothing_W is None:
+        smoothing_W = POWER_SMOOTHING_W if _is_symbolic(tau) or _is_symbolic(qd) else 0.0
     a = actuator_arrays(leg)
     total = 0
     for i in range(leg.dof):
-        p = tau[i] * qd[i] / a["efficiency"][i]
+        eta = float(a["efficiency"][i])
+        p = tau[i] * qd[i]
+        pp = positive_part(p, smoothing_W)
+        P = (eta * p + (1.0 / eta - eta) * pp) if a["regeneration"][i] else pp / eta
         if np.isfinite(a["current_per_torque"][i]) and np.isfinite(a["resistance"][i]):
             cur = tau[i] * a["current_per_torque"][i]
-            p = p + a["resistance"][i] * cur * cur
-        total = total + p
+            P = P + a["resistance"][i] * cur * cur
+        total = total + P
     return total
 
 

@@ -19,8 +19,10 @@ Added mass per unit length (Newman, *Marine Hydrodynamics*, §4.13; MODEL.md §6
 (motion along n), ``C_a rho pi b^2`` along it; thin ellipse turning about its axis: ``C_a rho pi (a^2-b^2)^2/8``.
 
 Rigid bodies without explicit data are derived from the segments and ``material_density_kg_m3``: each
-segment a solid elliptic cylinder (volume ``pi/4 d_m d_n L``). Buoyancy volumes and centres come from the
-same solids unless the link gives ``volume_m3`` / ``cob_m``.
+segment a solid elliptic cylinder (volume ``pi/4 d_m d_n L``), for ``shape: flat`` as for ``ellipse`` (one
+section shape, the ellipse, for volume, mass, buoyancy and added mass; see
+:class:`crabster_plan.model.robot.Section`). Buoyancy volumes and centres come from the same solids unless
+the link gives ``volume_m3`` / ``cob_m``.
 """
 
 from __future__ import annotations
@@ -51,7 +53,8 @@ def rigid_spatial_inertia(m: float, c, I_c) -> np.ndarray:
 
 def segment_solid(seg: Segment) -> tuple[float, np.ndarray, np.ndarray]:
     """Volume [m^3], centroid [m] and inertia per unit density about the centroid [m^5] of the segment as a
-    solid elliptic cylinder, in the link frame."""
+    solid elliptic cylinder (semi-axes ``d_m/2``, ``d_n/2``; ``flat`` sections too, not a rectangle), in the
+    link frame."""
     sec = seg.section
     a, b, L = sec.major / 2, sec.minor / 2, seg.length
     V = math.pi * a * b * L
@@ -69,7 +72,8 @@ def segment_solid(seg: Segment) -> tuple[float, np.ndarray, np.ndarray]:
 
 def section_added_mass(seg: Segment, rho: float) -> tuple[float, float, float]:
     """``(mu_m, mu_n, J_a)``: added mass per unit length [kg/m] along the major and minor axes and added
-    moment of inertia per unit length about the segment axis [kg m] (MODEL.md §6)."""
+    moment of inertia per unit length about the segment axis [kg m] (MODEL.md §6). Non-circular sections
+    (``ellipse`` and ``flat``) are the ellipse of :func:`segment_solid`."""
     sec = seg.section
     Ca = sec.added_mass_coefficient
     if sec.circular:

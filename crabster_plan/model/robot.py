@@ -53,9 +53,17 @@ class Coefficient:
 class Section:
     """A cross-section of a slender segment (MODEL.md §2, §6).
 
-    shape ``circle`` has ``major = minor = d``. ``ellipse`` (and ``flat``, a thin rectangle treated as an
-    ellipse for added mass) have major/minor axes [m]. ``major_axis`` is the unit major-axis direction in
+    shape ``circle`` has ``major = minor = d``. ``ellipse`` and ``flat`` have major/minor axes [m]
+    (``major_m``, ``minor_m``, full widths, not semi-axes). ``major_axis`` is the unit major-axis direction in
     the link frame (already rotated by ``sigma_0`` about the segment axis, eq. (21)).
+
+    **The solid of every non-circular section is the ellipse with these axes**, for ``flat`` as for
+    ``ellipse``: area ``pi/4 d_m d_n`` (volume, mass from ``material_density_kg_m3``, buoyancy, inertia of
+    :func:`crabster_plan.model.inertia.segment_solid`) and the ellipse's added masses (Newman §4.13, the
+    formulas of :func:`crabster_plan.model.inertia.section_added_mass`, which assume that shape). A
+    rectangular plate of the same ``d_m x d_n`` has 4/pi = 1.27 times the area (the ellipse is 21 % less);
+    give ``volume_m3`` (and mass data) on the link to model one. ``flat`` differs from ``ellipse`` only in
+    its default drag and lift models (``flat_plate``: thin-plate coefficients).
     """
 
     shape: str
@@ -118,7 +126,9 @@ class Actuator:
     ``gear_ratio`` G (motor turns per joint turn), ``efficiency`` eta of the gear, motor ``peak_torque`` and
     ``continuous_torque`` [N m], ``stall_torque`` [N m] of the torque-speed line (default: the peak torque),
     ``no_load_speed`` [rad/s], and optionally ``torque_constant`` k_t [N m/A] and ``resistance`` R [ohm]
-    of the winding for current and copper loss.
+    of the winding for current and copper loss. ``regeneration`` (robot file ``regeneration: true|false``,
+    default true): whether the drive can feed braking power back to the supply (MODEL.md §9); a drive that
+    cannot dissipates it, so its electrical power never falls below the copper loss.
     """
 
     gear_ratio: float
@@ -129,6 +139,7 @@ class Actuator:
     stall_torque: float
     torque_constant: float | None = None
     resistance: float | None = None
+    regeneration: bool = True
 
     @property
     def joint_peak_torque(self) -> float:
@@ -452,7 +463,8 @@ def _parse_actuator(node: Node) -> Actuator:
                    efficiency=node.number("efficiency", 1.0, positive=True, max=1.0),
                    peak_torque=peak, continuous_torque=cont,
                    no_load_speed=node.number("motor_no_load_speed_rpm", positive=True) * RPM,
-                   stall_torque=stall, torque_constant=kt, resistance=R)
+                   stall_torque=stall, torque_constant=kt, resistance=R,
+                   regeneration=node.boolean("regeneration", True))
     node.finish()
     return act
 

@@ -2,7 +2,8 @@
 
 A coarse rear-leg problem (``problems/rear_leg_swing.yaml`` with 15 transcription intervals) is solved once per
 module; its output folder is retimed through :func:`crabster_plan.cli.main`. Electrical power is recomputed
-here from the robot's actuator data (MODEL.md §9): ``i = tau / (G eta k_t)``, ``P = sum(tau qd / eta + R i^2)``.
+here from the robot's actuator data (MODEL.md §9): ``i = tau / (G eta k_t)``, ``p = tau qd``,
+``P = sum(p / eta + R i^2)`` motoring and ``sum(eta p + R i^2)`` braking.
 """
 
 from __future__ import annotations
@@ -111,7 +112,8 @@ def test_controller_rate_rows_and_electrical_power(solved, tmp_path):
         tau, qd = cols[f"tau_{j.name}_N_m"], cols[f"qd_{j.name}_rad_s"]
         current = tau / (a.gear_ratio * a.efficiency * a.torque_constant)
         np.testing.assert_allclose(cols[f"current_{j.name}_A"], current, rtol=1e-6, atol=1e-6)
-        power += tau * qd / a.efficiency + a.resistance * current**2
+        p = tau * qd
+        power += np.where(p > 0, p / a.efficiency, a.efficiency * p) + a.resistance * current**2
     np.testing.assert_allclose(cols["electrical_power_W"], power, rtol=1e-6, atol=1e-6)
     assert np.max(np.abs(power)) > 1.0  # the check is not vacuous
     with np.load(tmp_path / "retimed.npz") as z:  # full precision
