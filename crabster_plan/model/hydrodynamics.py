@@ -23,7 +23,14 @@ Quadratures (chosen by name, :data:`QUADRATURES`):
 ``gauss_split``  n-point Gauss-Legendre on each side of the point of least normal speed, where ``|v_n|`` has
                  its kink; the integrand is smooth on each piece
 ``exact``        circular sections: the closed form of ``int x^k |a + x b| (a + x b) dx`` (k = 0, 1) in
-                 terms of ``asinh``; non-circular sections: ``gauss_split``
+                 terms of ``asinh``; non-circular sections: Gauss-Legendre on a mesh graded towards the point
+                 of least normal speed (:func:`_graded_split`; 0.6 n, 0.6 n, 0.8 n points on three pieces
+                 per side, 40 points for n = 10)
+
+Accuracy of :data:`RECOMMENDED` (``exact``, n = 10), the max over 4,000 random states per shipped leg with
+and without current of ``|tau - ref| / |ref|`` per part against a converged independent integration
+(:func:`crabster_plan.model.reference.fluid_torque_converged`): ``tau_drag`` 1e-8, ``tau_lift`` 2e-7,
+``tau_fluid`` 2e-9 (before the graded rule, with ``gauss_split``: 4e-5, 2.5e-4 and 4e-6).
 """
 
 from __future__ import annotations
@@ -127,15 +134,58 @@ def _split_point(a, b, L):
 
 
 def _gauss_split(seg, rho, E, m, a, b, eps, L, n):
+    """n-point Gauss-Legendre on ``[0, x*]`` and ``[x*, L]`` (``x*`` from :func:`_split_point`)."""
     xs = _split_point(a, b, L)
     sums = None
     for lo, hi in ((0, xs), (xs, L)):
-        t, w = np.polynomial.legendre.leggauss(n)
-        h = hi - lo
-        nodes = [lo + h * (ti + 1) / 2 for ti in t]
-        weights = [h * wi / 2 for wi in w]
+        nodes, weights = _gauss_on(lo, hi, n)
         part = _quadrature_sums(seg, rho, E, m, a, b, eps, nodes, weights)
         sums = part if sums is None else tuple(p + q for p, q in zip(sums, part, strict=True))
+    return sums
+
+
+GRADING = (0.04, 0.2)
+"""Break points of the graded rule, as fractions of the distance from ``x*`` to the segment's end."""
+
+
+def graded_points(n: int) -> tuple[int, int, int]:
+    """Gauss points on the pieces ``[0, 0.04]``, ``[0.04, 0.2]``, ``[0.2, 1]`` of one side: ``0.6 n``,
+    ``0.6 n`` and ``0.8 n`` (6, 6, 8 for the recommended n = 10: 40 points per segment)."""
+    return max(2, round(0.6 * n)), max(2, round(0.6 * n)), max(2, round(0.8 * n))
+
+
+def _gauss_on(lo, hi, n: int) -> tuple[list, list]:
+    t, w = np.polynomial.legendre.leggauss(n)
+    h = hi - lo
+    return [lo + h * (ti + 1) / 2 for ti in t], [h * wi / 2 for wi in w]
+
+
+def _graded_split(seg, rho, E, m, a, b, eps, L, n):
+    """Gauss-Legendre on a geometric mesh graded towards ``x*``, the point of least normal speed.
+
+    Near ``x*`` the speed is ``|b| sqrt((x - x*)^2 + h^2)`` with ``h = |a x b| / |b|^2`` (plus the smoothing):
+    the integrand has complex singularities at ``x* +- i h``. When ``h`` is a small fraction of the segment
+    but not zero (a flat or elliptic segment whose normal velocity nearly vanishes part-way along it), a
+    plain n-point rule on ``[x*, L]`` sees a near-singularity at its end and loses digits (up to 5e-5
+    relative on the drag and lift of the shipped legs with ``gauss_split``). On each side of ``x*`` the graded
+    rule cuts the side of length ``l`` at ``x* +- 0.04 l`` and ``x* +- 0.2 l`` (:data:`GRADING`): every piece
+    but the innermost is at least a quarter of its own length away from the singularity (its Bernstein
+    ellipse radius is >= 2.6 whatever h), and the innermost, which may touch it, carries only ~0.04^3 of the
+    side's load when h is small (the integrand grows like ``(x - x*)^2`` away from a near-kink). Points
+    per piece: :func:`graded_points`. Measured on 4,000 random states per shipped leg, with and without
+    current, against :func:`crabster_plan.model.reference.fluid_torque_converged`: worst 2e-7 relative on
+    ``tau_lift``, 1e-8 on ``tau_drag`` (``tests/test_quadrature_accuracy.py``). The break points move
+    smoothly with ``x*``, so the rule stays differentiable for the NLPs (``eps > 0``).
+    """
+    xs = _split_point(a, b, L)
+    r = (0.0, *GRADING, 1.0)
+    pts = graded_points(n)
+    sums = None
+    for k in range(len(r) - 1):
+        for lo, hi in ((xs * (1 - r[k + 1]), xs * (1 - r[k])), (xs + (L - xs) * r[k], xs + (L - xs) * r[k + 1])):
+            nodes, weights = _gauss_on(lo, hi, pts[k])
+            part = _quadrature_sums(seg, rho, E, m, a, b, eps, nodes, weights)
+            sums = part if sums is None else tuple(p + q for p, q in zip(sums, part, strict=True))
     return sums
 
 
@@ -201,7 +251,9 @@ def segment_load(seg: Segment, rho: float, R, v_origin, w, v_water, eps, quad: Q
         k = -0.5 * rho * seg.section.drag_width * seg.section.drag.value
         FD, XD = k * (a * I0 + b * I1), k * (a * I1 + b * I2)
         FL = XL = ca.SX.zeros(3)
-    elif quad.method in ("exact", "gauss_split"):
+    elif quad.method == "exact":
+        FD, XD, FL, XL = _graded_split(seg, rho, E, m, a, b, eps, L, quad.n)
+    elif quad.method == "gauss_split":
         FD, XD, FL, XL = _gauss_split(seg, rho, E, m, a, b, eps, L, quad.n)
     else:
         nodes, weights = _rule(quad.method, quad.n, L)
