@@ -10,7 +10,8 @@ Robots ``scara_paper`` (3 DOF), ``cr6000_rear_leg`` (4 DOF) and ``cr6000_forward
 ``strips-10``, ``strips-50``, ``gauss-10`` and the recommended setting (``crabster_plan.RECOMMENDED``)
 (:data:`crabster_plan.model.hydrodynamics.RECOMMENDED`). States are seeded random: ``q`` uniform within the
 joint limits (+-pi rad or +-0.1 m without limits), ``qd`` uniform in +-(velocity limit or 1 rad/s | m/s);
-no water flow (``flow = 0``), exact speed (``eps = 0``).
+no water flow (``flow = 0``) for the timings, half the accuracy states in a random current; exact speed
+(``eps = 0``).
 
 Every timing uses :func:`time.perf_counter`, warms the path up first (compilation, ``map`` plans, caches)
 and reports the median over ``repeats`` timed runs; the machine is shared, so medians rather than means.
@@ -29,9 +30,14 @@ batched                    ``LegModel.batched("fluid_torque")`` on n x N arrays,
                            machine gives
 numpy baseline             :func:`crabster_plan.model.reference.fluid_torque_strips`, a plain numpy strip loop
                            (midpoint strips), with 10 and 50 strips, timed over 200 states (20 quick)
-accuracy                   max over 20 random states (5 quick) of ``|tau - tau_ref| / |tau_ref|`` (2-norm over
-                           the joints) on ``tau_fluid``, ``tau_ref`` from the numpy loop with 40,000 strips;
-                           the reference's own error is estimated from 20,000 strips (Richardson, order 2)
+accuracy                   ``|tau - tau_ref| / |tau_ref|`` (2-norm over the joints, per state) on each of
+                           ``tau_drag``, ``tau_lift`` and ``tau_fluid``, over 10,000 random states per robot
+                           (500 quick) in still water and 10,000 more in a random current (uniform in
+                           +-0.2 m/s per body axis); the worst and the 99.9th percentile are reported.
+                           ``tau_ref``: :func:`crabster_plan.model.reference.fluid_torque_converged` (numpy
+                           strips, vectorized over states, Richardson-extrapolated midpoint rule) with 240
+                           strips; its own error is estimated against 720 strips on the 20 hardest states.
+                           The numpy baselines' errors are measured on the first 200 still-water states
 build time                 in a fresh Python process with ``CRABSTER_PLAN_CACHE`` set to an empty temporary
                            folder: time from ``LegModel(...)`` to the first ``evaluate_fluid`` result (SX
                            graph, C generation and compilation, loading, first call); then in a second fresh
@@ -121,7 +127,10 @@ ROBOT_FILES = ("scara_paper.yaml", "cr6000_rear_leg.yaml", "cr6000_forward_leg.y
 QUADRATURES = (("strips", 10), ("strips", 50), ("gauss", 10), (RECOMMENDED.method, RECOMMENDED.n))
 RECOMMENDED_LABEL = RECOMMENDED.label
 BASELINE_STRIPS = (10, 50)
-REFERENCE_STRIPS = 40_000
+REFERENCE_STRIPS = 240  # per segment, fluid_torque_converged (Richardson: 240 and 480 midpoint strips)
+ACCURACY_CURRENT = 0.2  # [m/s] per body axis, the random currents of the accuracy states
+ACCURACY_PARTS = ("tau_drag", "tau_lift", "tau_fluid")
+BASELINE_ERROR_STATES = 200
 
 TARGET_ROBOT = "cr6000_rear_leg"
 TARGET_BATCH_US = 1.0  # vectorized, per state, recommended quadrature
@@ -137,7 +146,7 @@ class Settings:
     batch_states: int
     single_calls: int  # calls per timed run of a single-state path
     baseline_states: int  # states per timed run of the numpy loop
-    accuracy_states: int
+    accuracy_states: int  # per robot and flow condition (still water, current)
     build_all: bool  # build times for every quadrature (else the recommended one only)
     quick: bool = False
     seed: int = 2024
@@ -147,8 +156,8 @@ class Settings:
         if repeats < 1:
             raise ValueError(f"repeats must be >= 1, got {repeats}")
         if quick:
-            return cls(repeats, 10_000, 300, 20, 5, build_all=False, quick=True)
-        return cls(repeats, 100_000, 2000, 200, 20, build_all=True)
+            return cls(repeats, 10_000, 300, 20, 500, build_all=False, quick=True)
+        return cls(repeats, 100_000, 2000, 200, 10_000, build_all=True)
 
 
 @dataclass(frozen=True)
@@ -158,7 +167,7 @@ class Case:
     robot: str
     dof: int
     quadrature: str
-    error: float
+    error: float  # worst relative error over the parts and both flow conditions
     single_us: float
     raw_us: float
     raw_dm_us: float
@@ -167,6 +176,7 @@ class Case:
     batched_best_us: float  # per state, the fastest run of the default path (context only)
     single_over_overhead: float  # median over runs of (single call / bare CasADi call in the same run)
     native: bool  # compiled to C (False: CasADi's virtual machine)
+    accuracy: tuple[tuple[str, str, float, float], ...] = ()  # (flow, part, worst, 99.9th percentile)
 
 
 @dataclass(frozen=True)
@@ -230,7 +240,65 @@ def _random_states(leg: Leg, count: int, rng: np.random.Generator) -> tuple[np.n
 def _rel_error(tau: np.ndarray, ref: np.ndarray) -> float:
     """Max over states (columns) of the 2-norm error relative to the reference's 2-norm."""
 
-    return float(np.max(np.linalg.norm(tau - ref, axis=0) / np.linalg.norm(ref, axis=0)))
+    return float(np.max(_rel_errors(tau, ref)))
+
+
+def _rel_errors(tau: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """Per state (column): 2-norm error relative to the reference's 2-norm."""
+    import numpy as np
+
+    return np.linalg.norm(tau - ref, axis=0) / np.linalg.norm(ref, axis=0)
+
+
+def _accuracy_sets(leg: Leg, rho: float, count: int, rng: np.random.Generator) -> dict[str, tuple]:
+    """``{"still" | "current": (q, qd, flow, reference)}``: seeded states, random currents and the converged
+    reference torques (:func:`crabster_plan.model.reference.fluid_torque_converged`)."""
+    import numpy as np
+
+    from crabster_plan.model.reference import fluid_torque_converged
+
+    sets = {}
+    for name in ("still", "current"):
+        q, qd = _random_states(leg, count, rng)
+        flow = (rng.uniform(-ACCURACY_CURRENT, ACCURACY_CURRENT, (3, count)) if name == "current"
+                else np.zeros((3, count)))
+        sets[name] = (q, qd, flow, fluid_torque_converged(leg, rho, q, qd, flow, strips=REFERENCE_STRIPS))
+    return sets
+
+
+def _accuracy(model: Any, sets: dict[str, tuple]) -> tuple[float, tuple, dict[str, np.ndarray]]:
+    """Worst error over parts and flows, the ``(flow, part, worst, p99.9)`` rows and the per-state error of
+    ``tau_fluid`` per flow. Parts that vanish in the reference (no lift on circles) are skipped."""
+    import numpy as np
+
+    rows, per_state = [], {}
+    for name, (q, qd, flow, ref) in sets.items():
+        out = dict(zip(ACCURACY_PARTS, model.batched("fluid_torque")(q, qd, flow, 0.0)[:3], strict=True))
+        for part in ACCURACY_PARTS:
+            if not np.any(np.abs(ref[part]) > 1e-12):
+                continue
+            err = _rel_errors(out[part], ref[part])
+            per_state[f"{name}.{part}"] = err
+            rows.append((name, part, float(err.max()), float(np.quantile(err, 0.999))))
+    return max(r[2] for r in rows), tuple(rows), per_state
+
+
+def _reference_resolution(leg: Leg, rho: float, sets: dict[str, tuple], hardest: dict[str, np.ndarray]) -> float:
+    """Estimated error of the reference: against 3x the strips on the 20 states where the recommended
+    quadrature differs most from it (per flow and part), max over them."""
+    import numpy as np
+
+    from crabster_plan.model.reference import fluid_torque_converged
+
+    worst = 0.0
+    for name, (q, qd, flow, ref) in sets.items():
+        idx = sorted({int(k) for key, e in hardest.items() if key.startswith(name + ".")
+                      for k in np.argsort(e)[-20:]})
+        fine = fluid_torque_converged(leg, rho, q[:, idx], qd[:, idx], flow[:, idx], strips=3 * REFERENCE_STRIPS)
+        for part in ACCURACY_PARTS:
+            if np.any(np.abs(fine[part]) > 1e-12):
+                worst = max(worst, _rel_error(ref[part][:, idx], fine[part]))
+    return worst
 
 
 def _strips_tau(leg: Leg, rho: float, q: np.ndarray, qd: np.ndarray, strips: int) -> np.ndarray:
@@ -336,14 +404,15 @@ def _bench_robot(file: str, s: Settings, trivial: Any
     leg, rho = robot.leg(), robot.fluid.density
     rng = np.random.default_rng(s.seed)
     Q, QD = _random_states(leg, s.batch_states, rng)
-    qa, qda = _random_states(leg, s.accuracy_states, rng)
     zero3 = np.zeros(3)
 
     t0 = time.perf_counter()
-    ref = _strips_tau(leg, rho, qa, qda, REFERENCE_STRIPS)
-    ref_error = _rel_error(_strips_tau(leg, rho, qa, qda, REFERENCE_STRIPS // 2), ref) / 3
-    _progress(f"{robot.name}: reference ({REFERENCE_STRIPS} strips, {s.accuracy_states} states) in "
-              f"{time.perf_counter() - t0:.1f} s, estimated error {ref_error:.1e}")
+    sets = _accuracy_sets(leg, rho, s.accuracy_states, rng)
+    _progress(f"{robot.name}: reference ({REFERENCE_STRIPS} strips, 2 x {s.accuracy_states} states) in "
+              f"{time.perf_counter() - t0:.1f} s")
+    qa, qda, _, ref_still = sets["still"]
+    nb_err = min(BASELINE_ERROR_STATES, s.accuracy_states)
+    qa, qda, ref = qa[:, :nb_err], qda[:, :nb_err], ref_still["tau_fluid"][:, :nb_err]
 
     baselines = []
     for strips in BASELINE_STRIPS:
@@ -358,6 +427,7 @@ def _bench_robot(file: str, s: Settings, trivial: Any
     med = statistics.median
     per_state = 1e6 / s.batch_states
     cases, overhead = [], []
+    ref_error = float("nan")
     for method, n in QUADRATURES:
         label = f"{method}-{n}"
         model = LegModel(robot, leg, Quadrature(method, n))
@@ -371,9 +441,12 @@ def _bench_robot(file: str, s: Settings, trivial: Any
         args = (Q, QD, zero3, 0.0)
         batch, batch_1t = _interleaved([(model.batched("fluid_torque"), args), (Batched(f, 1), args)], 1,
                                        s.repeats)
-        err = _rel_error(model.evaluate_fluid(qa, qda)["tau_fluid"], ref)
+        err, acc, per_state_err = _accuracy(model, sets)
+        if label == RECOMMENDED_LABEL:
+            ref_error = _reference_resolution(leg, rho, sets, per_state_err)
         case = Case(robot.name, leg.dof, label, err, 1e6 * med(single), 1e6 * med(raw), 1e6 * med(raw_dm),
-                    per_state * med(batch), per_state * med(batch_1t), per_state * min(batch), ratio, native)
+                    per_state * med(batch), per_state * med(batch_1t), per_state * min(batch), ratio, native,
+                    acc)
         cases.append(case)
         _progress(f"{robot.name} {label}: single {case.single_us:.2f} µs ({ratio:.2f} x bare call "
                   f"{1e6 * med(over):.2f} µs), raw {case.raw_us:.2f} µs, "
@@ -435,8 +508,10 @@ def _render(info: dict[str, str], s: Settings, cases: list[Case], baselines: lis
              f"`crabster-plan bench torque`{' --quick' if s.quick else ''}: "
              f"{s.batch_states:,} random states for the batched path, {s.repeats} timed runs per case "
              f"(medians), {s.single_calls} calls per run of a single-state path, {s.baseline_states} states "
-             f"per run of the numpy baseline, accuracy on {s.accuracy_states} states against "
-             f"{REFERENCE_STRIPS:,} numpy strips. Methodology: docstring of `crabster_plan/bench.py`.", "",
+             f"per run of the numpy baseline, accuracy on {s.accuracy_states:,} states in still water and "
+             f"{s.accuracy_states:,} in a current per robot against a converged numpy integration "
+             f"({REFERENCE_STRIPS} Richardson strips). Methodology: docstring of `crabster_plan/bench/core.py`.",
+             "",
              "## Machine", "", *_table(("item", "value"), list(info.items())), "",
              "## Targets", "",
              f"- {_verdict(target.batched_us <= TARGET_BATCH_US)} vectorized D(q, qd) of the 4-DOF "
@@ -450,8 +525,10 @@ def _render(info: dict[str, str], s: Settings, cases: list[Case], baselines: lis
              f"{_num(overhead_us)} µs; target <= {TARGET_SINGLE_OVER_OVERHEAD:g} x). All robots: "
              + ", ".join(f"`{c.robot}` {c.single_over_overhead:.2f} x" for c in rec),
              f"- {_verdict(worst_err.error <= TARGET_ACCURACY)} accuracy of {RECOMMENDED_LABEL}: max "
-             f"relative error {worst_err.error:.1e} (worst robot `{worst_err.robot}`; target <= "
-             f"{TARGET_ACCURACY:g})", ""]
+             f"relative error {worst_err.error:.1e} over every state, with and without current, and every part "
+             f"(tau_drag, tau_lift, tau_fluid; worst robot `{worst_err.robot}`; target <= "
+             f"{TARGET_ACCURACY:g}); 99.9th percentile "
+             f"{max(a[3] for a in worst_err.accuracy):.1e}", ""]
     if not all(c.native for c in cases):
         lines += ["Some functions were not compiled (CasADi virtual machine): "
                   + ", ".join(f"{c.robot} {c.quadrature}" for c in cases if not c.native), ""]
@@ -468,14 +545,27 @@ def _render(info: dict[str, str], s: Settings, cases: list[Case], baselines: lis
                      _num(c.batched_1t_us), _num(b10 / c.single_us), _num(b10 / c.batched_us),
                      _num(b50 / c.batched_us)))
     lines += ["## D(q, qd): time per evaluation and accuracy", "",
-              "Error: max over states of |tau_fluid - ref| / |ref|. Speed-up: numpy baseline time per state "
+              "Error: max over states (still water and current) and parts of |tau - ref| / |ref| (section "
+              "Accuracy). Speed-up: numpy baseline time per state "
               "/ ours. `strips-n` is the paper's end-point rule, the numpy baseline uses midpoints.", "",
               *_table(header, rows), ""]
+    arows = [(c.robot, c.quadrature + (" (recommended)" if c.quadrature == RECOMMENDED_LABEL else ""), flow, part,
+              f"{worst:.1e}", f"{p999:.1e}") for c in cases for flow, part, worst, p999 in c.accuracy]
+    lines += ["## Accuracy: worst and 99.9th percentile per part", "",
+              f"Relative error |tau - ref| / |ref| (2-norm over the joints) per state, {s.accuracy_states:,} "
+              "seeded random states "
+              f"per robot in still water and as many in a random current (uniform in +-{ACCURACY_CURRENT:g} m/s "
+              "per body axis); ref: `crabster_plan.model.reference.fluid_torque_converged`. Parts that vanish "
+              "(no lift on circular sections) are left out.", "",
+              *_table(("robot", "quadrature", "flow", "part", "worst", "99.9th percentile"), arows), ""]
     lines += ["## Baseline: numpy strip loop (`crabster_plan.model.reference.fluid_torque_strips`)", "",
               *_table(("robot", "DOF", "strips", "max rel. error", "per state [µs]"),
                       [(b.robot, str(b.dof), str(b.strips), f"{b.error:.1e}", _num(b.per_state_us))
                        for b in baselines]), "",
-              "Estimated error of the 40,000-strip reference itself ((ref_20000 - ref_40000) / 3): "
+              f"Baseline errors on the first {BASELINE_ERROR_STATES} still-water accuracy states (tau_fluid). "
+              f"Estimated error of the {REFERENCE_STRIPS}-strip reference itself (against "
+              f"{3 * REFERENCE_STRIPS} strips on the 20 states per flow and part where {RECOMMENDED_LABEL} "
+              "differs most from it): "
               + ", ".join(f"`{k}` {v:.1e}" for k, v in ref_resolution.items())
               + "; errors below it measure the reference, not the quadrature.", "",
               "## CasADi call overhead", "",
