@@ -36,7 +36,9 @@ accuracy                   ``|tau - tau_ref| / |tau_ref|`` (2-norm over the join
                            +-0.2 m/s per body axis); the worst and the 99.9th percentile are reported.
                            ``tau_ref``: :func:`crabster_plan.model.reference.fluid_torque_converged` (numpy
                            strips, vectorized over states, Richardson-extrapolated midpoint rule) with 240
-                           strips; its own error is estimated against 720 strips on the 20 hardest states.
+                           strips, recomputed with 720 strips on the 20 states per flow and part where the
+                           recommended quadrature differs most from it (and wherever it differs by more than
+                           1e-7); the largest change there is reported as the reference's own error.
                            The numpy baselines' errors are measured on the first 200 still-water states
 build time                 in a fresh Python process with ``CRABSTER_PLAN_CACHE`` set to an empty temporary
                            folder: time from ``LegModel(...)`` to the first ``evaluate_fluid`` result (SX
@@ -283,21 +285,25 @@ def _accuracy(model: Any, sets: dict[str, tuple]) -> tuple[float, tuple, dict[st
     return max(r[2] for r in rows), tuple(rows), per_state
 
 
-def _reference_resolution(leg: Leg, rho: float, sets: dict[str, tuple], hardest: dict[str, np.ndarray]) -> float:
-    """Estimated error of the reference: against 3x the strips on the 20 states where the recommended
-    quadrature differs most from it (per flow and part), max over them."""
+def _refine_reference(leg: Leg, rho: float, sets: dict[str, tuple], hardest: dict[str, np.ndarray]) -> float:
+    """Recompute the reference with 3x the strips on the 20 states per flow and part where the recommended
+    quadrature differs most from it, and on every state where it differs by more than a tenth of the target,
+    and put those values into ``sets`` (in place): the reported errors then measure the quadrature, not the
+    reference. Returns the reference's estimated error: the largest change on those states."""
     import numpy as np
 
     from crabster_plan.model.reference import fluid_torque_converged
 
     worst = 0.0
     for name, (q, qd, flow, ref) in sets.items():
-        idx = sorted({int(k) for key, e in hardest.items() if key.startswith(name + ".")
-                      for k in np.argsort(e)[-20:]})
+        errs = [e for key, e in hardest.items() if key.startswith(name + ".")]
+        idx = sorted({int(k) for e in errs for k in np.argsort(e)[-20:]}
+                     | {int(k) for e in errs for k in np.flatnonzero(e > 0.1 * TARGET_ACCURACY)})
         fine = fluid_torque_converged(leg, rho, q[:, idx], qd[:, idx], flow[:, idx], strips=3 * REFERENCE_STRIPS)
         for part in ACCURACY_PARTS:
             if np.any(np.abs(fine[part]) > 1e-12):
                 worst = max(worst, _rel_error(ref[part][:, idx], fine[part]))
+            ref[part][:, idx] = fine[part]
     return worst
 
 
@@ -443,7 +449,8 @@ def _bench_robot(file: str, s: Settings, trivial: Any
                                        s.repeats)
         err, acc, per_state_err = _accuracy(model, sets)
         if label == RECOMMENDED_LABEL:
-            ref_error = _reference_resolution(leg, rho, sets, per_state_err)
+            ref_error = _refine_reference(leg, rho, sets, per_state_err)
+            err, acc, _ = _accuracy(model, sets)
         case = Case(robot.name, leg.dof, label, err, 1e6 * med(single), 1e6 * med(raw), 1e6 * med(raw_dm),
                     per_state * med(batch), per_state * med(batch_1t), per_state * min(batch), ratio, native,
                     acc)
@@ -563,9 +570,10 @@ def _render(info: dict[str, str], s: Settings, cases: list[Case], baselines: lis
                       [(b.robot, str(b.dof), str(b.strips), f"{b.error:.1e}", _num(b.per_state_us))
                        for b in baselines]), "",
               f"Baseline errors on the first {BASELINE_ERROR_STATES} still-water accuracy states (tau_fluid). "
-              f"Estimated error of the {REFERENCE_STRIPS}-strip reference itself (against "
-              f"{3 * REFERENCE_STRIPS} strips on the 20 states per flow and part where {RECOMMENDED_LABEL} "
-              "differs most from it): "
+              f"Estimated error of the {REFERENCE_STRIPS}-strip reference itself (its change when recomputed "
+              f"with {3 * REFERENCE_STRIPS} strips on the 20 states per flow and part where {RECOMMENDED_LABEL} "
+              "differs most from it, and wherever it differs by more than 1e-7; those states keep the finer "
+              "reference): "
               + ", ".join(f"`{k}` {v:.1e}" for k, v in ref_resolution.items())
               + "; errors below it measure the reference, not the quadrature.", "",
               "## CasADi call overhead", "",
