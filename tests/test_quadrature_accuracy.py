@@ -51,22 +51,24 @@ def test_recommended_quadrature_within_1e_6(model_cache, file, leg_name, current
     ref = fluid_torque_converged(leg, model.rho, q, qd, flow, strips=STRIPS)
     raw = model.batched("fluid_torque")(q, qd, flow, 0.0)
     out = dict(zip(("tau_drag", "tau_lift", "tau_fluid"), raw[:3], strict=True))
-    worst, errors = {}, {}
+    errors = {}
     for part in PARTS:
         if not np.any(np.abs(ref[part]) > 1e-12):  # no lift on circular sections
             assert np.max(np.abs(out[part])) < 1e-12
             continue
         errors[part] = relative_errors(out, ref, part)
-        worst[part] = float(errors[part].max())
-    assert all(e < TARGET for e in worst.values()), worst
-    # The reference at 160 strips is good to ~2e-7: judge the five hardest states of each part again against a
-    # reference three times finer (~1e-8), so that the comparison measures the model, not the reference.
-    hard = sorted({int(k) for e in errors.values() for k in np.argsort(e)[-5:]})
+    # The reference at 160 strips is good to ~2e-7 (rarely ~1e-6 where a part is small): judge the five hardest
+    # states of each part, and every state off by more than a tenth of the target, again against a reference
+    # three times finer (~1e-8), so that the comparison measures the model, not the reference.
+    hard = sorted({int(k) for e in errors.values() for k in np.argsort(e)[-5:]}
+                  | {int(k) for e in errors.values() for k in np.flatnonzero(e > 0.1 * TARGET)})
     fine = fluid_torque_converged(leg, model.rho, q[:, hard], qd[:, hard], flow[:, hard], strips=3 * STRIPS)
     sub = {p: out[p][:, hard] for p in PARTS}
-    for part in errors:
-        assert np.max(relative_errors({part: ref[part][:, hard]}, fine, part)) < 0.5 * TARGET, part
-        assert np.max(relative_errors(sub, fine, part)) < TARGET, part
+    worst = {}
+    for part, err in errors.items():
+        err[hard] = relative_errors(sub, fine, part)
+        worst[part] = float(err.max())
+    assert all(e < TARGET for e in worst.values()), worst
 
 
 def test_graded_rule_fixes_the_issue_state(model_cache):
@@ -77,7 +79,11 @@ def test_graded_rule_fixes_the_issue_state(model_cache):
     flow = np.array([0.134727, 0.02838, 0.180282])
     out = model.evaluate_fluid(q, qd, flow)
     ref = fluid_torque_converged(model.leg, model.rho, q, qd, flow, strips=480)
-    assert ref["tau_drag"][0, 0] == pytest.approx(-0.2173182, abs=5e-8)
+    # the issue's figure is the strip drag alone: take off the paddle's axial damping (test_section_moments)
+    z = np.asarray(model.frames(q)[1])
+    we = z[:, 3] @ (z[:, :4] @ qd)
+    axial = -1025.0 * 1.98 * 0.30**4 * 0.75 / 64 * we * abs(we) * (z[:, 0] @ z[:, 3])
+    assert ref["tau_drag"][0, 0] - axial == pytest.approx(-0.2173182, abs=5e-8)
     for part in PARTS:
         np.testing.assert_allclose(out[part], ref[part][:, 0], rtol=0,
                                    atol=1e-7 * np.linalg.norm(ref[part][:, 0]))

@@ -9,7 +9,20 @@ major axis ``m`` and ``n = e x m``, at relative velocity ``v`` (point velocity m
 ``cos, sin sigma``    ``m . v_n / |v_n|``, ``n . v_n / |v_n|`` (MODEL.md §4; replaces the garbled eq. (22))
 ``f_D``               ``-1/2 rho d_D C_D(sigma) |v_n| v_n``                           (eq. (2))
 ``f_L``               ``-1/2 rho d_L C_L(sigma) |v_n| (e x v_n)``                     (eq. (18))
+``m_e``               ``-rho C_D(90 deg) w_e |w_e| c^4 / 64 e``, the section's rotational damping about its
+                      own axis (non-circular sections, chord ``c = d_m``, ``w_e = w . e``; MODEL.md §6)
 ====================  =================================================================================
+
+Strip theory puts ``f_D`` and ``f_L`` on the centre line, so a section turning about its own axis would feel
+nothing from them: a roll joint would feather its paddle for free. ``m_e`` is the moment of a flat plate of
+chord ``c`` turning about its mid-chord, from the same quadratic drag across the chord,
+``2 int_0^{c/2} 1/2 rho C_D (w r)|w r| r dr = rho C_D w|w| c^4 / 64`` per unit length, with ``C_D`` the
+section's drag coefficient broadside (``C_N`` for ``flat_plate``; the table at 90 deg); for an ellipse it is
+the thin-plate approximation. Circular sections get none (skin friction is not modelled). The 2-D Munk moment
+``(m_22 - m_11) v_1 v_2`` of a section in cross flow is *not* added here: for the leg's own motion through
+still water it is already in ``C(q, qd) qd``, which comes from the added-mass kinetic energy (Kirchhoff's
+equations, :mod:`.inertia`, :mod:`.dynamics`); its share from a current belongs with the relative-velocity
+added-mass terms.
 
 Along a rigid segment ``v_n(x) = a + x b`` is affine in the arc length x, with ``a, b`` normal to e. The
 segment's force ``F = int f dx`` and moment about the link origin ``M = r0 x F + e x int x f dx`` are what
@@ -258,7 +271,23 @@ def segment_load(seg: Segment, rho: float, R, v_origin, w, v_water, eps, quad: Q
     else:
         nodes, weights = _rule(quad.method, quad.n, L)
         FD, XD, FL, XL = _quadrature_sums(seg, rho, E, m, a, b, eps, nodes, weights)
-    return SegmentLoad(FD, ca.cross(p0, FD) + ca.cross(E, XD), FL, ca.cross(p0, FL) + ca.cross(E, XL))
+    M_axis = axial_damping_moment(seg, rho, E, w, eps)
+    return SegmentLoad(FD, ca.cross(p0, FD) + ca.cross(E, XD) + M_axis, FL, ca.cross(p0, FL) + ca.cross(E, XL))
+
+
+def axial_damping_moment(seg: Segment, rho: float, E, w, eps):
+    """Rotational damping [N m] of a non-circular segment turning about its own axis ``E`` at the link rate
+    ``w`` [rad/s] (base frame; the water does not rotate): ``-rho C_D(90 deg) c^4 / 64 w_e |w_e| L E`` with
+    ``w_e = w . E``, ``c`` the major axis (module docstring). ``|w_e|`` is smoothed like the strip speeds, at the
+    section's tip: ``sqrt((w_e c/2)^2 + eps^2) / (c/2)``, exact at ``eps = 0``. Zero for circular sections."""
+    sec = seg.section
+    if sec.circular:
+        return ca.SX.zeros(3)
+    c = sec.major
+    we = ca.dot(w, E)
+    tip = ca.sqrt(ca.fmax((0.5 * c * we) ** 2 + eps**2, 1e-300))
+    cd90 = coefficient(sec.drag, 0.0, 1.0, "drag")
+    return (-rho * cd90 * c**4 / 64 * seg.length / (0.5 * c)) * we * tip * E
 
 
 @dataclass

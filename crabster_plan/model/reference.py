@@ -4,7 +4,9 @@ It serves two purposes: the baseline that ``crabster-plan bench torque`` measure
 against, and an independent brute-force reference for the tests. It shares no code with the CasADi model
 (:mod:`crabster_plan.model`) except the coefficient models: its own DH chain, a point Jacobian per strip
 built column by column, the angle of attack from ``atan2`` as MODEL.md §4 defines it, and ``J_p^T f`` per
-strip (eq. (10)-(17)) instead of per-link wrenches.
+strip (eq. (10)-(17)) instead of per-link wrenches. A non-circular section turning about its own axis adds
+its rotational damping ``-rho C_D(90 deg) w_e|w_e| c^4/64`` per unit length (:mod:`.hydrodynamics`), here
+written as the closed form of the integral across the chord and applied as a pure moment about the axis.
 """
 
 from __future__ import annotations
@@ -70,11 +72,27 @@ def fluid_torque_strips(leg: Leg, rho: float, q, qd, flow_body=(0.0, 0.0, 0.0), 
             tau_l += np.einsum("kij,ki->j", J, fl)
             F += (fd + fl).sum(axis=0)
             M += np.cross(pts, fd + fl).sum(axis=0)
+            if not sec.circular:  # the section turning about its own axis (hydrodynamics module docstring)
+                w = sum((qd[i - 1] * T[i - 1][:3, 2] for i in range(1, jl + 1)
+                         if leg.joints[i - 1].type == "revolute"), np.zeros(3))
+                Me = _axial_moment(sec, rho, float(w @ e), L) * e
+                M += Me
+                for i in range(1, jl + 1):
+                    if leg.joints[i - 1].type == "revolute":
+                        tau_d[i - 1] += T[i - 1][:3, 2] @ Me
     Fb = Rb @ F
     Mb = Rb @ M + np.cross(pb, Fb)
     tf = tau_d + tau_l
     return {"tau_drag": tau_d, "tau_lift": tau_l, "tau_fluid": tf, "D": -tf, "force_body": Fb,
             "moment_body": Mb}
+
+
+def _axial_moment(sec, rho: float, we, L: float):
+    """Moment about the segment axis [N m] of a section turning at ``we`` [rad/s] about it: the strips across
+    the chord c, ``2 int_0^{c/2} 1/2 rho C_D(90 deg) (we r)|we r| r dr`` per unit length, times L."""
+    c = sec.major
+    cd90 = float(coefficient(sec.drag, 0.0, 1.0, "drag"))
+    return -rho * cd90 * we * np.abs(we) * c**4 / 64 * L
 
 
 def fluid_torque_converged(leg: Leg, rho: float, q, qd, flow_body=(0.0, 0.0, 0.0), strips: int = 1000,
@@ -170,6 +188,8 @@ def _strip_sums(leg: Leg, rho: float, q: np.ndarray, qd: np.ndarray, flow: np.nd
             for tau, f in forces:
                 F = f.sum(axis=2)
                 M = _cross(pts, f).sum(axis=2)  # about the base origin
+                if tau is tau_d and not sec.circular:  # the section turning about its own axis
+                    M = M + _axial_moment(sec, rho, (w * e).sum(axis=0), L) * e
                 for i in range(1, jl + 1):
                     if leg.joints[i - 1].type == "revolute":
                         tau[i - 1] += (z[i - 1] * (M - _cross(o[i - 1], F))).sum(axis=0)

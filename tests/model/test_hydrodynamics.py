@@ -280,9 +280,11 @@ def test_roll_joint_gets_no_torque_from_a_link_on_its_axis(roll_models, case):
 
 def test_rear_leg_roll_with_round_and_flat_paddle(build, model_cache):
     """The rear leg's roll joint q4 turns link 4 about z3, on which the paddle's centre line lies. Strip
-    theory puts every strip force on that line, so the water exerts no torque on the roll joint, for a
-    round tibia and for the flat paddle alike. The flat paddle's feathering angle q4 does change the loads
-    on the other joints (it is what makes a swimming stroke); a round tibia's does not."""
+    theory puts every strip force on that line, so the strip forces exert no torque on the roll joint, for a
+    round tibia and for the flat paddle alike; the flat paddle's only roll torque is its section's rotational
+    damping about its own axis, ``-rho C_N c^4 L / 64 w_e |w_e|`` with ``w_e = z3 . w_4`` (the round tibia has
+    none). The flat paddle's feathering angle q4 does change the loads on the other joints (it is what makes a
+    swimming stroke); a round tibia's does not."""
     spec = yaml.safe_load((ROBOTS / REAR).read_text())
     seg = spec["legs"][0]["joints"][3]["link"]["segments"][0]
     seg["section"] = {"shape": "circle", "diameter_m": 0.2}
@@ -297,7 +299,14 @@ def test_rear_leg_roll_with_round_and_flat_paddle(build, model_cache):
     for model, feather_matters in ((round_model, False), (flat_model, True)):
         out, out2 = model.evaluate_fluid(q, qd, fl), model.evaluate_fluid(q2, qd, fl)
         scale = np.linalg.norm(out["tau_fluid"], axis=0)
-        assert np.all(np.abs(out["tau_fluid"][3]) <= 1e-13 * scale)
+        roll = np.zeros(q.shape[1])
+        if feather_matters:  # the paddle's axial damping, from the frames' z axes
+            for k in range(q.shape[1]):
+                z = np.asarray(model.frames(q[:, k])[1])
+                we = z[:, 3] @ (z[:, :4] @ qd[:, k])
+                roll[k] = -1025.0 * 1.98 * 0.30**4 * 0.75 / 64 * we * abs(we)
+            assert np.median(np.abs(roll) / scale) > 1e-4  # the check is not vacuous
+        assert np.all(np.abs(out["tau_fluid"][3] - roll) <= 1e-13 * scale)
         change = np.linalg.norm(out2["tau_fluid"][:3] - out["tau_fluid"][:3], axis=0) / scale
         if feather_matters:
             assert np.median(change) > 1e-2
