@@ -40,10 +40,13 @@ Quadratures (chosen by name, :data:`QUADRATURES`):
                  of least normal speed (:func:`_graded_split`; 0.6 n, 0.6 n, 0.8 n points on three pieces
                  per side, 40 points for n = 10)
 
-Accuracy of :data:`RECOMMENDED` (``exact``, n = 10), the max over 4,000 random states per shipped leg with
-and without current of ``|tau - ref| / |ref|`` per part against a converged independent integration
-(:func:`crabster_plan.model.reference.fluid_torque_converged`): ``tau_drag`` 1e-8, ``tau_lift`` 2e-7,
-``tau_fluid`` 2e-9 (before the graded rule, with ``gauss_split``: 4e-5, 2.5e-4 and 4e-6).
+Accuracy of :data:`RECOMMENDED` (``exact``, n = 10), the max over 10,000 random states per shipped leg in
+still water and 10,000 in a current (the sample of ``crabster-plan bench torque``) of ``|tau - ref| / |ref|``
+per part against a converged independent integration
+(:func:`crabster_plan.model.reference.fluid_torque_converged`): ``tau_drag`` 5e-8, ``tau_lift`` 4.5e-7 (at a
+state whose lift is 1/800 of its drag), ``tau_fluid`` 5e-9; 99.9th percentiles 7e-9, 5e-8, 1e-9. Before the
+graded rule (``gauss_split`` on these sections) 1-4 % of the rear leg's states exceeded 1e-6 (worst 4e-5 on
+the drag, 2.5e-4 on the lift, 4e-6 on ``tau_fluid``). n = 14 gives 4e-8 on the lift.
 """
 
 from __future__ import annotations
@@ -185,9 +188,9 @@ def _graded_split(seg, rho, E, m, a, b, eps, L, n):
     but the innermost is at least a quarter of its own length away from the singularity (its Bernstein
     ellipse radius is >= 2.6 whatever h), and the innermost, which may touch it, carries only ~0.04^3 of the
     side's load when h is small (the integrand grows like ``(x - x*)^2`` away from a near-kink). Points
-    per piece: :func:`graded_points`. Measured on 4,000 random states per shipped leg, with and without
-    current, against :func:`crabster_plan.model.reference.fluid_torque_converged`: worst 2e-7 relative on
-    ``tau_lift``, 1e-8 on ``tau_drag`` (``tests/test_quadrature_accuracy.py``). The break points move
+    per piece: :func:`graded_points`. Measured on 20,000 random states per shipped leg, half of them in a
+    current, against :func:`crabster_plan.model.reference.fluid_torque_converged`: worst 4.5e-7 relative on
+    ``tau_lift``, 5e-8 on ``tau_drag`` (module docstring; ``tests/test_quadrature_accuracy.py``). The break points move
     smoothly with ``x*``, so the rule stays differentiable for the NLPs (``eps > 0``).
     """
     xs = _split_point(a, b, L)
