@@ -28,7 +28,7 @@ from crabster_plan.io.schema import MAX_GRIDPOINTS, MAX_QUADRATURE_POINTS, check
 from crabster_plan.model.constants import DEG, GRAVITY
 from crabster_plan.model.environment import Environment
 from crabster_plan.model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature
-from crabster_plan.model.leg_model import FLUID_OUTPUTS, TERM_OUTPUTS, LegModel
+from crabster_plan.model.leg_model import FLUID_OUTPUTS, POWER_OUTPUTS, TERM_OUTPUTS, LegModel
 from crabster_plan.model.mjcf import export_mjcf
 from crabster_plan.model.robot import load_robot
 from crabster_plan.motion.trajectory import Trajectory
@@ -200,17 +200,17 @@ def cmd_dynamics(args) -> int:
     power = [float(v) + 0.0 for v in model.power(q, qd, qdd, flow, gravity, 0.0)]
     rec = {k: (out[k] + 0.0).tolist() for k in TERM_OUTPUTS}
     rec["M"] = M.tolist()
-    rec["power"] = dict(zip(("actuator", "water", "kinetic_rate", "potential_rate"), power, strict=True))
+    rec["power"] = dict(zip(POWER_OUTPUTS, power, strict=True))
     if args.json:
         print(json.dumps(rec, indent=2))
         return 0
-    print(f"{robot.name} / {leg.name}: tau = M qdd + C qd + D + G [N m]")
-    cols = ("tau", "inertial", "coriolis", "D", "G")
+    print(f"{robot.name} / {leg.name}: tau = M qdd + C qd + A + D + G [N m] (A: added mass in the relative flow)")
+    cols = ("tau", "inertial", "coriolis", "added_flow", "D", "G")
     print(f"  {'joint':<16}" + "".join(f"{c:>13}" for c in cols))
     for i, nm in enumerate(leg.joint_names):
         print(f"  {nm:<16}" + "".join(f"{rec[c][i]:>13.6g}" for c in cols))
     print("  power [W]: actuator {actuator:.6g}, water {water:.6g}, dT/dt {kinetic_rate:.6g}, "
-          "dV/dt {potential_rate:.6g}".format(**rec["power"]))
+          "dV/dt {potential_rate:.6g}, added mass in the flow {added_flow:.6g}".format(**rec["power"]))
     return 0
 
 

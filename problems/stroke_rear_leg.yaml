@@ -22,4 +22,5 @@ constraints:
     clearance_m: 0.1
 guess:
   rear: {centre_deg: [0, 0, 0, 0], amplitude_deg: [25, 0, 0, 0], phase_deg: [0, 0, 0, 0]}
+bounds: {speed_margin: 0.99}
 transcription: {scheme: hermite_simpson, intervals: 60}

@@ -826,7 +826,7 @@ def _lowest_point(problem: Any, q: np.ndarray) -> float:
     """Lowest z [m, body frame] over the leg points the seabed constraint checks, at the columns of ``q``."""
 
 
-    model = LegModel(problem.robot, problem.leg, problem.quadrature)
+    model = LegModel(problem.robot, problem.leg, problem.quadrature, water=problem.water)
     qs = ca.SX.sym("q", problem.n)
     f = ca.Function("z", [qs], [leg_points_body(model, qs, problem.clearance_points)[2, :]])
     return float(np.min(np.asarray(f.map(q.shape[1])(q))))
@@ -847,7 +847,7 @@ def _opti_baseline(problem: Any) -> dict[str, Any]:
     known = {"drag_energy", "effort"}
     if any(t.name not in known and t.weight for t in p.objective):
         raise ValueError(f"the baseline handles the objective terms {', '.join(sorted(known))} only")
-    model = LegModel(p.robot, p.leg, p.quadrature)
+    model = LegModel(p.robot, p.leg, p.quadrature, water=p.water)
     fd, ft = model.forward_dynamics, model.fluid_torque  # SX functions, called on MX symbols
     flow, g, eps = ca.DM(p.environment.flow), ca.DM(p.environment.gravity), p.eps
     w = {t.name: t.weight for t in p.objective}

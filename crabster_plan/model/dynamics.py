@@ -16,6 +16,27 @@ by the Jacobian transpose, with the sign of the manipulator equation (``G = dV/d
 input, expressed in the body frame, so a tilted body just changes its direction.
 
 ``D = -tau_fluid`` is the drag and lift of :mod:`.hydrodynamics`.
+
+**Added mass in a relative flow** (:func:`added_mass_flow`, MODEL.md §6). The pass above is the added mass of the
+leg's own motion through water at rest in the body frame. With a current, or a body swimming at ``U``, the water
+moves past the body at ``u`` (``v_c - U``, per point with a current profile), and the water's kinetic energy is
+that of the strips' velocity *relative to the water*,
+``T_A = 1/2 sum int (v - u)^T M_x (v - u) dx = L0 - L1 + L2`` with ``v = J_p qd`` the point velocity,
+``M_x = mu_m m m^T + mu_n n n^T`` the section's added-mass tensor (turning with its link), ``L0 = 1/2 qd^T M_A qd``
+(already in the pass), ``L1 = sum int v^T M_x u dx = qd^T b(q)`` and ``L2 = 1/2 sum int u^T M_x u dx``. The
+water is steady in the body frame (a uniform current past a body at rest or in uniform motion: the body frame is
+then inertial), so Lagrange's equations hold in it with ``T_A(q, qd)``, and the extra generalized force needed
+at the joints is
+
+    tau_A = d/dt(dT/dqd) - dT/dq  (minus the L0 part)  =  (B^T - B) qd - dL2/dq,      B = db/dq
+
+the gyroscopic term ``(B^T - B) qd`` (skew: it does no work) and the Munk term ``-dL2/dq`` (the water turns a
+slender link or a paddle broadside to the flow; for a section turning about its own axis in cross flow it is
+the 2-D Munk moment ``(m_22 - m_11) v_1 v_2`` per unit length). For one rigid body this is Fossen's
+``M_A dnu_r/dt + C_A(nu_r) nu_r``. It is Galilean invariant by construction: a still body in a current ``c``
+and a body moving at ``-c`` through still water have the same ``u``. Over a closed path it does no net work
+(``qd . tau_A = -dL2/dt``). The integrals are two-point Gauss per segment (exact for a uniform current: the
+integrands are quadratic in x), six with a current profile.
 """
 
 from __future__ import annotations
@@ -25,8 +46,43 @@ import numpy as np
 
 from crabster_plan.model.robot import Leg
 
-from .inertia import LinkInertia
+from .inertia import LinkInertia, section_added_mass
 from .kinematics import Frames, link_twists, wrenches_to_torques
+
+
+def added_mass_flow(leg: Leg, rho: float, fr: Frames, q, qd, u_base, excess=None):
+    """``tau_A = (B^T - B) qd - dL2/dq`` [N m] (module docstring): the added-mass loads of the relative flow.
+
+    ``u_base`` [m/s] the water's velocity relative to the body in the leg base frame (at the profile's
+    reference height), ``excess(p)`` what a current profile adds at a base-frame point (None: uniform);
+    ``fr`` must be the frames of the symbol ``q`` (the terms are differentiated with respect to it).
+    """
+    v, w = link_twists(leg, fr, qd)
+    gauss = (np.polynomial.legendre.leggauss(2) if excess is None else np.polynomial.legendre.leggauss(6))
+    L1 = L2 = 0
+    for j, joint in enumerate(leg.joints, start=1):
+        R, o = fr.R[j], fr.o[j]
+        for seg in joint.segments:
+            mu_m, mu_n, _ = section_added_mass(seg, rho)
+            if mu_m == 0 and mu_n == 0:
+                continue
+            E = ca.mtimes(R, ca.DM(seg.axis))
+            m = ca.mtimes(R, ca.DM(seg.section.major_axis))
+            n = ca.cross(E, m)
+            p0 = ca.mtimes(R, ca.DM(seg.start))
+            for t, wt in zip(*gauss, strict=True):
+                x = seg.length * (t + 1) / 2
+                r = p0 + x * E
+                vp = v[j] + ca.cross(w[j], r)
+                up = u_base if excess is None else u_base + excess(o + r)
+                dx = seg.length * wt / 2
+                um, un = ca.dot(m, up), ca.dot(n, up)
+                L1 = L1 + dx * (mu_m * ca.dot(m, vp) * um + mu_n * ca.dot(n, vp) * un)
+                L2 = L2 + 0.5 * dx * (mu_m * um * um + mu_n * un * un)
+    if isinstance(L1, int):
+        return ca.SX.zeros(leg.dof)
+    b = ca.gradient(L1, qd)
+    return ca.gradient(L1, q) - ca.jtimes(b, q, qd) - ca.gradient(L2, q)
 
 
 def rnea_inertial(leg: Leg, inertias: list[LinkInertia], fr: Frames, qd, qdd):

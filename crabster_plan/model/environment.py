@@ -13,6 +13,15 @@ A current in the horizontal plane is named by a heading or a bearing (degrees, f
 frame of a level body): :func:`current_vector` flows TOWARDS a heading, :func:`current_from` comes FROM a
 bearing (the form problem files use: 0 = from ahead, +x; 90 = from the left, +y), :func:`bearing_from` turns
 the one into the other.
+
+**Current profile** (MODEL.md §1). The CR6000 walks inside the bottom boundary layer, so the current may vary
+with the height ``h`` above the problem's seabed plane (:class:`CurrentProfile`, the ``fluid.profile`` block):
+``uniform`` ``U(h) = U``; ``power_law`` ``U(h) = U (h/h_ref)^alpha`` (``alpha = 1/7`` by default, 1 gives a
+linear shear); ``log_law`` ``U(h) = U ln(h/z0) / ln(h_ref/z0)`` with roughness length ``z0``, zero below ``z0``.
+``current_m_s`` is the current at the reference height ``h_ref``. The profile scales the current only: a body
+moving at ``U`` through the water column sees ``f(h) v_c - U`` at a point ``h`` above the seabed
+(:class:`WaterColumn`). The water column is steady in the body frame, which holds for a body at rest or moving
+parallel to the seabed.
 """
 
 from __future__ import annotations
@@ -21,6 +30,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
 from crabster_plan.io.schema import Node
@@ -48,6 +58,81 @@ def bearing_from(towards_deg: float) -> float:
     return round((towards_deg - 180.0) % 360.0, 9) % 360.0
 
 
+PROFILE_KINDS = ("uniform", "power_law", "log_law")
+HEIGHT_SMOOTHING = 1e-3
+"""[m] ``h_+ = (h + sqrt(h^2 + delta^2)) / 2``: the profiles see a smooth positive height, so a point at or below
+the seabed gets no current and the NLPs a finite derivative there (changes ``h`` by ``delta^2 / 4h``, 2.5e-7 m at
+1 m)."""
+
+
+@dataclass(frozen=True)
+class CurrentProfile:
+    """How the current varies with the height ``h`` [m] above the seabed (module docstring).
+
+    ``kind`` in :data:`PROFILE_KINDS`; ``reference_height`` ``h_ref`` [m] where the current is the given one;
+    ``exponent`` ``alpha`` of the power law; ``roughness`` ``z0`` [m] of the log law.
+    """
+
+    kind: str = "uniform"
+    reference_height: float = 1.0
+    exponent: float = 1.0 / 7.0
+    roughness: float = 0.01
+
+    @property
+    def uniform(self) -> bool:
+        return self.kind == "uniform"
+
+    def factor(self, h):
+        """``U(h) / U`` for a height ``h`` [m] (float, numpy array or CasADi expression)."""
+        if self.uniform:
+            return 1.0 + 0.0 * h
+        sym = isinstance(h, (ca.SX, ca.MX))
+        sqrt, log, fmax = (ca.sqrt, ca.log, ca.fmax) if sym else (np.sqrt, np.log, np.maximum)
+        hp = 0.5 * (h + sqrt(h * h + HEIGHT_SMOOTHING**2))
+        if self.kind == "power_law":
+            return (hp / self.reference_height) ** self.exponent
+        z0 = self.roughness
+        return fmax(log(fmax(hp, z0) / z0), 0.0) / math.log(self.reference_height / z0)
+
+
+UNIFORM = CurrentProfile()
+"""The uniform current (no profile)."""
+
+
+@dataclass(frozen=True)
+class WaterColumn:
+    """The current's profile as one leg model sees it (body frame): ``current`` [m/s] the current at the
+    reference height, ``bed_normal`` the seabed's upward unit normal, ``origin_height`` [m] the body origin's
+    height above the seabed. The water at a body-frame point ``p`` moves ``flow + (f(h) - 1) current`` relative
+    to the body, ``h = bed_normal . p + origin_height``, ``flow`` the relative flow at the reference height."""
+
+    profile: CurrentProfile
+    current: tuple[float, float, float]
+    bed_normal: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    origin_height: float = 1.0
+
+    def height(self, p):
+        """Height [m] above the seabed of a body-frame point ``p``."""
+        n = self.bed_normal
+        return n[0] * p[0] + n[1] * p[1] + n[2] * p[2] + self.origin_height
+
+    def seen_from(self, rotation, origin) -> WaterColumn:
+        """The same water column in a frame with ``rotation`` (body <- frame) and ``origin`` [m, body frame]
+        (a leg's base frame)."""
+        Rt = np.asarray(rotation, float).T
+        n = np.asarray(self.bed_normal, float)
+        return WaterColumn(self.profile, tuple(float(v) for v in Rt @ np.asarray(self.current, float)),
+                           tuple(float(v) for v in Rt @ n), float(n @ np.asarray(origin, float) + self.origin_height))
+
+    def excess(self, p):
+        """``(f(h(p)) - 1) current`` [m/s, body frame]: what the profile adds to the reference flow at ``p``."""
+        k = self.profile.factor(self.height(p)) - 1.0
+        c = self.current
+        if isinstance(k, (ca.SX, ca.MX)):
+            return k * (c if isinstance(c, (ca.SX, ca.MX)) else ca.DM(c))
+        return np.multiply.outer(np.asarray(c, float), k) if np.ndim(k) else k * np.asarray(c, float)
+
+
 @dataclass(frozen=True)
 class Environment:
     """Water and gravity of one problem.
@@ -60,6 +145,7 @@ class Environment:
     current_world: tuple[float, float, float] = (0.0, 0.0, 0.0)
     rotation: tuple[tuple[float, float, float], ...] = IDENTITY
     g: float = G0
+    profile: CurrentProfile = CurrentProfile()
 
     @property
     def flow(self) -> np.ndarray:
@@ -70,6 +156,14 @@ class Environment:
     def gravity(self) -> np.ndarray:
         """(3,) [m/s^2, body frame] ``R^T (0, 0, -g)``."""
         return np.asarray(self.rotation, float).T @ np.array([0.0, 0.0, -self.g])
+
+    def water_column(self, origin_height: float, bed_normal=(0.0, 0.0, 1.0)) -> WaterColumn | None:
+        """The :class:`WaterColumn` of this environment above a seabed ``origin_height`` [m] below the body origin
+        (upward normal ``bed_normal``, body frame); None for a uniform current."""
+        if self.profile.uniform:
+            return None
+        return WaterColumn(self.profile, tuple(float(v) for v in self.flow),
+                           tuple(float(v) for v in bed_normal), float(origin_height))
 
     def relative_flow(self, body_velocity) -> np.ndarray:
         """[m/s, body frame] the flow a body moving at ``body_velocity`` (body frame, (3,) or (3, K)) sees."""
@@ -89,9 +183,11 @@ def parse_environment(node: Node, robot: Robot) -> tuple[Robot, Environment]:
     ``body`` block (attitude ``rpy_deg``, ``gravity_m_s2``) of a problem file: the robot with its fluid
     replaced, and the :class:`Environment` (MODEL.md §1, §6)."""
     fl = node.child("fluid", None)
+    profile = CurrentProfile()
     if fl is not None:
         robot = dataclasses.replace(robot, fluid=Fluid(fl.number("density_kg_m3", robot.fluid.density, positive=True),
                                                        fl.vector("current_m_s", 3, robot.fluid.current)))
+        profile = parse_profile(fl.child("profile", None))
         fl.finish()
     rpy, g = (0.0, 0.0, 0.0), G0
     body = node.child("body", None)
@@ -99,4 +195,31 @@ def parse_environment(node: Node, robot: Robot) -> tuple[Robot, Environment]:
         rpy = body.vector("rpy_deg", 3, rpy)
         g = body.number("gravity_m_s2", G0, min=0.0)
         body.finish()
-    return robot, Environment.of_robot(robot, rpy, g)
+    return robot, dataclasses.replace(Environment.of_robot(robot, rpy, g), profile=profile)
+
+
+def require_seabed(node: Node, environment: Environment, seabed_z: float | None, key: str) -> None:
+    """A non-uniform current profile is measured from the problem's seabed: one line naming ``key`` if the
+    problem has none."""
+    if not environment.profile.uniform and seabed_z is None:
+        raise node.error(f"a {environment.profile.kind} current profile (fluid.profile) is measured from the "
+                         f"seabed; give {key}", "fluid")
+
+
+def parse_profile(node: Node | None) -> CurrentProfile:
+    """The ``fluid.profile`` block: ``kind`` (:data:`PROFILE_KINDS`), ``reference_height_m``, ``exponent``
+    (power law), ``roughness_m`` (log law, below the reference height)."""
+    if node is None:
+        return CurrentProfile()
+    kind = node.string("kind", choices=PROFILE_KINDS)
+    if kind == "uniform":
+        node.finish()
+        return CurrentProfile()
+    h_ref = node.number("reference_height_m", 1.0, positive=True)
+    exponent, z0 = 1.0 / 7.0, 0.01
+    if kind == "power_law":
+        exponent = node.number("exponent", exponent, positive=True, max=1.0)
+    else:
+        z0 = node.number("roughness_m", z0, positive=True, max=h_ref / 1.5)
+    node.finish()
+    return CurrentProfile(kind, h_ref, exponent, z0)

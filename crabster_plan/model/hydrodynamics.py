@@ -11,6 +11,8 @@ major axis ``m`` and ``n = e x m``, at relative velocity ``v`` (point velocity m
 ``f_L``               ``-1/2 rho d_L C_L(sigma) |v_n| (e x v_n)``                     (eq. (18))
 ``m_e``               ``-rho C_D(90 deg) w_e |w_e| c^4 / 64 e``, the section's rotational damping about its
                       own axis (non-circular sections, chord ``c = d_m``, ``w_e = w . e``; MODEL.md §6)
+``m_CP``              ``-1/2 rho d_M^2 C_M(sigma) |v_n|^2 e``, the centre-of-pressure moment of an optional
+                      ``moment:`` coefficient (MODEL.md §6); positive ``C_M`` turns the section broadside
 ====================  =================================================================================
 
 Strip theory puts ``f_D`` and ``f_L`` on the centre line, so a section turning about its own axis would feel
@@ -18,7 +20,15 @@ nothing from them: a roll joint would feather its paddle for free. ``m_e`` is th
 chord ``c`` turning about its mid-chord, from the same quadratic drag across the chord,
 ``2 int_0^{c/2} 1/2 rho C_D (w r)|w r| r dr = rho C_D w|w| c^4 / 64`` per unit length, with ``C_D`` the
 section's drag coefficient broadside (``C_N`` for ``flat_plate``; the table at 90 deg); for an ellipse it is
-the thin-plate approximation. Circular sections get none (skin friction is not modelled). The 2-D Munk moment
+the thin-plate approximation. Circular sections get none (skin friction is not modelled).
+
+``m_CP`` is the moment of the normal force about the axis when the centre of pressure is off mid-chord, from a
+section's optional ``moment:`` coefficient (a ``table`` in degrees, or ``flat_plate``: ``C_M = C_N/4 sin cos``,
+the centre of pressure ``c/4 cos sigma`` ahead of mid-chord, quarter chord edge-on, mid-chord broadside). The
+inviscid part of this moment is already the Munk moment of the relative-flow added mass
+(:func:`crabster_plan.model.dynamics.added_mass_flow`; for attached flow at small incidence the two are the
+same, ``pi/4 rho c^2 U^2 sigma``), so a ``moment:`` coefficient should hold what measured data add to it;
+none is given by default. The 2-D Munk moment
 ``(m_22 - m_11) v_1 v_2`` of a section in cross flow is *not* added here: for the leg's own motion through
 still water it is already in ``C(q, qd) qd``, which comes from the added-mass kinetic energy (Kirchhoff's
 equations, :mod:`.inertia`, :mod:`.dynamics`); its share from a current belongs with the relative-velocity
@@ -56,6 +66,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from crabster_plan.model.environment import WaterColumn
 from crabster_plan.model.robot import Leg, Segment
 
 from .kinematics import forward_kinematics, link_twists, wrenches_to_torques
@@ -113,33 +124,44 @@ class SegmentLoad:
     M_lift: ca.SX
 
 
-def _strip_forces(seg: Segment, rho: float, E, m, a, b, x, eps):
-    """Drag and lift per unit length [N/m] at arc length x (eq. (2), (18))."""
+def _strip_forces(seg: Segment, rho: float, E, m, a, b, x, eps, shear=None):
+    """Drag and lift per unit length [N/m] at arc length x (eq. (2), (18)); ``shear(x)`` [m/s] is what a current
+    profile adds to the water's velocity there (base frame), None for a uniform current."""
     vn = a + x * b
+    if shear is not None:
+        u = shear(x)
+        vn = vn - (u - E * ca.dot(E, u))
     speed = smooth_speed(vn, eps)
     sec = seg.section
     if sec.circular:
         fd = -0.5 * rho * sec.drag_width * sec.drag.value * speed * vn
-        return fd, ca.SX.zeros(3)
+        return fd, ca.SX.zeros(3), 0
     # cos/sin of the angle of attack; a strip at rest gets 0/1 instead of 0/0 (its force is zero anyway).
     safe = ca.if_else(speed > 0, speed, 1)
     c = ca.dot(m, vn) / safe
     s = ca.dot(ca.cross(E, m), vn) / safe
     fd = -0.5 * rho * sec.drag_width * coefficient(sec.drag, c, s, "drag") * speed * vn
+    if sec.moment is not None:  # centre-of-pressure moment about the axis: positive C_M turns it broadside
+        fd_m = -0.5 * rho * sec.moment_width**2 * coefficient(sec.moment, c, s, "moment") * speed * speed
+    else:
+        fd_m = 0
     if sec.lift is None:
-        return fd, ca.SX.zeros(3)
+        return fd, ca.SX.zeros(3), fd_m
     fl = -0.5 * rho * sec.lift_width * coefficient(sec.lift, c, s, "lift") * speed * ca.cross(E, vn)
-    return fd, fl
+    return fd, fl, fd_m
 
 
-def _quadrature_sums(seg, rho, E, m, a, b, eps, nodes, weights):
-    """``(int f_D, int x f_D, int f_L, int x f_L)`` from a rule."""
+def _quadrature_sums(seg, rho, E, m, a, b, eps, nodes, weights, shear=None):
+    """``(int f_D, int x f_D, int f_L, int x f_L, int m_CP)`` from a rule (``m_CP`` the centre-of-pressure moment
+    about the axis, a scalar along ``E``)."""
     FD = XD = FL = XL = ca.SX.zeros(3)
+    MZ = 0
     for x, w in zip(nodes, weights, strict=True):
-        fd, fl = _strip_forces(seg, rho, E, m, a, b, x, eps)
+        fd, fl, mz = _strip_forces(seg, rho, E, m, a, b, x, eps, shear)
         FD, XD = FD + w * fd, XD + (w * x) * fd
         FL, XL = FL + w * fl, XL + (w * x) * fl
-    return FD, XD, FL, XL
+        MZ = MZ + w * mz
+    return FD, XD, FL, XL, MZ
 
 
 def _split_point(a, b, L):
@@ -176,7 +198,7 @@ def _gauss_on(lo, hi, n: int) -> tuple[list, list]:
     return [lo + h * (ti + 1) / 2 for ti in t], [h * wi / 2 for wi in w]
 
 
-def _graded_split(seg, rho, E, m, a, b, eps, L, n):
+def _graded_split(seg, rho, E, m, a, b, eps, L, n, shear=None, split=None):
     """Gauss-Legendre on a geometric mesh graded towards ``x*``, the point of least normal speed.
 
     Near ``x*`` the speed is ``|b| sqrt((x - x*)^2 + h^2)`` with ``h = |a x b| / |b|^2`` (plus the smoothing):
@@ -193,14 +215,14 @@ def _graded_split(seg, rho, E, m, a, b, eps, L, n):
     ``tau_lift``, 5e-8 on ``tau_drag`` (module docstring; ``tests/test_quadrature_accuracy.py``). The break points move
     smoothly with ``x*``, so the rule stays differentiable for the NLPs (``eps > 0``).
     """
-    xs = _split_point(a, b, L)
+    xs = _split_point(*(split or (a, b)), L)
     r = (0.0, *GRADING, 1.0)
     pts = graded_points(n)
     sums = None
     for k in range(len(r) - 1):
         for lo, hi in ((xs * (1 - r[k + 1]), xs * (1 - r[k])), (xs + (L - xs) * r[k], xs + (L - xs) * r[k + 1])):
             nodes, weights = _gauss_on(lo, hi, pts[k])
-            part = _quadrature_sums(seg, rho, E, m, a, b, eps, nodes, weights)
+            part = _quadrature_sums(seg, rho, E, m, a, b, eps, nodes, weights, shear)
             sums = part if sums is None else tuple(p + q for p, q in zip(sums, part, strict=True))
     return sums
 
@@ -248,11 +270,15 @@ def speed_moments(a, b, L, eps):
     return tuple(ca.if_else(far, gk, ck) for gk, ck in zip(g, closed, strict=True))
 
 
-def segment_load(seg: Segment, rho: float, R, v_origin, w, v_water, eps, quad: Quadrature) -> SegmentLoad:
+def segment_load(seg: Segment, rho: float, R, v_origin, w, v_water, eps, quad: Quadrature,
+                 o=None, excess=None) -> SegmentLoad:
     """Hydrodynamic force and moment (about its link's origin) of one segment, leg base frame.
 
     ``R`` rotation base <- link frame, ``v_origin`` [m/s] and ``w`` [rad/s] the link frame's twist, ``v_water``
-    [m/s] the water velocity (base frame), ``eps`` [m/s] the speed smoothing.
+    [m/s] the water velocity (base frame), ``eps`` [m/s] the speed smoothing. With a current profile,
+    ``excess(p)`` [m/s] is what it adds to ``v_water`` at a base-frame point ``p`` and ``o`` the link origin
+    [m, base frame]: ``v_n`` is then no longer affine in x, and every section takes the graded rule (centred on
+    the least normal speed of the affine part) with the water evaluated at each Gauss point.
     """
     p0 = ca.mtimes(R, ca.DM(seg.start))
     E = ca.mtimes(R, ca.DM(seg.axis))
@@ -262,19 +288,37 @@ def segment_load(seg: Segment, rho: float, R, v_origin, w, v_water, eps, quad: Q
     v0 = v_origin + ca.cross(w, p0) - v_water
     a = v0 - E * ca.dot(E, v0)
     b = ca.cross(w, E)
-    if quad.method == "exact" and seg.section.circular:
+    if excess is not None:
+        start = o + p0
+
+        def shear(x):
+            return excess(start + x * E)
+
+        def normal(u):
+            return u - E * ca.dot(E, u)
+
+        # the kink of |v_n| sits where the normal speed is least; the profile moves it, so locate it on the
+        # affine interpolation of v_n between the segment's ends
+        e0, e1 = normal(shear(0)), normal(shear(L))
+        split = (a - e0, b - (e1 - e0) / L)
+        n = quad.n if quad.method in ("exact", "gauss_split") else max(quad.n // 2, 2)
+        FD, XD, FL, XL, MZ = _graded_split(seg, rho, E, m, a, b, eps, L, n, shear, split)
+    elif quad.method == "exact" and seg.section.circular:
         I0, I1, I2 = speed_moments(a, b, L, eps)
         k = -0.5 * rho * seg.section.drag_width * seg.section.drag.value
         FD, XD = k * (a * I0 + b * I1), k * (a * I1 + b * I2)
         FL = XL = ca.SX.zeros(3)
+        MZ = 0
     elif quad.method == "exact":
-        FD, XD, FL, XL = _graded_split(seg, rho, E, m, a, b, eps, L, quad.n)
+        FD, XD, FL, XL, MZ = _graded_split(seg, rho, E, m, a, b, eps, L, quad.n)
     elif quad.method == "gauss_split":
-        FD, XD, FL, XL = _gauss_split(seg, rho, E, m, a, b, eps, L, quad.n)
+        FD, XD, FL, XL, MZ = _gauss_split(seg, rho, E, m, a, b, eps, L, quad.n)
     else:
         nodes, weights = _rule(quad.method, quad.n, L)
-        FD, XD, FL, XL = _quadrature_sums(seg, rho, E, m, a, b, eps, nodes, weights)
+        FD, XD, FL, XL, MZ = _quadrature_sums(seg, rho, E, m, a, b, eps, nodes, weights)
     M_axis = axial_damping_moment(seg, rho, E, w, eps)
+    if seg.section.moment is not None:
+        M_axis = M_axis + MZ * E
     return SegmentLoad(FD, ca.cross(p0, FD) + ca.cross(E, XD) + M_axis, FL, ca.cross(p0, FL) + ca.cross(E, XL))
 
 
@@ -308,16 +352,32 @@ class LegHydrodynamics:
         return self.tau_drag + self.tau_lift
 
 
+def base_excess(leg: Leg, water: WaterColumn | None):
+    """``excess(p)`` [m/s]: what the current profile adds to the flow at a leg-base-frame point ``p``, in the
+    leg base frame (None for a uniform current)."""
+    if water is None:
+        return None
+    Rb = ca.DM(np.array(leg.base_rotation))
+    pb = ca.DM(np.array(leg.base_xyz))
+
+    def excess(p):
+        return ca.mtimes(Rb.T, water.excess(pb + ca.mtimes(Rb, p)))
+
+    return excess
+
+
 def leg_hydrodynamics(leg: Leg, rho: float, q, qd, flow_body, eps, quad: Quadrature = RECOMMENDED,
-                      frames=None) -> LegHydrodynamics:
+                      frames=None, water: WaterColumn | None = None) -> LegHydrodynamics:
     """Generalized hydrodynamic torques of ``leg`` (eq. (17), (19), (20): ``D = -tau_fluid``).
 
     ``flow_body`` [m/s] is the water velocity relative to the body, in the body frame: the current minus the
-    body's velocity, ``v_c - U`` (MODEL.md §1). ``eps`` [m/s] smooths ``|v_n|``.
+    body's velocity, ``v_c - U`` (MODEL.md §1), at the profile's reference height when ``water`` gives a current
+    profile (:class:`~crabster_plan.model.environment.WaterColumn`). ``eps`` [m/s] smooths ``|v_n|``.
     """
     Rb = ca.DM(np.array(leg.base_rotation))
     pb = ca.DM(np.array(leg.base_xyz))
     v_water = ca.mtimes(Rb.T, flow_body)
+    excess = base_excess(leg, water)
     fr = frames if frames is not None else forward_kinematics(leg, q)
     v, w = link_twists(leg, fr, qd)
     n = leg.dof
@@ -325,7 +385,7 @@ def leg_hydrodynamics(leg: Leg, rho: float, q, qd, flow_body, eps, quad: Quadrat
     FD, MD, FL, ML = ([zero] * (n + 1) for _ in range(4))
     for j, joint in enumerate(leg.joints, start=1):
         for seg in joint.segments:
-            ld = segment_load(seg, rho, fr.R[j], v[j], w[j], v_water, eps, quad)
+            ld = segment_load(seg, rho, fr.R[j], v[j], w[j], v_water, eps, quad, fr.o[j], excess)
             FD[j], MD[j] = FD[j] + ld.F_drag, MD[j] + ld.M_drag
             FL[j], ML[j] = FL[j] + ld.F_lift, ML[j] + ld.M_lift
     tau_d = wrenches_to_torques(leg, fr, FD, MD)

@@ -15,16 +15,17 @@ import numpy as np
 
 from crabster_plan.model.compiled import Batched, compile_function
 from crabster_plan.model.constants import GRAVITY
+from crabster_plan.model.environment import CurrentProfile, WaterColumn
 from crabster_plan.model.robot import Leg, Robot
 
 from . import dynamics as dyn
-from .hydrodynamics import RECOMMENDED, Quadrature, leg_hydrodynamics
+from .hydrodynamics import RECOMMENDED, Quadrature, base_excess, leg_hydrodynamics
 from .inertia import LinkInertia, link_inertia
 from .kinematics import forward_kinematics
 
 FLUID_OUTPUTS = ("tau_drag", "tau_lift", "tau_fluid", "D", "force_body", "moment_body")
-TERM_OUTPUTS = ("tau", "inertial", "coriolis", "D", "G", "tau_drag", "tau_lift")
-POWER_OUTPUTS = ("actuator", "water", "kinetic_rate", "potential_rate")
+TERM_OUTPUTS = ("tau", "inertial", "coriolis", "D", "G", "tau_drag", "tau_lift", "added_flow")
+POWER_OUTPUTS = ("actuator", "water", "kinetic_rate", "potential_rate", "added_flow")
 
 
 class LegModel:
@@ -35,13 +36,18 @@ class LegModel:
     body frame [m/s], ``eps`` the speed smoothing [m/s] (0 = exact). Torques [N m] are those the water exerts
     on the joints, ``D = -tau_fluid`` (eq. (20)); force [N] and moment [N m, about the body origin] are the
     leg's net hydrodynamic wrench in the body frame.
+
+    ``water`` gives the current's profile over the seabed (:class:`~crabster_plan.model.environment.WaterColumn`;
+    None: uniform); ``flow`` is then the relative flow at the profile's reference height.
     """
 
     def __init__(self, robot: Robot, leg: str | Leg | None = None, quadrature: Quadrature = RECOMMENDED,
-                 density: float | None = None) -> None:
+                 density: float | None = None, water: WaterColumn | None = None) -> None:
         self.robot = robot
         self.leg = leg if isinstance(leg, Leg) else robot.leg(leg)
         self.quadrature = quadrature
+        self.water = water
+        self._profiled: dict[tuple, ca.Function] = {}
         self.rho = robot.fluid.density if density is None else density
         self.n = self.leg.dof
         self._compiled: dict[str, ca.Function] = {}
@@ -54,14 +60,31 @@ class LegModel:
 
     @cached_property
     def fluid_torque(self) -> ca.Function:
+        return self._fluid_function(self.water)
+
+    def _fluid_function(self, water, extra=()) -> ca.Function:
         n = self.n
         q, qd = ca.SX.sym("q", n), ca.SX.sym("qd", n)
         flow, eps = ca.SX.sym("flow", 3), ca.SX.sym("eps")
-        h = leg_hydrodynamics(self.leg, self.rho, q, qd, flow, eps, self.quadrature)
+        h = leg_hydrodynamics(self.leg, self.rho, q, qd, flow, eps, self.quadrature, water=water)
         tf = h.tau_fluid
-        return ca.Function(f"fluid_torque_{self.tag}", [q, qd, flow, eps],
+        suffix = "_profiled" if extra else ""
+        return ca.Function(f"fluid_torque_{self.tag}{suffix}", [q, qd, flow, eps, *extra],
                            [h.tau_drag, h.tau_lift, tf, -tf, h.force_body, h.moment_body],
-                           ["q", "qd", "flow", "eps"], list(FLUID_OUTPUTS))
+                           ["q", "qd", "flow", "eps", *(["water"] if extra else [])], list(FLUID_OUTPUTS))
+
+    def profiled(self, name: str, profile: CurrentProfile) -> ca.Function:
+        """``fluid_torque`` or ``inverse_dynamics`` (``name``) in a water column given as one more input,
+        ``water[7]`` = (the current at the profile's reference height [m/s], the seabed's upward unit normal, the
+        body origin's height above the seabed [m]), all in the body frame: for problems whose body pose is a
+        variable (stances). ``flow`` stays the relative flow at the reference height."""
+        key = (name, profile)
+        if key not in self._profiled:
+            w = ca.SX.sym("water", 7)
+            water = WaterColumn(profile, w[0:3], w[3:6], w[6])
+            build = {"fluid_torque": self._fluid_function, "inverse_dynamics": self._inverse_function}[name]
+            self._profiled[key] = build(water, (w,))
+        return self._profiled[key]
 
     # ---- dynamics (MODEL.md §6-7) -------------------------------------------------------------------------
     @cached_property
@@ -74,35 +97,60 @@ class LegModel:
         return (ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("qdd", n), ca.SX.sym("flow", 3),
                 ca.SX.sym("gravity", 3), ca.SX.sym("eps"))
 
+    def _added_flow(self, fr, q, qd, flow, water=None):
+        """The added-mass loads of the relative flow (:func:`.dynamics.added_mass_flow`), base frame; ``water``
+        defaults to the model's own water column."""
+        u = ca.mtimes(ca.DM(np.array(self.leg.base_rotation)).T, flow)
+        water = self.water if water is None else water
+        return dyn.added_mass_flow(self.leg, self.rho, fr, q, qd, u, base_excess(self.leg, water))
+
     def _terms(self, q, qd, qdd, flow, gravity, eps):
         fr = forward_kinematics(self.leg, q)
         inertial = dyn.rnea_inertial(self.leg, self.inertias, fr, ca.SX.zeros(self.n), qdd)
         h = dyn.rnea_inertial(self.leg, self.inertias, fr, qd, ca.SX.zeros(self.n))
-        hyd = leg_hydrodynamics(self.leg, self.rho, q, qd, flow, eps, self.quadrature, frames=fr)
+        A = self._added_flow(fr, q, qd, flow)
+        hyd = leg_hydrodynamics(self.leg, self.rho, q, qd, flow, eps, self.quadrature, frames=fr, water=self.water)
         G = dyn.gravity_buoyancy(self.leg, self.inertias, fr, self.rho, dyn.base_gravity(self.leg, gravity))
-        return fr, inertial, h, hyd, G
+        return fr, inertial, h, A, hyd, G
 
     @cached_property
     def inverse_dynamics(self) -> ca.Function:
-        """``inverse_dynamics(q, qd, qdd, flow, gravity, eps) -> tau`` [N m], eq. (1): one RNEA pass."""
+        """``inverse_dynamics(q, qd, qdd, flow, gravity, eps) -> tau`` [N m], eq. (1): one RNEA pass plus the
+        added-mass loads of the relative flow."""
+        return self._inverse_function(self.water)
+
+    def _inverse_function(self, water, extra=()) -> ca.Function:
         q, qd, qdd, flow, g, eps = self._sym()
         fr = forward_kinematics(self.leg, q)
-        tau = dyn.rnea_inertial(self.leg, self.inertias, fr, qd, qdd)
-        hyd = leg_hydrodynamics(self.leg, self.rho, q, qd, flow, eps, self.quadrature, frames=fr)
+        tau = dyn.rnea_inertial(self.leg, self.inertias, fr, qd, qdd) + self._added_flow(fr, q, qd, flow, water)
+        hyd = leg_hydrodynamics(self.leg, self.rho, q, qd, flow, eps, self.quadrature, frames=fr, water=water)
         G = dyn.gravity_buoyancy(self.leg, self.inertias, fr, self.rho, dyn.base_gravity(self.leg, g))
-        return ca.Function(f"inverse_dynamics_{self.tag}", [q, qd, qdd, flow, g, eps], [tau - hyd.tau_fluid + G],
-                           ["q", "qd", "qdd", "flow", "gravity", "eps"], ["tau"])
+        suffix = "_profiled" if extra else ""
+        return ca.Function(f"inverse_dynamics_{self.tag}{suffix}", [q, qd, qdd, flow, g, eps, *extra],
+                           [tau - hyd.tau_fluid + G],
+                           ["q", "qd", "qdd", "flow", "gravity", "eps", *(["water"] if extra else [])], ["tau"])
 
     @cached_property
     def dynamics_terms(self) -> ca.Function:
-        """The separate terms of eq. (1): ``tau = inertial + coriolis + D + G`` with ``inertial = M qdd``,
-        ``coriolis = C qd``, ``D = -(tau_drag + tau_lift)``."""
+        """The separate terms of eq. (1): ``tau = inertial + coriolis + added_flow + D + G`` with
+        ``inertial = M qdd``, ``coriolis = C qd`` (the leg's own motion), ``added_flow`` the added-mass loads of
+        the relative flow (gyroscopic and Munk, :func:`.dynamics.added_mass_flow`; zero in still water),
+        ``D = -(tau_drag + tau_lift)``."""
         q, qd, qdd, flow, g, eps = self._sym()
-        _fr, inertial, h, hyd, G = self._terms(q, qd, qdd, flow, g, eps)
+        _fr, inertial, h, A, hyd, G = self._terms(q, qd, qdd, flow, g, eps)
         D = -hyd.tau_fluid
         return ca.Function(f"dynamics_terms_{self.tag}", [q, qd, qdd, flow, g, eps],
-                           [inertial + h + D + G, inertial, h, D, G, hyd.tau_drag, hyd.tau_lift],
+                           [inertial + h + A + D + G, inertial, h, D, G, hyd.tau_drag, hyd.tau_lift, A],
                            ["q", "qd", "qdd", "flow", "gravity", "eps"], list(TERM_OUTPUTS))
+
+    @cached_property
+    def added_flow(self) -> ca.Function:
+        """``added_flow(q, qd, flow) -> tau_A`` [N m]: the added-mass loads of the relative flow the joints must
+        add (:func:`.dynamics.added_mass_flow`; zero in still water)."""
+        q, qd, _qdd, flow, _g, _eps = self._sym()
+        fr = forward_kinematics(self.leg, q)
+        return ca.Function(f"added_flow_{self.tag}", [q, qd, flow], [self._added_flow(fr, q, qd, flow)],
+                           ["q", "qd", "flow"], ["tau_A"])
 
     @cached_property
     def weight_wrench(self) -> ca.Function:
@@ -136,8 +184,8 @@ class LegModel:
         """``forward_dynamics(q, qd, tau, flow, gravity, eps) -> qdd`` [rad/s^2]: ``M^-1 (tau - C qd - D - G)``."""
         q, qd, tau, flow, g, eps = self._sym()
         fr = forward_kinematics(self.leg, q)
-        h = dyn.rnea_inertial(self.leg, self.inertias, fr, qd, ca.SX.zeros(self.n))
-        hyd = leg_hydrodynamics(self.leg, self.rho, q, qd, flow, eps, self.quadrature, frames=fr)
+        h = dyn.rnea_inertial(self.leg, self.inertias, fr, qd, ca.SX.zeros(self.n)) + self._added_flow(fr, q, qd, flow)
+        hyd = leg_hydrodynamics(self.leg, self.rho, q, qd, flow, eps, self.quadrature, frames=fr, water=self.water)
         G = dyn.gravity_buoyancy(self.leg, self.inertias, fr, self.rho, dyn.base_gravity(self.leg, g))
         M = dyn.mass_matrix(self.leg, self.inertias, fr)
         qdd = ca.solve(M, tau - h + hyd.tau_fluid - G)
@@ -158,18 +206,20 @@ class LegModel:
     @cached_property
     def power(self) -> ca.Function:
         """Instantaneous power flows [W] at ``(q, qd, qdd)``: ``actuator = tau . qd``, ``water = D . qd`` (what
-        drag and lift take; >= 0 in still water), ``kinetic_rate = dT/dt``, ``potential_rate = dV/dt``.
-        They balance: ``actuator = kinetic_rate + potential_rate + water``."""
+        drag and lift take; >= 0 in still water), ``added_flow = tau_A . qd`` (the added mass of the relative flow;
+        ``-dL2/dt``, no net work over a closed path), ``kinetic_rate = dT/dt`` (links and the water they entrain
+        by their own motion), ``potential_rate = dV/dt``. They balance:
+        ``actuator = kinetic_rate + potential_rate + water + added_flow``."""
         q, qd, qdd, flow, g, eps = self._sym()
-        _fr, inertial, h, hyd, G = self._terms(q, qd, qdd, flow, g, eps)
-        tau = inertial + h - hyd.tau_fluid + G
+        _fr, inertial, h, A, hyd, G = self._terms(q, qd, qdd, flow, g, eps)
+        tau = inertial + h + A - hyd.tau_fluid + G
         fr = forward_kinematics(self.leg, q)
         T = dyn.kinetic_energy(self.leg, self.inertias, fr, qd)
         V = dyn.potential_energy(self.leg, self.inertias, fr, self.rho, dyn.base_gravity(self.leg, g))
         dT = ca.jtimes(T, ca.vertcat(q, qd), ca.vertcat(qd, qdd))
         dV = ca.jtimes(V, q, qd)
         return ca.Function(f"power_{self.tag}", [q, qd, qdd, flow, g, eps],
-                           [ca.dot(tau, qd), -ca.dot(hyd.tau_fluid, qd), dT, dV],
+                           [ca.dot(tau, qd), -ca.dot(hyd.tau_fluid, qd), dT, dV, ca.dot(A, qd)],
                            ["q", "qd", "qdd", "flow", "gravity", "eps"], list(POWER_OUTPUTS))
 
     @cached_property

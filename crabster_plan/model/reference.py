@@ -25,9 +25,12 @@ def _dh(theta: float, d: float, a: float, alpha: float) -> np.ndarray:
                      [0.0, sal, cal, d], [0.0, 0.0, 0.0, 1.0]])
 
 
-def fluid_torque_strips(leg: Leg, rho: float, q, qd, flow_body=(0.0, 0.0, 0.0), strips: int = 1000
-                        ) -> dict[str, np.ndarray]:
-    """Generalized fluid torques [N m] and body-frame wrench by ``strips`` midpoint strips per segment."""
+def fluid_torque_strips(leg: Leg, rho: float, q, qd, flow_body=(0.0, 0.0, 0.0), strips: int = 1000,
+                        water=None) -> dict[str, np.ndarray]:
+    """Generalized fluid torques [N m] and body-frame wrench by ``strips`` midpoint strips per segment.
+
+    ``water(p)`` [m/s, body frame], when given, is the water's velocity relative to the body at the body-frame
+    points ``p`` (strips x 3) and replaces the uniform ``flow_body`` (a current profile)."""
     q = np.asarray(q, float)
     qd = np.asarray(qd, float)
     Rb = np.asarray(leg.base_rotation)
@@ -55,7 +58,8 @@ def fluid_torque_strips(leg: Leg, rho: float, q, qd, flow_body=(0.0, 0.0, 0.0), 
             for i in range(1, jl + 1):
                 z, oi = T[i - 1][:3, 2], T[i - 1][:3, 3]
                 J[:, :, i - 1] = np.cross(z, pts - oi) if leg.joints[i - 1].type == "revolute" else z
-            v = J @ qd - vw
+            u = vw if water is None else np.asarray(water(pts @ Rb.T + pb), float) @ Rb
+            v = J @ qd - u
             vn = v - np.outer(v @ e, e)
             speed = np.linalg.norm(vn, axis=1)
             sigma = np.arctan2(np.cross(m, vn) @ e, vn @ m)
@@ -76,6 +80,9 @@ def fluid_torque_strips(leg: Leg, rho: float, q, qd, flow_body=(0.0, 0.0, 0.0), 
                 w = sum((qd[i - 1] * T[i - 1][:3, 2] for i in range(1, jl + 1)
                          if leg.joints[i - 1].type == "revolute"), np.zeros(3))
                 Me = _axial_moment(sec, rho, float(w @ e), L) * e
+                if sec.moment is not None:  # centre-of-pressure moment, -1/2 rho d^2 C_M |v_n|^2 per length
+                    CM = np.broadcast_to(coefficient(sec.moment, c, s, "moment"), speed.shape)
+                    Me = Me - 0.5 * rho * sec.moment_width**2 * float(np.sum(CM * speed**2)) * (L / strips) * e
                 M += Me
                 for i in range(1, jl + 1):
                     if leg.joints[i - 1].type == "revolute":
@@ -196,3 +203,83 @@ def _strip_sums(leg: Leg, rho: float, q: np.ndarray, qd: np.ndarray, flow: np.nd
                     else:
                         tau[i - 1] += (z[i - 1] * F).sum(axis=0)
     return tau_d, tau_l
+
+
+def _section_added_mass(sec, rho: float) -> tuple[float, float]:
+    """Added mass per unit length [kg/m] for motion along the section's major and minor axes: a circle
+    ``C_a rho pi d^2 / 4`` both ways, an ellipse (and a flat section, the ellipse of its axes) with semi-axes
+    ``a >= b``: ``C_a rho pi b^2`` along the major axis, ``C_a rho pi a^2`` across it (MODEL.md §6)."""
+    ca_ = sec.added_mass_coefficient
+    if sec.circular:
+        mu = ca_ * rho * math.pi * sec.major**2 / 4
+        return mu, mu
+    a, b = sec.major / 2, sec.minor / 2
+    return ca_ * rho * math.pi * b * b, ca_ * rho * math.pi * a * a
+
+
+def added_mass_energy(leg: Leg, rho: float, q, qd, water, points: int = 24) -> float:
+    """Kinetic energy [J] of the water the strips entrain, from their velocity relative to the water:
+    ``1/2 sum int (v - u)^T M_x (v - u) dx`` (MODEL.md §6) with ``v`` the point's velocity (own DH chain, joint
+    columns ``z x (p - o)``) and ``u = water(p)`` [m/s] the water's velocity at the body-frame point ``p``
+    relative to the body. ``points`` Gauss points per segment. The rotational added inertia about a segment's
+    own axis is left out: the water does not turn, so it has no cross term with the flow."""
+    q, qd = np.asarray(q, float), np.asarray(qd, float)
+    Rb, pb = np.asarray(leg.base_rotation), np.asarray(leg.base_xyz)
+    T = [np.eye(4)]
+    for i, j in enumerate(leg.joints):
+        th = j.theta + (q[i] if j.type == "revolute" else 0.0)
+        d = j.d + (q[i] if j.type == "prismatic" else 0.0)
+        T.append(T[-1] @ _dh(th, d, j.a, j.alpha))
+    t, wt = np.polynomial.legendre.leggauss(points)
+    energy = 0.0
+    for jl, joint in enumerate(leg.joints, start=1):
+        R, o = T[jl][:3, :3], T[jl][:3, 3]
+        for seg in joint.segments:
+            s0, s1 = np.asarray(seg.start), np.asarray(seg.end)
+            L = seg.length
+            e = R @ (s1 - s0) / L
+            m = R @ np.asarray(seg.section.major_axis)
+            n = np.cross(e, m)
+            mu_m, mu_n = _section_added_mass(seg.section, rho)
+            for tk, wk in zip(t, wt, strict=True):
+                p = o + R @ (s0 + (tk + 1) / 2 * (s1 - s0))
+                v = np.zeros(3)
+                for i in range(1, jl + 1):
+                    z, oi = T[i - 1][:3, 2], T[i - 1][:3, 3]
+                    v += qd[i - 1] * (np.cross(z, p - oi) if leg.joints[i - 1].type == "revolute" else z)
+                u = Rb.T @ np.asarray(water(Rb @ p + pb), float)
+                r = v - u
+                energy += 0.5 * (L * wk / 2) * (mu_m * (m @ r) ** 2 + mu_n * (n @ r) ** 2)
+    return energy
+
+
+def added_mass_lagrange(leg: Leg, rho: float, q, qd, qdd, water, h: float = 1e-5) -> np.ndarray:
+    """``d/dt(dT_A/dqd) - dT_A/dq`` [N m] of :func:`added_mass_energy` by central differences along the path
+    ``q(t) = q + qd t + qdd t^2 / 2``: the generalized force the joints must add for the water's kinetic
+    energy, with the water relative to the body given by ``water(p)``. The second method for
+    :func:`crabster_plan.model.dynamics.added_mass_flow` (and, with ``water = 0``, for the added mass in ``M``
+    and ``C``)."""
+    q, qd, qdd = (np.asarray(x, float) for x in (q, qd, qdd))
+    n = q.size
+
+    def T(qq, vv):
+        return added_mass_energy(leg, rho, qq, vv, water)
+
+    def dT_dqd(qq, vv):
+        g = np.zeros(n)
+        for i in range(n):
+            dv = np.zeros(n)
+            dv[i] = 1.0
+            g[i] = (T(qq, vv + dv) - T(qq, vv - dv)) / 2  # exact: T is quadratic in the rates
+        return g
+
+    def at(t):
+        return q + qd * t + 0.5 * qdd * t * t, qd + qdd * t
+
+    ddt = (dT_dqd(*at(h)) - dT_dqd(*at(-h))) / (2 * h)
+    dq = np.zeros(n)
+    for i in range(n):
+        e = np.zeros(n)
+        e[i] = h
+        dq[i] = (T(q + e, qd) - T(q - e, qd)) / (2 * h)
+    return ddt - dq

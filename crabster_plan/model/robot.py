@@ -75,6 +75,8 @@ class Section:
     drag_width: float  # d_ref for C_D [m] (the paper's d_p)
     lift_width: float  # d_ref for C_L [m] (the paper's d_m)
     added_mass_coefficient: float = 1.0
+    moment: Coefficient | None = None  # C_M(sigma) of the centre-of-pressure moment about the axis (optional)
+    moment_width: float = 0.0  # d_ref for C_M [m] (the chord)
 
     @property
     def circular(self) -> bool:
@@ -544,9 +546,17 @@ def _parse_segment(node: Node) -> Segment:
         lift = _parse_coefficient(lift_node, "flat_plate")
     if shape == "circle" and drag.model not in ("constant",):
         raise node.error("a circular section has a constant C_D (model: constant or cylinder)", "drag.model")
+    moment, moment_width = None, major
+    moment_node = node.child("moment", None)
+    if moment_node is not None:
+        if shape == "circle":
+            raise moment_node.error("a circular section has no centre-of-pressure moment by symmetry; remove moment")
+        moment_width = moment_node.number("d_ref_m", major, positive=True)
+        moment = _parse_coefficient(moment_node, "flat_plate")
     node.finish()
     section = Section(shape=shape, major=major, minor=minor, major_axis=tuple(float(v) for v in m), drag=drag,
-                      lift=lift, drag_width=drag_width, lift_width=lift_width, added_mass_coefficient=ca_)
+                      lift=lift, drag_width=drag_width, lift_width=lift_width, added_mass_coefficient=ca_,
+                      moment=moment, moment_width=moment_width)
     return Segment(start=start, end=end, section=section)
 
 

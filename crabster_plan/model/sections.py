@@ -61,12 +61,15 @@ def _multiple_angles(c, s, kmax: int) -> list[tuple]:
 
 
 def coefficient(coef: Coefficient, c, s, kind: str):
-    """Evaluate a drag (``kind='drag'``) or lift (``kind='lift'``) coefficient at ``cos sigma = c``,
-    ``sin sigma = s`` (numbers or CasADi expressions)."""
+    """Evaluate a drag (``kind='drag'``), lift (``kind='lift'``) or centre-of-pressure moment (``kind='moment'``)
+    coefficient at ``cos sigma = c``, ``sin sigma = s`` (numbers or CasADi expressions)."""
     if coef.model == "constant":
         return coef.value
     if coef.model == "flat_plate":
-        # Thin plate: normal-force coefficient C_N resolved along and across v_n.
+        # Thin plate: normal-force coefficient C_N resolved along and across v_n; its moment about mid-chord with
+        # the centre of pressure c/4 cos(sigma) ahead of it (quarter chord edge-on, mid-chord broadside).
+        if kind == "moment":
+            return 0.25 * coef.value * s * c
         return coef.value * s * s if kind == "drag" else coef.value * s * c
     p, c0, a, b = fourier_series(coef)
     mult = _multiple_angles(c, s, p * len(a))

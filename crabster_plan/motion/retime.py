@@ -29,7 +29,8 @@ Both torque rows use toppra's *interpolation* discretization: the rows of grid p
 ends of the interval (the collocation scheme only checks the left end).
 
 **Current.** With a current the drag is not homogeneous in ``sd``. The retiming iterates: the current's excess
-torque ``e(s) = D(q, q' sd, flow) - D(q, q' sd, 0)`` along the last profile (first: the profile at rest) is
+torque ``e(s) = D(q, q' sd, flow) - D(q, q' sd, 0) + tau_A(q, q' sd, flow)`` (drag, lift and the added mass of the
+relative flow) along the last profile (first: the profile at rest) is
 added to ``c`` and the problem re-solved, until the duration changes by less than ``rtol`` (1e-4) relative.
 The final trajectory is always checked with the exact model, current included.
 
@@ -108,7 +109,9 @@ def canonical_coefficients(model: LegModel, path, ss, gravity) -> tuple[np.ndarr
 
 
 def current_excess(model: LegModel, path, ss, sd, flow) -> np.ndarray:
-    """``D(q, q' sd, flow) - D(q, q' sd, 0)`` (len(ss), n) [N m]: what the current adds to the still-water torque."""
+    """``D(q, q' sd, flow) - D(q, q' sd, 0) + tau_A(q, q' sd, flow)`` (len(ss), n) [N m]: what the current adds to
+    the still-water torque (drag and lift, and the added mass of the relative flow, which does not depend on
+    ``sdd``)."""
     ss = np.asarray(ss, float)
     N1, n = ss.size, model.n
     q = path(ss).reshape(N1, n).T
@@ -116,7 +119,8 @@ def current_excess(model: LegModel, path, ss, sd, flow) -> np.ndarray:
     F = np.zeros((3, 2 * N1))
     F[:, :N1] = np.asarray(flow, float)[:, None]
     D = model.batched("fluid_torque")(np.hstack([q, q]), np.hstack([qd, qd]), F, 0.0)[3]
-    return (D[:, :N1] - D[:, N1:]).T
+    A = model.batched("added_flow")(q, qd, np.asarray(flow, float))[0]
+    return (D[:, :N1] - D[:, N1:] + A).T
 
 
 class ArrayConstraint(tc.LinearConstraint):

@@ -3,7 +3,8 @@
 The torque history is piecewise linear between samples. Each sample interval is integrated with one
 CasADi integrator, chosen by name (:data:`METHODS`), on the scaled time ``s in [0, 1]`` so a single
 integrator object serves intervals of any length. Two quadratures ride along: the actuator work
-``int tau . qd dt`` and the work the water takes ``int qd . D dt`` [J], for energy-balance checks.
+``int tau . qd dt`` and the work the water takes ``int qd . (D + tau_A) dt`` [J] (drag and lift, and the added
+mass of the relative flow, whose share is ``-Delta L2``: zero over a closed path), for energy-balance checks.
 """
 
 from __future__ import annotations
@@ -53,7 +54,7 @@ def _integrator(model: LegModel, method: str, rtol: float, atol: float, eps: flo
     q, qd = x[:n], x[n:2 * n]
     tau = tau0 + s * (tau1 - tau0)
     qdd = model.forward_dynamics(q, qd, tau, flow, g, eps)
-    D = model.fluid_torque(q, qd, flow, eps)[3]
+    D = model.fluid_torque(q, qd, flow, eps)[3] + model.added_flow(q, qd, flow)
     ode = h * ca.vertcat(qd, qdd, ca.dot(tau, qd), ca.dot(qd, D))
     plugin, opts, _ = METHODS[method]
     opts = dict(opts)

@@ -35,7 +35,7 @@ from crabster_plan.plan.verify import Verification
 def sample_outputs(problem: PlanProblem, traj: Trajectory, model: LegModel | None = None
                    ) -> dict[str, np.ndarray]:
     """Arrays of the export on the trajectory's own samples: q, qd, qdd and the torque terms (exact model)."""
-    model = model or LegModel(problem.robot, problem.leg, RECOMMENDED)
+    model = model or LegModel(problem.robot, problem.leg, RECOMMENDED, water=problem.water)
     return model_outputs(model, traj, problem.environment.flow, problem.environment.gravity)
 
 

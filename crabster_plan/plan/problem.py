@@ -20,7 +20,7 @@ from crabster_plan.io.schema import (
     load_yaml,
 )
 from crabster_plan.model.constants import DEG
-from crabster_plan.model.environment import Environment, parse_environment
+from crabster_plan.model.environment import Environment, WaterColumn, parse_environment, require_seabed
 from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.robot import Leg, Robot, load_robot
 from crabster_plan.ocp.blocks import (
@@ -84,6 +84,11 @@ class PlanProblem:
     limit_tol: float = 1e-3  # relative
     samples_per_interval: int = 8
     dt: float | None = None  # [s] export resampling
+
+    @property
+    def water(self) -> WaterColumn | None:
+        """The current's profile over the seabed (None: uniform), for the leg models."""
+        return self.environment.water_column(-self.seabed_z) if self.seabed_z is not None else None
 
     @property
     def n(self) -> int:
@@ -174,6 +179,7 @@ def load_problem(path: str | Path, intervals: int | None = None) -> PlanProblem:
     cn = node.child("constraints", None)
     seabed = parse_seabed(cn, points=True)
     seabed_z, clearance, points = (seabed.z, seabed.clearance, seabed.points) if seabed else (None, 0.0, "all")
+    require_seabed(node, environment, seabed_z, "constraints.seabed.z_m")
     if cn is not None:
         cn.finish()
 

@@ -35,7 +35,7 @@ def trajectory_of(sol: Solution) -> Trajectory:
 
 def leg_postures(problem: PlanProblem, traj: Trajectory, count: int = 9) -> tuple[np.ndarray, np.ndarray]:
     """Frame origins (count, 3, n+1) [m, body frame] of the leg at ``count`` evenly spaced times."""
-    model = LegModel(problem.robot, problem.leg, RECOMMENDED)
+    model = LegModel(problem.robot, problem.leg, RECOMMENDED, water=problem.water)
     q = ca.SX.sym("q", model.n)
     f = ca.Function("origins", [q], [leg_points_body(model, q, "frames")])
     times = np.linspace(traj.t[0], traj.t[-1], count)
@@ -137,7 +137,7 @@ def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose:
         _report(problem, sol, ver, out)
         if retime and has_actuators(problem):
             phase(f"{problem.name}: retiming for the actuators (TOPP-RA)", progress)
-            model = LegModel(problem.robot, problem.leg, RECOMMENDED)
+            model = LegModel(problem.robot, problem.leg, RECOMMENDED, water=problem.water)
             res = retime_path(model, _path_knots(traj), problem.environment.flow, problem.environment.gravity, tmp,
                               duration=sol.duration, gridpoints=gridpoints,
                               dt=dt if dt is not None else problem.dt, plots=plots,

@@ -118,7 +118,7 @@ def _restart_drift(model: LegModel, traj: Trajectory, flow, g, horizon: float, s
 def verify(problem: PlanProblem, traj: Trajectory, samples: int | None = None, max_defect: float | None = None,
            model: LegModel | None = None, simulate_drift: bool = True) -> Verification:
     """Check ``traj`` for ``problem`` with the exact model; see the module docstring."""
-    model = model or LegModel(problem.robot, problem.leg, RECOMMENDED)
+    model = model or LegModel(problem.robot, problem.leg, RECOMMENDED, water=problem.water)
     per = samples or problem.samples_per_interval
     K = max(2, (traj.t.size - 1) * per + 1)
     t = np.linspace(traj.t[0], traj.t[-1], K)

@@ -69,7 +69,8 @@ import numpy as np
 
 from crabster_plan.model.body import BodyModel
 from crabster_plan.model.constants import G0
-from crabster_plan.model.hydrodynamics import Quadrature
+from crabster_plan.model.environment import UNIFORM, CurrentProfile, WaterColumn
+from crabster_plan.model.hydrodynamics import RECOMMENDED, Quadrature
 from crabster_plan.model.kinematics import forward_kinematics
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import inverse_kinematics, leg_points_body
@@ -130,8 +131,11 @@ class StanceModel:
     :meth:`distribute` the foot forces. ``quadrature`` defaults to :data:`AT_REST` (exact at rest).
     """
 
-    def __init__(self, robot: Robot, quadrature: Quadrature = AT_REST) -> None:
+    def __init__(self, robot: Robot, quadrature: Quadrature = AT_REST, profile: CurrentProfile = UNIFORM) -> None:
         self.robot = robot
+        self.profile = profile
+        if not profile.uniform and quadrature == AT_REST:
+            quadrature = RECOMMENDED  # the flow varies along each segment: one point is no longer exact
         self.quadrature = quadrature
         self.legs = [LegModel(robot, leg, quadrature) for leg in robot.legs]
         self.body = BodyModel(robot)
@@ -159,11 +163,16 @@ class StanceModel:
         R = attitude(roll, pitch)
         flow = ca.mtimes(R.T, current)
         g = ca.mtimes(R.T, ca.DM([0.0, 0.0, -G0]))
-        Fh, Mh = self.body.hydro(flow, eps)
+        water = self._water(R, flow, h)
+        body_flow = flow if water is None else flow + self._column(water).excess(
+            ca.DM(self.robot.body.centre_of_pressure))
+        Fh, Mh = self.body.hydro(body_flow, eps)
         Fw, Mw = self.body.weight(g)
         feet = []
         for m, ql in zip(self.legs, self._split(q), strict=True):
-            out = m.fluid_torque(ql, ca.DM.zeros(m.n), flow, eps)
+            z = ca.DM.zeros(m.n)
+            out = (m.fluid_torque(ql, z, flow, eps) if water is None
+                   else m.profiled("fluid_torque", self.profile)(ql, z, flow, eps, water))
             Fh, Mh = Fh + out[4], Mh + out[5]
             fw, mw = m.weight_wrench(ql, g)
             Fw, Mw = Fw + fw, Mw + mw
@@ -184,27 +193,41 @@ class StanceModel:
         return ca.Function(f"stance_loads_{self.tag}", [q, r, p, h, c, e], [s[k] for k in LOAD_OUTPUTS],
                            ["q", "roll", "pitch", "h", "current", "eps"], list(LOAD_OUTPUTS))
 
-    def symbolic_holding(self, q, roll, pitch, current, forces, eps):
-        """Holding torques (n) with the feet loaded by ``forces`` (3 x L, world) [N m]."""
+    def _water(self, R, flow, h):
+        """``water[7]`` of :meth:`LegModel.profiled`: the current at the reference height, the seabed's normal
+        (world z) and the body origin's height, body frame; None for a uniform current."""
+        if self.profile.uniform:
+            return None
+        return ca.vertcat(flow, ca.mtimes(R.T, ca.DM([0.0, 0.0, 1.0])), h)
+
+    def _column(self, water) -> WaterColumn:
+        return WaterColumn(self.profile, water[0:3], water[3:6], water[6])
+
+    def symbolic_holding(self, q, roll, pitch, current, forces, eps, h=1.0):
+        """Holding torques (n) with the feet loaded by ``forces`` (3 x L, world) [N m]; ``h`` [m] the body height
+        (it matters with a current profile)."""
         R = attitude(roll, pitch)
         flow = ca.mtimes(R.T, current)
         g = ca.mtimes(R.T, ca.DM([0.0, 0.0, -G0]))
+        water = self._water(R, flow, h)
         taus = []
         for i, (m, ql) in enumerate(zip(self.legs, self._split(q), strict=True)):
             z = ca.DM.zeros(m.n)
             J = ca.jacobian(leg_points_body(m, ql, "foot")[:, 0], ql)
-            tau = m.inverse_dynamics(ql, z, z, flow, g, eps) - ca.mtimes(J.T, ca.mtimes(R.T, forces[:, i]))
-            taus.append(tau)
+            inv = (m.inverse_dynamics(ql, z, z, flow, g, eps) if water is None
+                   else m.profiled("inverse_dynamics", self.profile)(ql, z, z, flow, g, eps, water))
+            taus.append(inv - ca.mtimes(J.T, ca.mtimes(R.T, forces[:, i])))
         return ca.vertcat(*taus)
 
     @cached_property
     def holding(self) -> ca.Function:
-        """``holding(q, roll, pitch, current, forces[3 x L], eps) -> tau[n]`` [N m] (module docstring)."""
-        q, r, p, c, f, e = (ca.SX.sym("q", self.n), ca.SX.sym("roll"), ca.SX.sym("pitch"), ca.SX.sym("current", 3),
-                            ca.SX.sym("forces", 3, self.L), ca.SX.sym("eps"))
-        return ca.Function(f"stance_holding_{self.tag}", [q, r, p, c, f, e],
-                           [self.symbolic_holding(q, r, p, c, f, e)],
-                           ["q", "roll", "pitch", "current", "forces", "eps"], ["tau"])
+        """``holding(q, roll, pitch, current, forces[3 x L], eps, h) -> tau[n]`` [N m] (module docstring)."""
+        q, r, p, c, f, e, h = (ca.SX.sym("q", self.n), ca.SX.sym("roll"), ca.SX.sym("pitch"),
+                               ca.SX.sym("current", 3), ca.SX.sym("forces", 3, self.L), ca.SX.sym("eps"),
+                               ca.SX.sym("h"))
+        return ca.Function(f"stance_holding_{self.tag}", [q, r, p, c, f, e, h],
+                           [self.symbolic_holding(q, r, p, c, f, e, h)],
+                           ["q", "roll", "pitch", "current", "forces", "eps", "h"], ["tau"])
 
     def symbolic_clearance(self, q, roll, pitch, h):
         """Heights [m] above the seabed of every leg point but the foot (frame origins, segment ends; those
@@ -475,7 +498,7 @@ def evaluate_stance(model: StanceModel, stance: Stance, conditions: StanceCondit
         f = np.asarray(foot_forces, float).reshape(3, model.L)
         tol = 1e-9 * max(abs(FR[2]) / model.L, 1.0)
         status, feasible = "given", bool(np.all(f[2] >= -tol) and np.all(np.hypot(f[0], f[1]) <= mu * f[2] + tol))
-    tau = np.asarray(model.holding(q, stance.roll, stance.pitch, cur, f, 0.0)).ravel() if forces else \
+    tau = np.asarray(model.holding(q, stance.roll, stance.pitch, cur, f, 0.0, stance.height)).ravel() if forces else \
         np.full(model.n, math.nan)
     ratio = np.abs(tau) / model.torque_limit
     k = int(np.argmax(ratio)) if forces else 0

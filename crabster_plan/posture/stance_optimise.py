@@ -113,7 +113,7 @@ class StanceNLP:
         blocks["gaps"] = s["gaps"]
         blocks["cone"] = ca.vertcat(*[(f[0, i] ** 2 + f[1, i] ** 2 - mu**2 * f[2, i] ** 2) / self.fs**2
                                       for i in range(L)])
-        tau = model.symbolic_holding(q, rp[0], rp[1], cur, f, eps)
+        tau = model.symbolic_holding(q, rp[0], rp[1], cur, f, eps, h)
         self.finite = np.flatnonzero(np.isfinite(model.torque_limit))
         ratio = ca.vertcat(*[tau[i] / model.torque_limit[i] for i in self.finite])
         blocks["ratio"] = ratio

@@ -21,6 +21,9 @@ Problem file (every key validated, unknown keys rejected with a near-miss hint):
     sweep                {objective, speeds_m_s, from_deg: [bearings]}: the current sweep (optional)
     endurance            {from_deg: [bearings], max_speed_m_s (default 3), tolerance_m_s (default 0.01)}: the
                          strongest current the nominal and the optimised stance stand in, per bearing (optional)
+    fluid                {profile: {kind, reference_height_m, exponent, roughness_m}}: the current's profile over
+                         the seabed (optional; :class:`~crabster_plan.model.environment.CurrentProfile`); each case's
+                         speed is the current at the reference height
     grids                list of {name, speed_m_s, from_deg, quantity, axes: one or two of {parameter, from, to,
                          step}}: the quantity over a grid of standing stances (no optimisation), ``parameter`` one
                          of height_m, reach_m, roll_deg, pitch_deg of the nominal stance (the others as ``nominal``)
@@ -46,7 +49,7 @@ import numpy as np
 from crabster_plan.io.atomic import write_text_atomic
 from crabster_plan.io.errors import InputError
 from crabster_plan.model.constants import DEG
-from crabster_plan.model.environment import bearing_from, current_from
+from crabster_plan.model.environment import UNIFORM, CurrentProfile, bearing_from, current_from, parse_profile
 from crabster_plan.model.robot import Robot
 from crabster_plan.posture.common import (
     check_run_args,
@@ -116,6 +119,7 @@ class StanceProblem:
     sweep: SweepSpec | None
     endurance: EnduranceSpec | None = None
     grids: tuple[Sweep, ...] = ()  # cases: ((speed [m/s], from_deg),); base: GRID_PARAMETERS of the nominal
+    profile: CurrentProfile = CurrentProfile()  # the current over the seabed (fluid.profile)
 
 
 def load_problem(path: str | Path) -> StanceProblem:
@@ -178,11 +182,16 @@ def load_problem(path: str | Path) -> StanceProblem:
         grids.append(Sweep(gname, axes, (height, reach, 0.0, 0.0), gn.string("quantity", choices=OBJECTIVES),
                            (current,)))
         gn.finish()
+    profile = CurrentProfile()
+    fl = node.child("fluid", None)
+    if fl is not None:
+        profile = parse_profile(fl.child("profile", None))
+        fl.finish()
     node.finish()
     if not cases and sweep is None and endurance is None and not grids:
         raise InputError(str(path), "cases", "at least one of cases, sweep, endurance or grids")
     return StanceProblem(name, description, str(path), robot, height, reach, cond, hb, ab, clear, tuple(cases),
-                         sweep, endurance, tuple(grids))
+                         sweep, endurance, tuple(grids), profile)
 
 
 def describe(problem: StanceProblem) -> str:
@@ -460,22 +469,22 @@ class StanceRunReport:
     grids: tuple = ()
 
 
-_MODELS: dict[Robot, StanceModel] = {}
+_MODELS: dict[tuple, StanceModel] = {}
 
 
-def stance_model(robot: Robot) -> StanceModel:
-    """The robot's :class:`StanceModel`, built once per process (with it the NLPs it caches): the jobs that run
-    in one process share it."""
-    if robot not in _MODELS:
-        _MODELS[robot] = StanceModel(robot)
-    return _MODELS[robot]
+def stance_model(robot: Robot, profile: CurrentProfile = UNIFORM) -> StanceModel:
+    """The robot's :class:`StanceModel` in a current ``profile``, built once per process (with it the NLPs it
+    caches): the jobs that run in one process share it."""
+    if (robot, profile) not in _MODELS:
+        _MODELS[robot, profile] = StanceModel(robot, profile=profile)
+    return _MODELS[robot, profile]
 
 
 def bearing_job(problem: StanceProblem, kind: str, from_deg: float, model: StanceModel | None = None,
                 nominal: Stance | None = None):
     """One bearing of the sweep (its speeds in order, each warm-started from the previous) or of the
     endurance study; independent of the other bearings, so they can run in any process."""
-    model = stance_model(problem.robot) if model is None else model
+    model = stance_model(problem.robot, problem.profile) if model is None else model
     nominal = nominal_stance(model, problem.height, problem.reach) if nominal is None else nominal
     if kind == "sweep":
         return stance_current_sweep(model, problem.sweep.speeds, [from_deg + 180.0], nominal,
@@ -495,7 +504,7 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
     folder = posture_folder(out)
     problem = load_problem(problem_path)
     t0 = time.perf_counter()
-    model = stance_model(problem.robot)
+    model = stance_model(problem.robot, problem.profile)
     nominal = nominal_stance(model, problem.height, problem.reach)
     jobs = [("sweep", d) for d in (problem.sweep.from_deg if problem.sweep else ())]
     jobs += [("endurance", d) for d in (problem.endurance.from_deg if problem.endurance else ())]

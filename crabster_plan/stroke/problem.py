@@ -36,7 +36,7 @@ from crabster_plan.io.schema import (
     load_yaml,
 )
 from crabster_plan.model.constants import DEG
-from crabster_plan.model.environment import Environment, parse_environment
+from crabster_plan.model.environment import Environment, WaterColumn, parse_environment, require_seabed
 from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.robot import Leg, Robot, load_robot
 from crabster_plan.ocp.blocks import (
@@ -115,6 +115,11 @@ class StrokeProblem:
     gridpoints: int = 600
     body_clearance: float | None = None  # [m] leg points (from the second link on) outside the body's box + this
     speed_margin: float = 1.0  # fraction of the joint speed limits the NLP enforces (verified against the limits)
+
+    @property
+    def water(self) -> WaterColumn | None:
+        """The current's profile over the seabed (None: uniform), for the leg models."""
+        return self.environment.water_column(-self.seabed_z) if self.seabed_z is not None else None
 
     @property
     def free_period(self) -> bool:
@@ -231,6 +236,7 @@ def load_stroke_problem(path: str | Path, intervals: int | None = None) -> Strok
         if seabed is not None:
             seabed_z, clearance, band, vmax = seabed.z, seabed.clearance, seabed.band, seabed.max_normal_speed
         cn.finish()
+    require_seabed(node, environment, seabed_z, "constraints.seabed.z_m")
 
     eps, quad, ipopt = parse_solver(node)
 

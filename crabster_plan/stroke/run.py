@@ -58,6 +58,7 @@ from crabster_plan.stroke.transcription import (
     StrokeSolution,
     StrokeTranscription,
     base_pose,
+    body_flow,
     body_point_indices,
     surge_mass,
 )
@@ -267,7 +268,7 @@ def evaluate(problem: StrokeProblem, motion: StrokeMotion, exact: ExactModels | 
     body_force = np.zeros((3, t.size))
     if p.robot.body is not None:
 
-        body_force = np.asarray(BodyModel(p.robot).hydro.map(t.size)(ex.flow(U), 0.0)[0])
+        body_force = np.asarray(BodyModel(p.robot).hydro.map(t.size)(body_flow(p, ex.flow(U)), 0.0)[0])
     mean_force = period_mean(t, total)
     d = np.array(p.direction)
     return StrokeEvaluation(motion=motion, force=force, moment=moment, tau=tau, power=power, incidence=inc,

@@ -89,24 +89,40 @@ def canonical_leg(leg: Leg) -> Leg:
 
 
 class StrokeModels:
-    """One :class:`LegModel` per distinct leg file (joints), on the canonical leg, with a given quadrature."""
+    """One :class:`LegModel` per distinct leg file (joints), on the canonical leg, with a given quadrature; with a
+    current profile one per leg, since each leg's base sits at its own height in the water column."""
 
     def __init__(self, problem: StrokeProblem, quadrature=None) -> None:
         self.problem = problem
         quad = quadrature or problem.quadrature
         self._models: list[tuple[tuple, LegModel]] = []
         self.of: dict[str, LegModel] = {}
+        water = problem.water
         for sl in problem.legs:
-            m = next((mod for joints, mod in self._models if joints == sl.leg.joints), None)
+            w = water.seen_from(*base_pose(sl.leg)) if water is not None else None
+            key = (sl.leg.joints, w)
+            m = next((mod for k, mod in self._models if k == key), None)
             if m is None:
-                m = LegModel(problem.robot, canonical_leg(sl.leg), quad)
-                self._models.append((sl.leg.joints, m))
+                m = LegModel(problem.robot, canonical_leg(sl.leg), quad, water=w)
+                self._models.append((key, m))
             self.of[sl.name] = m
 
 
 def base_pose(leg: Leg) -> tuple[np.ndarray, np.ndarray]:
     """``R`` (body <- leg base) and ``p`` [m] of a leg."""
     return np.array(leg.base_rotation, float), np.array(leg.base_xyz, float)
+
+
+def body_flow(problem: StrokeProblem, flow):
+    """The flow [m/s, body frame] the body's drag sees: ``flow`` plus what a current profile adds at the body's
+    centre of pressure."""
+    if problem.water is None:
+        return flow
+    extra = problem.water.excess(np.asarray(problem.robot.body.centre_of_pressure, float))
+    if isinstance(flow, (ca.SX, ca.MX)):
+        return flow + ca.DM(extra)
+    flow = np.asarray(flow, float)
+    return flow + (extra[:, None] if flow.ndim == 2 else extra)
 
 
 def surge_mass(problem: StrokeProblem) -> float:
@@ -226,7 +242,7 @@ def point_functions(problem: StrokeProblem, models: StrokeModels) -> tuple[ca.Fu
                 nearbed.append(vz * vz * step / par.get(P, "vmax") ** 2)
     y = [*taus, *heights, *nearbed, *gaps]
     if lay.surge is not None:
-        Fb = BodyModel(p.robot).hydro(flow, eps)[0]
+        Fb = BodyModel(p.robot).hydro(body_flow(p, flow), eps)[0]
         y.append((par.get(P, "m_eff") * Ud - F_tot[0] - Fb[0]) / F_REF)
     y = ca.vertcat(*y)
     l = objectives.integrand(STAGE_TERMS, {"direction": d, "F": F_tot, "P_el": P_el, "acc": acc},
@@ -589,7 +605,7 @@ class StrokeTranscription:
 def body_drag(problem: StrokeProblem, speed: float) -> float:
     """[N] the body's drag along the thrust direction when it swims at ``speed`` [m/s] (exact, eps = 0)."""
     d = np.array(problem.direction)
-    flow = problem.environment.relative_flow(speed * d)
+    flow = body_flow(problem, problem.environment.relative_flow(speed * d))
     F = np.asarray(BodyModel(problem.robot).hydro(flow, 0.0)[0]).ravel()
     return float(-F @ d)
 

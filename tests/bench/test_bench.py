@@ -48,13 +48,6 @@ def test_bench_torque_quick(tmp_path):
             _positive(cell)
     assert sum(RECOMMENDED_LABEL in r[2] and "(recommended)" in r[2] for r in rows) == len(ROBOT_NAMES)
 
-    acc = _section_rows(text, "Accuracy")
-    rec = [r for r in acc if RECOMMENDED_LABEL in r[1]]
-    assert {(r[0], r[2]) for r in rec} == {(rb, f) for rb in ROBOT_NAMES for f in ("still", "current")}
-    assert {r[3] for r in rec} == {"tau_drag", "tau_lift", "tau_fluid"}  # no lift row for the all-circle SCARA
-    for r in acc:
-        assert float(r[4]) >= float(r[5]) >= 0.0  # worst >= 99.9th percentile
-
     base = _section_rows(text, "Baseline")
     assert {(r[0], int(r[2])) for r in base} == {(rb, s) for rb in ROBOT_NAMES for s in BASELINE_STRIPS}
     for r in base:
@@ -71,6 +64,12 @@ def test_bench_torque_quick(tmp_path):
         assert f"| {key} |" in text
     targets = [line for line in text.splitlines() if line.startswith(("- **PASS**", "- **FAIL**"))]
     assert len(targets) == 4  # D batched, single call, accuracy, inverse dynamics
+    acc = _section_rows(text, "Accuracy")
+    rec = [r for r in acc if RECOMMENDED_LABEL in r[1]]
+    assert {(r[0], r[2]) for r in rec} == {(rb, f) for rb in ROBOT_NAMES for f in ("still", "current")}
+    assert {r[3] for r in rec} == {"tau_drag", "tau_lift", "tau_fluid"}  # no lift row for the all-circle SCARA
+    for r in acc:
+        assert float(r[4]) >= float(r[5]) >= 0.0  # worst >= 99.9th percentile
     dyn = _section_rows(text, "Inverse dynamics")
     assert any("inverse_dynamics" in r[0] and "gauss-10" in r[0] for r in dyn)
     for r in dyn:
@@ -115,13 +114,6 @@ def test_bench_solve_quick(tmp_path):
     assert builds[0][0] == "rear_leg_swing"
     for i in (3, 4, 6, 7):  # column 5, the background -O1 build, is "off" in quick runs
         _positive(builds[0][i])
-
-    acc = _section_rows(text, "Accuracy")
-    rec = [r for r in acc if RECOMMENDED_LABEL in r[1]]
-    assert {(r[0], r[2]) for r in rec} == {(rb, f) for rb in ROBOT_NAMES for f in ("still", "current")}
-    assert {r[3] for r in rec} == {"tau_drag", "tau_lift", "tau_fluid"}  # no lift row for the all-circle SCARA
-    for r in acc:
-        assert float(r[4]) >= float(r[5]) >= 0.0  # worst >= 99.9th percentile
 
     base = _section_rows(text, "Baseline")
     assert len(base) == 2 and base[1][0].startswith("baseline")

@@ -213,9 +213,9 @@ def test_terms_sum_to_tau_and_kinetic_energy_is_quadratic_form(legs, name):
     for _ in range(5):
         q, qd, qdd = random_state(rng, n)
         flow = rng.normal(scale=0.3, size=3)
-        tau, inertial, coriolis, D, G, tau_drag, tau_lift = (arr(x) for x in model.dynamics_terms(
+        tau, inertial, coriolis, D, G, tau_drag, tau_lift, added_flow = (arr(x) for x in model.dynamics_terms(
             q, qd, qdd, flow, G0, 0.0))
-        assert rel_err(inertial + coriolis + D + G, tau) < 1e-12
+        assert rel_err(inertial + coriolis + added_flow + D + G, tau) < 1e-12
         assert rel_err(D, -(tau_drag + tau_lift)) < 1e-12
         assert rel_err(arr(model.inverse_dynamics(q, qd, qdd, flow, G0, 0.0)), tau) < 1e-12
         kinetic = float(model.energy(q, qd, G0)[0])
@@ -224,7 +224,8 @@ def test_terms_sum_to_tau_and_kinetic_energy_is_quadratic_form(legs, name):
 
 @pytest.mark.parametrize("name", LEGS)
 def test_power_balance_at_random_states(legs, name):
-    """``tau . qd = dT/dt + dV/dt + D . qd``: RNEA torques against derivatives of the energies."""
+    """``tau . qd = dT/dt + dV/dt + D . qd + tau_A . qd``: RNEA torques against derivatives of the energies
+    (``tau_A`` the added mass of the relative flow)."""
     model = legs[name]
     n = model.n
     rng = np.random.default_rng(15)
@@ -232,13 +233,13 @@ def test_power_balance_at_random_states(legs, name):
         q, qd, qdd = random_state(rng, n)
         flow = rng.normal(scale=0.3, size=3)
         g = 9.80665 * random_unit(rng)
-        actuator, water, dT, dV = (float(x) for x in model.power(q, qd, qdd, flow, g, 0.0))
+        actuator, water, dT, dV, added = (float(x) for x in model.power(q, qd, qdd, flow, g, 0.0))
         tau = arr(model.inverse_dynamics(q, qd, qdd, flow, g, 0.0))
         D = arr(model.dynamics_terms(q, qd, qdd, flow, g, 0.0)[3])
         assert actuator == pytest.approx(tau @ qd, rel=1e-12, abs=1e-12)
         assert water == pytest.approx(D @ qd, rel=1e-12, abs=1e-12)
-        scale = abs(actuator) + abs(dT) + abs(dV) + abs(water)
-        assert abs(actuator - (dT + dV + water)) < 1e-10 * scale
+        scale = abs(actuator) + abs(dT) + abs(dV) + abs(water) + abs(added)
+        assert abs(actuator - (dT + dV + water + added)) < 1e-10 * scale
         # dT/dt by central differences along the motion
         h = 1e-6
         Tp = float(model.energy(q + h * qd + 0.5 * h * h * qdd, qd + h * qdd, g)[0])
@@ -309,7 +310,7 @@ def test_two_link_planar_arm_closed_form(planar_arm):
         assert rel_err(M_rb, M_ref) < 1e-12
         assert np.abs(M_a).max() == 0.0
         terms = model.dynamics_terms(q, qd, qdd, ZERO3, g, 0.0)
-        tau, inertial, coriolis, D, G, _, _ = (arr(x) for x in terms)
+        tau, inertial, coriolis, D, G, _, _, _ = (arr(x) for x in terms)
         assert rel_err(inertial, M_ref @ qdd) < 1e-12
         np.testing.assert_allclose(coriolis, C_ref, rtol=1e-11, atol=1e-12)
         np.testing.assert_allclose(G, G_ref, rtol=1e-11, atol=1e-11)
@@ -683,7 +684,7 @@ def test_cli_dynamics_json_matches_the_model(legs, capsys):
                             f"--qdd={csv_(CLI_QDD)}", f"--flow={csv_(CLI_CURRENT)}",
                             f"--gravity={csv_(CLI_GRAVITY)}")
     tau = np.array(res["tau"])
-    parts = sum(np.array(res[k]) for k in ("inertial", "coriolis", "D", "G"))
+    parts = sum(np.array(res[k]) for k in ("inertial", "coriolis", "added_flow", "D", "G"))
     assert rel_err(parts, tau) < 1e-12
     ref = arr(model.inverse_dynamics(CLI_Q, CLI_QD, CLI_QDD, CLI_CURRENT, CLI_GRAVITY, 0.0))
     assert rel_err(tau, ref) < 1e-12

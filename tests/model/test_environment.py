@@ -94,7 +94,8 @@ def test_tilted_plan_in_a_current_equals_the_level_plan_with_both_rotated_by_han
                                                                 "transcription.intervals": 10}))
     R = rot_z(math.radians(rpy[2])) @ rot_y(math.radians(rpy[1])) @ rot_x(math.radians(rpy[0]))
     by_hand = dataclasses.replace(tilted, environment=SimpleNamespace(flow=R.T @ np.array(current),
-                                                                      gravity=R.T @ np.array([0, 0, -9.80665])))
+                                                                      gravity=R.T @ np.array([0, 0, -9.80665]),
+                                                                      water_column=lambda *a: None))
     a = Transcription(tilted).solve(progress=False)
     b = Transcription(by_hand).solve(progress=False)
     np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-9)

@@ -91,3 +91,39 @@ def test_smooth_at_rest_with_eps(build):
     tip = math.sqrt((w * CHORD / 2) ** 2 + 0.01**2) / (CHORD / 2)
     assert smooth == pytest.approx(chord_integral(w) * tip / w, rel=1e-9)
     assert smooth == pytest.approx(chord_integral(w), rel=2e-4)
+
+
+def cp_paddle(build, moment):
+    """The spinner's flat paddle with a centre-of-pressure moment coefficient, its major axis along x at q = 0."""
+    seg = {"from_m": [0, 0, -LENGTH], "to_m": [0, 0, 0],
+           "section": {"shape": "flat", "major_m": CHORD, "minor_m": THICK, "major_ref": "x"},
+           "drag": {"model": "flat_plate", "C_N": CN}, "lift": {"model": "flat_plate", "C_N": CN},
+           "moment": moment}
+    return LegModel(build.load(build.robot([build.joint("roll", segments=[seg])], rho=RHO)))
+
+
+@pytest.mark.parametrize("th", [0.3, 1.2, 2.2])
+def test_centre_of_pressure_moment_of_a_flat_plate_in_a_cross_flow(build, th):
+    """At rest in a cross flow U along x, the paddle's major axis at th from the flow: the normal force
+    ``1/2 rho c C_N U^2 |sin|`` acts ``c/4 cos(sigma)`` ahead of mid-chord (``flat_plate`` C_M), a moment
+    ``1/2 rho c^2 C_N/4 sin cos U^2 L`` that turns the plate broadside (towards th = 90 deg)."""
+    U = 0.4
+    out = cp_paddle(build, {"model": "flat_plate", "C_N": CN}).evaluate_fluid([th], [0.0], [U, 0.0, 0.0])
+    # sigma is the angle from the major axis to v_n = -U x: sigma = pi - th
+    sig = math.pi - th
+    expected = -0.5 * RHO * CHORD**2 * (CN / 4) * math.sin(sig) * math.cos(sig) * U * U * LENGTH
+    assert out["tau_drag"][0] == pytest.approx(expected, rel=1e-12)
+    assert np.sign(out["tau_drag"][0]) == np.sign(math.sin(th) * math.cos(th))  # towards broadside
+
+
+def test_centre_of_pressure_table_matches_the_strip_loop(build):
+    """A tabulated C_M on a turning, translating paddle: the model against the numpy strip loop."""
+    from crabster_plan.model import reference
+    table = {"model": "table", "sigma_deg": [0, 30, 60, 90, 120, 150], "C": [0.0, 0.12, 0.1, 0.0, -0.1, -0.12]}
+    model = cp_paddle(build, table)
+    plain = cp_paddle(build, {"model": "table", "sigma_deg": [0, 60, 120], "C": [0.0, 0.0, 0.0]})
+    for q, qd, flow in (([0.4], [2.0], [0.3, 0.1, 0.0]), ([2.0], [-1.0], [0.0, 0.5, 0.1])):
+        got = model.evaluate_fluid(q, qd, flow)["tau_drag"][0]
+        ref = reference.fluid_torque_strips(model.leg, RHO, q, qd, flow, strips=20000)["tau_drag"][0]
+        assert got == pytest.approx(ref, rel=1e-6)
+        assert abs(got - plain.evaluate_fluid(q, qd, flow)["tau_drag"][0]) > 0.05 * abs(got)

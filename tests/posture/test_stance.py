@@ -91,6 +91,36 @@ def test_loads_are_the_rotated_sums_of_the_leg_and_body_models(model):
     np.testing.assert_allclose(gaps.ravel(), np.array(feet)[:, 2] + s.height, atol=1e-12)
 
 
+def test_a_current_profile_loads_the_stance_as_each_leg_in_its_water_column(robot, model):
+    """With a 1/7 power-law current the stance's loads are the sums of leg models built for the stance's own
+    water column (seabed normal and height from its attitude and height) and the body's drag at its centre of
+    pressure; the near-bed robot takes less than in the uniform current at the reference height, and the holding
+    torques see the profile too."""
+    from crabster_plan.model.environment import CurrentProfile, WaterColumn
+    from crabster_plan.model.hydrodynamics import RECOMMENDED
+    from crabster_plan.model.leg_model import LegModel
+    profile = CurrentProfile("power_law", 1.5, 1 / 7)
+    prof_model = StanceModel(robot, profile=profile)
+    s = random_stance(model, 3)
+    cur = np.array([0.4, 0.1, 0.0])
+    R = rpy_matrix(s.roll, s.pitch, 0.0)
+    flow = R.T @ cur
+    column = WaterColumn(profile, tuple(flow), tuple(R.T @ np.array([0.0, 0.0, 1.0])), s.height)
+    Fh = np.asarray(prof_model.body.hydro(flow + column.excess(np.asarray(robot.body.centre_of_pressure)), 0.0)[0])
+    Fh = Fh.ravel()
+    for leg, sl in zip(robot.legs, prof_model.slices, strict=True):
+        m = LegModel(robot, leg, RECOMMENDED, water=column)
+        Fh = Fh + m.evaluate_fluid(s.q[sl], np.zeros(m.n), flow)["force_body"]
+    hf = loads(prof_model, s, cur)[0].ravel()
+    np.testing.assert_allclose(hf, R @ Fh, rtol=1e-10, atol=1e-9)
+    uniform = loads(model, s, cur)[0].ravel()
+    assert np.linalg.norm(hf) < 0.97 * np.linalg.norm(uniform)
+    f = np.tile([[0.0], [0.0], [500.0]], (1, prof_model.L))
+    a = np.asarray(prof_model.holding(s.q, s.roll, s.pitch, cur, f, 0.0, s.height)).ravel()
+    b = np.asarray(prof_model.holding(s.q, s.roll, s.pitch, cur, f, 0.0, s.height + 0.3)).ravel()
+    assert np.abs(a - b).max() > 1e-3  # the height above the bed changes the current the legs hold against
+
+
 def test_still_water_reaction_is_the_weight_in_water(model):
     s = random_stance(model, 2)
     mass = model.robot.body.mass + sum(li.mass for leg in model.legs for li in leg.inertias)
@@ -111,13 +141,13 @@ def test_quadrature_does_not_matter_at_rest(robot, model):
     cur = current_vector(0.6, 30.0)
     f = np.random.default_rng(0).normal(size=(3, model.L)) * 50
     ref = loads(model, s, cur)
-    tau = np.asarray(model.holding(s.q, s.roll, s.pitch, cur, f, 0.0))
+    tau = np.asarray(model.holding(s.q, s.roll, s.pitch, cur, f, 0.0, s.height))
     for quad in (Quadrature("gauss", 2), Quadrature("exact", 10), Quadrature("midpoint", 3)):
         other = StanceModel(robot, quad)
         for a, b in zip(ref, loads(other, s, cur), strict=True):
             np.testing.assert_allclose(b, a, rtol=1e-10, atol=1e-9)
-        np.testing.assert_allclose(np.asarray(other.holding(s.q, s.roll, s.pitch, cur, f, 0.0)), tau, rtol=1e-10,
-                                   atol=1e-9)
+        np.testing.assert_allclose(np.asarray(other.holding(s.q, s.roll, s.pitch, cur, f, 0.0, s.height)), tau,
+                                   rtol=1e-10, atol=1e-9)
     assert model.quadrature == AT_REST
 
 
@@ -191,7 +221,7 @@ def test_holding_torques_are_inverse_dynamics_minus_jacobian_transpose(model):
     s = random_stance(model, 4)
     cur = current_vector(0.3, 200.0)
     f = np.random.default_rng(5).normal(size=(3, model.L)) * 80.0
-    tau = np.asarray(model.holding(s.q, s.roll, s.pitch, cur, f, 0.0)).ravel()
+    tau = np.asarray(model.holding(s.q, s.roll, s.pitch, cur, f, 0.0, s.height)).ravel()
     R = rpy_matrix(s.roll, s.pitch, 0.0)
     flow, g = R.T @ cur, R.T @ np.array([0.0, 0.0, -G0])
     for i, (leg, sl) in enumerate(zip(model.legs, model.slices, strict=True)):

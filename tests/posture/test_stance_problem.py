@@ -53,6 +53,17 @@ def test_problem_is_validated(tmp_path):
     assert current_from(0.5, 90.0) == pytest.approx([0.0, -0.5, 0.0], abs=1e-15)
 
 
+def test_current_profile_is_read(tmp_path):
+    """``fluid.profile`` of a stance: the current over the seabed, the model the jobs share built with it."""
+    text = SMALL + "fluid: {profile: {kind: log_law, reference_height_m: 2.0, roughness_m: 0.02}}\n"
+    p = sp.load_problem(_write(tmp_path, text))
+    assert (p.profile.kind, p.profile.reference_height, p.profile.roughness) == ("log_law", 2.0, 0.02)
+    assert sp.stance_model(p.robot, p.profile).profile == p.profile
+    assert sp.load_problem(_write(tmp_path, SMALL, "plain.yaml")).profile.uniform
+    with pytest.raises(InputError, match=r"fluid\.profile\.kind"):
+        sp.load_problem(_write(tmp_path, SMALL + "fluid: {profile: {kind: quadratic}}\n", "bad.yaml"))
+
+
 @pytest.mark.parametrize(("edit", "key", "expected"), [
     (("friction: 0.5", "friction: -0.5"), "friction", "> 0"),
     (("objective: tipover_margin}\n  - {name: right", "objective: tipover}\n  - {name: right"),
