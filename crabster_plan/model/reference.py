@@ -25,6 +25,23 @@ def _dh(theta: float, d: float, a: float, alpha: float) -> np.ndarray:
                      [0.0, sal, cal, d], [0.0, 0.0, 0.0, 1.0]])
 
 
+def _frames(leg: Leg, q) -> list[np.ndarray]:
+    """Homogeneous transforms base <- frame i, i = 0..n (own DH chain, MODEL.md §1)."""
+    T = [np.eye(4)]
+    for i, j in enumerate(leg.joints):
+        th = j.theta + (q[i] if j.type == "revolute" else 0.0)
+        d = j.d + (q[i] if j.type == "prismatic" else 0.0)
+        T.append(T[-1] @ _dh(th, d, j.a, j.alpha))
+    return T
+
+
+def _segment_axes(seg, R: np.ndarray):
+    """``start, end`` [m, link frame], length, and the unit axis and major axis in the base frame."""
+    s0, s1 = np.asarray(seg.start), np.asarray(seg.end)
+    L = seg.length
+    return s0, s1, L, R @ (s1 - s0) / L, R @ np.asarray(seg.section.major_axis)
+
+
 def fluid_torque_strips(leg: Leg, rho: float, q, qd, flow_body=(0.0, 0.0, 0.0), strips: int = 1000,
                         water=None) -> dict[str, np.ndarray]:
     """Generalized fluid torques [N m] and body-frame wrench by ``strips`` midpoint strips per segment.
@@ -36,12 +53,7 @@ def fluid_torque_strips(leg: Leg, rho: float, q, qd, flow_body=(0.0, 0.0, 0.0), 
     Rb = np.asarray(leg.base_rotation)
     pb = np.asarray(leg.base_xyz)
     vw = Rb.T @ np.asarray(flow_body, float)
-    T = [np.eye(4)]
-    for i, j in enumerate(leg.joints):
-        if j.type == "revolute":
-            T.append(T[-1] @ _dh(j.theta + q[i], j.d, j.a, j.alpha))
-        else:
-            T.append(T[-1] @ _dh(j.theta, j.d + q[i], j.a, j.alpha))
+    T = _frames(leg, q)
     n = leg.dof
     tau_d, tau_l = np.zeros(n), np.zeros(n)
     F, M = np.zeros(3), np.zeros(3)
@@ -49,10 +61,7 @@ def fluid_torque_strips(leg: Leg, rho: float, q, qd, flow_body=(0.0, 0.0, 0.0), 
     for jl, joint in enumerate(leg.joints, start=1):
         R, o = T[jl][:3, :3], T[jl][:3, 3]
         for seg in joint.segments:
-            s0, s1 = np.asarray(seg.start), np.asarray(seg.end)
-            L = seg.length
-            e = R @ (s1 - s0) / L
-            m = R @ np.asarray(seg.section.major_axis)
+            s0, s1, L, e, m = _segment_axes(seg, R)
             pts = o + (R @ (s0[:, None] + np.outer(s1 - s0, t))).T  # strips x 3
             J = np.zeros((strips, 3, n))
             for i in range(1, jl + 1):
@@ -225,20 +234,13 @@ def added_mass_energy(leg: Leg, rho: float, q, qd, water, points: int = 24) -> f
     own axis is left out: the water does not turn, so it has no cross term with the flow."""
     q, qd = np.asarray(q, float), np.asarray(qd, float)
     Rb, pb = np.asarray(leg.base_rotation), np.asarray(leg.base_xyz)
-    T = [np.eye(4)]
-    for i, j in enumerate(leg.joints):
-        th = j.theta + (q[i] if j.type == "revolute" else 0.0)
-        d = j.d + (q[i] if j.type == "prismatic" else 0.0)
-        T.append(T[-1] @ _dh(th, d, j.a, j.alpha))
+    T = _frames(leg, q)
     t, wt = np.polynomial.legendre.leggauss(points)
     energy = 0.0
     for jl, joint in enumerate(leg.joints, start=1):
         R, o = T[jl][:3, :3], T[jl][:3, 3]
         for seg in joint.segments:
-            s0, s1 = np.asarray(seg.start), np.asarray(seg.end)
-            L = seg.length
-            e = R @ (s1 - s0) / L
-            m = R @ np.asarray(seg.section.major_axis)
+            s0, s1, L, e, m = _segment_axes(seg, R)
             n = np.cross(e, m)
             mu_m, mu_n = _section_added_mass(seg.section, rho)
             for tk, wk in zip(t, wt, strict=True):

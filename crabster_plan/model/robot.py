@@ -536,28 +536,28 @@ def _parse_segment(node: Node) -> Segment:
     else:
         drag_width = drag_node.number("d_ref_m", major, positive=True)
         drag = _parse_coefficient(drag_node, "cylinder" if shape == "circle" else "flat_plate")
-    lift = None
-    lift_width = major
-    lift_node = node.child("lift", None)
-    if lift_node is not None:
-        if shape == "circle":
-            raise lift_node.error("a circular section has no lift by symmetry; remove lift")
-        lift_width = lift_node.number("d_ref_m", major, positive=True)
-        lift = _parse_coefficient(lift_node, "flat_plate")
+    lift, lift_width = _optional_coefficient(node, "lift", shape, major, "lift")
     if shape == "circle" and drag.model not in ("constant",):
         raise node.error("a circular section has a constant C_D (model: constant or cylinder)", "drag.model")
-    moment, moment_width = None, major
-    moment_node = node.child("moment", None)
-    if moment_node is not None:
-        if shape == "circle":
-            raise moment_node.error("a circular section has no centre-of-pressure moment by symmetry; remove moment")
-        moment_width = moment_node.number("d_ref_m", major, positive=True)
-        moment = _parse_coefficient(moment_node, "flat_plate")
+    moment, moment_width = _optional_coefficient(node, "moment", shape, major, "centre-of-pressure moment")
     node.finish()
     section = Section(shape=shape, major=major, minor=minor, major_axis=tuple(float(v) for v in m), drag=drag,
                       lift=lift, drag_width=drag_width, lift_width=lift_width, added_mass_coefficient=ca_,
                       moment=moment, moment_width=moment_width)
     return Segment(start=start, end=end, section=section)
+
+
+def _optional_coefficient(node: Node, key: str, shape: str, major: float, what: str
+                          ) -> tuple[Coefficient | None, float]:
+    """A section's optional ``lift`` or ``moment`` block: its coefficient (default ``flat_plate``) and reference
+    width ``d_ref_m`` (default the major axis); a circular section has neither, by symmetry."""
+    sub = node.child(key, None)
+    if sub is None:
+        return None, major
+    if shape == "circle":
+        raise sub.error(f"a circular section has no {what} by symmetry; remove {key}")
+    width = sub.number("d_ref_m", major, positive=True)
+    return _parse_coefficient(sub, "flat_plate"), width
 
 
 def _default_ref(axis: np.ndarray) -> str:

@@ -1,7 +1,8 @@
 """What a motion is exported with: the exact model's outputs along it and the text of its CSV.
 
 ``model_outputs`` evaluates ``tau`` and its breakdown (MODEL.md §7: inertial ``M qdd + C qd``, the drag and lift
-parts of ``D = -tau_fluid``, gravity-buoyancy ``G``), the power the water takes ``qd . D`` [W] and, where the
+parts of ``D = -tau_fluid``, gravity-buoyancy ``G``, the added mass of the relative flow ``tau_A``, zero in still
+water), the power the water takes ``qd . D`` [W] and, where the
 actuators give a winding model, the motor currents [A] and the electrical power [W]; ``csv_text`` writes them
 with SI units in the column names. Every task's export (plans, retimed paths, strokes) uses these.
 """
@@ -32,6 +33,7 @@ def outputs_of(leg, traj: Trajectory, out: dict) -> dict[str, np.ndarray]:
     arrays = {"t": traj.t, "q": traj.q, "qd": traj.qd, "qdd": traj.qdd, "tau": out["tau"],
               "D_drag": -out["tau_drag"], "D_lift": -out["tau_lift"],  # shares of tau: D = -tau_fluid, split
               "tau_inertial": out["inertial"] + out["coriolis"], "tau_gravity_buoyancy": out["G"],
+              "tau_added_flow": out["added_flow"],
               "water_power": np.sum(traj.qd * out["D"], axis=0)}
     if has_copper_model(leg):
         arrays["current"] = motor_current(leg, out["tau"])
@@ -42,7 +44,7 @@ def outputs_of(leg, traj: Trajectory, out: dict) -> dict[str, np.ndarray]:
 def csv_text(names: tuple[str, ...], arrays: dict[str, np.ndarray]) -> str:
     cols = [("time_s", arrays["t"][None, :])]
     units = {"q": "rad", "qd": "rad_s", "qdd": "rad_s2", "tau": "N_m", "D_drag": "N_m", "D_lift": "N_m",
-             "tau_inertial": "N_m", "tau_gravity_buoyancy": "N_m"}
+             "tau_inertial": "N_m", "tau_gravity_buoyancy": "N_m", "tau_added_flow": "N_m"}
     header = ["time_s"]
     for key, unit in units.items():
         header += [f"{key}_{nm}_{unit}" for nm in names]

@@ -386,15 +386,17 @@ def test_export_files_resampling_breakdown_and_warm_start(tmp_path, capsys):
     assert header[-1] == "electrical_power_W" and all(f"current_{nm}_A" in header for nm in REAR_JOINTS)
     assert header[1:5] == [f"q_{j}_rad" for j in REAR_JOINTS]
     for key, unit in (("qd", "rad_s"), ("qdd", "rad_s2"), ("tau", "N_m"), ("D_drag", "N_m"),
-                      ("D_lift", "N_m"), ("tau_inertial", "N_m"), ("tau_gravity_buoyancy", "N_m")):
+                      ("D_lift", "N_m"), ("tau_inertial", "N_m"), ("tau_gravity_buoyancy", "N_m"),
+                      ("tau_added_flow", "N_m")):
         for j in REAR_JOINTS:
             assert f"{key}_{j}_{unit}" in header
-    assert len(header) == 1 + 8 * 4 + 1 + 4 + 1
+    assert len(header) == 1 + 9 * 4 + 1 + 4 + 1
     assert rows.shape == (round(2.0 / 0.01) + 1, len(header))
     np.testing.assert_allclose(rows[:, 0], np.arange(201) * 0.01, atol=1e-12)
     col = {h: rows[:, i] for i, h in enumerate(header)}
     for j in REAR_JOINTS:
-        parts = sum(col[f"{k}_{j}_N_m"] for k in ("tau_inertial", "D_drag", "D_lift", "tau_gravity_buoyancy"))
+        parts = sum(col[f"{k}_{j}_N_m"] for k in ("tau_inertial", "D_drag", "D_lift", "tau_gravity_buoyancy",
+                                                    "tau_added_flow"))
         tau = col[f"tau_{j}_N_m"]
         np.testing.assert_allclose(parts, tau, rtol=0, atol=1e-7 * max(1.0, np.max(np.abs(tau))))
     assert np.all(col["water_power_W"] >= -1e-9)  # still water: the water only takes energy

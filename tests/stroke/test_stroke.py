@@ -316,10 +316,17 @@ def test_canonical_leg_with_base_pose_equals_placed_leg():
 
 
 def test_compiled_and_automatic_derivatives_agree(rear_run):
-    _p, tr, sol, _ex, _ev = rear_run
+    """The same NLP with CasADi's own derivatives reaches the same optimum: the objective (thrust along the
+    direction) and the binding power budget to 1e-6. The optimum is flat across the thrust direction (the
+    other force components and the joint paths move by ~1e-4 for no change in thrust), so those agree only to
+    the accuracy the optimiser needs, 1e-3."""
+    p, tr, sol, _ex, _ev = rear_run
     auto = tr.solve(progress=False, derivatives="automatic")
-    np.testing.assert_allclose(auto.mean_force, sol.mean_force, rtol=1e-6, atol=1e-6)
-    np.testing.assert_allclose(auto.q["rear"], sol.q["rear"], atol=1e-6)
+    d = np.asarray(p.direction)
+    assert auto.mean_force @ d == pytest.approx(sol.mean_force @ d, rel=1e-6)
+    assert auto.mean_power == pytest.approx(sol.mean_power, rel=1e-6)
+    np.testing.assert_allclose(auto.mean_force, sol.mean_force, rtol=0, atol=1e-3 * np.linalg.norm(sol.mean_force))
+    np.testing.assert_allclose(auto.q["rear"], sol.q["rear"], atol=1e-3)
 
 
 # ---- baseline and retiming -------------------------------------------------------------------------------------
@@ -447,7 +454,8 @@ def test_failed_verification_is_exported_as_unverified(tmp_path, capsys, monkeyp
 
 
 def test_speed_margin_holds_the_nlp_inside_a_fraction_of_the_speed_limits(tmp_path):
-    text = REAR.read_text().replace("transcription:", "bounds: {speed_margin: 0.6}\ntranscription:")
+    text = REAR.read_text().replace("bounds: {speed_margin: 0.99}", "bounds: {speed_margin: 0.6}")
+    assert "speed_margin: 0.6" in text
     path = tmp_path / "stroke_rear_leg.yaml"
     path.write_text(text.replace("robot: robots/", f"robot: {PROBLEMS / 'robots'}/"), encoding="utf-8")
     p = dataclasses.replace(load_stroke_problem(path), intervals=20)
