@@ -692,7 +692,9 @@ def test_cli_dynamics_json_matches_the_model(legs, capsys):
     assert rel_err(np.array(res["inertial"]), mass_matrix(model, np.array(CLI_Q)) @ np.array(CLI_QDD)) < 1e-12
     assert res["power"]["actuator"] == pytest.approx(float(tau @ np.array(CLI_QD)), rel=1e-12)
     p = res["power"]
-    assert p["actuator"] == pytest.approx(p["kinetic_rate"] + p["potential_rate"] + p["water"], rel=1e-10)
+    assert abs(p["added_flow"]) > 1e-3  # the CLI state is in a current: the relative-flow added mass works
+    assert p["actuator"] == pytest.approx(p["kinetic_rate"] + p["potential_rate"] + p["water"] + p["added_flow"],
+                                          rel=1e-10)
 
 
 def test_cli_dynamics_degrees_and_defaults(legs, capsys):
@@ -715,7 +717,7 @@ def test_cli_dynamics_prints_no_negative_zero(capsys):
     assert main(["dynamics", str(REAR), *rest]) == 0
     text = capsys.readouterr().out
     res = run_dynamics_json(capsys, *rest)
-    values = [v for k in ("tau", "inertial", "coriolis", "D", "G") for v in res[k]]
+    values = [v for k in ("tau", "inertial", "coriolis", "added_flow", "D", "G") for v in res[k]]
     values += list(res["power"].values())
     assert all(math.copysign(1.0, v) > 0 for v in values if v == 0.0), res
     assert " -0," not in text and " -0\n" not in text and " -0 " not in text, text
