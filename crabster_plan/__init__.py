@@ -20,24 +20,47 @@ Public API (the command line is a thin layer over it)::
 """
 
 
-from crabster_plan.io.errors import CrabsterError, InputError, SolveError  # noqa: E402
-from crabster_plan.io.versions import package_version  # noqa: E402
-from crabster_plan.model.environment import current_from  # noqa: E402
-from crabster_plan.model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature  # noqa: E402
-from crabster_plan.model.leg_model import FLUID_OUTPUTS, LegModel  # noqa: E402
-from crabster_plan.model.robot import Robot, load_robot  # noqa: E402
-from crabster_plan.motion.trajectory import Trajectory  # noqa: E402
-from crabster_plan.plan.export import export  # noqa: E402
-from crabster_plan.plan.problem import PlanProblem, load_problem  # noqa: E402
-from crabster_plan.plan.transcription import Solution, Transcription, solve  # noqa: E402
-from crabster_plan.plan.verify import Verification, verify  # noqa: E402
-from crabster_plan.posture.stance import StanceConditions, StanceModel, evaluate_stance, nominal_stance  # noqa: E402
-from crabster_plan.posture.stance_optimise import optimise_stance  # noqa: E402
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+from crabster_plan.io.versions import package_version
+
+# The public names, each from the module that defines it. They are imported on first use (PEP 562), so that
+# importing the package, or running a quick command, does not load CasADi, IPOPT and every problem kind.
+_PUBLIC = {
+    "CrabsterError": "crabster_plan.io.errors", "InputError": "crabster_plan.io.errors",
+    "SolveError": "crabster_plan.io.errors",
+    "current_from": "crabster_plan.model.environment",
+    "QUADRATURES": "crabster_plan.model.hydrodynamics", "RECOMMENDED": "crabster_plan.model.hydrodynamics",
+    "Quadrature": "crabster_plan.model.hydrodynamics",
+    "FLUID_OUTPUTS": "crabster_plan.model.leg_model", "LegModel": "crabster_plan.model.leg_model",
+    "Robot": "crabster_plan.model.robot", "load_robot": "crabster_plan.model.robot",
+    "Trajectory": "crabster_plan.motion.trajectory",
+    "export": "crabster_plan.plan.export",
+    "PlanProblem": "crabster_plan.plan.problem", "load_problem": "crabster_plan.plan.problem",
+    "Solution": "crabster_plan.plan.transcription", "Transcription": "crabster_plan.plan.transcription",
+    "solve": "crabster_plan.plan.transcription",
+    "Verification": "crabster_plan.plan.verify", "verify": "crabster_plan.plan.verify",
+    "StanceConditions": "crabster_plan.posture.stance", "StanceModel": "crabster_plan.posture.stance",
+    "evaluate_stance": "crabster_plan.posture.stance", "nominal_stance": "crabster_plan.posture.stance",
+    "optimise_stance": "crabster_plan.posture.stance_optimise",
+}
 
 __version__ = package_version()
 
-__all__ = ["CrabsterError", "InputError", "LegModel", "Quadrature", "QUADRATURES", "RECOMMENDED",
-           "FLUID_OUTPUTS", "Robot", "load_robot", "PlanProblem", "load_problem", "Transcription", "Solution",
-           "SolveError", "solve", "Trajectory", "Verification", "verify", "export", "StanceModel",
-           "StanceConditions", "current_from", "evaluate_stance", "nominal_stance", "optimise_stance",
-           "__version__"]
+__all__ = [*_PUBLIC, "__version__"]
+
+
+def __getattr__(name: str) -> Any:
+    module = _PUBLIC.get(name)
+    if module is None:
+        raise AttributeError(f"module 'crabster_plan' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value  # once imported, a plain attribute
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

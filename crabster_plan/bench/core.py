@@ -847,7 +847,7 @@ def _opti_baseline(problem: Any) -> dict[str, Any]:
     known = {"drag_energy", "effort"}
     if any(t.name not in known and t.weight for t in p.objective):
         raise ValueError(f"the baseline handles the objective terms {', '.join(sorted(known))} only")
-    model = LegModel(p.robot, p.leg, p.quadrature, water=p.water)
+    model = LegModel(p.robot, p.leg, p.quadrature, water=p.water, still_water=not np.any(p.environment.flow))
     fd, ft = model.forward_dynamics, model.fluid_torque  # SX functions, called on MX symbols
     flow, g, eps = ca.DM(p.environment.flow), ca.DM(p.environment.gravity), p.eps
     w = {t.name: t.weight for t in p.objective}

@@ -38,15 +38,18 @@ class LegModel:
     leg's net hydrodynamic wrench in the body frame.
 
     ``water`` gives the current's profile over the seabed (:class:`~crabster_plan.model.environment.WaterColumn`;
-    None: uniform); ``flow`` is then the relative flow at the profile's reference height.
+    None: uniform); ``flow`` is then the relative flow at the profile's reference height. ``still_water`` promises
+    that ``flow`` will be zero: the relative-flow added mass, identically zero then, is left out of the graphs
+    (an NLP of a problem in still water is smaller and compiles faster; its verification uses a full model).
     """
 
     def __init__(self, robot: Robot, leg: str | Leg | None = None, quadrature: Quadrature = RECOMMENDED,
-                 density: float | None = None, water: WaterColumn | None = None) -> None:
+                 density: float | None = None, water: WaterColumn | None = None, still_water: bool = False) -> None:
         self.robot = robot
         self.leg = leg if isinstance(leg, Leg) else robot.leg(leg)
         self.quadrature = quadrature
         self.water = water
+        self.still_water = still_water
         self._profiled: dict[tuple, ca.Function] = {}
         self.rho = robot.fluid.density if density is None else density
         self.n = self.leg.dof
@@ -100,6 +103,8 @@ class LegModel:
     def _added_flow(self, fr, q, qd, flow, water=None):
         """The added-mass loads of the relative flow (:func:`.dynamics.added_mass_flow`), base frame; ``water``
         defaults to the model's own water column."""
+        if self.still_water:
+            return ca.SX.zeros(self.n)
         u = ca.mtimes(ca.DM(np.array(self.leg.base_rotation)).T, flow)
         water = self.water if water is None else water
         return dyn.added_mass_flow(self.leg, self.rho, fr, q, qd, u, base_excess(self.leg, water))

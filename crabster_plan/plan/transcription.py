@@ -129,7 +129,9 @@ class Transcription:
     def __init__(self, problem: PlanProblem, model: LegModel | None = None) -> None:
         t0 = time.perf_counter()
         self.problem = p = problem
-        self.model = model or LegModel(p.robot, p.leg, p.quadrature, water=p.water)
+        # in still water the relative-flow added mass vanishes: a smaller NLP (verification keeps the full model)
+        self.model = model or LegModel(p.robot, p.leg, p.quadrature, water=p.water,
+                                       still_water=not np.any(p.environment.flow))
         self.scheme = make_scheme(p.scheme, p.degree)
         n, N = p.n, p.intervals
         self.n, self.N = n, N

@@ -23,6 +23,13 @@ G0 = np.array([0.0, 0.0, -9.80665])
 ZERO3 = np.zeros(3)
 
 
+@pytest.fixture(autouse=True)
+def _virtual_machine(monkeypatch):
+    """CasADi's virtual machine for these models (bit-identical to the compiled code, tests/test_repeatability.py):
+    most build functions no other test uses, and gcc on each would dominate the suite's cold-cache time."""
+    monkeypatch.setenv("CRABSTER_PLAN_NO_COMPILE", "1")
+
+
 def added_flow(model, q, qd, qdd, flow):
     return model.evaluate_terms(q, qd, qdd, flow, G0, 0.0)["added_flow"]
 

@@ -24,6 +24,13 @@ from crabster_plan.plan.problem import load_problem
 
 ROOT = Path(__file__).resolve().parents[2]
 
+
+@pytest.fixture(autouse=True)
+def _virtual_machine(monkeypatch):
+    """CasADi's virtual machine for these models (bit-identical to the compiled code, tests/test_repeatability.py):
+    most build functions no other test uses, and gcc on each would dominate the suite's cold-cache time."""
+    monkeypatch.setenv("CRABSTER_PLAN_NO_COMPILE", "1")
+
 RHO, D, CD, L = 1025.0, 0.12, 1.1, 0.8
 
 

@@ -103,10 +103,11 @@ def cp_paddle(build, moment):
 
 
 @pytest.mark.parametrize("th", [0.3, 1.2, 2.2])
-def test_centre_of_pressure_moment_of_a_flat_plate_in_a_cross_flow(build, th):
+def test_centre_of_pressure_moment_of_a_flat_plate_in_a_cross_flow(build, th, monkeypatch):
     """At rest in a cross flow U along x, the paddle's major axis at th from the flow: the normal force
     ``1/2 rho c C_N U^2 |sin|`` acts ``c/4 cos(sigma)`` ahead of mid-chord (``flat_plate`` C_M), a moment
     ``1/2 rho c^2 C_N/4 sin cos U^2 L`` that turns the plate broadside (towards th = 90 deg)."""
+    monkeypatch.setenv("CRABSTER_PLAN_NO_COMPILE", "1")  # one-joint functions no other test uses
     U = 0.4
     out = cp_paddle(build, {"model": "flat_plate", "C_N": CN}).evaluate_fluid([th], [0.0], [U, 0.0, 0.0])
     # sigma is the angle from the major axis to v_n = -U x: sigma = pi - th
@@ -116,8 +117,9 @@ def test_centre_of_pressure_moment_of_a_flat_plate_in_a_cross_flow(build, th):
     assert np.sign(out["tau_drag"][0]) == np.sign(math.sin(th) * math.cos(th))  # towards broadside
 
 
-def test_centre_of_pressure_table_matches_the_strip_loop(build):
+def test_centre_of_pressure_table_matches_the_strip_loop(build, monkeypatch):
     """A tabulated C_M on a turning, translating paddle: the model against the numpy strip loop."""
+    monkeypatch.setenv("CRABSTER_PLAN_NO_COMPILE", "1")
     from crabster_plan.model import reference
     table = {"model": "table", "sigma_deg": [0, 30, 60, 90, 120, 150], "C": [0.0, 0.12, 0.1, 0.0, -0.1, -0.12]}
     model = cp_paddle(build, table)

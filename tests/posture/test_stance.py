@@ -91,7 +91,7 @@ def test_loads_are_the_rotated_sums_of_the_leg_and_body_models(model):
     np.testing.assert_allclose(gaps.ravel(), np.array(feet)[:, 2] + s.height, atol=1e-12)
 
 
-def test_a_current_profile_loads_the_stance_as_each_leg_in_its_water_column(robot, model):
+def test_a_current_profile_loads_the_stance_as_each_leg_in_its_water_column(robot, model, monkeypatch):
     """With a 1/7 power-law current the stance's loads are the sums of leg models built for the stance's own
     water column (seabed normal and height from its attitude and height) and the body's drag at its centre of
     pressure; the near-bed robot takes less than in the uniform current at the reference height, and the holding
@@ -99,6 +99,7 @@ def test_a_current_profile_loads_the_stance_as_each_leg_in_its_water_column(robo
     from crabster_plan.model.environment import CurrentProfile, WaterColumn
     from crabster_plan.model.hydrodynamics import RECOMMENDED
     from crabster_plan.model.leg_model import LegModel
+    monkeypatch.setenv("CRABSTER_PLAN_NO_COMPILE", "1")  # new functions only this test uses: no gcc for them
     profile = CurrentProfile("power_law", 1.5, 1 / 7)
     prof_model = StanceModel(robot, profile=profile)
     s = random_stance(model, 3)

@@ -1,0 +1,104 @@
+"""Helpers the commands share: vectors and CSV files from the command line, output places checked before the work."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from crabster_plan.io.errors import InputError
+from crabster_plan.io.schema import check_integer, read_text
+from crabster_plan.model.constants import DEG
+
+
+def parse_vector(text: str, option: str, n: int | None) -> np.ndarray:
+    parts = [p for p in text.replace(" ", "").split(",") if p != ""]
+    try:
+        vals = np.array([float(p) for p in parts])
+    except ValueError:
+        raise InputError(None, option, f"expected comma-separated numbers, got {text!r}") from None
+    if n is not None and len(vals) != n:
+        raise InputError(None, option, f"expected {n} comma-separated numbers, got {len(vals)} ({text!r})")
+    if not np.all(np.isfinite(vals)):
+        raise InputError(None, option, f"expected finite numbers, got {text!r}")
+    return vals
+
+
+def angle_scale(leg, rad: bool) -> np.ndarray:
+    """Per-joint factor from command-line units to SI: degrees for revolute joints unless --rad."""
+    return np.array([1.0 if (rad or j.type == "prismatic") else DEG for j in leg.joints])
+
+
+def csv_rows(path: str, what: str) -> tuple[list[str], list[list[str]]]:
+    """Header and data rows of a CSV file (lines starting with '#' skipped)."""
+
+    text = read_text(path, what)
+    rows = [r for r in csv.reader(io.StringIO(text)) if r and not r[0].lstrip().startswith("#")]
+    if not rows:
+        return [], []
+    return [h.strip() for h in rows[0]], rows[1:]
+
+
+def csv_numbers(path: str, header: list[str], rows: list[list[str]], cols: list[int]) -> np.ndarray:
+    """The finite numbers in columns ``cols`` (len(rows) x len(cols)); errors name line and column."""
+    data = np.zeros((len(rows), len(cols)))
+    for r, row in enumerate(rows, start=2):
+        for c, k in enumerate(cols):
+            try:
+                data[r - 2, c] = float(row[k])
+            except (ValueError, IndexError):
+                cell = row[k] if k < len(row) else ""
+                raise InputError(path, f"line {r}, column {header[k]}", f"expected a number, got {cell!r}") from None
+            if not math.isfinite(data[r - 2, c]):
+                raise InputError(path, f"line {r}, column {header[k]}", "expected a finite number")
+    return data
+
+
+def read_states(path: str, n: int) -> tuple[np.ndarray, np.ndarray]:
+    header, rows = csv_rows(path, "states file")
+    if not header:
+        raise InputError(path, None, "expected a header row q1..qn, qd1..qdn and at least one state")
+    want = [f"q{i}" for i in range(1, n + 1)] + [f"qd{i}" for i in range(1, n + 1)]
+    missing = [w for w in want if w not in header]
+    if missing:
+        raise InputError(path, "header", f"expected columns {', '.join(want)}; missing {', '.join(missing)}")
+    if not rows:
+        raise InputError(path, None, "expected at least one state row after the header")
+    data = csv_numbers(path, header, rows, [header.index(w) for w in want])
+    return data[:, :n].T, data[:, n:].T
+
+
+def check_output_dir(out: str, option: str = "-o") -> Path:
+    """Refuse, before any work, an output folder that names an existing file or a place that cannot be written
+    (the nearest existing ancestor is tried with a temporary folder, removed at once)."""
+
+    p = Path(out)
+    key = f"{option} {out}"
+    if p.exists() and not p.is_dir():
+        raise InputError(None, key, "expected an output folder, got an existing file")
+    probe = p
+    while not probe.exists() and not probe.is_symlink() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir():
+        raise InputError(None, key, f"expected an output folder, but {probe} is a file (cannot make a folder in it)")
+    try:
+        tempfile.TemporaryDirectory(prefix=".crabster-plan-check-", dir=probe).cleanup()
+    except OSError as exc:
+        raise InputError(None, key, f"expected a writable output place, cannot write into {probe} "
+                         f"({exc.strerror})") from None
+    return p
+
+
+def check_count(value: int, option: str, low: int, high: int, why: str) -> int:
+    return check_integer(value, None, option, min=low, max=high, why=why)
+
+
+def choose_leg(robot, name: str | None):
+    if name is None and len(robot.legs) > 1:
+        names = ", ".join(lg.name for lg in robot.legs)
+        raise InputError(robot.file, "legs", f"the robot has several legs ({names}); choose one with --leg")
+    return robot.leg(name)
