@@ -129,7 +129,8 @@ def build_parser() -> argparse.ArgumentParser:
     _stroke_parser(sub)
 
     b = sub.add_parser("bench", help="speed benchmarks, written to results/")
-    b.add_argument("what", choices=["torque", "solve", "retime", "stroke"], help="which benchmark")
+    b.add_argument("what", choices=["torque", "solve", "retime", "stroke", "cli"], help="which benchmark (cli: "
+                   "README's commands as whole processes, warm and from an empty cache)")
     b.add_argument("-o", "--output", default="results", help="output folder (default results/)")
     b.add_argument("--repeats", type=int, default=7, help="timed runs per case (median reported)")
     b.add_argument("--quick", action="store_true", help="smaller batches, for a smoke run")
@@ -160,6 +161,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(_join_negative_vectors(list(sys.argv[1:] if argv is None else argv)))
 
+    from crabster_plan.model.compiled import announce_compiles
+
+    # commands with progress lines say when they compile (first run on a machine); --quiet ones do not
+    was = announce_compiles(hasattr(args, "quiet") and not args.quiet)
     try:
         with note_interrupts():
             return _run(args.run, args)
@@ -178,3 +183,5 @@ def main(argv: Sequence[str] | None = None) -> int:
         # the reader of our output went away (e.g. `| head`): stop quietly, as Unix tools do
         sys.stdout = open(os.devnull, "w")  # noqa: SIM115 (keeps the interpreter's final flush quiet)
         return 141
+    finally:
+        announce_compiles(was)

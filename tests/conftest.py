@@ -74,6 +74,14 @@ def build(tmp_path_factory):
     return SimpleNamespace(circle=circle_segment, joint=joint, robot=robot_dict, load=load)
 
 
+@pytest.fixture
+def virtual_machine(monkeypatch):
+    """This test in CasADi's virtual machine (``CRABSTER_PLAN_NO_COMPILE=1``): for one-off solves whose NLP no other
+    test compiles, where gcc on a cold cache costs many times the evaluation. The numbers are the same bits as
+    compiled code (tests/test_repeatability.py checks that)."""
+    monkeypatch.setenv("CRABSTER_PLAN_NO_COMPILE", "1")
+
+
 @pytest.fixture(scope="session")
 def shipped_robots() -> dict[str, Robot]:
     return {f: load_robot(ROBOTS / f) for f in ROBOT_FILES}

@@ -330,7 +330,7 @@ def test_compare_interrupted_while_plotting_leaves_the_previous_folder(tmp_path,
     assert leftovers(out) == []
 
 
-def test_stroke_interrupted_while_exporting_leaves_the_previous_folder(tmp_path, capsys, monkeypatch):
+def test_stroke_interrupted_while_exporting_leaves_the_previous_folder(tmp_path, capsys, monkeypatch, virtual_machine):
     import crabster_plan.stroke.run as stroke
 
     out = tmp_path / "strokes"

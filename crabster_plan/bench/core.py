@@ -8,7 +8,8 @@ Methodology
 -----------
 Robots ``scara_paper`` (3 DOF), ``cr6000_rear_leg`` (4 DOF) and ``cr6000_forward_leg`` (6 DOF); quadratures
 ``strips-10``, ``strips-50``, ``gauss-10`` and the recommended setting (``crabster_plan.RECOMMENDED``)
-(:data:`crabster_plan.model.hydrodynamics.RECOMMENDED`). States are seeded random: ``q`` uniform within the
+(:data:`crabster_plan.model.hydrodynamics.RECOMMENDED`); quick runs time the recommended one only. States are
+seeded random: ``q`` uniform within the
 joint limits (+-pi rad or +-0.1 m without limits), ``qd`` uniform in +-(velocity limit or 1 rad/s | m/s);
 no water flow (``flow = 0``) for the timings, half the accuracy states in a random current; exact speed
 (``eps = 0``).
@@ -106,6 +107,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from crabster_plan.bench.cli import bench_cli
 from crabster_plan.bench.harness import _cpu_name, _num, _table, _verdict
 from crabster_plan.bench.retime import bench_retime
 from crabster_plan.bench.stroke import bench_stroke, strokes_section
@@ -152,13 +154,17 @@ class Settings:
     build_all: bool  # build times for every quadrature (else the recommended one only)
     quick: bool = False
     seed: int = 2024
+    # quick runs (a smoke test of the tables) time the recommended quadrature only: every other one is a gcc run
+    # of seconds on a cold cache and measures nothing a smoke test needs
+    quadratures: tuple[tuple[str, int], ...] = QUADRATURES
 
     @classmethod
     def make(cls, repeats: int, quick: bool) -> Settings:
         if repeats < 1:
             raise ValueError(f"repeats must be >= 1, got {repeats}")
         if quick:
-            return cls(repeats, 10_000, 300, 20, 500, build_all=False, quick=True)
+            return cls(repeats, 10_000, 300, 20, 500, build_all=False, quick=True,
+                       quadratures=((RECOMMENDED.method, RECOMMENDED.n),))
         return cls(repeats, 100_000, 2000, 200, 10_000, build_all=True)
 
 
@@ -191,11 +197,12 @@ class BaselineCase:
 
 
 def run_bench(what: str, output_dir: Path, repeats: int = 7, quick: bool = False) -> Path:
-    """Run the benchmark ``what`` (``"torque"``, ``"solve"``), write its markdown to ``output_dir`` and return
-    the path."""
+    """Run the benchmark ``what`` (``"torque"``, ``"solve"``, ``"retime"``, ``"stroke"``, ``"cli"``), write its
+    markdown to ``output_dir`` and return the path."""
 
     benches: dict[str, Callable[[Path, Settings], Path]] = {"torque": bench_torque, "solve": bench_solve,
-                                                             "retime": bench_retime, "stroke": bench_stroke}
+                                                             "retime": bench_retime, "stroke": bench_stroke,
+                                                             "cli": bench_cli}
     if what not in benches:
         raise ValueError(f"unknown benchmark {what!r}; expected one of {', '.join(benches)}")
     return benches[what](Path(output_dir), Settings.make(repeats, quick))
@@ -434,7 +441,7 @@ def _bench_robot(file: str, s: Settings, trivial: Any
     per_state = 1e6 / s.batch_states
     cases, overhead = [], []
     ref_error = float("nan")
-    for method, n in QUADRATURES:
+    for method, n in s.quadratures:
         label = f"{method}-{n}"
         model = LegModel(robot, leg, Quadrature(method, n))
         f = model.compiled("fluid_torque")  # compiled (or loaded) here, outside every timing
@@ -484,7 +491,7 @@ def bench_torque(output_dir: Path, s: Settings) -> Path:
     overhead_range = (1e6 * min(overhead_samples), 1e6 * max(overhead_samples))
     _progress(f"bare CasADi call: {overhead_us:.2f} µs")
 
-    quads = [(m, n) for m, n in QUADRATURES if s.build_all or f"{m}-{n}" == RECOMMENDED_LABEL]
+    quads = [(m, n) for m, n in s.quadratures if s.build_all or f"{m}-{n}" == RECOMMENDED_LABEL]
     build_cases = [[str(_robot_path(file)), m, n] for file in ROBOT_FILES for m, n in quads]
     names = {file: load_robot(_robot_path(file)).name for file in ROBOT_FILES}
     build_labels = [(names[file], f"{m}-{n}") for file in ROBOT_FILES for m, n in quads]
@@ -578,7 +585,7 @@ def _render(info: dict[str, str], s: Settings, cases: list[Case], baselines: lis
               + "; errors below it measure the reference, not the quadrature.", "",
               "## CasADi call overhead", "",
               f"`Function('trivial', [x], [2 x])` (one SX scalar) called from Python with a float: "
-              f"{_num(overhead_us)} µs per call, median of {len(ROBOT_FILES) * len(QUADRATURES) * s.repeats} "
+              f"{_num(overhead_us)} µs per call, median of {len(ROBOT_FILES) * len(s.quadratures) * s.repeats} "
               f"runs (range {_num(overhead_lo)} to {_num(overhead_hi)} µs), each taking turns with the "
               "single-call runs of a case; the column 'single / bare call' is the median of the per-run "
               "ratios.", ""]
@@ -608,7 +615,7 @@ def _bench_dynamics(s: Settings) -> str:
     n_states = s.batch_states
     rows = []
     target = None
-    for quad in (Quadrature("gauss", 10), RECOMMENDED):
+    for quad in (Quadrature("gauss", 10),) if s.quick else (Quadrature("gauss", 10), RECOMMENDED):
         model = LegModel(robot, quadrature=quad)
         q, qd = _random_states(model.leg, n_states, rng)
         qdd = rng.uniform(-2, 2, (model.n, n_states))
@@ -1033,7 +1040,9 @@ def bench_solve(output_dir: Path, s: Settings) -> Path:
                             f"{rear.name} ({N} intervals)") for N in sizes], repeats)
     rear_case, rear_sol = scaled[sizes.index(rear.intervals)]
     scaling = [c for (c, _), N in zip(scaled, sizes, strict=True) if N in intervals]
-    forward_case, _ = _time_solves([(forward, f"{forward.name} ({forward.intervals} intervals)")], repeats)[0]
+    # quick runs (the smoke test) leave out the forward leg: its NLP's gcc run is most of a quick run's time
+    forward_case = None if s.quick else _time_solves([(forward, f"{forward.name} ({forward.intervals} intervals)")],
+                                                     repeats)[0][0]
     rear_lowest = _lowest_point(rear, rear_sol.q)
     baseline = _bench_baseline(rear, base_repeats)
 
@@ -1080,7 +1089,7 @@ def _evals_row(c_evals: dict[str, float], ipopt_s: float) -> list[str]:
 
 
 def _render_solve(info: dict[str, str], s: Settings, repeats: int, rear: Any, rear_case: SolveCase,
-                  forward_case: SolveCase, scaling: list[SolveCase], b: BaselineSolve, rear_lowest: float,
+                  forward_case: SolveCase | None, scaling: list[SolveCase], b: BaselineSolve, rear_lowest: float,
                   builds: list[tuple[Any, dict[str, dict[str, float]]]], build_repeats: int) -> str:
     med = statistics.median
     ratio = med(b.ratios)
@@ -1110,11 +1119,12 @@ def _render_solve(info: dict[str, str], s: Settings, repeats: int, rear: Any, re
              f"(`{REAR_PROBLEM}`, {rear_case.intervals} Hermite-Simpson intervals): solve "
              f"{_num(rear_case.call_s)} s ({runs(rear_case)}), {rear_case.iterations} IPOPT iterations "
              f"(target < {TARGET_REAR_SOLVE_S:g} s)",
-             f"- {_verdict(forward_case.call_s < TARGET_FORWARD_SOLVE_S)} 6-DOF forward leg "
-             f"(`{FORWARD_PROBLEM}`, {forward_case.intervals} intervals): solve {_num(forward_case.call_s)} s "
-             f"({runs(forward_case)}), {forward_case.iterations} IPOPT iterations, "
-             f"{_num(100 * forward_case.evals['nlp_hess_l'] / forward_case.ipopt_s)} % of it in the Lagrangian "
-             f"Hessian (target < {TARGET_FORWARD_SOLVE_S:g} s)",
+             (f"- {_verdict(forward_case.call_s < TARGET_FORWARD_SOLVE_S)} 6-DOF forward leg "
+              f"(`{FORWARD_PROBLEM}`, {forward_case.intervals} intervals): solve {_num(forward_case.call_s)} s "
+              f"({runs(forward_case)}), {forward_case.iterations} IPOPT iterations, "
+              f"{_num(100 * forward_case.evals['nlp_hess_l'] / forward_case.ipopt_s)} % of it in the Lagrangian "
+              f"Hessian (target < {TARGET_FORWARD_SOLVE_S:g} s)" if forward_case is not None else
+              f"- **n/a** 6-DOF forward leg (`{FORWARD_PROBLEM}`): not solved in a quick run"),
              f"- {_verdict(rear_build['cold']['build'] < TARGET_COLD_BUILD_S)} model build of the rear leg, "
              f"empty compile cache (fresh process): {_num(rear_build['cold']['build'])} s "
              f"(median of {build_repeats}; target < {TARGET_COLD_BUILD_S:g} s)"
@@ -1135,10 +1145,11 @@ def _render_solve(info: dict[str, str], s: Settings, repeats: int, rear: Any, re
              f"{agree:.1e} (target <= {TARGET_DRAG_AGREEMENT:g}); objective drag + effort terms "
              f"{rear_case.objective:.6g} vs {b.objective:.6g}", ""]
 
+    solved = [c for c in (rear_case, forward_case) if c is not None]
     srows = [(c.label, str(c.dof), str(c.intervals), str(c.nx), str(c.ng), _num(c.build_s), _num(c.first_s),
               _num(c.call_s), f"{_num(c.call_lo)} to {_num(c.call_hi)}", _num(c.ipopt_s), str(c.iterations),
               _num(1e3 * c.call_s / max(c.iterations, 1)), f"{c.drag:.6g}", f"{c.effort:.6g}", c.status)
-             for c in (rear_case, forward_case)]
+             for c in solved]
     lines += ["## Solve time", "",
               "Build: `Transcription(problem)` in this process (compiled libraries from the disk cache). First "
               "solve: the untimed warm-up. solve(): median wall time of the whole call; IPOPT call: "
@@ -1146,7 +1157,7 @@ def _render_solve(info: dict[str, str], s: Settings, repeats: int, rear: Any, re
               *_table(("problem", "DOF", "intervals", "variables", "constraints", "build [s]",
                        "first solve [s]", "solve() [s]", "range [s]", "IPOPT call [s]", "iterations",
                        "ms per iteration", "drag energy [J]", "effort [N^2 m^2 s]", "status"), srows), ""]
-    erows = [(c.label, *_evals_row(c.evals, c.ipopt_s)) for c in (rear_case, forward_case)]
+    erows = [(c.label, *_evals_row(c.evals, c.ipopt_s)) for c in solved]
     erows.append((f"baseline `Opti` ({rear.name})", *_evals_row(b.evals, b.call_s)))
     lines += ["## Where the solve time goes", "",
               "Wall seconds per solve (medians) in each NLP function as IPOPT's statistics report them; the "

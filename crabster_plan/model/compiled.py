@@ -17,7 +17,9 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import warnings
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
 import casadi as ca
@@ -58,37 +60,145 @@ def _key(fs: list[ca.Function], flags: tuple[str, ...]) -> str:
     return h.hexdigest()[:20]
 
 
-def compile_function(f: ca.Function) -> ca.Function:
+_announce = False  # progress lines for compiles (the command line turns them on unless --quiet)
+_pool: ThreadPoolExecutor | None = None
+_inflight: dict[str, Future] = {}  # cache key -> a prefetch compiling it now (gcc runs outside the GIL)
+_lock = threading.Lock()
+
+
+def announce_compiles(on: bool) -> bool:
+    """Print a line on stderr before each compile (what, that it happens once, where the cache is); returns the
+    previous setting. Off by default (library use, tests); the commands with progress lines turn it on."""
+    global _announce
+    previous, _announce = _announce, bool(on)
+    return previous
+
+
+def compile_function(f: ca.Function, label: str | None = None) -> ca.Function:
     """Native version of ``f`` (same name, inputs and outputs), from the disk cache when possible.
 
     Falls back, with a warning, to ``f`` itself when no C compiler is available.
     """
-    return compile_library([f])[0]
+    return compile_library([f], label=label)[0]
 
 
-def compile_library(fs: list[ca.Function], optimize: str = "-O2", upgrade: str | None = None) -> list[ca.Function]:
-    """Native versions of the functions ``fs``, generated into one shared library, cached on disk.
+def prefetch(fs: list[ca.Function], label: str | None = None) -> None:
+    """Start compiling ``fs`` (as :func:`compile_function` would) in the background, niced, while the caller goes
+    on: a command compiles what it needs after its solve while it builds and solves the NLP. A later
+    :func:`compile_function` of the same function waits for it instead of compiling again. Nothing happens when
+    the functions are cached, without a compiler, or with the virtual machine."""
+    if os.environ.get("CRABSTER_PLAN_NO_COMPILE") == "1" or _compiler() is None:
+        return
+    global _pool
+    for f in fs:
+        key = _unit_key([f], CFLAGS)
+        with _lock:
+            if key in _loaded or key in _inflight or (cache_dir() / f"{key}.so").exists():
+                continue
+            if _pool is None:
+                _pool = ThreadPoolExecutor(max_workers=max(1, (os.cpu_count() or 2) - 1),
+                                           thread_name_prefix="crabster-compile")
+            # the C is generated here, in the caller's thread (CasADi holds the GIL while generating)
+            tmp = tempfile.mkdtemp(dir=_ready_cache_dir())
+            _generate([f], tmp, f"{key}.c")
+            _inflight[key] = _pool.submit(_build, tmp, key, CFLAGS, label or f.name(), True, True)
+
+
+def compile_library(fs: list[ca.Function], optimize: str = "-O2", upgrade: str | None = None,
+                    label: str | None = None) -> list[ca.Function]:
+    """Native versions of the functions ``fs``, each in its own shared library, cached on disk; the ones not in
+    the cache are compiled in parallel, one gcc per function on the available cores.
 
     ``optimize`` is the compiler's optimisation flag. With ``upgrade`` (e.g. ``"-O1"``), a library built with
     that flag is used when the cache has it; otherwise the ``optimize`` build is used now and the upgrade is
-    compiled by a detached background process for the next run. This is for huge straight-line functions
-    (NLP Hessians): they compile in seconds at ``-O0`` but evaluate ~4x faster at ``-O1``, which gcc needs
-    tens of seconds for. ``CRABSTER_PLAN_NO_UPGRADE=1`` disables the background builds. The two builds give
-    bit-identical results (see :data:`CFLAGS`): which one a run gets changes its speed, never its numbers.
+    compiled by a detached, niced background process for the next run, from the C generated for this build
+    (generated once). This is for huge straight-line functions (NLP Hessians): they compile in seconds at
+    ``-O0`` but evaluate ~4x faster at ``-O1``, which gcc needs tens of seconds for. The two builds give
+    bit-identical results (see :data:`CFLAGS`; tests/test_repeatability.py): which one a run gets changes its
+    speed, never its numbers. ``CRABSTER_PLAN_NO_UPGRADE=1`` disables the background builds. ``label`` names the
+    functions in the progress line (:func:`announce_compiles`).
     """
     if os.environ.get("CRABSTER_PLAN_NO_COMPILE") == "1":
         return list(fs)
-    if upgrade is not None:
-        up_flags = (upgrade, *CFLAGS[1:])
-        up_key = f"{fs[0].name()}_{_key(fs, up_flags)}"
-        up_lib = cache_dir() / f"{up_key}.so"
-        if up_lib.exists():
-            _loaded[up_key] = str(up_lib)
-            return [ca.external(g.name(), str(up_lib)) for g in fs]
-    out = _compile(fs, (optimize, *CFLAGS[1:]))
-    if upgrade is not None and os.environ.get("CRABSTER_PLAN_NO_UPGRADE") != "1":
-        _spawn_upgrade(fs, up_flags, up_key)
-    return out
+    flags = (optimize, *CFLAGS[1:])
+    up_flags = (upgrade, *CFLAGS[1:]) if upgrade is not None else None
+    units = _units(fs)
+    libs: dict[int, str] = {}  # unit -> library path
+    missing = []
+    for u, unit in enumerate(units):
+        if up_flags is not None:
+            up_lib = cache_dir() / f"{_unit_key(unit, up_flags)}.so"
+            if up_lib.exists():
+                libs[u] = str(up_lib)
+                continue
+        path = _cached(_unit_key(unit, flags))
+        if path is not None:
+            libs[u] = path
+        else:
+            missing.append(u)
+    if missing:
+        if _compiler() is None:
+            warnings.warn("no C compiler found; using CasADi's virtual machine (slower)", stacklevel=2)
+            return list(fs)
+        folder = _ready_cache_dir()
+        tmp = tempfile.mkdtemp(dir=folder)
+        try:
+            keys = {u: _unit_key(units[u], flags) for u in missing}
+            for u in missing:
+                _generate(units[u], tmp, f"{keys[u]}.c")
+            if _announce:
+                print(f"compiling {label or units[missing[0]][0].name()} (once; cached in {folder})",
+                      file=sys.stderr, flush=True)
+            # the biggest first, so the longest gcc starts at once
+            order = sorted(missing, key=lambda u: -os.path.getsize(Path(tmp) / f"{keys[u]}.c"))
+            with ThreadPoolExecutor(max_workers=max(1, min(len(order), os.cpu_count() or 1))) as pool:
+                built = dict(zip(order, pool.map(lambda u: _build(tmp, keys[u], flags), order), strict=True))
+            if any(built[u] is None for u in missing):
+                return list(fs)
+            for u in missing:
+                _loaded[keys[u]] = libs[u] = built[u]
+            if up_flags is not None and os.environ.get("CRABSTER_PLAN_NO_UPGRADE") != "1":
+                _spawn_upgrade([(Path(tmp) / f"{keys[u]}.c", _unit_key(units[u], up_flags)) for u in order],
+                               up_flags)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+    where = {f.name(): libs[u] for u, unit in enumerate(units) for f in unit}
+    return [ca.external(f.name(), where[f.name()]) for f in fs]
+
+
+def _units(fs: list[ca.Function]) -> list[list[ca.Function]]:
+    """The translation units: one per function, except that ``jac_<name>`` goes with ``<name>`` (an external
+    function finds its derivative by that name in its own library)."""
+    names = {f.name() for f in fs}
+    units: dict[str, list[ca.Function]] = {}
+    for f in fs:
+        base = f.name()[4:] if f.name().startswith("jac_") and f.name()[4:] in names else f.name()
+        units.setdefault(base, []).append(f)
+    return [sorted(u, key=lambda f: f.name().startswith("jac_")) for u in units.values()]
+
+
+def _unit_key(unit: list[ca.Function], flags: tuple[str, ...]) -> str:
+    return f"{unit[0].name()}_{_key(unit, flags)}"
+
+
+def _cached(key: str) -> str | None:
+    """The library of ``key``: loaded in this process, being prefetched (waits for it), or on disk; else None."""
+    if key in _loaded:
+        return _loaded[key]
+    with _lock:
+        pending = _inflight.get(key)
+    if pending is not None:
+        path = pending.result()
+        with _lock:
+            _inflight.pop(key, None)
+        if path is not None:
+            _loaded[key] = path
+        return path
+    lib = cache_dir() / f"{key}.so"
+    if lib.exists():
+        _loaded[key] = str(lib)
+        return str(lib)
+    return None
 
 
 def _generate(fs: list[ca.Function], folder: str, cname: str) -> None:
@@ -102,50 +212,53 @@ def _compiler() -> str | None:
     return os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
 
 
-def _spawn_upgrade(fs: list[ca.Function], flags: tuple[str, ...], key: str) -> None:
-    folder = _ready_cache_dir()
-    lock = folder / f"{key}.building"
+def _spawn_upgrade(sources: list[tuple[Path, str]], flags: tuple[str, ...]) -> None:
+    """Compile the generated C files ``sources`` (path, library key) with ``flags`` one after another in one
+    detached, niced process; the C files move into the cache folder first (generated once, for both builds)."""
     cc = _compiler()
-    if cc is None or lock.exists():
-        return
-    lock.write_text(str(os.getpid()))
-    src = folder / f"{key}.c"
-    _generate(fs, str(folder), src.name)
-    tmp = folder / f".{key}.so.tmp"
+    folder = cache_dir()
     # niced, so the run that spawned it (and the user's next commands) keep the cores
     nice = "nice -n 19 " if shutil.which("nice") else ""
-    script = (f'{nice}"{cc}" {" ".join(flags)} "{src}" -o "{tmp}" -lm && mv "{tmp}" "{folder / (key + ".so")}"; '
-              f'rm -f "{src}" "{tmp}" "{lock}"')
-    subprocess.Popen(["sh", "-c", script], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                     stderr=subprocess.DEVNULL, start_new_session=True)
+    steps = []
+    for src, key in sources:
+        lock = folder / f"{key}.building"
+        if cc is None or lock.exists() or (folder / f"{key}.so").exists():
+            continue
+        lock.write_text(str(os.getpid()))
+        kept = folder / f"{key}.c"
+        os.replace(src, kept)
+        tmp = folder / f".{key}.so.tmp"
+        steps.append(f'{nice}"{cc}" {" ".join(flags)} "{kept}" -o "{tmp}" -lm && mv "{tmp}" '
+                     f'"{folder / (key + ".so")}"; rm -f "{kept}" "{tmp}" "{lock}"')
+    if steps:
+        subprocess.Popen(["sh", "-c", "; ".join(steps)], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.DEVNULL, start_new_session=True)
 
 
-def _compile(fs: list[ca.Function], flags: tuple[str, ...]) -> list[ca.Function]:
-    f = fs[0]
-    key = f"{f.name()}_{_key(fs, flags)}"
-    if key in _loaded:
-        return [ca.external(g.name(), _loaded[key]) for g in fs]
+def _build(tmp: str, key: str, flags: tuple[str, ...], label: str | None = None, remove: bool = False,
+           niced: bool = False) -> str | None:
+    """gcc on ``tmp/<key>.c`` into the cache as ``<key>.so`` (atomically); the library path, or None with a
+    warning when the compiler fails. ``label``: announce it (prefetches; a library announces itself once);
+    ``remove``: delete ``tmp`` afterwards; ``niced``: at low priority (a prefetch leaves the cores to the
+    compiles the command waits for)."""
     folder = cache_dir()
-    lib = folder / f"{key}.so"
-    if not lib.exists():
-        cc = _compiler()
-        if cc is None:
-            warnings.warn("no C compiler found; using CasADi's virtual machine (slower)", stacklevel=3)
-            return list(fs)
-        _ready_cache_dir()
-        with tempfile.TemporaryDirectory(dir=folder) as tmp:
-            cname = f"{key}.c"
-            _generate(fs, tmp, cname)
-            tmp_lib = Path(tmp) / f"{key}.so"
-            proc = subprocess.run([cc, *flags, str(Path(tmp) / cname), "-o", str(tmp_lib), "-lm"],
-                                  capture_output=True, text=True)
-            if proc.returncode != 0:
-                warnings.warn(f"C compilation failed, using CasADi's virtual machine: {proc.stderr[:500]}",
-                              stacklevel=3)
-                return list(fs)
-            os.replace(tmp_lib, lib)  # atomic: a concurrent run sees the old file or the complete new one
-    _loaded[key] = str(lib)
-    return [ca.external(g.name(), str(lib)) for g in fs]
+    try:
+        if _announce and label is not None:
+            print(f"compiling {label} (once; cached in {folder})", file=sys.stderr, flush=True)
+        tmp_lib = Path(tmp) / f"{key}.so"
+        nice = ["nice", "-n", "10"] if niced and shutil.which("nice") else []
+        proc = subprocess.run([*nice, _compiler() or "cc", *flags, str(Path(tmp) / f"{key}.c"), "-o", str(tmp_lib),
+                               "-lm"], capture_output=True, text=True)
+        if proc.returncode != 0:
+            warnings.warn(f"C compilation failed, using CasADi's virtual machine: {proc.stderr[:500]}",
+                          stacklevel=3)
+            return None
+        lib = folder / f"{key}.so"
+        os.replace(tmp_lib, lib)  # atomic: a concurrent run sees the old file or the complete new one
+        return str(lib)
+    finally:
+        if remove:
+            shutil.rmtree(tmp, ignore_errors=True)
 
 
 class Batched:

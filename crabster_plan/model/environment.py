@@ -132,6 +132,16 @@ class WaterColumn:
             return k * (c if isinstance(c, (ca.SX, ca.MX)) else ca.DM(c))
         return np.multiply.outer(np.asarray(c, float), k) if np.ndim(k) else k * np.asarray(c, float)
 
+    def flow_at(self, flow, p):
+        """The flow [m/s, body frame] at the body-frame point ``p``: ``flow`` (the reference flow, the current at
+        the reference height relative to the body: a CasADi vector, a 3-vector, or 3 x N columns) plus what the
+        profile adds there (:meth:`excess`). The body's drag sees it at its centre of pressure."""
+        extra = self.excess(p)
+        if isinstance(flow, (ca.SX, ca.MX)):
+            return flow + (extra if isinstance(extra, (ca.SX, ca.MX)) else ca.DM(extra))
+        flow = np.asarray(flow, float)
+        return flow + (extra[:, None] if flow.ndim == 2 else extra)
+
 
 @dataclass(frozen=True)
 class Environment:

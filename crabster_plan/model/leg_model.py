@@ -13,7 +13,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from crabster_plan.model.compiled import Batched, compile_function
+from crabster_plan.model.compiled import Batched, compile_function, prefetch
 from crabster_plan.model.constants import GRAVITY
 from crabster_plan.model.environment import CurrentProfile, WaterColumn
 from crabster_plan.model.robot import Leg, Robot
@@ -238,8 +238,15 @@ class LegModel:
     def compiled(self, name: str) -> ca.Function:
         """The native, disk-cached version of the function ``name`` (e.g. ``"fluid_torque"``)."""
         if name not in self._compiled:
-            self._compiled[name] = compile_function(getattr(self, name))
+            self._compiled[name] = compile_function(getattr(self, name), f"{name} of {self.tag}")
         return self._compiled[name]
+
+    def prefetch(self, *names: str) -> None:
+        """Start compiling the functions ``names`` on a spare core now (:func:`~crabster_plan.model.compiled.
+        prefetch`): a command that will need them after its solve gets them compiled during it."""
+        for name in names:
+            if name not in self._compiled:
+                prefetch([getattr(self, name)], f"{name} of {self.tag}")
 
     def batched(self, name: str) -> Batched:
         """Batched evaluation of the compiled function ``name``: inputs with one column per state."""

@@ -16,6 +16,7 @@ import numpy as np
 
 from crabster_plan.io.atomic import raise_if_interrupt
 from crabster_plan.io.errors import SimulationError
+from crabster_plan.model.compiled import compile_function
 from crabster_plan.model.constants import GRAVITY
 from crabster_plan.model.leg_model import LegModel
 
@@ -43,8 +44,10 @@ class SimulationResult:
     method: str
 
 
-def _integrator(model: LegModel, method: str, rtol: float, atol: float, eps: float,
-                steps: int | None = None) -> ca.Function:
+def ode_function(model: LegModel, eps: float = 0.0) -> ca.Function:
+    """The simulation's right-hand side in CasADi's integrator signature (``t, x, z, p, u -> ode, ...``) on the
+    scaled time ``t = s in [0, 1]``: ``x = [q; qd; W_act; W_water]``, ``p = [tau0; tau1; h; flow; gravity]``,
+    ``ode = h [qd; qdd; tau . qd; qd . (D + tau_A)]`` with ``qdd`` from the forward dynamics (eq. (1))."""
     n = model.n
     x = ca.SX.sym("x", 2 * n + 2)
     p = ca.SX.sym("p", 2 * n + 1 + 6)  # tau0, tau1, h, flow, gravity
@@ -56,14 +59,27 @@ def _integrator(model: LegModel, method: str, rtol: float, atol: float, eps: flo
     qdd = model.forward_dynamics(q, qd, tau, flow, g, eps)
     D = model.fluid_torque(q, qd, flow, eps)[3] + model.added_flow(q, qd, flow)
     ode = h * ca.vertcat(qd, qdd, ca.dot(tau, qd), ca.dot(qd, D))
+    empty = ca.SX(0, 1)
+    name = f"ode_{model.tag}" + (f"_eps{eps:.3e}".replace(".", "p").replace("-", "m").replace("+", "")
+                                 if eps else "")
+    return ca.Function(name, [s, x, empty, p, empty], [ode, *[empty] * (len(ca.dyn_out()) - 1)], ca.dyn_in(),
+                       ca.dyn_out())
+
+
+def _integrator(model: LegModel, method: str, rtol: float, atol: float, eps: float,
+                steps: int | None = None) -> ca.Function:
     plugin, opts, _ = METHODS[method]
     opts = dict(opts)
     if plugin == "cvodes":
         opts.update({"reltol": rtol, "abstol": atol, "max_num_steps": 100000})
     elif steps is not None:
         opts["number_of_finite_elements"] = steps
-    return ca.integrator(f"sim_{model.tag}_{method}", plugin, {"x": x, "p": p, "t": s, "ode": ode}, 0.0, 1.0,
-                         opts)
+    rhs = ode_function(model, eps)
+    if plugin == "rk":
+        # the explicit scheme only evaluates the right-hand side: compiled, the verification's re-simulations
+        # run natively instead of in CasADi's virtual machine (the same bits, see compiled.CFLAGS)
+        rhs = compile_function(rhs, f"the dynamics of {model.tag}")
+    return ca.integrator(f"sim_{model.tag}_{method}", plugin, rhs, 0.0, 1.0, opts)
 
 
 def step_function(model: LegModel, method: str = "rk4", steps: int | None = None, rtol: float = 1e-10,

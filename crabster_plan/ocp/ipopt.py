@@ -39,7 +39,9 @@ def ipopt_options(user: dict, label: str, nx: int, ng: int, verbose: bool, progr
 class _Progress(ca.Callback):
     """IPOPT iterations summarised on one live line (stderr)."""
 
-    def __init__(self, nx: int, ng: int, label: str, stream=sys.stderr) -> None:
+    def __init__(self, nx: int, ng: int, label: str, stream=None) -> None:
+        # None: the sys.stderr of the moment of each write (not the one this module was imported under, which a
+        # caller may have replaced and closed since)
         ca.Callback.__init__(self)
         self.nx, self.ng, self.label, self.stream, self.k = nx, ng, label, stream, 0
         self.construct("progress", {"enable_fd": False})
@@ -68,12 +70,13 @@ class _Progress(ca.Callback):
 
     def eval(self, arg):
         self.k += 1
+        stream = self.stream or sys.stderr
         # one live line on a terminal; in a log file only every 25th iteration
-        if self.stream.isatty():
-            self.stream.write(f"\r{self.label}: IPOPT iteration {self.k:4d}, objective {float(arg[1]):.6g}   ")
+        if stream.isatty():
+            stream.write(f"\r{self.label}: IPOPT iteration {self.k:4d}, objective {float(arg[1]):.6g}   ")
         elif self.k % 25 == 0:
-            self.stream.write(f"{self.label}: IPOPT iteration {self.k:4d}, objective {float(arg[1]):.6g}\n")
-        self.stream.flush()
+            stream.write(f"{self.label}: IPOPT iteration {self.k:4d}, objective {float(arg[1]):.6g}\n")
+        stream.flush()
         return [0]
 
 

@@ -51,7 +51,7 @@ TOL = 1e-6  # violation that a failure message reports
 
 
 # ---- the per-point stage ------------------------------------------------------------------------------------
-def stage_derivatives(stage: ca.Function) -> list[ca.Function]:
+def stage_derivatives(stage: ca.Function, label: str | None = None) -> list[ca.Function]:
     """Compiled ``[stage, grad_l(w, par), jac_y(w, par), (jac_c(w, par),) hess]`` in one disk-cached library:
     ``hess(w, par, mu, c)`` the upper triangle of ``d2(mu.y + c l)/dw2`` for a stage ``(y, l)``,
     ``hess(w, par, mu, cl, nu)`` that of ``d2(mu.y + cl l + nu.c)/dw2`` for a stage ``(y, l, c)``. The Hessian is
@@ -81,7 +81,8 @@ def stage_derivatives(stage: ca.Function) -> list[ca.Function]:
                            ["hess"])
         fs = [stage, grad, jy, jc, hess]
     # jac_<stage> lets CasADi differentiate the compiled stage where it still wants to (nlp_grad, once per solve)
-    return compile_library([*fs, stage.jacobian()], optimize="-O0", upgrade="-O1")[:len(fs)]
+    return compile_library([*fs, stage.jacobian()], optimize="-O0", upgrade="-O1",
+                           label=label or f"the NLP's per-point functions {stage.name()}")[:len(fs)]
 
 
 class PointStage:
@@ -89,11 +90,11 @@ class PointStage:
     compiled derivatives (:func:`stage_derivatives`): ``compiled``, ``grad``, ``jac_y``, ``jac_c`` (None without
     ``c``), ``hess``."""
 
-    def __init__(self, fn: ca.Function) -> None:
+    def __init__(self, fn: ca.Function, label: str | None = None) -> None:
         self.fn = fn
         self.nw, self.ny = fn.size1_in(0), fn.size1_out(0)
         self.nc = fn.size1_out(2) if fn.n_out() > 2 else 0
-        compiled = stage_derivatives(fn)
+        compiled = stage_derivatives(fn, label)
         self.compiled, self.grad, self.jac_y = compiled[:3]
         self.jac_c = compiled[3] if fn.n_out() > 2 else None
         self.hess = compiled[-1]

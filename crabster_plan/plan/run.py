@@ -19,9 +19,11 @@ import numpy as np
 
 from crabster_plan.io.atomic import OutputFolder, phase, write_text_atomic
 from crabster_plan.io.errors import CrabsterError, SolveError, VerificationError
+from crabster_plan.model.compiled import prefetch
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import leg_points_body
+from crabster_plan.motion.simulate import ode_function
 from crabster_plan.motion.trajectory import Trajectory, quintic_rest_to_rest
 from crabster_plan.plan.export import export, export_retimed, load_warm_start, verification_outputs
 from crabster_plan.plan.problem import ObjectiveTerm, PlanProblem, load_problem
@@ -120,13 +122,19 @@ def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose:
     out = Path(out_dir)
     folder = solve_folder(out)
     ws = load_warm_start(warm) if warm else None
+    # the exact model of the verification and the retiming: its functions compile on the other core while the
+    # NLP is built and solved
+    model = LegModel(problem.robot, problem.leg, RECOMMENDED, water=problem.water)
+    model.prefetch("dynamics_terms", "inverse_dynamics", *(("fluid_torque",) if retime and has_actuators(problem)
+                                                            else ()))
+    prefetch([ode_function(model)], f"the dynamics of {model.tag}")
     phase(f"{problem.name}: building the NLP", progress)
     tr = Transcription(problem)
     phase(f"{problem.name}: solving ({problem.intervals} intervals)", progress)
     sol = tr.solve(warm=ws, verbose=verbose, progress=progress)
     traj = trajectory_of(sol)
     phase(f"{problem.name}: verifying (re-simulating with the exact model)", progress)
-    ver = verify(problem, traj, max_defect=sol.max_defect)
+    ver = verify(problem, traj, max_defect=sol.max_defect, model=model)
     res = None
     with folder as tmp:
         phase(f"{problem.name}: exporting", progress)
@@ -137,7 +145,6 @@ def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose:
         _report(problem, sol, ver, out)
         if retime and has_actuators(problem):
             phase(f"{problem.name}: retiming for the actuators (TOPP-RA)", progress)
-            model = LegModel(problem.robot, problem.leg, RECOMMENDED, water=problem.water)
             res = retime_path(model, _path_knots(traj), problem.environment.flow, problem.environment.gravity, tmp,
                               duration=sol.duration, gridpoints=gridpoints,
                               dt=dt if dt is not None else problem.dt, plots=plots,

@@ -148,7 +148,7 @@ class Transcription:
         self.v_s = 2 * dq / self.T0
         self.a_s = 6 * dq / self.T0**2
         self.stage, self.report_point = stage_functions(self.model, p.clearance_points)
-        self.point_stage = PointStage(self.stage)
+        self.point_stage = PointStage(self.stage, f"the NLP for {p.robot.name} ({p.leg.name})")
         tb = p.torque_bounds * p.torque_margin
         self.tau_ref = np.where(np.isfinite(tb), tb, 1.0)
         w = {t.name: t.weight for t in p.objective}

@@ -164,8 +164,8 @@ class StanceModel:
         flow = ca.mtimes(R.T, current)
         g = ca.mtimes(R.T, ca.DM([0.0, 0.0, -G0]))
         water = self._water(R, flow, h)
-        body_flow = flow if water is None else flow + self._column(water).excess(
-            ca.DM(self.robot.body.centre_of_pressure))
+        body_flow = flow if water is None else self._column(water).flow_at(
+            flow, ca.DM(self.robot.body.centre_of_pressure))
         Fh, Mh = self.body.hydro(body_flow, eps)
         Fw, Mw = self.body.weight(g)
         feet = []

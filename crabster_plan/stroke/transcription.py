@@ -118,11 +118,7 @@ def body_flow(problem: StrokeProblem, flow):
     centre of pressure."""
     if problem.water is None:
         return flow
-    extra = problem.water.excess(np.asarray(problem.robot.body.centre_of_pressure, float))
-    if isinstance(flow, (ca.SX, ca.MX)):
-        return flow + ca.DM(extra)
-    flow = np.asarray(flow, float)
-    return flow + (extra[:, None] if flow.ndim == 2 else extra)
+    return problem.water.flow_at(flow, np.asarray(problem.robot.body.centre_of_pressure, float))
 
 
 def surge_mass(problem: StrokeProblem) -> float:
@@ -338,7 +334,8 @@ class StrokeTranscription:
         self.horizon = Horizon(p.period, p.period_bounds, "period")
         self.T0 = self.horizon.T0
         self.stage, self.report_point, self.par_layout = point_functions(p, self.models)
-        self.point_stage = PointStage(self.stage)
+        self.point_stage = PointStage(self.stage, f"the stroke NLP for {p.robot.name} "
+                                      f"({', '.join(sl.name for sl in p.legs)})")
         self._scales()
         self.par = self._par()
         self._build()

@@ -7,7 +7,11 @@ numbers and that the target lines are there.
 
 from __future__ import annotations
 
-from crabster_plan.bench.core import BASELINE_STRIPS, QUADRATURES, RECOMMENDED_LABEL, run_bench
+import dataclasses
+
+import pytest
+
+from crabster_plan.bench.core import BASELINE_STRIPS, QUADRATURES, RECOMMENDED_LABEL, Settings, run_bench
 
 ROBOT_NAMES = ("scara_paper", "cr6000_rear_leg", "cr6000_forward_leg")
 
@@ -38,10 +42,12 @@ def test_bench_torque_quick(tmp_path):
 
     rows = _section_rows(text, "D(q, qd)")
     found = {(r[0], r[2].split()[0]) for r in rows}
+    quick = Settings.make(1, quick=True).quadratures
+    assert quick == tuple(q for q in QUADRATURES if f"{q[0]}-{q[1]}" == RECOMMENDED_LABEL)  # the full run has all
     for robot in ROBOT_NAMES:
-        for method, n in QUADRATURES:
+        for method, n in quick:
             assert (robot, f"{method}-{n}") in found
-    assert len(rows) == len(ROBOT_NAMES) * len(QUADRATURES)
+    assert len(rows) == len(ROBOT_NAMES) * len(quick)
     for r in rows:
         assert len(r) == 13
         for cell in (r[1], *r[3:]):
@@ -77,9 +83,8 @@ def test_bench_torque_quick(tmp_path):
 
 
 def test_unknown_benchmark_is_rejected(tmp_path):
-    import pytest
 
-    with pytest.raises(ValueError, match="torque, solve"):
+    with pytest.raises(ValueError, match="torque, solve, retime, stroke, cli"):
         run_bench("nope", tmp_path)
 
 
@@ -91,12 +96,13 @@ def test_bench_solve_quick(tmp_path):
     text = path.read_text(encoding="utf-8")
 
     targets = [line for line in text.splitlines() if line.startswith(("- **PASS**", "- **FAIL**"))]
-    assert len(targets) == 7  # rear, forward, cold build, cached build, scaling, baseline ratio, same optimum
+    assert len(targets) == 6  # rear, cold build, cached build, scaling, baseline ratio, same optimum
+    assert "- **n/a** 6-DOF forward leg" in text  # a quick run leaves it out
     # the two formulations reach the same optimum: a property of the problem, not a speed
     assert targets[-1].startswith("- **PASS**"), targets[-1]
 
     solves = _section_rows(text, "Solve time")
-    assert [r[0].split()[0] for r in solves] == ["rear_leg_swing", "forward_leg_swing"]
+    assert [r[0].split()[0] for r in solves] == ["rear_leg_swing"]
     for r in solves:
         assert r[-1] == "Solve_Succeeded"
         for cell in r[1:-2]:
@@ -126,3 +132,38 @@ def test_bench_solve_quick(tmp_path):
 
     for key in ("cpu count", "python", "casadi", "numpy", "date", "load average"):
         assert f"| {key}" in text
+
+
+def test_bench_cli_quick_times_whole_processes(tmp_path):
+    """The quick run times the quick cases as whole processes; each run's phases partition its wall time (the
+    phases are cut at the progress lines, the first one at start-up), and the table has their medians."""
+    from crabster_plan.bench.cli import CASES, run_once
+
+    validate = next(c for c in CASES if c.name == "validate")
+    run = run_once(validate, tmp_path / "cache", tmp_path / "out")
+    assert run.returncode == 0, run.tail
+    assert list(run.phases) == ["whole run (no progress lines)"]  # validate prints its result on stdout only
+    assert sum(run.phases.values()) == pytest.approx(run.seconds, rel=1e-12)
+    solve = next(c for c in CASES if c.args[0] == "solve" and "rear" in c.args[1])
+    bad = dataclasses.replace(solve, args=("solve", "problems/no_such_file.yaml", "-o", str(tmp_path / "o")))
+    failed = run_once(bad, tmp_path / "cache", tmp_path / "o")
+    assert failed.returncode == 2 and "no_such_file.yaml" in failed.tail
+    # a command with progress lines: start-up, then one phase per line, together the whole run
+    stroke = next(c for c in CASES if c.args[0] == "stroke")
+    bad_stroke = dataclasses.replace(stroke, args=("stroke", "problems/rear_leg_swing.yaml", "-o", str(tmp_path / "s")))
+    r = run_once(bad_stroke, tmp_path / "cache", tmp_path / "s")
+    assert r.returncode == 2 and "start-up" in r.phases
+    assert sum(r.phases.values()) == pytest.approx(r.seconds, rel=1e-12)
+
+    path = run_bench("cli", tmp_path, repeats=1, quick=True)
+    text = path.read_text(encoding="utf-8")
+    rows = _section_rows(text, "Times")
+    assert [r[0] for r in rows] == [c.name for c in CASES if c.quick]
+    for r in rows:
+        median = _positive(r[2])
+        lo, hi = (float(x) for x in r[3].split(" to "))
+        assert lo <= median <= hi
+        assert r[4] == ""  # no cold runs in a quick run
+    assert "## Failed commands" not in text
+    targets = [line for line in text.splitlines() if line.startswith(("- **PASS**", "- **FAIL**"))]
+    assert len(targets) == len(rows)

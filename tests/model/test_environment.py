@@ -86,7 +86,7 @@ def test_problem_files_carry_the_rotated_current(tmp_path):
     np.testing.assert_allclose(stroke.environment.flow, stroke.robot.fluid.current, atol=0)  # level body
 
 
-def test_tilted_plan_in_a_current_equals_the_level_plan_with_both_rotated_by_hand(tmp_path):
+def test_tilted_plan_in_a_current_equals_the_level_plan_with_both_rotated_by_hand(tmp_path, virtual_machine):
     """The bug this guards against: the current was passed to the body-frame model unrotated."""
     rpy, current = (15.0, -10.0, 60.0), [0.25, 0.1, 0.0]
     tilted = load_problem(write_problem(tmp_path, "tilted", **{"body.rpy_deg": list(rpy),

@@ -119,3 +119,19 @@ def test_a_plan_solves_the_same_with_compiled_and_automatic_derivatives():
     np.testing.assert_allclose(b.q, a.q, atol=1e-8)
     with pytest.raises(ValueError, match="compiled or automatic"):
         tr.solve(progress=False, derivatives="numeric")
+
+
+def test_the_progress_line_writes_to_the_stderr_of_the_moment(monkeypatch):
+    """The IPOPT progress callback writes to ``sys.stderr`` as it is when it writes, not the stream it was
+    when the module was imported (a caller that replaced and closed it made every later solve fail)."""
+    import io
+    import sys
+
+    from crabster_plan.ocp.ipopt import _Progress
+
+    cb = _Progress(1, 0, "swing")
+    buf = io.StringIO()
+    monkeypatch.setattr(sys, "stderr", buf)
+    for _ in range(25):
+        assert cb.eval([0.0, 1.5]) == [0]
+    assert buf.getvalue() == "swing: IPOPT iteration   25, objective 1.5\n"

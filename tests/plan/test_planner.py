@@ -288,7 +288,7 @@ def test_there_are_shipped_planning_problems():
 
 
 @pytest.mark.parametrize("path", shipped_planning_problems(), ids=lambda p: p.stem)
-def test_shipped_problem_validates_and_solves_on_a_coarse_mesh(path, capsys, record_property):
+def test_shipped_problem_validates_and_solves_on_a_coarse_mesh(path, capsys, record_property, virtual_machine):
     rc, out, err = run_cli(capsys, "validate", str(path))
     assert rc == 0 and err == ""
     assert out.startswith(f"{path}: ok: ")

@@ -148,7 +148,8 @@ def test_command_line(tmp_path, capsys):
 def test_endurance_bisection_brackets_the_limit():
     """The nominal stance holds at the reported speed and not one tolerance above it (checked with
     evaluate_stance, independently of the bisection); the optimised stance holds at least as strong a current,
-    fails to be found just above, and the mirror bearing gives the same speeds."""
+    fails to be found just above; the mirror bearing brackets the same speeds (checked at the two ends of the
+    bracket rather than by a second bisection)."""
     from dataclasses import replace
 
     from crabster_plan.model.environment import current_vector
@@ -161,18 +162,16 @@ def test_endurance_bisection_brackets_the_limit():
     opts = {"height_bounds": (0.6, 1.4), "attitude_bounds_deg": (15.0, 15.0)}
     tol = 0.03
     a = endurance(model, 270.0, nominal, max_speed=1.5, tolerance=tol, **opts)  # from the left side
-    b = endurance(model, 90.0, nominal, max_speed=1.5, tolerance=tol, **opts)  # from the right side
     assert 0.2 < a.nominal_speed < a.best_speed < 1.5
-    assert a.nominal_speed == pytest.approx(b.nominal_speed, abs=1e-12)
-    assert a.best_speed == pytest.approx(b.best_speed, abs=tol)
 
-    def at(v):
-        return StanceConditions(current=tuple(current_vector(v, 270.0)))
+    def at(v, bearing=270.0):
+        return StanceConditions(current=tuple(current_vector(v, bearing)))
 
-    holds = evaluate_stance(model, nominal, at(a.nominal_speed))
-    beyond = evaluate_stance(model, nominal, at(a.nominal_speed + tol))
-    assert holds.friction_usage <= 1.0 and holds.distribution_feasible
-    assert beyond.friction_usage > 1.0 or not beyond.distribution_feasible
+    for bearing in (270.0, 90.0):  # the robot is left-right symmetric: the right side brackets the same speeds
+        holds = evaluate_stance(model, nominal, at(a.nominal_speed, bearing))
+        beyond = evaluate_stance(model, nominal, at(a.nominal_speed + tol, bearing))
+        assert holds.friction_usage <= 1.0 and holds.distribution_feasible
+        assert beyond.friction_usage > 1.0 or not beyond.distribution_feasible
     assert "slides" in a.nominal_limit
     # the optimised limit: a feasible stance at best_speed, none from the same seeds a tolerance above
     rep = a.best.report
@@ -181,6 +180,10 @@ def test_endurance_bisection_brackets_the_limit():
     above = optimise_stance(model, replace(at(a.best_speed + tol)), "friction_usage", seeds=[nominal], **opts)
     assert not above.optima
     assert all(not r["success"] or r["violated"] for r in above.runs)
+    mirrored = optimise_stance(model, at(a.best_speed, 90.0), "friction_usage", seeds=[nominal], **opts)
+    assert mirrored.optima and mirrored.optima[0].report.friction_usage <= 1.0 + 1e-9
+    mirrored_above = optimise_stance(model, at(a.best_speed + tol, 90.0), "friction_usage", seeds=[nominal], **opts)
+    assert not mirrored_above.optima
 
 
 def test_grid_of_stances_passes_through_the_nominal_and_marks_unreachable(tmp_path):

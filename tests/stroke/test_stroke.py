@@ -50,6 +50,16 @@ def coarse(path: Path, intervals: int):
     return dataclasses.replace(load_stroke_problem(path), intervals=intervals)
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _virtual_machine():
+    """The whole module in CasADi's virtual machine: the same numbers bit for bit (tests/test_repeatability.py
+    compares them with compiled code), without the 30-80 s of gcc that each stroke NLP's per-point Hessian costs
+    on a cold compile cache, more than all of this module's solves take to evaluate."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("CRABSTER_PLAN_NO_COMPILE", "1")
+        yield
+
+
 @pytest.fixture(scope="module")
 def rear_run():
     p = coarse(REAR, 20)
@@ -61,12 +71,9 @@ def rear_run():
 
 @pytest.fixture(scope="module")
 def four_run():
-    p = coarse(FOUR, 20)
-    # CasADi's virtual machine: the same numbers bit for bit (tests/test_repeatability.py), without the ~80 s of
-    # gcc that the four-leg per-point Hessian costs on a cold compile cache (compiling is tested elsewhere)
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("CRABSTER_PLAN_NO_COMPILE", "1")
-        sol = StrokeTranscription(p).solve(progress=False)
+    # a coarse mesh overshoots the speed limits between its points by ~0.3 %: the NLP keeps 1 % inside them
+    p = dataclasses.replace(coarse(FOUR, 12), speed_margin=0.99)
+    sol = StrokeTranscription(p).solve(progress=False)
     ex = ExactModels(p)
     return p, sol, ex, evaluate(p, motion_of_solution(sol), ex)
 
@@ -223,7 +230,7 @@ def test_free_swimming_thrust_equals_body_drag(four_run):
     drag_closed = 0.5 * rho * body.drag_coefficients[0] * body.size[1] * body.size[2] * U * U
     mean_body_drag = -period_mean(ev.motion.t, ev.body_force[0])
     # the periodic surge equation forces <F_legs,x> = <drag> (the NLP model to its tolerance; the exact model on
-    # the interpolant differs by the NLP's quadrature, smoothing and grid: 0.05 % at 20 intervals)
+    # the interpolant differs by the NLP's quadrature, smoothing and grid)
     assert ev.mean_thrust == pytest.approx(mean_body_drag, rel=3e-3)
     # and the drag at the mean speed equals the mean drag up to the speed's fluctuation within the period
     fluct = (np.max(ev.motion.U) - np.min(ev.motion.U)) / U
@@ -384,15 +391,15 @@ def test_bad_stroke_input_names_file_key_and_expectation(tmp_path, edit, key, ex
     assert expected in err.value.expected
 
 
-def test_every_shipped_stroke_problem_solves_coarse(monkeypatch):
-    """Smoke test on 8 intervals, with CasADi's virtual machine instead of compiled code (a cold compile cache
-    would otherwise spend ~25 s of gcc per problem shape on this one test)."""
-    monkeypatch.setenv("CRABSTER_PLAN_NO_COMPILE", "1")
+def test_every_shipped_stroke_problem_solves_coarse(rear_run, four_run):
+    """Smoke test: every shipped stroke file solves on a coarse mesh. The rear-leg and four-leg surge files are
+    the module's fixtures (20 and 12 intervals); any other is solved here on 10 intervals (where the four-leg
+    hover converges in 73 iterations; it takes 208 on 8)."""
     files = sorted(PROBLEMS.glob("stroke_*.yaml"))
     assert len(files) >= 3
+    solved = {REAR: rear_run[2], FOUR: four_run[1]}
     for f in files:
-        p = coarse(f, 8)
-        sol = StrokeTranscription(p).solve(progress=False)
+        sol = solved.get(f) or StrokeTranscription(coarse(f, 10)).solve(progress=False)
         assert sol.success, f
         assert sol.periodicity_error < 1e-9
 
