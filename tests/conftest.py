@@ -111,3 +111,23 @@ def pytest_generate_tests(metafunc):
     if "shipped_leg" in metafunc.fixturenames:
         legs = _all_legs()
         metafunc.parametrize("shipped_leg", legs, ids=[f"{f.removesuffix('.yaml')}:{n}" for f, n in legs])
+
+
+# Longest first. pytest-xdist (``--dist loadscope``) hands each worker the next module in collection order, so
+# with the slowest modules at the end one worker is left finishing them alone; in this order (longest
+# processing time first, measured from an empty compile cache) the short modules fill in at the end.
+SLOW_FIRST = ("test_repeatability.py", "stroke/test_stroke.py", "plan/test_planner.py", "bench/test_bench.py",
+              "test_run_discipline.py", "posture/test_posture_search.py", "posture/test_stance_problem.py",
+              "model/test_hydrodynamics.py", "motion/test_simulate.py", "posture/test_stance.py",
+              "model/test_added_mass_flow.py", "posture/test_postures.py", "motion/test_retime_cli.py",
+              "model/test_environment.py", "posture/test_leg_postures.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    rank = {name: i for i, name in enumerate(SLOW_FIRST)}
+
+    def key(item) -> int:
+        rel = Path(str(item.fspath)).resolve().relative_to(ROOT / "tests").as_posix()
+        return rank.get(rel, len(rank))
+
+    items.sort(key=key)  # stable: the other modules keep their order, after these

@@ -492,9 +492,11 @@ def bench_torque(output_dir: Path, s: Settings) -> Path:
     _progress(f"bare CasADi call: {overhead_us:.2f} µs")
 
     quads = [(m, n) for m, n in s.quadratures if s.build_all or f"{m}-{n}" == RECOMMENDED_LABEL]
-    build_cases = [[str(_robot_path(file)), m, n] for file in ROBOT_FILES for m, n in quads]
-    names = {file: load_robot(_robot_path(file)).name for file in ROBOT_FILES}
-    build_labels = [(names[file], f"{m}-{n}") for file in ROBOT_FILES for m, n in quads]
+    # a quick run times the cold build of the smallest robot only (each is a gcc run in an empty cache)
+    build_files = ROBOT_FILES[:1] if s.quick else ROBOT_FILES
+    build_cases = [[str(_robot_path(file)), m, n] for file in build_files for m, n in quads]
+    names = {file: load_robot(_robot_path(file)).name for file in build_files}
+    build_labels = [(names[file], f"{m}-{n}") for file in build_files for m, n in quads]
     builds = _build_times(build_cases, s.repeats)
 
     info = {"date": started.isoformat(timespec="seconds"), "cpu count": str(os.cpu_count()),

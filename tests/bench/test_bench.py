@@ -61,7 +61,7 @@ def test_bench_torque_quick(tmp_path):
             _positive(cell)
 
     builds = _section_rows(text, "Build time")
-    assert {r[0] for r in builds} == set(ROBOT_NAMES)
+    assert {r[0] for r in builds} == set(ROBOT_NAMES[:1])  # a quick run builds the smallest robot only
     for r in builds:
         for cell in r[2:]:
             _positive(cell)
