@@ -38,50 +38,66 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 
-# ---- one solve of each kind, as a dict of named arrays -------------------------------------------------------
-def plan_numbers(intervals: int = 10) -> dict:
-
+# ---- each kind: built once, then a solve as a dict of named arrays ------------------------------------------
+# Each solve makes a new IPOPT instance on the same transcription (or model), so the buffers of the compiled
+# functions that one solve left behind are what the next one starts from.
+def plan_numbers(intervals: int = 10):
     p = dataclasses.replace(load_problem(PROBLEMS / "rear_leg_swing.yaml"), intervals=intervals)
-    sol = Transcription(p).solve(progress=False)
-    assert sol.success, sol.status
-    return {"t": sol.t, "q": sol.q, "qd": sol.qd, "qdd": sol.qdd, "tau": sol.tau, "objective": sol.objective,
-            "iterations": sol.iterations}
+    tr = Transcription(p)
+
+    def solve() -> dict:
+        sol = tr.solve(progress=False)
+        assert sol.success, sol.status
+        return {"t": sol.t, "q": sol.q, "qd": sol.qd, "qdd": sol.qdd, "tau": sol.tau, "objective": sol.objective,
+                "iterations": sol.iterations}
+
+    return solve
 
 
-def stroke_numbers(name: str, intervals: int) -> dict:
-
+def stroke_numbers(name: str, intervals: int):
     p = dataclasses.replace(load_stroke_problem(PROBLEMS / name), intervals=intervals)
-    sol = StrokeTranscription(p).solve(progress=False)
-    assert sol.success, sol.status
-    out = {"t": sol.t, "U": sol.U, "objective": sol.objective, "mean_force": sol.mean_force,
-           "mean_power": sol.mean_power, "iterations": sol.iterations}
-    for leg in sol.q:
-        out.update({f"q {leg}": sol.q[leg], f"qd {leg}": sol.qd[leg], f"qdd {leg}": sol.qdd[leg]})
-    return out
+    tr = StrokeTranscription(p)
+
+    def solve() -> dict:
+        sol = tr.solve(progress=False)
+        assert sol.success, sol.status
+        out = {"t": sol.t, "U": sol.U, "objective": sol.objective, "mean_force": sol.mean_force,
+               "mean_power": sol.mean_power, "iterations": sol.iterations}
+        for leg in sol.q:
+            out.update({f"q {leg}": sol.q[leg], f"qd {leg}": sol.qd[leg], f"qdd {leg}": sol.qdd[leg]})
+        return out
+
+    return solve
 
 
-def leg_posture_numbers() -> dict:
-
-
+def leg_posture_numbers():
     model = LegModel(load_robot(PROBLEMS / "robots" / "cr6000_rear_leg.yaml"))
+    return lambda: _leg_postures(model)
+
+
+def _leg_postures(model: LegModel) -> dict:
     q_nom = ps.posture(model, (0, 20, -40, 0))
     out = {}
-    # the min-max (exchange method) from the nominal seed only: from random seeds it takes about a minute
+    # the min-max (exchange method) from the nominal seed only and for three exchange rounds (14 s per run to
+    # convergence; repeatability needs the rounds, not their end)
     for quantity, c, foot, n_random in (
             ("drag_torque", ps.Conditions(qd_dir=(1.0, 0.0, 0.0, 0.0)), None, 2),
             ("holding_torque", ps.Conditions(flow=(0.0, 0.5, 0.0)), ps.FootConstraint(-0.6, "equal"), 2),
             ("worst_drag", ps.Conditions(), None, 0)):
-        res = ps.optimise(model, quantity, c, foot=foot, seeds=q_nom, n_random=n_random)
-        assert res.optima, quantity
+        res = ps.optimise(model, quantity, c, foot=foot, seeds=q_nom, n_random=n_random, max_exchange=3)
+        assert res.runs and (res.optima or quantity == "worst_drag"), quantity
         out[f"{quantity} q"] = np.array([o.q for o in res.optima])
         out[f"{quantity} value"] = np.array([o.value for o in res.optima])
         out[f"{quantity} runs"] = np.array([r["value"] for r in res.runs], float)
     return out
 
 
-def stance_numbers() -> dict:
-
+def stance_numbers():
     model = StanceModel(load_robot(PROBLEMS / "robots" / "cr6000.yaml"))
+    return lambda: _stance(model)
+
+
+def _stance(model: StanceModel) -> dict:
     c = StanceConditions(current=tuple(current_from(0.5, 90.0)), friction=0.5, min_normal_force=10.0)
     res = optimise_stance(model, c, "tipover_margin", seeds=[nominal_stance(model, 1.0)])
     s = res.best.stance
@@ -91,7 +107,8 @@ def stance_numbers() -> dict:
 
 KINDS = {
     "plan": plan_numbers,
-    "stroke_rear_leg": lambda: stroke_numbers("stroke_rear_leg.yaml", 10),
+    # 20 intervals: 75 IPOPT iterations (214 on 10)
+    "stroke_rear_leg": lambda: stroke_numbers("stroke_rear_leg.yaml", 20),
     # free period, four coupled legs: the case that changed from run to run
     "stroke_hover": lambda: stroke_numbers("stroke_four_legs_hover.yaml", 4),
     "leg_postures": leg_posture_numbers,
@@ -131,15 +148,16 @@ def in_vm(kind: str) -> dict:
 def test_two_solves_in_one_process_are_bit_identical(kind, monkeypatch):
     if kind in VM_ONLY:
         monkeypatch.setenv("CRABSTER_PLAN_NO_COMPILE", "1")
-    first = KINDS[kind]()
-    second = KINDS[kind]()
+    solve = KINDS[kind]()
+    first = solve()
+    second = solve()
     assert_bit_identical(first, second, f"{kind}, second solve")
 
 
 @pytest.mark.parametrize("kind", ["plan", "stroke_rear_leg"])
 def test_virtual_machine_gives_the_compiled_numbers(kind):
     """Compiled code (whatever optimisation flag the cache holds) and the virtual machine: the same bits."""
-    compiled = {k: np.ravel(np.asarray(v, float)) for k, v in KINDS[kind]().items()}
+    compiled = {k: np.ravel(np.asarray(v, float)) for k, v in KINDS[kind]()().items()}
     assert_bit_identical(compiled, in_vm(kind), f"{kind}, virtual machine")
 
 
@@ -153,4 +171,4 @@ def test_ipopt_gradients_are_dense(monkeypatch):
 
 
 if __name__ == "__main__":
-    print(json.dumps(as_hex(KINDS[sys.argv[1]]())))
+    print(json.dumps(as_hex(KINDS[sys.argv[1]]()())))

@@ -22,6 +22,11 @@ import warnings
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
+try:
+    import fcntl
+except ImportError:  # not on Windows: concurrent first runs may then compile the same library twice
+    fcntl = None
+
 import casadi as ca
 import numpy as np
 
@@ -242,21 +247,30 @@ def _build(tmp: str, key: str, flags: tuple[str, ...], label: str | None = None,
     ``remove``: delete ``tmp`` afterwards; ``niced``: at low priority (a prefetch leaves the cores to the
     compiles the command waits for)."""
     folder = cache_dir()
+    lib = folder / f"{key}.so"
     try:
-        if _announce and label is not None:
-            print(f"compiling {label} (once; cached in {folder})", file=sys.stderr, flush=True)
-        tmp_lib = Path(tmp) / f"{key}.so"
-        nice = ["nice", "-n", "10"] if niced and shutil.which("nice") else []
-        proc = subprocess.run([*nice, _compiler() or "cc", *flags, str(Path(tmp) / f"{key}.c"), "-o", str(tmp_lib),
-                               "-lm"], capture_output=True, text=True)
-        if proc.returncode != 0:
-            warnings.warn(f"C compilation failed, using CasADi's virtual machine: {proc.stderr[:500]}",
-                          stacklevel=3)
-            return None
-        lib = folder / f"{key}.so"
-        os.replace(tmp_lib, lib)  # atomic: a concurrent run sees the old file or the complete new one
-        return str(lib)
+        # one compile per library across processes: a second command (or test worker) that needs the same
+        # library while the first compiles it waits for it instead of running the same gcc
+        with open(folder / f".{key}.lock", "w") as lock:
+            if fcntl is not None:
+                fcntl.flock(lock, fcntl.LOCK_EX)
+            if lib.exists():
+                return str(lib)
+            if _announce and label is not None:
+                print(f"compiling {label} (once; cached in {folder})", file=sys.stderr, flush=True)
+            tmp_lib = Path(tmp) / f"{key}.so"
+            nice = ["nice", "-n", "10"] if niced and shutil.which("nice") else []
+            proc = subprocess.run([*nice, _compiler() or "cc", *flags, str(Path(tmp) / f"{key}.c"), "-o",
+                                   str(tmp_lib), "-lm"], capture_output=True, text=True)
+            if proc.returncode != 0:
+                warnings.warn(f"C compilation failed, using CasADi's virtual machine: {proc.stderr[:500]}",
+                              stacklevel=3)
+                return None
+            os.replace(tmp_lib, lib)  # atomic: a concurrent run sees the old file or the complete new one
+            return str(lib)
     finally:
+        if lib.exists():
+            (folder / f".{key}.lock").unlink(missing_ok=True)
         if remove:
             shutil.rmtree(tmp, ignore_errors=True)
 

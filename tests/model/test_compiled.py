@@ -111,3 +111,35 @@ def test_upgrade_is_built_from_the_same_c_and_gives_the_same_bits(cache, monkeyp
     assert len(generated) == 1
     x = np.linspace(-2.0, 3.0, 3)
     assert np.asarray(h(x)).tobytes() == np.asarray(g(x)).tobytes() == np.asarray(f(x)).tobytes()
+
+
+def test_concurrent_compiles_of_one_library_run_one_gcc(cache, monkeypatch):
+    """Two compiles of the same function at once (two commands, two test workers) wait for each other's lock: the
+    second finds the library the first built."""
+    import subprocess
+    import threading
+
+    runs = []
+    real = subprocess.run
+
+    def counted(cmd, *args, **kwargs):
+        runs.append(cmd)
+        return real(cmd, *args, **kwargs)
+
+    monkeypatch.setattr(cm.subprocess, "run", counted)
+    f = small_function("concurrent", 7.0)
+    results = []
+
+    def compile_it():
+        results.append(cm.compile_function(f))
+
+    threads = [threading.Thread(target=compile_it) for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(runs) == 1 and len(results) == 2
+    x = np.array([0.7, 0.1, -0.9])
+    for g in results:
+        assert np.asarray(g(x)).tobytes() == np.asarray(f(x)).tobytes()
+    assert not list(cache.glob(".*.lock"))

@@ -105,7 +105,9 @@ def test_optimiser_no_worse_than_grid_and_feasible(rear, q_nom):
              ("worst_drag", ps.Conditions())]
     for quantity, c in cases:
         grid = ps.sweep(rear, quantity, {"hip_pitch": g2, "knee": g3}, q_nom, c)
-        res = ps.optimise(rear, quantity, c, fixed=fixed, seeds=grid.best(2), n_random=2)
+        # the min-max from the grid's two best seeds only: each of its exchange runs takes seconds
+        res = ps.optimise(rear, quantity, c, fixed=fixed, seeds=grid.best(2),
+                          n_random=0 if quantity == "worst_drag" else 2)
         assert res.optima, quantity
         best = res.best
         assert best.value <= grid.value.min() * (1 + 1e-6) + 1e-9, (quantity, best.value, grid.value.min())
