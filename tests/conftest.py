@@ -118,9 +118,11 @@ def pytest_generate_tests(metafunc):
 # processing time first, measured from an empty compile cache) the short modules fill in at the end.
 SLOW_FIRST = ("test_repeatability.py", "stroke/test_stroke.py", "plan/test_planner.py", "bench/test_bench.py",
               "test_run_discipline.py", "posture/test_posture_search.py", "posture/test_stance_problem.py",
-              "model/test_hydrodynamics.py", "motion/test_simulate.py", "posture/test_stance.py",
-              "model/test_added_mass_flow.py", "posture/test_postures.py", "motion/test_retime_cli.py",
-              "model/test_environment.py", "posture/test_leg_postures.py")
+              "test_hostile_inputs.py", "model/test_hydrodynamics.py", "motion/test_simulate.py",
+              "model/test_dynamics.py", "posture/test_stance.py", "model/test_added_mass_flow.py",
+              "posture/test_postures.py", "motion/test_retime_cli.py", "model/test_environment.py",
+              "posture/test_leg_postures.py", "motion/test_retime.py", "test_cli_torque.py",
+              "model/test_current_profile.py", "model/test_mjcf.py", "ocp/test_collocation.py")
 
 
 def pytest_collection_modifyitems(config, items):
