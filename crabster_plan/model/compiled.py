@@ -13,12 +13,14 @@ from __future__ import annotations
 
 import hashlib
 import os
+import pickle
 import shutil
 import subprocess
 import sys
 import tempfile
 import threading
 import warnings
+from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
@@ -85,6 +87,77 @@ def compile_function(f: ca.Function, label: str | None = None) -> ca.Function:
     Falls back, with a warning, to ``f`` itself when no C compiler is available.
     """
     return compile_library([f], label=label)[0]
+
+
+# ---- warm loads without the symbolic graph -------------------------------------------------------------------
+# A function's cache key is a hash of its serialised graph, so finding it in the cache means building the
+# graph first: for the forward leg's exact model that is about a second of every warm run, for graphs the
+# run never evaluates. A *source key* names the same library from what the graph is built from: the package's
+# source files, the CasADi version, the flags, and the picklable description of the model (robot, leg,
+# quadrature, water). A small reference file ``by_source/<source key>`` written after the first build
+# (``<function name> <library key>``) lets the next run load the library directly. Any edit of the package's
+# sources changes every source key: the next run builds the graphs once, finds the libraries by their graph
+# keys (no compile) and writes new references.
+_source_hash: str | None = None
+
+
+def _package_source_hash() -> str:
+    global _source_hash
+    if _source_hash is None:
+        h = hashlib.sha256()
+        root = Path(__file__).resolve().parents[1]
+        for path in sorted(root.rglob("*.py")):
+            h.update(str(path.relative_to(root)).encode())
+            h.update(path.read_bytes())
+        _source_hash = h.hexdigest()
+    return _source_hash
+
+
+def source_key(what: str, description: object) -> str:
+    """The source key of the function ``what`` of the model ``description`` (picklable: equal descriptions
+    pickle to equal bytes), see above."""
+    h = hashlib.sha256(_package_source_hash().encode())
+    h.update(ca.__version__.encode())
+    h.update(" ".join(CFLAGS).encode())
+    h.update(what.encode())
+    h.update(pickle.dumps(description, protocol=4))
+    return h.hexdigest()[:24]
+
+
+def _reference(skey: str) -> Path:
+    return cache_dir() / "by_source" / skey
+
+
+def compile_by_source(skey: str, build: Callable[[], ca.Function], label: str | None = None) -> ca.Function:
+    """:func:`compile_function` of ``build()``, loaded by its source key ``skey`` when an earlier run compiled
+    it (``build`` is then not called)."""
+    if os.environ.get("CRABSTER_PLAN_NO_COMPILE") != "1":
+        try:
+            name, key = _reference(skey).read_text().split()
+        except (OSError, ValueError):
+            pass
+        else:
+            path = _cached(key)
+            if path is not None:
+                return ca.external(name, path)
+    f = build()
+    out = compile_function(f, label)
+    if out is not f:  # compiled (not the virtual machine): remember where
+        ref = _reference(skey)
+        ref.parent.mkdir(parents=True, exist_ok=True)
+        tmp = ref.with_name(f".{ref.name}.{os.getpid()}")
+        tmp.write_text(f"{f.name()} {_unit_key([f], CFLAGS)}\n")
+        os.replace(tmp, ref)
+    return out
+
+
+def cached_by_source(skey: str) -> bool:
+    """Whether ``skey``'s library is in the cache (then :func:`compile_by_source` loads it without a build)."""
+    try:
+        _name, key = _reference(skey).read_text().split()
+    except (OSError, ValueError):
+        return False
+    return key in _loaded or (cache_dir() / f"{key}.so").exists()
 
 
 def prefetch(fs: list[ca.Function], label: str | None = None) -> None:

@@ -13,7 +13,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from crabster_plan.model.compiled import Batched, compile_function, prefetch
+from crabster_plan.model.compiled import Batched, cached_by_source, compile_by_source, prefetch, source_key
 from crabster_plan.model.constants import GRAVITY
 from crabster_plan.model.environment import CurrentProfile, WaterColumn
 from crabster_plan.model.robot import Leg, Robot
@@ -235,17 +235,25 @@ class LegModel:
         return ca.Function(f"frames_{self.tag}", [q], [ca.horzcat(*fr.o), ca.horzcat(*[r[:, 2] for r in fr.R])],
                            ["q"], ["origins", "z_axes"])
 
+    def source_key(self, what: str) -> str:
+        """The cache's source key (:func:`~crabster_plan.model.compiled.source_key`) of a function ``what`` of
+        this model: everything the model's functions are built from."""
+        return source_key(what, (self.robot.name, self.leg, self.quadrature, self.water, self.still_water,
+                                 self.rho))
+
     def compiled(self, name: str) -> ca.Function:
-        """The native, disk-cached version of the function ``name`` (e.g. ``"fluid_torque"``)."""
+        """The native, disk-cached version of the function ``name`` (e.g. ``"fluid_torque"``); a warm cache
+        loads it without building its graph."""
         if name not in self._compiled:
-            self._compiled[name] = compile_function(getattr(self, name), f"{name} of {self.tag}")
+            self._compiled[name] = compile_by_source(self.source_key(name), lambda: getattr(self, name),
+                                                     f"{name} of {self.tag}")
         return self._compiled[name]
 
     def prefetch(self, *names: str) -> None:
         """Start compiling the functions ``names`` on a spare core now (:func:`~crabster_plan.model.compiled.
         prefetch`): a command that will need them after its solve gets them compiled during it."""
         for name in names:
-            if name not in self._compiled:
+            if name not in self._compiled and not cached_by_source(self.source_key(name)):
                 prefetch([getattr(self, name)], f"{name} of {self.tag}")
 
     def batched(self, name: str) -> Batched:

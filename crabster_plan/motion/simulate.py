@@ -16,7 +16,7 @@ import numpy as np
 
 from crabster_plan.io.atomic import raise_if_interrupt
 from crabster_plan.io.errors import SimulationError
-from crabster_plan.model.compiled import compile_function
+from crabster_plan.model.compiled import cached_by_source, compile_by_source, prefetch
 from crabster_plan.model.constants import GRAVITY
 from crabster_plan.model.leg_model import LegModel
 
@@ -66,6 +66,17 @@ def ode_function(model: LegModel, eps: float = 0.0) -> ca.Function:
                        ca.dyn_out())
 
 
+def _ode_key(model: LegModel, eps: float) -> str:
+    return model.source_key(f"ode eps={eps!r}")
+
+
+def prefetch_dynamics(model: LegModel, eps: float = 0.0) -> None:
+    """Start compiling the compiled right-hand side of the ``rk4`` simulation now, on a spare core
+    (:func:`~crabster_plan.model.compiled.prefetch`), unless the cache has it."""
+    if not cached_by_source(_ode_key(model, eps)):
+        prefetch([ode_function(model, eps)], f"the dynamics of {model.tag}")
+
+
 def _integrator(model: LegModel, method: str, rtol: float, atol: float, eps: float,
                 steps: int | None = None) -> ca.Function:
     plugin, opts, _ = METHODS[method]
@@ -74,11 +85,13 @@ def _integrator(model: LegModel, method: str, rtol: float, atol: float, eps: flo
         opts.update({"reltol": rtol, "abstol": atol, "max_num_steps": 100000})
     elif steps is not None:
         opts["number_of_finite_elements"] = steps
-    rhs = ode_function(model, eps)
     if plugin == "rk":
         # the explicit scheme only evaluates the right-hand side: compiled, the verification's re-simulations
         # run natively instead of in CasADi's virtual machine (the same bits, see compiled.CFLAGS)
-        rhs = compile_function(rhs, f"the dynamics of {model.tag}")
+        rhs = compile_by_source(_ode_key(model, eps), lambda: ode_function(model, eps),
+                                f"the dynamics of {model.tag}")
+    else:
+        rhs = ode_function(model, eps)
     return ca.integrator(f"sim_{model.tag}_{method}", plugin, rhs, 0.0, 1.0, opts)
 
 

@@ -18,12 +18,12 @@ import casadi as ca
 import numpy as np
 
 from crabster_plan.io.atomic import OutputFolder, phase, write_text_atomic
+from crabster_plan.io.drawing import Drawing
 from crabster_plan.io.errors import CrabsterError, SolveError, VerificationError
-from crabster_plan.model.compiled import prefetch
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import leg_points_body
-from crabster_plan.motion.simulate import ode_function
+from crabster_plan.motion.simulate import prefetch_dynamics
 from crabster_plan.motion.trajectory import Trajectory, quintic_rest_to_rest
 from crabster_plan.plan.export import export, export_retimed, load_warm_start, verification_outputs
 from crabster_plan.plan.problem import ObjectiveTerm, PlanProblem, load_problem
@@ -63,25 +63,30 @@ def has_actuators(problem: PlanProblem) -> bool:
 
 def retime_path(model: LegModel, knots_q: np.ndarray, flow, gravity, out_dir: Path, duration: float | None,
                 gridpoints: int, dt: float | None, envelope: bool = True, plots: bool = True,
-                meta: dict | None = None, torque_limits=None, velocity_limits=None):
+                meta: dict | None = None, torque_limits=None, velocity_limits=None, draw: Drawing | None = None):
     """Retime the path through ``knots_q`` (n x K) with TOPP-RA and the exact model; export and plot it.
     ``torque_limits`` [N m] and ``velocity_limits`` [rad/s] (n,) tighten the actuators' limits (a problem's
-    ``bounds``; ``inf`` where the problem sets none)."""
+    ``bounds``; ``inf`` where the problem sets none). ``draw``: where the figures are drawn (default: here)."""
     from crabster_plan.motion.retime import retime
 
     res = retime(model, knots_q, flow=flow, gravity=gravity, duration=duration, gridpoints=gridpoints,
                  envelope=envelope, torque_limits=torque_limits, velocity_limits=velocity_limits)
     export_retimed(model, res, flow, gravity, out_dir, dt=dt, meta=meta)
     if plots:
-        from crabster_plan.io.figures import plot_retime
-
-        plot_retime(out_dir, res, model.leg.joint_names, (meta or {}).get("problem_name", ""))
+        (draw or Drawing(parallel=False)).submit("the retimed path's figures", _plot_retime, out_dir, res,
+                                                 model.leg.joint_names, (meta or {}).get("problem_name", ""))
     s = res.summary()
     print(f"  retimed ({gridpoints} grid points): {res.duration:.4g} s (fastest {res.minimum_duration:.4g} s); "
           f"worst ratios torque {_ratio(s['worst_torque_ratio'])}, speed {_ratio(s['worst_speed_ratio'])}"
           + (f", envelope {s['worst_envelope_ratio']:.4f}" if s["worst_envelope_ratio"] is not None else "")
           + ("" if res.valid else f"; FAILED: {'; '.join(res.reasons)}"))
     return res
+
+
+def _plot_retime(out_dir: Path, res, names, title: str) -> None:
+    from crabster_plan.io.figures import plot_retime  # matplotlib: imported where the figure is drawn
+
+    plot_retime(out_dir, res, names, title)
 
 
 def _ratio(value: float | None) -> str:
@@ -127,7 +132,7 @@ def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose:
     model = LegModel(problem.robot, problem.leg, RECOMMENDED, water=problem.water)
     model.prefetch("dynamics_terms", "inverse_dynamics", *(("fluid_torque",) if retime and has_actuators(problem)
                                                             else ()))
-    prefetch([ode_function(model)], f"the dynamics of {model.tag}")
+    prefetch_dynamics(model)
     phase(f"{problem.name}: building the NLP", progress)
     tr = Transcription(problem)
     phase(f"{problem.name}: solving ({problem.intervals} intervals)", progress)
@@ -136,12 +141,14 @@ def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose:
     phase(f"{problem.name}: verifying (re-simulating with the exact model)", progress)
     ver = verify(problem, traj, max_defect=sol.max_defect, model=model)
     res = None
-    with folder as tmp:
-        phase(f"{problem.name}: exporting", progress)
-        export(problem, traj, ver, tmp, dt=dt, solution=sol, extra=_problem_link(problem, out))
+    # the figures are drawn in child processes while the retiming runs (io/drawing.py); the folder is
+    # committed only after every figure is written
+    with folder as tmp, Drawing() as draw:
         if plots:
             phase(f"{problem.name}: plotting", progress)
-            write_plots(problem, traj, ver, tmp)
+            draw.submit("the plan's figures", write_plots, problem, traj, ver, tmp)
+        phase(f"{problem.name}: exporting", progress)
+        export(problem, traj, ver, tmp, dt=dt, solution=sol, extra=_problem_link(problem, out))
         _report(problem, sol, ver, out)
         if retime and has_actuators(problem):
             phase(f"{problem.name}: retiming for the actuators (TOPP-RA)", progress)
@@ -150,7 +157,8 @@ def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose:
                               dt=dt if dt is not None else problem.dt, plots=plots,
                               meta={"problem_file": problem.file, "problem_sha256": problem.file_sha256,
                                     "problem_name": problem.name, "verified_plan": ver.passed},
-                              torque_limits=problem.torque_bounds, velocity_limits=problem.velocity_bounds)
+                              torque_limits=problem.torque_bounds, velocity_limits=problem.velocity_bounds,
+                              draw=draw)
     print(f"  wrote {out}/")
     if res is not None and not res.valid:
         raise VerificationError(f"{problem.file}: the retimed trajectory breaks a limit: "

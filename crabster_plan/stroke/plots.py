@@ -15,14 +15,17 @@ from crabster_plan.model.points import feathering_joints, leg_points_body
 from crabster_plan.stroke.transcription import base_pose
 
 
-def plot_stroke(out_dir: Path, problem, ev, baseline=None, exact=None) -> list[Path]:
+def plot_stroke(out_dir: Path, problem, ev, baseline=None, exact=None, group: str | None = None) -> list[Path]:
     """``thrust.png``, ``angle_of_attack.png``, ``joints.png``, ``postures.png`` (the first reference leg) and
-    ``posture_strip.png`` (all legs at eight phases) into ``out_dir``."""
+    ``posture_strip.png`` (all legs at eight phases) into ``out_dir``. ``group`` ``"curves"`` or ``"postures"``:
+    only the first three or the last two (drawn in two processes, :mod:`crabster_plan.io.drawing`)."""
     out = Path(out_dir)
-    paths = [plot_thrust(out / "thrust.png", problem, ev, baseline),
-             plot_incidence(out / "angle_of_attack.png", problem, ev, baseline),
-             plot_joints(out / "joints.png", problem, ev)]
-    if exact is not None:
+    paths = []
+    if group in (None, "curves"):
+        paths += [plot_thrust(out / "thrust.png", problem, ev, baseline),
+                  plot_incidence(out / "angle_of_attack.png", problem, ev, baseline),
+                  plot_joints(out / "joints.png", problem, ev)]
+    if exact is not None and group in (None, "postures"):
         chains = leg_chains(problem, ev, exact)
         ref = problem.references[0]
         idx = np.linspace(0, ev.motion.t.size - 1, 9).round().astype(int)

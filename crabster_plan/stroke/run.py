@@ -43,6 +43,7 @@ import casadi as ca
 import numpy as np
 
 from crabster_plan.io.atomic import OutputFolder, phase, write_atomic, write_text_atomic
+from crabster_plan.io.drawing import Drawing
 from crabster_plan.io.errors import CrabsterError, RetimeError, SolveError, VerificationError
 from crabster_plan.model.actuators import electrical_power
 from crabster_plan.model.body import BodyModel, box_depth
@@ -637,16 +638,16 @@ def run_stroke(problem_path: str, out_dir: str | None, plots: bool = True, retim
         phase(f"{problem.name}: retiming for the actuators (TOPP-RA)", progress)
     retimed = retime_stroke(problem, sol, ex) if retime and _has_actuators(problem) else []
     if folder is not None:
-        with folder as out:
+        with folder as out, Drawing() as draw:
+            if plots:
+                phase(f"{problem.name}: plotting", progress)
+                # two processes draw while this one exports (io/drawing.py)
+                for group in ("postures", "curves"):
+                    draw.submit(f"the stroke's {group}", _plot_stroke, out, problem, ev, base, ex, group)
             phase(f"{problem.name}: exporting", progress)
             export_stroke(problem, sol, ev, ver, out, base, retimed)
             if retimed:
                 export_retimed_periods(problem, retimed, ex, float(np.mean(sol.U)), out)
-            if plots:
-                from crabster_plan.stroke.plots import plot_stroke
-
-                phase(f"{problem.name}: plotting", progress)
-                plot_stroke(out, problem, ev, base, ex)
     run = StrokeRun(problem, sol, ev, ver, base, retimed)
     if progress:
         print(report_text(run) + (f"\n  wrote {shown}/" if out_dir else ""))
@@ -655,6 +656,12 @@ def run_stroke(problem_path: str, out_dir: str | None, plots: bool = True, retim
                                 + (f"; exported as {Path(shown) / 'stroke_UNVERIFIED.csv'}" if out_dir
                                          else ""))
     return run
+
+
+def _plot_stroke(out: Path, problem: StrokeProblem, ev, base, ex, group: str) -> None:
+    from crabster_plan.stroke.plots import plot_stroke  # matplotlib: imported where the figures are drawn
+
+    plot_stroke(out, problem, ev, base, ex, group=group)
 
 
 def _has_actuators(problem: StrokeProblem) -> bool:

@@ -143,3 +143,61 @@ def test_concurrent_compiles_of_one_library_run_one_gcc(cache, monkeypatch):
     for g in results:
         assert np.asarray(g(x)).tobytes() == np.asarray(f(x)).tobytes()
     assert not list(cache.glob(".*.lock"))
+
+
+def test_a_warm_load_by_source_key_skips_the_graph_and_gives_the_same_values(cache):
+    built: list = []
+
+    def build(k: float):
+        built.append(k)
+        return small_function("by_source", k)
+
+    key = cm.source_key("test function", ("model", 3.0))
+    g = cm.compile_by_source(key, lambda: build(3.0))
+    assert built == [3.0] and cm.cached_by_source(key)
+    cm._loaded.clear()  # a new process
+    h = cm.compile_by_source(key, lambda: build(3.0))
+    assert built == [3.0]  # loaded by the reference file, not built again
+    x = np.array([0.3, -1.2, 2.5])
+    want = np.sin(x) * 3.0 + x @ x
+    np.testing.assert_array_equal(np.asarray(g(x)).ravel(), want)
+    np.testing.assert_array_equal(np.asarray(h(x)).ravel(), np.asarray(g(x)).ravel())
+    # another model description is another key: built, never served the first library
+    other = cm.source_key("test function", ("model", 4.0))
+    assert other != key and not cm.cached_by_source(other)
+    f4 = cm.compile_by_source(other, lambda: build(4.0))
+    assert built == [3.0, 4.0]
+    np.testing.assert_allclose(np.asarray(f4(x)).ravel(), np.sin(x) * 4.0 + x @ x, rtol=1e-15)
+
+
+def test_an_edit_of_the_package_sources_changes_every_source_key(cache, monkeypatch):
+    key = cm.source_key("f", ("model",))
+    monkeypatch.setattr(cm, "_source_hash", "0" * 64)  # what another version of the sources hashes to
+    assert cm.source_key("f", ("model",)) != key
+
+
+def test_a_reference_to_a_deleted_library_builds_again(cache):
+    key = cm.source_key("deleted", 1)
+    cm.compile_by_source(key, lambda: small_function("deleted"))
+    for lib in cache.glob("deleted_*.so"):
+        lib.unlink()
+    cm._loaded.clear()
+    built = []
+    g = cm.compile_by_source(key, lambda: built.append(1) or small_function("deleted"))
+    assert built == [1] and np.isfinite(float(g(np.ones(3))[0]))
+
+
+def test_a_leg_models_source_key_is_its_description():
+    from crabster_plan.model.hydrodynamics import RECOMMENDED, Quadrature
+    from crabster_plan.model.leg_model import LegModel
+    from crabster_plan.model.robot import load_robot
+
+    rear = load_robot("problems/robots/cr6000_rear_leg.yaml")
+    again = load_robot("problems/robots/cr6000_rear_leg.yaml")
+    forward = load_robot("problems/robots/cr6000_forward_leg.yaml")
+    key = LegModel(rear).source_key("fluid_torque")
+    assert LegModel(again).source_key("fluid_torque") == key  # a second load of the file: the same key
+    assert LegModel(again).source_key("inverse_dynamics") != key
+    assert LegModel(forward).source_key("fluid_torque") != key
+    assert LegModel(rear, quadrature=Quadrature("exact", 6)).source_key("fluid_torque") != key
+    assert LegModel(rear, quadrature=RECOMMENDED, density=1000.0).source_key("fluid_torque") != key
