@@ -123,7 +123,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "leg_postures or stance)")
     po.add_argument("problem", help="posture problem YAML file")
     po.add_argument("-o", "--output", required=True, help="output folder")
-    po.add_argument("--workers", type=int, default=1, help="processes for long sweeps")
+    po.add_argument("--workers", type=int, default=None,
+                    help="processes for the independent parts of a study (default: one per core; 1: this process "
+                         "only); the results do not depend on it")
     po.set_defaults(run="crabster_plan.commands.postures:cmd_postures")
 
     _stroke_parser(sub)

@@ -41,16 +41,28 @@ def foot_position(model: LegModel) -> ca.Function:
 
 
 # ----------------------------------------------------------------------------------------------------------
+def _ik_solver(model: LegModel) -> ca.Function:
+    """The inverse-kinematics NLP of ``model``'s leg, built once per model (a stance study asks for thousands
+    of postures): ``p = [target (3); q_ref (n)]``."""
+    if "_ik_solver" not in model.__dict__:
+        q = ca.MX.sym("q", model.n)
+        p = ca.MX.sym("p", 3 + model.n)
+        err = foot_position(model)(q) - p[:3]
+        model.__dict__["_ik_solver"] = ca.nlpsol(
+            "ik", "ipopt", {"x": q, "p": p, "f": ca.sumsqr(q - p[3:]), "g": err},
+            {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"})
+    return model.__dict__["_ik_solver"]
+
+
 def inverse_kinematics(model: LegModel, target, q_ref: np.ndarray, lower: np.ndarray, upper: np.ndarray,
                        where: str) -> np.ndarray:
     """Posture [rad] closest to ``q_ref`` that puts the foot at ``target`` [m, body frame]."""
-    q = ca.MX.sym("q", model.n)
-    err = foot_position(model)(q) - ca.DM(target)
-    S = ca.nlpsol("ik", "ipopt", {"x": q, "f": ca.sumsqr(q - q_ref), "g": err},
-                  {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"})
+    S = _ik_solver(model)
     lb = np.where(np.isfinite(lower), lower, -1e20)
     ub = np.where(np.isfinite(upper), upper, 1e20)
-    r = S(x0=np.clip(q_ref, lb, ub), lbx=lb, ubx=ub, lbg=0, ubg=0)
+    q_ref = np.asarray(q_ref, float)
+    r = S(x0=np.clip(q_ref, lb, ub), p=np.concatenate([np.asarray(target, float), q_ref]), lbx=lb, ubx=ub,
+          lbg=0, ubg=0)
     if not S.stats()["success"] or float(ca.norm_inf(r["g"])) > 1e-6:
         raise InputError(model.robot.file, where, f"the foot cannot reach {list(target)} m within the joint "
                          f"limits (IPOPT: {S.stats()['return_status']})")
