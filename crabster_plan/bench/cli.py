@@ -10,9 +10,11 @@ with a fresh output folder, its wall time taken from just before the process sta
 export, plots and retiming, all of it.
 
 =================  ==========================================================================================
-warm               the compiled-function cache filled by one untimed run of the same command first; then
+warm               the compiled-function cache filled by one untimed run of the same command first (and the
+                   background ``-O1`` builds that run started finished, as on a user's machine a minute later); then
                    ``repeats`` timed runs, median (and range) reported
-cold               each timed run with its own empty ``CRABSTER_PLAN_CACHE`` (the first run on a new machine);
+cold               each timed run with its own empty ``CRABSTER_PLAN_CACHE`` (the first run on a new machine; the
+                   background build it leaves is stopped before the next run);
                    only for the cases with a cold target, ``cold_repeats`` runs
 phases             the progress lines a command prints on stderr (one per phase, flushed also when piped) are
                    time-stamped as they arrive; a phase lasts until the next line. ``start-up`` is the time to
@@ -128,6 +130,24 @@ def run_once(case: Case, cache: Path, out: Path) -> Run:
     return Run(total, phases, rc, "\n".join(lines[-3:]))
 
 
+def settle(cache: Path, kill: bool, timeout: float = 900.0) -> None:
+    """Wait until no background ``-O1`` upgrade (:func:`~crabster_plan.model.compiled.compile_library`) is
+    building into ``cache`` (its ``*.building`` markers); ``kill``: stop them first (a throw-away cache: their
+    result is never used, and they would slow the next timed run)."""
+    if kill and shutil.which("pkill"):
+        subprocess.run(["pkill", "-f", str(cache)], check=False)
+    t0 = time.perf_counter()
+    announced = False
+    while any(cache.glob("*.building")) and time.perf_counter() - t0 < timeout:
+        if not announced:
+            _progress(f"waiting for the background builds into {cache}")
+            announced = True
+        if kill:
+            for marker in cache.glob("*.building"):  # killed: nothing removes the markers
+                marker.unlink(missing_ok=True)
+        time.sleep(1.0)
+
+
 def _median_phases(runs: list[Run]) -> dict[str, float]:
     keys = list(dict.fromkeys(k for r in runs for k in r.phases))
     return {k: statistics.median(r.phases.get(k, 0.0) for r in runs) for k in keys}
@@ -162,6 +182,7 @@ def bench_cli(output_dir: Path, s) -> Path:
             _progress(f"{c.name}: first run {first.seconds:.2f} s (fills the cache)")
             if first.returncode != 0:
                 failures.append(f"{c.name}: exit {first.returncode}: {first.tail}")
+        settle(cache, kill=False)  # warm means the -O1 upgrades of the first runs are in the cache too
         for k in range(repeats):  # rounds: each case once per round, so a slow spell hits all alike
             for c in cases:
                 r = run_once(c, cache, fresh())
@@ -171,7 +192,9 @@ def bench_cli(output_dir: Path, s) -> Path:
             for c in cases:
                 if c.cold_target is None:
                     continue
-                r = run_once(c, work / f"cold{next(counter)}", fresh())
+                folder = work / f"cold{next(counter)}"
+                r = run_once(c, folder, fresh())
+                settle(folder, kill=True)  # its background upgrade would slow the next run
                 cold[c.name].append(r)
                 _progress(f"{c.name}: cold run {k + 1}/{cold_repeats}: {r.seconds:.2f} s")
     load1 = os.getloadavg()[0]

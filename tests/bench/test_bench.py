@@ -167,3 +167,21 @@ def test_bench_cli_quick_times_whole_processes(tmp_path):
     assert "## Failed commands" not in text
     targets = [line for line in text.splitlines() if line.startswith(("- **PASS**", "- **FAIL**"))]
     assert len(targets) == len(rows)
+
+
+def test_bench_cli_stops_the_background_build_of_a_cold_run(tmp_path):
+    import shutil
+    import subprocess
+
+    from crabster_plan.bench.cli import settle
+
+    if shutil.which("pkill") is None:
+        pytest.skip("needs pkill")
+    cache = tmp_path / "cold0"
+    cache.mkdir()
+    (cache / "stage_x.building").write_text("1")
+    # a stand-in for the detached upgrade: a shell whose command line names the cache folder
+    proc = subprocess.Popen(["sh", "-c", f'sleep 60; echo "{cache}"'], start_new_session=True)
+    settle(cache, kill=True, timeout=20)
+    assert proc.wait(timeout=10) != 0  # killed, not finished
+    assert not any(cache.glob("*.building"))
