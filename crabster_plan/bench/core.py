@@ -119,7 +119,7 @@ from crabster_plan.model.hydrodynamics import RECOMMENDED, Quadrature
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.mjcf import to_mjcf
 from crabster_plan.model.points import leg_points_body
-from crabster_plan.model.reference import fluid_torque_strips
+from crabster_plan.model.reference import fluid_torque_strips, fluid_torque_strips_batched
 from crabster_plan.model.robot import Leg, load_robot
 from crabster_plan.motion.trajectory import quintic_guess
 from crabster_plan.plan import transcription as planner
@@ -193,7 +193,9 @@ class BaselineCase:
     dof: int
     strips: int
     error: float
-    per_state_us: float
+    per_state_us: float  # the per-state loop (fluid_torque_strips)
+    vectorised_error: float = float("nan")
+    vectorised_us: float = float("nan")  # vectorised over states and strips (fluid_torque_strips_batched)
 
 
 def run_bench(what: str, output_dir: Path, repeats: int = 7, quick: bool = False) -> Path:
@@ -335,6 +337,25 @@ def _baseline_per_state(leg: Leg, rho: float, q: np.ndarray, qd: np.ndarray, str
     return statistics.median(samples)
 
 
+VECTORISED_STATES = 10_000  # states per timed run of the vectorised numpy baseline
+VECTORISED_CHUNK = 1_000  # states per numpy call (the state x strip arrays stay in the caches)
+
+
+def _vectorised_per_state(leg: Leg, rho: float, q: np.ndarray, qd: np.ndarray, strips: int,
+                          repeats: int) -> float:
+    """Median seconds per state of the numpy baseline vectorised over states and strips."""
+    zero = np.zeros(3)
+    fluid_torque_strips_batched(leg, rho, q[:, :10], qd[:, :10], zero, strips)
+    samples = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for lo in range(0, q.shape[1], VECTORISED_CHUNK):
+            fluid_torque_strips_batched(leg, rho, q[:, lo:lo + VECTORISED_CHUNK], qd[:, lo:lo + VECTORISED_CHUNK],
+                                        zero, strips)
+        samples.append((time.perf_counter() - t0) / q.shape[1])
+    return statistics.median(samples)
+
+
 # --------------------------------------------------------------------------------------------------------
 # build time, measured in fresh processes
 # --------------------------------------------------------------------------------------------------------
@@ -432,8 +453,12 @@ def _bench_robot(file: str, s: Settings, trivial: Any
         err = _rel_error(_strips_tau(leg, rho, qa, qda, strips), ref)
         nb = s.baseline_states
         us = 1e6 * _baseline_per_state(leg, rho, Q[:, :nb], QD[:, :nb], strips, s.repeats)
-        baselines.append(BaselineCase(robot.name, leg.dof, strips, err, us))
-        _progress(f"{robot.name} numpy strips={strips}: {us:.1f} µs/state, error {err:.1e}")
+        verr = _rel_error(fluid_torque_strips_batched(leg, rho, qa, qda, strips=strips), ref)
+        vus = 1e6 * _vectorised_per_state(leg, rho, Q[:, :VECTORISED_STATES], QD[:, :VECTORISED_STATES], strips,
+                                          s.repeats)
+        baselines.append(BaselineCase(robot.name, leg.dof, strips, err, us, verr, vus))
+        _progress(f"{robot.name} numpy strips={strips}: {us:.1f} µs/state, error {err:.1e}; vectorised "
+                  f"{vus:.2f} µs/state, error {verr:.1e}")
 
     q1, qd1 = Q[:, 0].copy(), QD[:, 0].copy()
     q1_dm, qd1_dm, zero_dm = ca.DM(q1), ca.DM(qd1), ca.DM(zero3)
@@ -551,15 +576,17 @@ def _render(info: dict[str, str], s: Settings, cases: list[Case], baselines: lis
     header = ("robot", "DOF", "quadrature", "max rel. error", "single call [µs]", "single / bare call",
               "raw ca.Function, numpy args [µs]", "raw ca.Function, DM args [µs]", "batched [µs/state]",
               "batched, 1 thread [µs/state]", "speed-up single vs numpy-10", "speed-up batched vs numpy-10",
-              "speed-up batched vs numpy-50")
+              "speed-up batched vs numpy-50", "speed-up batched vs vectorised numpy-10",
+              "speed-up batched vs vectorised numpy-50")
     rows = []
     for c in cases:
-        b10, b50 = base[(c.robot, 10)].per_state_us, base[(c.robot, 50)].per_state_us
+        b10, b50 = base[(c.robot, 10)], base[(c.robot, 50)]
         name = c.quadrature + (" (recommended)" if c.quadrature == RECOMMENDED_LABEL else "")
         rows.append((c.robot, str(c.dof), name, f"{c.error:.1e}", _num(c.single_us),
                      _num(c.single_over_overhead), _num(c.raw_us), _num(c.raw_dm_us), _num(c.batched_us),
-                     _num(c.batched_1t_us), _num(b10 / c.single_us), _num(b10 / c.batched_us),
-                     _num(b50 / c.batched_us)))
+                     _num(c.batched_1t_us), _num(b10.per_state_us / c.single_us),
+                     _num(b10.per_state_us / c.batched_us), _num(b50.per_state_us / c.batched_us),
+                     _num(b10.vectorised_us / c.batched_us), _num(b50.vectorised_us / c.batched_us)))
     lines += ["## D(q, qd): time per evaluation and accuracy", "",
               "Error: max over states (still water and current) and parts of |tau - ref| / |ref| (section "
               "Accuracy). Speed-up: numpy baseline time per state "
@@ -574,10 +601,16 @@ def _render(info: dict[str, str], s: Settings, cases: list[Case], baselines: lis
               "per body axis); ref: `crabster_plan.model.reference.fluid_torque_converged`. Parts that vanish "
               "(no lift on circular sections) are left out.", "",
               *_table(("robot", "quadrature", "flow", "part", "worst", "99.9th percentile"), arows), ""]
-    lines += ["## Baseline: numpy strip loop (`crabster_plan.model.reference.fluid_torque_strips`)", "",
-              *_table(("robot", "DOF", "strips", "max rel. error", "per state [µs]"),
-                      [(b.robot, str(b.dof), str(b.strips), f"{b.error:.1e}", _num(b.per_state_us))
-                       for b in baselines]), "",
+    lines += ["## Baselines: numpy strips, a loop over states and vectorised", "",
+              "The loop: `crabster_plan.model.reference.fluid_torque_strips`, one state per call (what a user "
+              "writes first). Vectorised: `fluid_torque_strips_batched`, every state and strip of a chunk of "
+              f"{VECTORISED_CHUNK:,} states in one set of numpy array operations ({VECTORISED_STATES:,} states "
+              "per run): what a user writes for speed. Both use the same midpoint strips, so their errors "
+              "agree; compare ours with them at matched accuracy (section Accuracy).", "",
+              *_table(("robot", "DOF", "strips", "max rel. error", "loop: per state [µs]",
+                       "vectorised: max rel. error", "vectorised: per state [µs]"),
+                      [(b.robot, str(b.dof), str(b.strips), f"{b.error:.1e}", _num(b.per_state_us),
+                        f"{b.vectorised_error:.1e}", _num(b.vectorised_us)) for b in baselines]), "",
               f"Baseline errors on the first {BASELINE_ERROR_STATES} still-water accuracy states (tau_fluid). "
               f"Estimated error of the {REFERENCE_STRIPS}-strip reference itself (its change when recomputed "
               f"with {3 * REFERENCE_STRIPS} strips on the 20 states per flow and part where {RECOMMENDED_LABEL} "

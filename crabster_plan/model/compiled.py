@@ -143,12 +143,49 @@ def compile_by_source(skey: str, build: Callable[[], ca.Function], label: str | 
     f = build()
     out = compile_function(f, label)
     if out is not f:  # compiled (not the virtual machine): remember where
-        ref = _reference(skey)
-        ref.parent.mkdir(parents=True, exist_ok=True)
-        tmp = ref.with_name(f".{ref.name}.{os.getpid()}")
-        tmp.write_text(f"{f.name()} {_unit_key([f], CFLAGS)}\n")
-        os.replace(tmp, ref)
+        _write_reference(skey, f"{f.name()} {_unit_key([f], CFLAGS)}\n")
     return out
+
+
+def compile_library_by_source(skey: str, build: Callable[[], list[ca.Function]], optimize: str = "-O2",
+                              upgrade: str | None = None, label: str | None = None) -> list[ca.Function]:
+    """:func:`compile_library` of ``build()``, loaded by its source key ``skey`` when an earlier run compiled
+    it (``build`` is then not called; the ``upgrade`` build is taken when it is in the cache)."""
+    if os.environ.get("CRABSTER_PLAN_NO_COMPILE") != "1":
+        try:
+            rows = [line.split() for line in _reference(skey).read_text().splitlines()]
+        except OSError:
+            rows = []
+        found = []
+        for row in rows:
+            if len(row) != 3:
+                break
+            name, key, up = row
+            path = str(cache_dir() / f"{up}.so") if up != "-" and (cache_dir() / f"{up}.so").exists() \
+                else _cached(key)
+            if path is None:
+                break
+            found.append(ca.external(name, path))
+        if rows and len(found) == len(rows):
+            return found
+    fs = build()
+    out = compile_library(fs, optimize, upgrade, label)
+    if out and out[0] is not fs[0]:  # compiled (not the virtual machine): remember where
+        flags = (optimize, *CFLAGS[1:])
+        up_flags = (upgrade, *CFLAGS[1:]) if upgrade is not None else None
+        unit_of = {f.name(): unit for unit in _units(fs) for f in unit}
+        lines = [f"{f.name()} {_unit_key(unit_of[f.name()], flags)} "
+                 f"{_unit_key(unit_of[f.name()], up_flags) if up_flags else '-'}" for f in fs]
+        _write_reference(skey, "\n".join(lines) + "\n")
+    return out
+
+
+def _write_reference(skey: str, text: str) -> None:
+    ref = _reference(skey)
+    ref.parent.mkdir(parents=True, exist_ok=True)
+    tmp = ref.with_name(f".{ref.name}.{os.getpid()}")
+    tmp.write_text(text)
+    os.replace(tmp, ref)
 
 
 def cached_by_source(skey: str) -> bool:

@@ -140,6 +140,18 @@ def fluid_torque_converged(leg: Leg, rho: float, q, qd, flow_body=(0.0, 0.0, 0.0
     return out
 
 
+def fluid_torque_strips_batched(leg: Leg, rho: float, q, qd, flow_body=(0.0, 0.0, 0.0), strips: int = 50
+                                ) -> np.ndarray:
+    """``tau_fluid`` [N m] (n x N) of many states (``q``, ``qd``: n x N; ``flow_body``: 3 or 3 x N [m/s]) by the
+    midpoint rule with ``strips`` per segment, vectorised over states and strips: the numpy a user would write
+    for speed, the fair baseline of ``crabster-plan bench torque`` (uniform flow, no ``moment:`` coefficients)."""
+    q = np.atleast_2d(np.asarray(q, float).T).T
+    qd = np.atleast_2d(np.asarray(qd, float).T).T
+    flow = np.broadcast_to(np.asarray(flow_body, float).reshape(3, -1), (3, q.shape[1]))
+    tau_d, tau_l = _strip_sums(leg, rho, q, qd, flow, strips)
+    return tau_d + tau_l
+
+
 def _cross(a, b):
     """Cross product over the first axis (components first: faster than ``np.cross`` on big arrays)."""
     return np.stack((a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]))

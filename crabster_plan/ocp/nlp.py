@@ -42,7 +42,7 @@ import numpy as np
 
 from crabster_plan.io.atomic import check_ipopt_interrupt, watch_interrupts
 from crabster_plan.io.errors import SolveError
-from crabster_plan.model.compiled import compile_library
+from crabster_plan.model.compiled import compile_library_by_source, source_key
 from crabster_plan.ocp.collocation import Scheme
 from crabster_plan.ocp.ipopt import THREADS, ipopt_options
 
@@ -58,6 +58,15 @@ def stage_derivatives(stage: ca.Function, label: str | None = None) -> list[ca.F
     a long straight-line function: built at -O0 first (seconds), upgraded to -O1 (4x faster, tens of seconds of
     gcc) in the background for later runs (:func:`~crabster_plan.model.compiled.compile_library`). The names
     (``_jac`` for ``(y, l)``, ``_jy``/``_jc`` for ``(y, l, c)``) are those of the libraries already on disk."""
+    # a warm cache loads them by the stage's own graph, without building the derivatives' (the Hessian's is
+    # the biggest graph of a run)
+    skey = source_key("stage derivatives", stage.serialize())
+    return compile_library_by_source(skey, lambda: _derivative_functions(stage), optimize="-O0", upgrade="-O1",
+                                     label=label or f"the NLP's per-point functions {stage.name()}"
+                                     )[:stage.n_out() + 2]
+
+
+def _derivative_functions(stage: ca.Function) -> list[ca.Function]:
     w, par = ca.SX.sym("w", stage.size1_in(0)), ca.SX.sym("par", stage.size1_in(1))
     out = stage(w, par)
     y, l = out[0], out[1]
@@ -81,8 +90,7 @@ def stage_derivatives(stage: ca.Function, label: str | None = None) -> list[ca.F
                            ["hess"])
         fs = [stage, grad, jy, jc, hess]
     # jac_<stage> lets CasADi differentiate the compiled stage where it still wants to (nlp_grad, once per solve)
-    return compile_library([*fs, stage.jacobian()], optimize="-O0", upgrade="-O1",
-                           label=label or f"the NLP's per-point functions {stage.name()}")[:len(fs)]
+    return [*fs, stage.jacobian()]
 
 
 class PointStage:

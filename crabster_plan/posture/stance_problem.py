@@ -262,20 +262,6 @@ def _progress(label: str, k: int, total: int, t0: float, show: bool) -> None:
         print(progress_line(k, total, label, time.perf_counter() - t0), file=sys.stderr, flush=True)
 
 
-def solve_cases(problem: StanceProblem, model: StanceModel, nominal: Stance, progress: bool = True,
-                start: int = 0, total: int | None = None, t0: float | None = None) -> list[CaseResult]:
-    out = []
-    t0 = time.perf_counter() if t0 is None else t0
-    total = len(problem.cases) if total is None else total
-    for k, case in enumerate(problem.cases, start=1):
-        c = replace(problem.conditions, current=tuple(current_from(case.speed, case.from_deg)))
-        nom = evaluate_stance(model, nominal, c)
-        res = optimise_stance(model, c, case.objective, **_options(problem))
-        out.append(CaseResult(case, c, nom, res))
-        _progress(f"case {case.name}", start + k, total, t0, progress)
-    return out
-
-
 REPORT_COLUMNS = ("drag_force_N", "overturning_moment_N_m", "friction_usage", "tipover_margin_m",
                   "holding_ratio", "worst_joint", "height_m", "roll_deg", "pitch_deg")
 
@@ -482,10 +468,18 @@ def stance_model(robot: Robot, profile: CurrentProfile = UNIFORM) -> StanceModel
 
 def bearing_job(problem: StanceProblem, kind: str, from_deg: float, model: StanceModel | None = None,
                 nominal: Stance | None = None):
-    """One bearing of the sweep (its speeds in order, each warm-started from the previous) or of the
-    endurance study; independent of the other bearings, so they can run in any process."""
+    """One independent part of a study, runnable in any process: a bearing of the sweep (its speeds in order,
+    each warm-started from the previous) or of the endurance study (``kind`` "sweep", "endurance",
+    ``from_deg`` the bearing), or one case or grid (``kind`` "case", "grid", ``from_deg`` its index)."""
     model = stance_model(problem.robot, problem.profile) if model is None else model
     nominal = nominal_stance(model, problem.height, problem.reach) if nominal is None else nominal
+    if kind == "case":
+        case = problem.cases[int(from_deg)]
+        c = replace(problem.conditions, current=tuple(current_from(case.speed, case.from_deg)))
+        return CaseResult(case, c, evaluate_stance(model, nominal, c),
+                          optimise_stance(model, c, case.objective, **_options(problem)))
+    if kind == "grid":
+        return solve_grid(problem, problem.grids[int(from_deg)], model, nominal)
     if kind == "sweep":
         return stance_current_sweep(model, problem.sweep.speeds, [from_deg + 180.0], nominal,
                                     problem.sweep.objective, conditions=problem.conditions, **_options(problem))
@@ -505,21 +499,25 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
     problem = load_problem(problem_path)
     t0 = time.perf_counter()
     model = stance_model(problem.robot, problem.profile)
-    nominal = nominal_stance(model, problem.height, problem.reach)
-    jobs = [("sweep", d) for d in (problem.sweep.from_deg if problem.sweep else ())]
-    jobs += [("endurance", d) for d in (problem.endurance.from_deg if problem.endurance else ())]
-    total = len(problem.cases) + len(problem.grids) + len(jobs)
-    results = solve_cases(problem, model, nominal, progress, 0, total, t0)
-    grids = []
-    for k, g in enumerate(problem.grids, start=1):
-        grids.append(solve_grid(problem, g, model, nominal))
-        _progress(f"grid {g.name}", len(problem.cases) + k, total, t0, progress)
+    nominal_stance(model, problem.height, problem.reach)  # unreachable: an input error before any work starts
+    # every part is independent: the longest first (the endurance bisections), so that the processes finish
+    # together
+    jobs = [("endurance", d) for d in (problem.endurance.from_deg if problem.endurance else ())]
+    jobs += [("sweep", d) for d in (problem.sweep.from_deg if problem.sweep else ())]
+    jobs += [("grid", k) for k in range(len(problem.grids))] + [("case", k) for k in range(len(problem.cases))]
+    total = len(jobs)
+
+    def label(kind: str, d) -> str:
+        if kind in ("case", "grid"):
+            return f"{kind} {(problem.cases if kind == 'case' else problem.grids)[d].name}"
+        return f"{kind} from {d:g}°"
 
     def finished(k: int, i: int, _value) -> None:
-        kind, d = jobs[i]
-        _progress(f"{kind} from {d:g}°", len(problem.cases) + len(problem.grids) + k, total, t0, progress)
+        _progress(label(*jobs[i]), k, total, t0, progress)
 
     done = dict(zip(jobs, run_jobs(bearing_job, [(problem, *job) for job in jobs], workers, finished), strict=True))
+    results = [done[("case", k)] for k in range(len(problem.cases))]
+    grids = [done[("grid", k)] for k in range(len(problem.grids))]
     rows = []
     if problem.sweep is not None:  # speed-major, bearings in the file's order, whatever ran first
         by_bearing = {d: done[("sweep", d)] for d in problem.sweep.from_deg}

@@ -49,7 +49,7 @@ def test_bench_torque_quick(tmp_path):
             assert (robot, f"{method}-{n}") in found
     assert len(rows) == len(ROBOT_NAMES) * len(quick)
     for r in rows:
-        assert len(r) == 13
+        assert len(r) == 15  # ... and the speed-ups against the loop and the vectorised numpy
         for cell in (r[1], *r[3:]):
             _positive(cell)
     assert sum(RECOMMENDED_LABEL in r[2] and "(recommended)" in r[2] for r in rows) == len(ROBOT_NAMES)
@@ -59,6 +59,7 @@ def test_bench_torque_quick(tmp_path):
     for r in base:
         for cell in r[1:]:
             _positive(cell)
+        assert r[3] == r[5]  # the vectorised baseline integrates the same strips: the same error
 
     builds = _section_rows(text, "Build time")
     assert {r[0] for r in builds} == set(ROBOT_NAMES[:1])  # a quick run builds the smallest robot only

@@ -201,3 +201,35 @@ def test_a_leg_models_source_key_is_its_description():
     assert LegModel(forward).source_key("fluid_torque") != key
     assert LegModel(rear, quadrature=Quadrature("exact", 6)).source_key("fluid_torque") != key
     assert LegModel(rear, quadrature=RECOMMENDED, density=1000.0).source_key("fluid_torque") != key
+
+
+def test_a_library_loads_by_source_key_without_its_derivative_graphs(cache, monkeypatch):
+    """The NLP stages' derivative libraries (ocp/nlp.py): a second process loads them by the stage's source key,
+    without building the derivative graphs, and takes the -O1 upgrade once it is in the cache."""
+    monkeypatch.setenv("CRABSTER_PLAN_NO_UPGRADE", "1")
+    stage = small_function("stage_src")
+    built = []
+
+    def build():
+        built.append(1)
+        x = ca.SX.sym("x", 3)
+        return [stage, ca.Function("stage_src_grad", [x], [ca.gradient(ca.sumsqr(stage(x)), x)])]
+
+    key = cm.source_key("derivatives", stage.serialize())
+    first = cm.compile_library_by_source(key, build, optimize="-O0", upgrade="-O1")
+    cm._loaded.clear()
+    second = cm.compile_library_by_source(key, build, optimize="-O0", upgrade="-O1")
+    assert built == [1] and [f.name() for f in second] == ["stage_src", "stage_src_grad"]
+    x = np.array([0.1, 0.7, -0.4])
+    for a, b in zip(first, second, strict=True):
+        np.testing.assert_array_equal(np.asarray(a(x)), np.asarray(b(x)))
+    # the upgrade appears in the cache (as the background build would leave it): the next load takes it
+    grad_unit = [f for f in build() if f.name() == "stage_src_grad"]
+    up = cache / f"{cm._unit_key(grad_unit, ('-O1', *cm.CFLAGS[1:]))}.so"
+    o0 = next(cache.glob("stage_src_grad_*.so"))
+    up.write_bytes(o0.read_bytes())
+    cm._loaded.clear()
+    paths, external = [], ca.external
+    monkeypatch.setattr(cm.ca, "external", lambda name, path: paths.append(path) or external(name, path))
+    cm.compile_library_by_source(key, build, optimize="-O0", upgrade="-O1")
+    assert str(up) in paths

@@ -867,3 +867,21 @@ def test_left_right_legs_are_rotated_copies(model_cache, pair):
     Lc, Rc = left.evaluate_fluid(q, qd, Rlr @ cur), right.evaluate_fluid(q, qd, cur)
     np.testing.assert_allclose(Lc["tau_fluid"], Rc["tau_fluid"], atol=1e-12 * tscale.max())
     assert rel_err(Lc["tau_fluid"], L["tau_fluid"]) > 1e-3  # and the current does change the torques
+
+
+@pytest.mark.parametrize("robot", [REAR, FORWARD])
+def test_vectorised_numpy_baseline_is_the_strip_loop(robot):
+    """The benchmark's vectorised numpy baseline (states and strips in array operations) computes what the
+    per-state strip loop does, in still water and in a current, for every state of a batch."""
+    from crabster_plan.model.reference import fluid_torque_strips_batched
+    from crabster_plan.model.robot import load_robot
+
+    r = load_robot(ROBOTS / robot)
+    leg, rho = r.leg(), r.fluid.density
+    rng = np.random.default_rng(7)
+    q, qd = rng.uniform(-1.2, 1.2, (leg.dof, 25)), rng.uniform(-2.5, 2.5, (leg.dof, 25))
+    for flow in (np.zeros(3), np.array([0.4, -0.25, 0.1])):
+        batch = fluid_torque_strips_batched(leg, rho, q, qd, flow, strips=30)
+        for k in range(q.shape[1]):
+            loop = fluid_torque_strips(leg, rho, q[:, k], qd[:, k], flow, strips=30)["tau_fluid"]
+            assert rel_err(batch[:, k], loop) < 1e-13
