@@ -97,10 +97,15 @@ def _command() -> list[str]:
 _NAME = re.compile(r"^[\w.-]+: ")
 
 
-def _phase_key(line: str) -> str:
+def _phase_key(line: str) -> str | None:
     """``cr6000_rear_leg: verifying (re-simulating ...)`` -> ``verifying``: the phase without the problem's name
-    and details, so the runs of one case and the cases of one kind line up."""
+    and details, so the runs of one case and the cases of one kind line up. None for a progress line inside a
+    phase (the solver's iteration lines); a study's progress bar (``[###...] 3/13 ...``) is one phase."""
     text = _NAME.sub("", line.strip(), count=1)
+    if text.startswith("IPOPT iteration"):
+        return None
+    if text.startswith("[") and "/" in text:
+        return "the study's parts"
     return re.split(r"[(:]", text, maxsplit=1)[0].strip() or line.strip()
 
 
@@ -119,8 +124,9 @@ def run_once(case: Case, cache: Path, out: Path) -> Run:
         decoded = raw.decode(errors="replace")
         text = decoded.split("\r")[0].strip()
         lines.append(text)
-        if text and "\r" not in decoded:  # the solver's live line is not a phase
-            marks.append((now, _phase_key(text)))
+        key = _phase_key(text) if text and "\r" not in decoded else None  # the solver's live line is no phase
+        if key is not None and not (marks and marks[-1][1] == key):
+            marks.append((now, key))
     rc = proc.wait()
     total = time.perf_counter() - t0
     phases: dict[str, float] = {"start-up": marks[0][0]} if marks else {"whole run (no progress lines)": total}

@@ -515,6 +515,7 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
     def finished(k: int, i: int, _value) -> None:
         _progress(label(*jobs[i]), k, total, t0, progress)
 
+    phase(f"postures: {total} parts of the stance study in {min(workers, total)} process(es)", progress)
     done = dict(zip(jobs, run_jobs(bearing_job, [(problem, *job) for job in jobs], workers, finished), strict=True))
     results = [done[("case", k)] for k in range(len(problem.cases))]
     grids = [done[("grid", k)] for k in range(len(problem.grids))]

@@ -186,3 +186,14 @@ def test_bench_cli_stops_the_background_build_of_a_cold_run(tmp_path):
     settle(cache, kill=True, timeout=20)
     assert proc.wait(timeout=10) != 0  # killed, not finished
     assert not any(cache.glob("*.building"))
+
+
+def test_bench_cli_phase_keys_fold_progress_inside_a_phase():
+    from crabster_plan.bench.cli import _phase_key
+
+    assert _phase_key("rear_leg_swing: verifying (re-simulating with the exact model)") == "verifying"
+    assert _phase_key("four_legs_surge: IPOPT iteration   75, objective 1.37436") is None  # inside "solving"
+    bars = ["[##......................]  1/13  endurance from 0°  20.2 s",
+            "[####....................]  2/13  sweep from 0°  22.8 s"]
+    assert {_phase_key(b) for b in bars} == {"the study's parts"}
+    assert _phase_key("postures: writing the tables and figures") == "writing the tables and figures"
