@@ -94,10 +94,10 @@ def compile_function(f: ca.Function, label: str | None = None) -> ca.Function:
 # graph first: for the forward leg's exact model that is about a second of every warm run, for graphs the
 # run never evaluates. A *source key* names the same library from what the graph is built from: the package's
 # source files, the CasADi version, the flags, and the picklable description of the model (robot, leg,
-# quadrature, water). A small reference file ``by_source/<source key>`` written after the first build
-# (``<function name> <library key>``) lets the next run load the library directly. Any edit of the package's
-# sources changes every source key: the next run builds the graphs once, finds the libraries by their graph
-# keys (no compile) and writes new references.
+# quadrature, water). A small reference file ``by_source/<source key>`` written after the first build (per
+# function: its name, its library's key and its upgrade's) lets the next run load the library directly. Any
+# edit of the package's sources changes every source key: the next run builds the graphs once, finds the
+# libraries by their graph keys (no compile) and writes new references.
 _source_hash: str | None = None
 
 
@@ -131,20 +131,7 @@ def _reference(skey: str) -> Path:
 def compile_by_source(skey: str, build: Callable[[], ca.Function], label: str | None = None) -> ca.Function:
     """:func:`compile_function` of ``build()``, loaded by its source key ``skey`` when an earlier run compiled
     it (``build`` is then not called)."""
-    if os.environ.get("CRABSTER_PLAN_NO_COMPILE") != "1":
-        try:
-            name, key = _reference(skey).read_text().split()
-        except (OSError, ValueError):
-            pass
-        else:
-            path = _cached(key)
-            if path is not None:
-                return ca.external(name, path)
-    f = build()
-    out = compile_function(f, label)
-    if out is not f:  # compiled (not the virtual machine): remember where
-        _write_reference(skey, f"{f.name()} {_unit_key([f], CFLAGS)}\n")
-    return out
+    return compile_library_by_source(skey, lambda: [build()], label=label)[0]
 
 
 def compile_library_by_source(skey: str, build: Callable[[], list[ca.Function]], optimize: str = "-O2",
@@ -152,22 +139,9 @@ def compile_library_by_source(skey: str, build: Callable[[], list[ca.Function]],
     """:func:`compile_library` of ``build()``, loaded by its source key ``skey`` when an earlier run compiled
     it (``build`` is then not called; the ``upgrade`` build is taken when it is in the cache)."""
     if os.environ.get("CRABSTER_PLAN_NO_COMPILE") != "1":
-        try:
-            rows = [line.split() for line in _reference(skey).read_text().splitlines()]
-        except OSError:
-            rows = []
-        found = []
-        for row in rows:
-            if len(row) != 3:
-                break
-            name, key, up = row
-            path = str(cache_dir() / f"{up}.so") if up != "-" and (cache_dir() / f"{up}.so").exists() \
-                else _cached(key)
-            if path is None:
-                break
-            found.append(ca.external(name, path))
-        if rows and len(found) == len(rows):
-            return found
+        found = _referenced(skey)
+        if found is not None:
+            return [ca.external(name, path) for name, path in found]
     fs = build()
     out = compile_library(fs, optimize, upgrade, label)
     if out and out[0] is not fs[0]:  # compiled (not the virtual machine): remember where
@@ -176,25 +150,45 @@ def compile_library_by_source(skey: str, build: Callable[[], list[ca.Function]],
         unit_of = {f.name(): unit for unit in _units(fs) for f in unit}
         lines = [f"{f.name()} {_unit_key(unit_of[f.name()], flags)} "
                  f"{_unit_key(unit_of[f.name()], up_flags) if up_flags else '-'}" for f in fs]
-        _write_reference(skey, "\n".join(lines) + "\n")
+        ref = _reference(skey)
+        ref.parent.mkdir(parents=True, exist_ok=True)
+        tmp = ref.with_name(f".{ref.name}.{os.getpid()}")
+        tmp.write_text("\n".join(lines) + "\n")
+        os.replace(tmp, ref)
     return out
 
 
-def _write_reference(skey: str, text: str) -> None:
-    ref = _reference(skey)
-    ref.parent.mkdir(parents=True, exist_ok=True)
-    tmp = ref.with_name(f".{ref.name}.{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, ref)
+def _referenced(skey: str, wait: bool = True) -> list[tuple[str, str]] | None:
+    """``(function name, library path)`` of every function the reference ``skey`` names, the upgrade build
+    where the cache has it; None when there is no reference or a library is missing (``wait``: for a prefetch
+    compiling it now; else that counts as missing)."""
+    try:
+        rows = [line.split() for line in _reference(skey).read_text().splitlines()]
+    except OSError:
+        return None
+    found = []
+    for row in rows:
+        if len(row) != 3:
+            return None
+        name, key, up = row
+        upgraded = cache_dir() / f"{up}.so"
+        if up != "-" and upgraded.exists():
+            path = str(upgraded)
+        elif wait:
+            path = _cached(key)
+        else:
+            path = _loaded.get(key) or (str(cache_dir() / f"{key}.so") if (cache_dir() / f"{key}.so").exists()
+                                        else None)
+        if path is None:
+            return None
+        found.append((name, path))
+    return found or None
 
 
 def cached_by_source(skey: str) -> bool:
-    """Whether ``skey``'s library is in the cache (then :func:`compile_by_source` loads it without a build)."""
-    try:
-        _name, key = _reference(skey).read_text().split()
-    except (OSError, ValueError):
-        return False
-    return key in _loaded or (cache_dir() / f"{key}.so").exists()
+    """Whether ``skey``'s libraries are in the cache (then :func:`compile_library_by_source` loads them without a
+    build)."""
+    return _referenced(skey, wait=False) is not None
 
 
 def prefetch(fs: list[ca.Function], label: str | None = None) -> None:
