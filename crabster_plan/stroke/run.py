@@ -623,12 +623,16 @@ def run_stroke(problem_path: str, out_dir: str | None, plots: bool = True, retim
     folder = None if out_dir is None else OutputFolder(out_dir, files=STROKE_FILES, folders=("retimed",),
                                                        markers=("stroke.json",), command="stroke")
     shown = shown_dir or out_dir
+    # the exact models of the evaluation: their functions compile on a spare core while the NLP is built and
+    # solved (a first run on a machine)
+    ex = ExactModels(problem)
+    for model in {id(m): m for m in ex.models.of.values()}.values():
+        model.prefetch("fluid_torque", "inverse_dynamics", "dynamics_terms", "added_flow")
     phase(f"{problem.name}: building the NLP", progress)
     tr = StrokeTranscription(problem)
     phase(f"{problem.name}: solving ({problem.intervals} intervals)", progress)
     sol = tr.solve(verbose=verbose, progress=progress)
     phase(f"{problem.name}: evaluating and verifying with the exact model", progress)
-    ex = ExactModels(problem)
     ev = evaluate(problem, motion_of_solution(sol), ex)
     ver = verify_stroke(problem, sol, ev, ex)
     if baseline:
