@@ -138,10 +138,11 @@ def compile_library_by_source(skey: str, build: Callable[[], list[ca.Function]],
                               upgrade: str | None = None, label: str | None = None) -> list[ca.Function]:
     """:func:`compile_library` of ``build()``, loaded by its source key ``skey`` when an earlier run compiled
     it (``build`` is then not called; the ``upgrade`` build is taken when it is in the cache)."""
-    if os.environ.get("CRABSTER_PLAN_NO_COMPILE") != "1":
-        found = _referenced(skey)
-        if found is not None:
-            return [ca.external(name, path) for name, path in found]
+    rows = _reference_rows(skey) if os.environ.get("CRABSTER_PLAN_NO_COMPILE") != "1" else None
+    if rows:
+        paths = [_upgraded(up) or _cached(key) for _name, key, up in rows]
+        if all(paths):
+            return [ca.external(name, path) for (name, _key, _up), path in zip(rows, paths, strict=True)]
     fs = build()
     out = compile_library(fs, optimize, upgrade, label)
     if out and out[0] is not fs[0]:  # compiled (not the virtual machine): remember where
@@ -158,37 +159,32 @@ def compile_library_by_source(skey: str, build: Callable[[], list[ca.Function]],
     return out
 
 
-def _referenced(skey: str, wait: bool = True) -> list[tuple[str, str]] | None:
-    """``(function name, library path)`` of every function the reference ``skey`` names, the upgrade build
-    where the cache has it; None when there is no reference or a library is missing (``wait``: for a prefetch
-    compiling it now; else that counts as missing)."""
+def _reference_rows(skey: str) -> list[tuple[str, str, str]] | None:
+    """``(function name, library key, upgrade key or "-")`` of every function the reference ``skey`` names;
+    None without a (well-formed) reference."""
     try:
-        rows = [line.split() for line in _reference(skey).read_text().splitlines()]
+        rows = [tuple(line.split()) for line in _reference(skey).read_text().splitlines()]
     except OSError:
         return None
-    found = []
-    for row in rows:
-        if len(row) != 3:
-            return None
-        name, key, up = row
-        upgraded = cache_dir() / f"{up}.so"
-        if up != "-" and upgraded.exists():
-            path = str(upgraded)
-        elif wait:
-            path = _cached(key)
-        else:
-            path = _loaded.get(key) or (str(cache_dir() / f"{key}.so") if (cache_dir() / f"{key}.so").exists()
-                                        else None)
-        if path is None:
-            return None
-        found.append((name, path))
-    return found or None
+    return rows if rows and all(len(r) == 3 for r in rows) else None
+
+
+def _upgraded(up: str) -> str | None:
+    """The upgrade build ``up`` (a library key, or "-" for none) when the cache has it."""
+    lib = cache_dir() / f"{up}.so"
+    return str(lib) if up != "-" and lib.exists() else None
+
+
+def _present(key: str) -> bool:
+    """The library of ``key`` is loaded, being prefetched or on disk (without waiting for a prefetch)."""
+    return key in _loaded or key in _inflight or (cache_dir() / f"{key}.so").exists()
 
 
 def cached_by_source(skey: str) -> bool:
     """Whether ``skey``'s libraries are in the cache (then :func:`compile_library_by_source` loads them without a
     build)."""
-    return _referenced(skey, wait=False) is not None
+    rows = _reference_rows(skey)
+    return rows is not None and all(_upgraded(up) or _present(key) for _name, key, up in rows)
 
 
 def prefetch(fs: list[ca.Function], label: str | None = None) -> None:
@@ -202,7 +198,7 @@ def prefetch(fs: list[ca.Function], label: str | None = None) -> None:
     for f in fs:
         key = _unit_key([f], CFLAGS)
         with _lock:
-            if key in _loaded or key in _inflight or (cache_dir() / f"{key}.so").exists():
+            if _present(key):
                 continue
             if _pool is None:
                 _pool = ThreadPoolExecutor(max_workers=max(1, (os.cpu_count() or 2) - 1),
@@ -235,11 +231,9 @@ def compile_library(fs: list[ca.Function], optimize: str = "-O2", upgrade: str |
     libs: dict[int, str] = {}  # unit -> library path
     missing = []
     for u, unit in enumerate(units):
-        if up_flags is not None:
-            up_lib = cache_dir() / f"{_unit_key(unit, up_flags)}.so"
-            if up_lib.exists():
-                libs[u] = str(up_lib)
-                continue
+        if up_flags is not None and (up_lib := _upgraded(_unit_key(unit, up_flags))):
+            libs[u] = up_lib
+            continue
         path = _cached(_unit_key(unit, flags))
         if path is not None:
             libs[u] = path

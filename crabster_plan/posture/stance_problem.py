@@ -466,25 +466,25 @@ def stance_model(robot: Robot, profile: CurrentProfile = UNIFORM) -> StanceModel
     return _MODELS[robot, profile]
 
 
-def bearing_job(problem: StanceProblem, kind: str, from_deg: float, model: StanceModel | None = None,
-                nominal: Stance | None = None):
+def stance_job(problem: StanceProblem, kind: str, key: float, model: StanceModel | None = None,
+               nominal: Stance | None = None):
     """One independent part of a study, runnable in any process: a bearing of the sweep (its speeds in order,
-    each warm-started from the previous) or of the endurance study (``kind`` "sweep", "endurance",
-    ``from_deg`` the bearing), or one case or grid (``kind`` "case", "grid", ``from_deg`` its index)."""
+    each warm-started from the previous) or of the endurance study (``kind`` "sweep", "endurance", ``key`` the
+    bearing from_deg [deg]), or one case or grid (``kind`` "case", "grid", ``key`` its index)."""
     model = stance_model(problem.robot, problem.profile) if model is None else model
     nominal = nominal_stance(model, problem.height, problem.reach) if nominal is None else nominal
     if kind == "case":
-        case = problem.cases[int(from_deg)]
+        case = problem.cases[int(key)]
         c = replace(problem.conditions, current=tuple(current_from(case.speed, case.from_deg)))
         return CaseResult(case, c, evaluate_stance(model, nominal, c),
                           optimise_stance(model, c, case.objective, **_options(problem)))
     if kind == "grid":
-        return solve_grid(problem, problem.grids[int(from_deg)], model, nominal)
+        return solve_grid(problem, problem.grids[int(key)], model, nominal)
     if kind == "sweep":
-        return stance_current_sweep(model, problem.sweep.speeds, [from_deg + 180.0], nominal,
+        return stance_current_sweep(model, problem.sweep.speeds, [key + 180.0], nominal,
                                     problem.sweep.objective, conditions=problem.conditions, **_options(problem))
     e = problem.endurance
-    return endurance(model, from_deg + 180.0, nominal, conditions=problem.conditions, max_speed=e.max_speed,
+    return endurance(model, key + 180.0, nominal, conditions=problem.conditions, max_speed=e.max_speed,
                      tolerance=e.tolerance, **_options(problem))
 
 
@@ -516,7 +516,7 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
         _progress(label(*jobs[i]), k, total, t0, progress)
 
     phase(f"postures: {total} parts of the stance study in {min(workers, total)} process(es)", progress)
-    done = dict(zip(jobs, run_jobs(bearing_job, [(problem, *job) for job in jobs], workers, finished), strict=True))
+    done = dict(zip(jobs, run_jobs(stance_job, [(problem, *job) for job in jobs], workers, finished), strict=True))
     results = [done[("case", k)] for k in range(len(problem.cases))]
     grids = [done[("grid", k)] for k in range(len(problem.grids))]
     rows = []
