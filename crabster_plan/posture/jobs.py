@@ -67,5 +67,5 @@ class worker_pool:  # noqa: N801 (used like a function: ``with worker_pool(n) as
             p.join(5)
             if p.is_alive():  # still starting up on a loaded machine, or stuck in C code: SIGKILL
                 p.kill()
-                p.join(5)
+                p.join()  # a killed process always ends; on a loaded machine the kernel may take over 5 s
         return False
