@@ -26,6 +26,14 @@ stock toppra               what a user writes: ``JointVelocityConstraint`` + ``J
                            then its default output, ``ParametrizeSpline`` (what ``compute_trajectory`` does
                            after the parameterization), timed apart
 stock: callback            ``JointTorqueConstraint.compute_constraint_params`` alone (the 3 (N+1) callbacks)
+stock, fast callback       the stock case with the fastest single-state callback this package has: the
+                           compiled function's zero-copy buffer (:class:`~crabster_plan.model.compiled.
+                           Batched` on one state), so the gap left is toppra's per-point Python loop
+toppra, vectorised rows    stock ``TOPPRA`` + ``compute_parameterization`` + ``ParametrizeSpline`` on the same
+                           rows as ours, computed by one batched call (``canonical_coefficients``) and handed
+                           to toppra as a precomputed constraint (:class:`~crabster_plan.motion.retime.
+                           ArrayConstraint`): the fairest stock baseline, on par with ours in speed; what
+                           it lacks is the fine-grid check (its spline output exceeds the torque limit)
 reference                  toppra with ``JointVelocityConstraint`` and ``JointAccelerationConstraint``
                            (:data:`REF_ACCELERATION` rad/s^2 on every joint, representative) only, same path
                            and grid, parameterization and spline timed like the stock case
@@ -154,7 +162,7 @@ def _bench(output_dir: Path, s) -> Path:
     import toppra.algorithm as ta
     import toppra.constraint as tc
 
-    from crabster_plan.motion.retime import canonical_coefficients, joint_path, retime
+    from crabster_plan.motion.retime import ArrayConstraint, canonical_coefficients, joint_path, retime
 
     started = datetime.now().astimezone()
     load_start = os.getloadavg()
@@ -180,9 +188,19 @@ def _bench(output_dir: Path, s) -> Path:
     def inv_dyn(q, qd, qdd):  # the per-grid-point callback a toppra user writes
         return np.asarray(f_id(q, qd, qdd, zero3, gravity, 0.0)).ravel()
 
-    def torque_constraint():
-        return tc.JointTorqueConstraint(inv_dyn, np.vstack([-torque_lim, torque_lim]).T, np.zeros(n),
+    one_state = Batched(f_id)
+
+    def inv_dyn_fast(q, qd, qdd):  # the same values through the zero-copy buffer (no DM conversion)
+        return one_state(q, qd, qdd, zero3, gravity, 0.0)[0][:, 0]
+
+    def torque_constraint(callback=inv_dyn):
+        return tc.JointTorqueConstraint(callback, np.vstack([-torque_lim, torque_lim]).T, np.zeros(n),
                                         discretization_scheme=tc.DiscretizationType.Interpolation)
+
+    def vectorised_rows():  # ours' rows a u + b x + c <= g, both signs, one batched call
+        a, b, c = canonical_coefficients(model, path, ss, gravity)
+        return ArrayConstraint(np.hstack([a, -a]), np.hstack([b, -b]), np.hstack([c, -c]),
+                               np.concatenate([torque_lim, torque_lim]))
 
     last: dict[str, Any] = {}
 
@@ -209,6 +227,9 @@ def _bench(output_dir: Path, s) -> Path:
 
     stock_param, stock_spline = toppra_run(
         "stock", lambda: [tc.JointVelocityConstraint(vel_lim), torque_constraint()])
+    fast_param, fast_spline = toppra_run(
+        "fast", lambda: [tc.JointVelocityConstraint(vel_lim), torque_constraint(inv_dyn_fast)])
+    vec_param, vec_spline = toppra_run("vec", lambda: [tc.JointVelocityConstraint(vel_lim), vectorised_rows()])
     ref_param, ref_spline = toppra_run(
         "ref", lambda: [tc.JointVelocityConstraint(vel_lim),
                         tc.JointAccelerationConstraint(np.full(n, REF_ACCELERATION))])
@@ -218,7 +239,8 @@ def _bench(output_dir: Path, s) -> Path:
 
     cases: list[tuple[str, Callable[[], None]]] = [
         ("ours", ours), ("ours_env", ours_env), ("ours_coef", ours_coef), ("stock", stock_param),
-        ("stock_spline", stock_spline), ("stock_callback", stock_callback), ("ref", ref_param),
+        ("stock_spline", stock_spline), ("stock_callback", stock_callback), ("fast", fast_param),
+        ("fast_spline", fast_spline), ("vec", vec_param), ("vec_spline", vec_spline), ("ref", ref_param),
         ("ref_spline", ref_spline)]
     for _, fn in cases:  # warm-up
         fn()
@@ -233,8 +255,15 @@ def _bench(output_dir: Path, s) -> Path:
                   f"{1e3 * samples['stock'][-1]:.1f} ms, reference {1e3 * samples['ref'][-1]:.1f} ms")
     med = {k: 1e3 * statistics.median(v) for k, v in samples.items()}  # [ms]
     speedup = statistics.median(a / b for a, b in zip(samples["stock"], samples["ours"], strict=True))
-    speedup_full = statistics.median(
-        (a + b) / c for a, b, c in zip(samples["stock"], samples["stock_spline"], samples["ours"], strict=True))
+
+    def ratio(num: Sequence[str], den: str) -> float:
+        """Median over runs of (sum of the ``num`` cases) / ``den``."""
+        return statistics.median(sum(samples[k][r] for k in num) / samples[den][r] for r in range(repeats))
+
+    speedup_full = ratio(("stock", "stock_spline"), "ours")
+    speedups = {  # every baseline's whole parameterization + spline output against ours, both envelope cases
+        f"speedup_{base}_vs_{case}": ratio((base, base + "_spline"), case)
+        for base in ("stock", "fast", "vec") for case in ("ours", "ours_env")}
 
     # durations and limits
     res, res_env = last["ours"], last["ours_env"]
@@ -248,6 +277,13 @@ def _bench(output_dir: Path, s) -> Path:
     stock_traj = last["stock_traj"]
     T_stock_spline = float(stock_traj.duration) if stock_traj is not None else math.nan
     T_ref = grid_duration(last["ref"][1])
+    T_fast, T_vec = grid_duration(last["fast"][1]), grid_duration(last["vec"][1])
+    vec_traj = last["vec_traj"]
+    if vec_traj is not None:
+        tv = np.linspace(0.0, float(vec_traj.duration), SAMPLES_PER_INTERVAL * N + 1)
+        vec_ratio = _worst_ratio(model, vec_traj(tv).T, vec_traj(tv, 1).T, vec_traj(tv, 2).T, torque_lim)[0]
+    else:
+        vec_ratio = math.nan
     agreement = abs(T_stock - T_ours) / T_ours
     agreement_spline = abs(T_stock_spline - T_ours) / T_ours
 
@@ -279,9 +315,15 @@ def _bench(output_dir: Path, s) -> Path:
         "stock_parameterization_ms": med["stock"], "stock_spline_ms": med["stock_spline"],
         "stock_callback_ms": med["stock_callback"], "reference_vel_acc_ms": med["ref"],
         "reference_vel_acc_spline_ms": med["ref_spline"],
+        "fast_callback_parameterization_ms": med["fast"], "fast_callback_spline_ms": med["fast_spline"],
+        "vectorised_parameterization_ms": med["vec"], "vectorised_spline_ms": med["vec_spline"],
         "speedup_vs_stock_parameterization": speedup, "speedup_vs_stock_with_spline": speedup_full,
+        **speedups,
         "duration_ours_s": T_ours, "duration_ours_envelope_s": T_env, "duration_stock_s": T_stock,
         "duration_stock_spline_s": T_stock_spline, "duration_reference_s": T_ref,
+        "duration_fast_callback_s": T_fast, "duration_vectorised_s": T_vec,
+        "duration_rel_diff_vectorised": abs(T_vec - T_ours) / T_ours,
+        "torque_ratio_vectorised_spline": vec_ratio,
         "duration_rel_diff": agreement, "duration_rel_diff_spline": agreement_spline,
         "torque_ratio_stock_spline": stock_ratio, "torque_ratio_ours_fine": ours_fine,
         "torque_ratio_ours_check": ours_check,
@@ -306,7 +348,7 @@ def _render(info: dict[str, str], quick: bool, m: dict[str, Any], samples: dict[
              f"`bench_retime`{' (quick)' if quick else ''}: `{ROBOT_FILE}` ({m['dof']} DOF), a {m['knots']}-knot "
              f"minimum-jerk path with a detour between the postures of `{PROBLEM_FILE}`, {N} grid points, still "
              f"water, {m['repeats']} timed runs (medians, cases in turns). Methodology: docstring of "
-             "`crabster_plan/bench_retime.py`.", "",
+             "`crabster_plan/bench/retime.py`.", "",
              "## Machine", "", *_table(("item", "value"), list(info.items())), "",
              "The machine is shared and BLAS threads are not pinned (numpy is imported before the benchmark "
              "runs): a load average near or above the cpu count means other work competed for the cores.", "",
@@ -325,7 +367,12 @@ def _render(info: dict[str, str], quick: bool, m: dict[str, Any], samples: dict[
              f"- {_verdict(bool(m['ours_valid']) and m['torque_ratio_ours_fine'] <= 1 + 1e-3)} ours satisfies "
              f"the torque limits: worst |tau|/limit {m['torque_ratio_ours_fine']:.6f} on {SAMPLES_PER_INTERVAL} "
              f"samples per grid interval ({m['torque_ratio_ours_check']:.6f} on its own check grid); toppra's "
-             f"spline output reaches {m['torque_ratio_stock_spline']:.6f}", ""]
+             f"spline output reaches {m['torque_ratio_stock_spline']:.6f}",
+             f"- fair baselines (no target): toppra with the fastest single-state callback is "
+             f"{_num(m['speedup_fast_vs_ours'])} x our time, toppra fed our rows by one batched call "
+             f"{_num(m['speedup_vec_vs_ours'])} x; against ours with the envelope (the CLI default) "
+             f"{_num(m['speedup_fast_vs_ours_env'])} x and {_num(m['speedup_vec_vs_ours_env'])} x. The gain over "
+             "them is exactness (below), not speed", ""]
     rows = [
         ("ours, `retime(envelope=False)`", "ours_ms", "ours"),
         ("ours, `retime(envelope=True)`", "ours_envelope_ms", "ours_env"),
@@ -333,6 +380,10 @@ def _render(info: dict[str, str], quick: bool, m: dict[str, Any], samples: dict[
         ("stock toppra: `TOPPRA` + `compute_parameterization`", "stock_parameterization_ms", "stock"),
         ("stock toppra: `ParametrizeSpline` output", "stock_spline_ms", "stock_spline"),
         ("stock toppra: callback coefficients alone", "stock_callback_ms", "stock_callback"),
+        ("toppra, fast single-state callback: parameterization", "fast_callback_parameterization_ms", "fast"),
+        ("toppra, fast single-state callback: spline output", "fast_callback_spline_ms", "fast_spline"),
+        ("toppra, vectorised rows: coefficients + parameterization", "vectorised_parameterization_ms", "vec"),
+        ("toppra, vectorised rows: spline output", "vectorised_spline_ms", "vec_spline"),
         ("reference (velocity + acceleration only): parameterization", "reference_vel_acc_ms", "ref"),
         ("reference: `ParametrizeSpline` output", "reference_vel_acc_spline_ms", "ref_spline"),
     ]
@@ -343,13 +394,29 @@ def _render(info: dict[str, str], quick: bool, m: dict[str, Any], samples: dict[
               f"Speed-up: median over runs of stock / ours; stock parameterization only "
               f"{_num(m['speedup_vs_stock_parameterization'])} x, with its spline output "
               f"{_num(m['speedup_vs_stock_with_spline'])} x. The stock case calls the compiled inverse dynamics "
-              f"3 x {N + 1} times from Python.", ""]
+              f"3 x {N + 1} times from Python.", "",
+              "### What the gain is, against each baseline", "",
+              "Each baseline's parameterization plus its spline output, divided by our whole `retime` call (which "
+              "also builds the trajectory and checks it with the exact model on a fine grid); median over runs. "
+              "The CLI runs with the torque-speed envelope by default, which no toppra constraint has.", "",
+              *_table(("baseline", "vs ours, no envelope", "vs ours, envelope (CLI default)"),
+                      [(label, f"{_num(m[f'speedup_{b}_vs_ours'])} x", f"{_num(m[f'speedup_{b}_vs_ours_env'])} x")
+                       for label, b in (("stock toppra, CasADi callback (what a user writes)", "stock"),
+                                        ("toppra, fast single-state callback", "fast"),
+                                        ("toppra, vectorised rows (the same rows as ours)", "vec"))]), "",
+              "Against toppra fed the same rows by one batched call, the speed is on par: the gain is not speed "
+              "but exactness. Our trajectory holds the torque limit on the fine grid "
+              f"({m['torque_ratio_ours_fine']:.6f} x), where toppra's spline output through the same grid "
+              f"reaches {m['torque_ratio_vectorised_spline']:.6f} x (vectorised rows) and "
+              f"{m['torque_ratio_stock_spline']:.6f} x (stock), and ours adds the envelope and the current.", ""]
     lines += ["## Durations", "",
               *_table(("method", "duration [s]"),
                       [("ours, no envelope", f"{m['duration_ours_s']:.6f}"),
                        ("ours, with the torque-speed envelope", f"{m['duration_ours_envelope_s']:.6f}"),
                        ("stock toppra, grid profile", f"{m['duration_stock_s']:.6f}"),
                        ("stock toppra, spline output", f"{m['duration_stock_spline_s']:.6f}"),
+                       ("toppra, fast single-state callback, grid profile", f"{m['duration_fast_callback_s']:.6f}"),
+                       ("toppra, vectorised rows, grid profile", f"{m['duration_vectorised_s']:.6f}"),
                        (f"reference (velocity, {REF_ACCELERATION:g} rad/s^2 acceleration)",
                         f"{m['duration_reference_s']:.6f}")]), "",
               f"Relative difference ours / stock: {m['duration_rel_diff']:.2e} (grid profile), "

@@ -199,5 +199,13 @@ def test_bench_retime_quick_smoke(tmp_path):
     assert values["ours_ms"] > 0 and values["stock_parameterization_ms"] > 0
     assert values["duration_ours_s"] > 0 and values["duration_rel_diff"] < 1e-2
     assert values["ours_valid"] == 1
+    # the fair baselines impose the same rows: the same grid profile as the stock callback's, to roundoff
+    for key in ("duration_fast_callback_s", "duration_vectorised_s"):
+        assert values[key] == pytest.approx(values["duration_stock_s"], rel=1e-9), key
+    assert values["duration_rel_diff_vectorised"] < 1e-6
+    # toppra's spline through the grid leaves the limit between the points; ours is checked there
+    assert values["torque_ratio_vectorised_spline"] > 1.01 and values["torque_ratio_ours_fine"] <= 1 + 1e-3
+    for key in ("speedup_stock_vs_ours", "speedup_fast_vs_ours", "speedup_vec_vs_ours", "speedup_vec_vs_ours_env"):
+        assert math.isfinite(values[key]) and values[key] > 0, key
     for section in ("## Machine", "toppra", "load average", "## Targets", "## Timings", "## Durations"):
         assert section in md
