@@ -82,6 +82,14 @@ baseline                   the formulation a user writes first, on the same rear
                            minimum-jerk initial guess as ours (torques by inverse dynamics). Each timed run builds
                            a new ``Opti`` (build timed apart) and solves it, right after one timed solve of ours:
                            the speed-up is the median of the per-run ratios
+competent baseline         the same problem as someone who knows CasADi writes it (not in quick runs):
+                           implicit dynamics (accelerations and torques are variables at knots and midpoints,
+                           ``inverse_dynamics(q, qd, qdd) = tau`` a constraint; no ``M^-1``), one SX function
+                           per knot and one per interval, ``map`` over the grid, the NLP expanded to one SX graph
+                           (``expand``, faster here than MX with mapped SX functions), Hermite-Simpson in the
+                           same compressed form, same objective, bounds, guess and IPOPT options. Built once
+                           (timed), solved once (timed, "first"), then re-solved ``min(repeats, 3)`` times with
+                           the solver kept, each right after one timed solve of ours
 =========================  =================================================================================
 """
 
@@ -976,6 +984,135 @@ def _bench_baseline(problem: Any, repeats: int) -> BaselineSolve:
                          _lowest_point(problem, X[:problem.n, :]))
 
 
+# -- a competent formulation ----------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class CompetentSolve:
+    """The expert's formulation of the rear-leg OCP: built once, solved ``1 + len(ours_s)`` times."""
+
+    nx: int
+    ng: int
+    build_s: float  # SX functions, map, nlpsol (its expansion to SX included)
+    first_s: float  # the first solve of the new solver
+    call_s: float  # median of the re-solves with the solver kept
+    call_lo: float
+    call_hi: float
+    iterations: int
+    status: str
+    success: bool
+    objective: float
+    drag: float
+    effort: float
+    evals: dict[str, float]
+    ours_s: list[float]  # our solve() timed right before each re-solve
+    ratios: list[float]  # per-run competent re-solve / ours
+    lowest_z: float  # lowest leg point [m, body frame] of its solution (knots)
+
+
+def _competent_baseline(problem: Any) -> dict[str, Any]:
+    """The rear-leg OCP as someone who knows CasADi writes it (module docstring, "competent baseline").
+
+    Implicit dynamics: accelerations are variables at knots and midpoints and the torques are the inverse
+    dynamics' outputs, bounded as constraints (no ``M^-1``); per-knot and per-interval SX functions,
+    ``map`` over the grid, the NLP expanded to one SX graph; Hermite-Simpson in separated form."""
+
+    p = problem
+    n, N, T = p.n, p.intervals, p.duration
+    if T is None or p.scheme != "hermite_simpson" or p.via or not p.rest_to_rest \
+            or p.start.q is None or p.goal.q is None:
+        raise ValueError("the baseline handles fixed-duration, rest-to-rest Hermite-Simpson problems between "
+                         "two postures only")
+    model = LegModel(p.robot, p.leg, p.quadrature, water=p.water, still_water=not np.any(p.environment.flow))
+    flow, g, eps = ca.DM(p.environment.flow), ca.DM(p.environment.gravity), p.eps
+    w = {t.name: t.weight for t in p.objective}
+    h = T / N
+    q, v, a = (ca.SX.sym(x, n) for x in "qva")
+    tau = model.inverse_dynamics(q, v, a, flow, g, eps)
+    power = ca.dot(v, model.fluid_torque(q, v, flow, eps)[3])
+    point = ca.Function("point", [q, v, a], [tau, power])  # torque, drag power
+    q1, v1, a1, am = (ca.SX.sym(x, n) for x in ("q1", "v1", "a1", "am"))
+    qm = (q + q1) / 2 + h / 8 * (v - v1)
+    vm = (v + v1) / 2 + h / 8 * (a - a1)
+    defect = ca.vertcat(q1 - q - h / 6 * (v + 4 * vm + v1), v1 - v - h / 6 * (a + 4 * am + a1))
+    interval = ca.Function("interval", [q, v, a, q1, v1, a1, am], [defect, qm, vm])
+
+    sizes = (n * (N + 1),) * 3 + (n * N, n * (N + 1), n * N)
+    x = ca.MX.sym("x", sum(sizes))
+    Q, V, A, Am, U, Um = (ca.reshape(part, n, -1) for part in ca.vertsplit(x, list(np.cumsum((0, *sizes)))))
+    D, Qm, Vm = interval.map(N)(Q[:, :-1], V[:, :-1], A[:, :-1], Q[:, 1:], V[:, 1:], A[:, 1:], Am)
+    tau_k, pk = point.map(N + 1)(Q, V, A)
+    tau_m, pm = point.map(N)(Qm, Vm, Am)
+    ek, em = ca.sum1(U * U), ca.sum1(Um * Um)
+
+    def simpson(knots: Any, mids: Any) -> Any:
+        return h / 6 * (ca.sum2(knots[:, :-1]) + 4 * ca.sum2(mids) + ca.sum2(knots[:, 1:]))
+
+    drag, effort = simpson(pk, pm), simpson(ek, em)
+    objective = w.get("drag_energy", 0.0) * drag + w.get("effort", 0.0) * effort
+    gvec = ca.vertcat(ca.vec(D), ca.vec(tau_k - U), ca.vec(tau_m - Um))  # implicit dynamics: ID(q, qd, qdd) = u
+    tb = np.asarray(p.torque_bounds * p.torque_margin, float)
+    lbg = np.zeros(gvec.size1())
+    lower, upper = (np.asarray(b, float) for b in p.q_bounds)
+    vb = np.asarray(p.velocity_bounds, float)
+    q0, qN = np.array(p.start.q), np.array(p.goal.q)
+    lb = [np.tile(lower, (N + 1, 1)).T, np.tile(-vb, (N + 1, 1)).T]
+    ub = [np.tile(upper, (N + 1, 1)).T, np.tile(vb, (N + 1, 1)).T]
+    for bounds in (lb, ub):  # rest to rest between the two postures
+        bounds[0][:, 0], bounds[0][:, -1] = q0, qN
+        bounds[1][:, [0, -1]] = 0.0
+    free = np.full(n * (2 * N + 1), np.inf)
+    torque = np.tile(tb, 2 * N + 1)
+    lbx = np.concatenate([lb[0].ravel("F"), lb[1].ravel("F"), -free, -torque])
+    ubx = np.concatenate([ub[0].ravel("F"), ub[1].ravel("F"), free, torque])
+    tk = np.linspace(0.0, T, N + 1)
+    Qk, Vk, Ak = quintic_guess([(0.0, q0), (T, qN)], tk)
+    Qmid, Vmid, Amid = quintic_guess([(0.0, q0), (T, qN)], (tk[:-1] + tk[1:]) / 2)
+    inv = model.inverse_dynamics
+    Uk, Umid = (np.asarray(inv(*z, flow, g, eps)) for z in ((Qk, Vk, Ak), (Qmid, Vmid, Amid)))
+    x0 = np.concatenate([np.asarray(M, float).ravel("F") for M in (Qk, Vk, Ak, Amid, Uk, Umid)])
+    solver = ca.nlpsol("competent", "ipopt", {"x": x, "f": objective, "g": gvec},
+                       {"expand": True, "print_time": False,
+                        "ipopt": {"tol": 1e-8, "mu_strategy": "adaptive", "max_iter": BASELINE_MAX_ITER,
+                                  "print_level": 0, "sb": "yes"}})
+    terms = ca.Function("terms", [x], [objective, drag, effort])
+    return {"solver": solver, "args": {"x0": x0, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": lbg}, "terms": terms}
+
+
+def _bench_competent(problem: Any, repeats: int) -> CompetentSolve:
+    """Build the competent formulation once (timed), solve it once (timed, "first"), then ``repeats`` re-solves
+    with the solver kept, each right after one timed solve of ours."""
+
+    tr = Transcription(problem)
+    _solve_once(tr)
+    t0 = time.perf_counter()
+    b = _competent_baseline(problem)
+    build = time.perf_counter() - t0
+    solver, args = b["solver"], b["args"]
+    t0 = time.perf_counter()
+    solver(**args)
+    first = time.perf_counter() - t0
+    walls, ours, evals = [], [], {k: [] for k in EVAL_KEYS}
+    for r in range(repeats):
+        ours.append(_solve_once(tr)[0])
+        t0 = time.perf_counter()
+        res = solver(**args)
+        walls.append(time.perf_counter() - t0)
+        stats = solver.stats()
+        for k in EVAL_KEYS:
+            evals[k].append(float(stats.get(f"t_wall_{k}", float("nan"))))
+        _progress(f"competent baseline run {r + 1}/{repeats}: re-solve {walls[-1]:.3f} s, "
+                  f"{stats.get('iter_count')} iterations, {stats.get('return_status')}; ours {ours[-1]:.3f} s in "
+                  "the same turn", "solve")
+    objective, drag, effort = (float(v) for v in b["terms"](res["x"]))
+    n, N = problem.n, problem.intervals
+    Q = np.asarray(res["x"]).ravel()[:n * (N + 1)].reshape(N + 1, n).T
+    med = statistics.median
+    return CompetentSolve(int(solver.size1_in("x0")), int(solver.size1_in("lbg")), build, first, med(walls),
+                          min(walls), max(walls), int(stats.get("iter_count", -1)), str(stats.get("return_status")),
+                          bool(stats.get("success")), objective, drag, effort, {k: med(v) for k, v in evals.items()},
+                          ours, [c / o for c, o in zip(walls, ours, strict=True)], _lowest_point(problem, Q))
+
+
 # -- model build in fresh processes ----------------------------------------------------------------------
 
 def _solve_child_main() -> None:
@@ -1080,6 +1217,7 @@ def bench_solve(output_dir: Path, s: Settings) -> Path:
                                                      repeats)[0][0]
     rear_lowest = _lowest_point(rear, rear_sol.q)
     baseline = _bench_baseline(rear, base_repeats)
+    competent = None if s.quick else _bench_competent(rear, base_repeats)
 
     build_problems = [rear] if s.quick else [rear, forward]
     build_repeats = 1 if s.quick else min(s.repeats, BUILD_REPEATS)
@@ -1094,7 +1232,7 @@ def bench_solve(output_dir: Path, s: Settings) -> Path:
             "load average (1 min) at start / end": f"{load_start[0]:.2f} / {os.getloadavg()[0]:.2f}",
             "wall time of the benchmark": f"{(datetime.now().astimezone() - started).total_seconds():.0f} s"}
     md = _render_solve(info, s, repeats, rear, rear_case, forward_case, scaling, baseline, rear_lowest,
-                       build_rows, build_repeats)
+                       build_rows, build_repeats, competent)
 
     path = Path(output_dir) / "bench_solve.md"
     kept = strokes_section(path)  # `bench stroke`'s section of the file: the two benchmarks stay consistent
@@ -1125,7 +1263,8 @@ def _evals_row(c_evals: dict[str, float], ipopt_s: float) -> list[str]:
 
 def _render_solve(info: dict[str, str], s: Settings, repeats: int, rear: Any, rear_case: SolveCase,
                   forward_case: SolveCase | None, scaling: list[SolveCase], b: BaselineSolve, rear_lowest: float,
-                  builds: list[tuple[Any, dict[str, dict[str, float]]]], build_repeats: int) -> str:
+                  builds: list[tuple[Any, dict[str, dict[str, float]]]], build_repeats: int,
+                  competent: CompetentSolve | None = None) -> str:
     med = statistics.median
     ratio = med(b.ratios)
     ratio_of_medians = b.call_s / rear_case.call_s
@@ -1194,6 +1333,8 @@ def _render_solve(info: dict[str, str], s: Settings, repeats: int, rear: Any, re
                        "ms per iteration", "drag energy [J]", "effort [N^2 m^2 s]", "status"), srows), ""]
     erows = [(c.label, *_evals_row(c.evals, c.ipopt_s)) for c in solved]
     erows.append((f"baseline `Opti` ({rear.name})", *_evals_row(b.evals, b.call_s)))
+    if competent is not None:
+        erows.append((f"competent baseline, re-solve ({rear.name})", *_evals_row(competent.evals, competent.call_s)))
     lines += ["## Where the solve time goes", "",
               "Wall seconds per solve (medians) in each NLP function as IPOPT's statistics report them; the "
               "last column is the rest of the call (IPOPT's own work, MUMPS, and for the baseline the "
@@ -1252,6 +1393,12 @@ def _render_solve(info: dict[str, str], s: Settings, repeats: int, rear: Any, re
                   ("baseline: `Opti`, MX, explicit M^-1 dynamics", str(b.nx), str(b.ng), _num(b.build_s),
                    _num(b.call_s), str(b.iterations), f"{b.objective:.6g}", f"{b.drag:.6g}", f"{b.effort:.6g}",
                    _num(b.lowest_z), b.status)]
+    c = competent
+    if c is not None:
+        bench_rows.append(("competent: implicit dynamics, SX per point and interval, `map`, expanded to SX, "
+                           "re-solved with the solver kept", str(c.nx), str(c.ng), _num(c.build_s), _num(c.call_s),
+                           str(c.iterations), f"{c.objective:.6g}", f"{c.drag:.6g}", f"{c.effort:.6g}",
+                           _num(c.lowest_z), c.status))
     bound = "none" if seabed_bound is None else f"{_num(seabed_bound)} m"
     lines += ["## Baseline: the straightforward formulation (rear leg)", "",
               f"The same problem as `{REAR_PROBLEM}`: start, goal, {rear.duration:g} s, rest to rest, joint limits "
@@ -1275,6 +1422,19 @@ def _render_solve(info: dict[str, str], s: Settings, repeats: int, rear: Any, re
               + "; ".join(f"{_num(o)} / {_num(r * o)} ({r:.1f} x)" for o, r in zip(b.ours_s, b.ratios, strict=True))
               + f". Speed-up, median of per-run ratios: {ratio:.1f} x; ratio of medians (baseline / ours in the "
               f"solve-time section): {ratio_of_medians:.1f} x. Drag energies differ by {agree:.1e} (relative).", ""]
+    if c is not None:
+        c_agree = abs(c.drag - b.drag) / abs(b.drag)
+        lines += [f"The competent formulation (module docstring) is built once in {_num(c.build_s)} s (most of it "
+                  f"CasADi expanding the NLP and its Hessian to SX), solved first in {_num(c.first_s)} s, then "
+                  f"re-solved with the solver kept: {_num(c.call_s)} s median ({_num(c.call_lo)} to "
+                  f"{_num(c.call_hi)} s), {c.iterations} iterations. Ours is {med(c.ratios):.1f} x faster than "
+                  "its re-solve (median of per-run ratios; per run, ours / competent: "
+                  + "; ".join(f"{_num(o)} / {_num(r * o)}" for o, r in zip(c.ours_s, c.ratios, strict=True))
+                  + f") and {(c.build_s + c.first_s) / rear_case.call_s:.0f} x faster than its build and first "
+                  f"solve. Its drag energy equals the straightforward baseline's to {c_agree:.1e} (relative): the "
+                  "same discrete problem. What is left of the gap is compiled code: the VM evaluates the "
+                  "expanded Hessian (the strip quadrature's second derivatives), ours calls compiled "
+                  "per-point derivatives.", ""]
     return "\n".join(lines)
 
 

@@ -9,9 +9,11 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
 import pytest
 
 from crabster_plan.bench.core import BASELINE_STRIPS, QUADRATURES, RECOMMENDED_LABEL, Settings, run_bench
+from crabster_plan.plan.problem import load_problem
 
 ROBOT_NAMES = ("scara_paper", "cr6000_rear_leg", "cr6000_forward_leg")
 
@@ -197,3 +199,23 @@ def test_bench_cli_phase_keys_fold_progress_inside_a_phase():
             "[####....................]  2/13  sweep from 0°  22.8 s"]
     assert {_phase_key(b) for b in bars} == {"the study's parts"}
     assert _phase_key("postures: writing the tables and figures") == "writing the tables and figures"
+
+
+def test_competent_baseline_reaches_the_straightforward_optimum():
+    """Implicit dynamics with mapped SX functions and explicit M^-1 dynamics in Opti are two transcriptions of the
+    same discrete problem (compressed Hermite-Simpson, the same objective and bounds): the same optimum."""
+    from crabster_plan.bench.core import REAR_PROBLEM, _competent_baseline, _opti_baseline, _problem_path
+
+    problem = load_problem(_problem_path(REAR_PROBLEM), intervals=12)
+    naive = _opti_baseline(problem)
+    sol = naive["opti"].solve()
+    competent = _competent_baseline(problem)
+    res = competent["solver"](**competent["args"])
+    assert competent["solver"].stats()["success"]
+    n, N = problem.n, problem.intervals
+    Q = np.asarray(res["x"]).ravel()[:n * (N + 1)].reshape(N + 1, n).T
+    np.testing.assert_allclose(Q, sol.value(naive["X"])[:n], atol=1e-7)
+    objective, drag, effort = (float(v) for v in competent["terms"](res["x"]))
+    assert drag == pytest.approx(sol.value(naive["drag"]), rel=1e-7)
+    assert effort == pytest.approx(sol.value(naive["effort"]), rel=1e-7)
+    assert objective == pytest.approx(sol.value(naive["objective"]), rel=1e-8)
