@@ -166,6 +166,40 @@ class ExactModels:
         d = np.array([1.0, 0, 0]) if p.motion == "surge" else np.array(p.direction)
         return p.environment.relative_flow(d[:, None] * np.atleast_1d(U)[None, :])
 
+    def surge_steps(self, steps: int) -> ca.Function:
+        """``(U0, h, q_a, qd_a, q_b, qd_b, q_c, qd_c) -> U (1 x steps)``: ``steps`` RK4 steps of the surge speed
+        (:func:`integrate_surge`), the legs' states stacked in the file's order at each step's start ``a``, middle
+        ``b`` and end ``c`` (one column per step). A ``mapaccum`` of one step over the compiled fluid torques, so
+        that a period costs one native call instead of ``16 steps`` Python calls."""
+        cache = self.__dict__.setdefault("_surge_steps", {})
+        if steps not in cache:
+            p = self.problem
+            sizes = [sl.leg.dof for sl in p.legs]
+            d = np.array([1.0, 0, 0]) if p.motion == "surge" else np.array(p.direction)
+            current = np.asarray(p.environment.flow, float)
+            U, h = ca.MX.sym("U"), ca.MX.sym("h")
+            states = [ca.MX.sym(x, sum(sizes)) for x in ("q_a", "qd_a", "q_b", "qd_b", "q_c", "qd_c")]
+
+            def rate(q: ca.MX, qd: ca.MX, u: ca.MX) -> ca.MX:
+                flow = current - d * u  # Environment.relative_flow of the body velocity d u
+                F, row = 0.0, 0
+                for sl, k in zip(p.legs, sizes, strict=True):
+                    R, _ = base_pose(sl.leg)
+                    fl = self.models.of[sl.name].compiled("fluid_torque")(
+                        q[row:row + k], qd[row:row + k], ca.mtimes(ca.DM(R.T), flow), 0.0)
+                    F = F + ca.mtimes(ca.DM(R[0:1, :]), fl[4])
+                    row += k
+                return (F + self.body_hydro(flow, 0.0)[0][0]) / self.m_eff
+
+            a, b, c = states[0:2], states[2:4], states[4:6]
+            k1 = rate(*a, U)
+            k2 = rate(*b, U + 0.5 * h * k1)
+            k3 = rate(*b, U + 0.5 * h * k2)
+            k4 = rate(*c, U + h * k3)
+            step = ca.Function("surge_step", [U, h, *states], [U + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
+            cache[steps] = step.mapaccum("surge_steps", steps, [0], [0])
+        return cache[steps]
+
     def leg_loads(self, name: str, q, qd, qdd, U) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``force, moment`` (3 x K, body frame) and ``tau`` (n x K) of leg ``name``."""
         sl = self.problem.stroke_leg(name)
@@ -293,26 +327,20 @@ def surge_rate(problem: StrokeProblem, ex: ExactModels, q: dict, qd: dict, U: fl
 def integrate_surge(problem: StrokeProblem, sampler, period: float, U0: float, steps: int,
                     ex: ExactModels | None = None) -> tuple[np.ndarray, np.ndarray]:
     """RK4 of ``m_eff dU/dt = F_legs,x + F_body,x`` over one period from ``U0``; ``sampler(times) -> q, qd``
-    (dicts of n x len(times)). Returns ``t`` (steps + 1,) and ``U``."""
+    (dicts of n x len(times)). Returns ``t`` (steps + 1,) and ``U``.
+
+    The legs' states are sampled here; the steps run in one native call (:meth:`ExactModels.surge_steps`)."""
     ex = ex or ExactModels(problem)
     t = np.linspace(0.0, period, steps + 1)
     half = np.linspace(0.0, period, 2 * steps + 1)
     q, qd = sampler(half)
-    U = np.zeros(steps + 1)
-    U[0] = U0
+    names = [sl.name for sl in problem.legs]
+    Q = np.vstack([q[k] for k in names])
+    QD = np.vstack([qd[k] for k in names])
     h = period / steps
-
-    def at(i):
-        return {k: v[:, i] for k, v in q.items()}, {k: v[:, i] for k, v in qd.items()}
-
-    for i in range(steps):
-        a, b, c = at(2 * i), at(2 * i + 1), at(2 * i + 2)
-        k1 = surge_rate(problem, ex, *a, U[i])
-        k2 = surge_rate(problem, ex, *b, U[i] + 0.5 * h * k1)
-        k3 = surge_rate(problem, ex, *b, U[i] + 0.5 * h * k2)
-        k4 = surge_rate(problem, ex, *c, U[i] + h * k3)
-        U[i + 1] = U[i] + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return t, U
+    ends = [Q[:, 0:-1:2], QD[:, 0:-1:2], Q[:, 1::2], QD[:, 1::2], Q[:, 2::2], QD[:, 2::2]]
+    U = np.asarray(ex.surge_steps(steps)(U0, h, *ends)).ravel()
+    return t, np.concatenate([[U0], U])
 
 
 def periodic_surge(problem: StrokeProblem, sampler, period: float, U0: float, steps: int = 120,

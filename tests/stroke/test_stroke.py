@@ -33,9 +33,11 @@ from crabster_plan.stroke.run import (
     baseline_stroke,
     evaluate,
     feathering_joints,
+    integrate_surge,
     motion_of_solution,
     period_mean,
     retime_stroke,
+    surge_rate,
     verify_stroke,
 )
 from crabster_plan.stroke.transcription import StrokeTranscription, canonical_leg, surge_mass
@@ -241,6 +243,35 @@ def test_free_swimming_thrust_equals_body_drag(four_run):
     # m_eff: body mass, its added mass and every leg's mass
     legs = sum(li.mass for leg in p.robot.legs for li in LegModel(p.robot, leg).inertias)
     assert surge_mass(p) == pytest.approx(body.mass + body.added_mass[0] + legs)
+
+
+def test_surge_integration_in_one_native_call_equals_the_loop_over_instants(four_run):
+    """The ``mapaccum`` RK4 of the body speed against RK4 written out in Python over ``surge_rate`` (the loads of
+    one instant through the batched per-leg calls): the same steps, to roundoff."""
+    p, sol, ex, _ = four_run
+    T, steps, U0 = sol.period, 24, float(np.mean(sol.U)) + 0.02
+
+    def sampler(times):
+        m = motion_of_solution(sol)  # the collocation interpolant, periodic
+        idx = np.searchsorted(m.t, times % T * (1 - 1e-15))
+        return ({k: v[:, np.minimum(idx, m.t.size - 1)] for k, v in m.q.items()},
+                {k: v[:, np.minimum(idx, m.t.size - 1)] for k, v in m.qd.items()})
+
+    t, U = integrate_surge(p, sampler, T, U0, steps, ex)
+    q, qd = sampler(np.linspace(0.0, T, 2 * steps + 1))
+    h, u, loop = T / steps, U0, [U0]
+    for i in range(steps):
+        a, b, c = ({k: v[:, j] for k, v in q.items()} for j in (2 * i, 2 * i + 1, 2 * i + 2))
+        qa, qb, qc = ({k: v[:, j] for k, v in qd.items()} for j in (2 * i, 2 * i + 1, 2 * i + 2))
+        k1 = surge_rate(p, ex, a, qa, u)
+        k2 = surge_rate(p, ex, b, qb, u + 0.5 * h * k1)
+        k3 = surge_rate(p, ex, b, qb, u + 0.5 * h * k2)
+        k4 = surge_rate(p, ex, c, qc, u + h * k3)
+        u = u + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        loop.append(u)
+    np.testing.assert_allclose(t, np.linspace(0.0, T, steps + 1))
+    np.testing.assert_allclose(U, loop, rtol=0, atol=1e-13)
+    assert abs(U[-1] - U[0]) > 1e-4  # started off the periodic speed: the integration did move
 
 
 def test_legs_keep_out_of_the_body(four_run):
