@@ -18,6 +18,7 @@ kills the children (``with Drawing() as draw:``); they write only into the run's
 
 from __future__ import annotations
 
+import importlib
 import multiprocessing
 import os
 import sys
@@ -55,6 +56,15 @@ class Drawing:
     def __init__(self, parallel: bool | None = None) -> None:
         self.parallel = parallel_figures() if parallel is None else parallel
         self._running: list[tuple[Any, Any, str]] = []
+
+    def preload(self, *modules: str) -> None:
+        """Import ``modules`` now, before the first child is forked, when figures are drawn in children: each
+        child then starts with them imported (matplotlib costs ~0.4 s per process), and a module the parent
+        imports later anyway (toppra imports pyplot) costs the parent nothing more. In-process drawing imports
+        them where they are used, as before."""
+        if self.parallel:
+            for name in modules:
+                importlib.import_module(name)
 
     def submit(self, label: str, fn: Callable[..., Any], *args: Any, **kwargs: Any) -> None:
         """Draw ``fn(*args, **kwargs)`` (it writes its own files); ``label`` names it in an error."""

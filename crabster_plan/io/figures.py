@@ -61,11 +61,24 @@ def plot_stick_strip(path: str | Path, points: np.ndarray, times: np.ndarray, ti
 
 
 # ---- retimed trajectories -----------------------------------------------------------------------------------
-def plot_retime(out_dir: str | Path, result, names: Sequence[str], title: str = "") -> list[Path]:
+RETIME_FIGURES = ("phase_plane", "retimed_limits")
+
+
+def plot_retime(out_dir: str | Path, result, names: Sequence[str], title: str = "",
+                only: Sequence[str] = RETIME_FIGURES) -> list[Path]:
     """Phase plane (path speed against path position with the limit curves) and torque, speed and
-    torque-speed envelope against their limits, from a :class:`crabster_plan.motion.retime.RetimeResult`."""
+    torque-speed envelope against their limits, from a :class:`crabster_plan.motion.retime.RetimeResult`.
+    ``only``: which of :data:`RETIME_FIGURES` to draw (``<name>.png`` each)."""
     out = Path(out_dir)
     paths = []
+    if "phase_plane" in only:
+        paths.append(_plot_phase_plane(out, result))
+    if "retimed_limits" in only:
+        paths.append(_plot_retimed_limits(out, result, names, title))
+    return paths
+
+
+def _plot_phase_plane(out: Path, result) -> Path:
     fig, ax = plt.subplots(figsize=(8, 4))
     if result.controllable_sd.size:
         ax.fill_between(result.s, 0, result.controllable_sd, color="0.9", label="controllable set (can still stop)")
@@ -76,8 +89,10 @@ def plot_retime(out_dir: str | Path, result, names: Sequence[str], title: str = 
     ax.set_title(f"phase plane (fastest admissible {result.minimum_duration:.4g} s)")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    paths.append(save_figure(fig, out / "phase_plane.png"))
+    return save_figure(fig, out / "phase_plane.png")
 
+
+def _plot_retimed_limits(out: Path, result, names: Sequence[str], title: str) -> Path:
     c = result.check
     t, tau, qd = c["t"], c["tau"], c["qd"]
     lim = result.limits
@@ -109,5 +124,4 @@ def plot_retime(out_dir: str | Path, result, names: Sequence[str], title: str = 
     axes[-1, 0].set_xlabel("time [s]")
     axes[-1, 1].set_xlabel("time [s]")
     fig.suptitle(f"{title + ': ' if title else ''}retimed trajectory against its limits (exact model)")
-    paths.append(save_figure(fig, out / "retimed_limits.png"))
-    return paths
+    return save_figure(fig, out / "retimed_limits.png")

@@ -14,25 +14,39 @@ import numpy as np  # noqa: E402
 
 from crabster_plan.io.figures import plt, save_figure  # noqa: E402
 
-
 # ---- planned trajectories ---------------------------------------------------------------------------------
+TRAJECTORY_FIGURES = ("joints", "torque_breakdown", "water_power")
+
+
 def plot_trajectory(out_dir: str | Path, arrays: dict, names: Sequence[str], title: str,
-                    knot_t: np.ndarray | None = None, limits: dict | None = None) -> list[Path]:
+                    knot_t: np.ndarray | None = None, limits: dict | None = None,
+                    only: Sequence[str] = TRAJECTORY_FIGURES) -> list[Path]:
     """Joint angles, rates and torques; the torque breakdown per joint; the power the water takes.
 
     ``arrays`` as :func:`crabster_plan.plan.export.sample_outputs` returns them (SI units); ``limits`` may hold
-    ``torque`` and ``velocity`` bound arrays [N m, rad/s] drawn as dashed lines."""
+    ``torque`` and ``velocity`` bound arrays [N m, rad/s] drawn as dashed lines. ``only``: which of
+    :data:`TRAJECTORY_FIGURES` to draw (``<name>.png`` each)."""
     out = Path(out_dir)
-    t = arrays["t"]
     limits = limits or {}
     paths = []
+    if "joints" in only:
+        paths.append(_plot_joints(out, arrays, names, title, knot_t, limits))
+    if "torque_breakdown" in only:
+        paths.append(_plot_breakdown(out, arrays, names, title))
+    if "water_power" in only:
+        paths.append(_plot_water_power(out, arrays, title))
+    return paths
+
+
+def _plot_joints(out: Path, arrays: dict, names: Sequence[str], title: str, knot_t, limits: dict) -> Path:
+    t = arrays["t"]
     fig, axes = plt.subplots(3, 1, figsize=(8, 8.5), sharex=True)
     for ax, key, label, scale in ((axes[0], "q", "angle [deg]", 180 / np.pi),
                                   (axes[1], "qd", "rate [deg/s]", 180 / np.pi),
                                   (axes[2], "tau", "torque [N m]", 1.0)):
         for i, nm in enumerate(names):
             line, = ax.plot(t, arrays[key][i] * scale, label=nm)
-            lim = limits.get({"qd": "velocity", "tau": "torque"}.get(key, ""), None)
+            lim = limits.get({"qd": "velocity", "tau": "torque"}.get(key, ""))
             if lim is not None and np.isfinite(lim[i]):
                 for sgn in (1, -1):
                     ax.axhline(sgn * lim[i] * scale, color=line.get_color(), ls=":", lw=0.8)
@@ -43,8 +57,11 @@ def plot_trajectory(out_dir: str | Path, arrays: dict, names: Sequence[str], tit
     axes[0].legend(fontsize=7, ncol=3)
     axes[2].set_xlabel("time [s]")
     fig.suptitle(f"{title}: joint motion (dotted: limits)")
-    paths.append(save_figure(fig, out / "joints.png"))
+    return save_figure(fig, out / "joints.png")
 
+
+def _plot_breakdown(out: Path, arrays: dict, names: Sequence[str], title: str) -> Path:
+    t = arrays["t"]
     n = len(names)
     fig, axes = plt.subplots(n, 1, figsize=(8, 1.9 * n + 1), sharex=True, squeeze=False)
     for i, nm in enumerate(names):
@@ -58,8 +75,11 @@ def plot_trajectory(out_dir: str | Path, arrays: dict, names: Sequence[str], tit
     axes[0, 0].legend(fontsize=7, ncol=5, loc="upper center", bbox_to_anchor=(0.5, 1.5))
     axes[-1, 0].set_xlabel("time [s]")
     fig.suptitle(f"{title}: torque breakdown", y=0.995)
-    paths.append(save_figure(fig, out / "torque_breakdown.png"))
+    return save_figure(fig, out / "torque_breakdown.png")
 
+
+def _plot_water_power(out: Path, arrays: dict, title: str) -> Path:
+    t = arrays["t"]
     fig, ax = plt.subplots(figsize=(8, 3.2))
     ax.plot(t, arrays["water_power"], "C0")
     ax.fill_between(t, 0, arrays["water_power"], color="C0", alpha=0.25)
@@ -68,8 +88,7 @@ def plot_trajectory(out_dir: str | Path, arrays: dict, names: Sequence[str], tit
     ax.set_xlabel("time [s]")
     ax.set_ylabel("qd . D [W]")
     ax.grid(alpha=0.3)
-    paths.append(save_figure(fig, out / "water_power.png"))
-    return paths
+    return save_figure(fig, out / "water_power.png")
 
 
 def plot_comparison(path: str | Path, rows: list[dict], title: str) -> Path:

@@ -45,15 +45,24 @@ def leg_postures(problem: PlanProblem, traj: Trajectory, count: int = 9) -> tupl
     return np.array([np.asarray(f(qs[:, k])) for k in range(count)]), times
 
 
-def write_plots(problem: PlanProblem, traj: Trajectory, verification: Verification, out_dir: Path) -> list[Path]:
+# the plan's figures in two groups of about equal drawing time, each drawn in its own child process
+PLAN_FIGURE_GROUPS = {"motion": ("joints", "water_power"), "breakdown": ("torque_breakdown", "postures")}
+
+
+def write_plots(problem: PlanProblem, traj: Trajectory, verification: Verification, out_dir: Path,
+                group: str | None = None) -> list[Path]:
+    """The plan's figures (``group`` one of :data:`PLAN_FIGURE_GROUPS`, or None for all) into ``out_dir``."""
     from crabster_plan.io.figures import plot_stick_strip
     from crabster_plan.plan.plots import plot_trajectory
 
+    names = [f for g in PLAN_FIGURE_GROUPS.values() for f in g] if group is None else PLAN_FIGURE_GROUPS[group]
     arrays = verification_outputs(problem, verification)
     paths = plot_trajectory(out_dir, arrays, traj.joint_names, problem.name, knot_t=traj.t,
-                            limits={"torque": problem.torque_bounds, "velocity": problem.velocity_bounds})
-    pts, times = leg_postures(problem, traj)
-    paths.append(plot_stick_strip(out_dir / "postures.png", pts, times, problem.name, problem.seabed_z))
+                            limits={"torque": problem.torque_bounds, "velocity": problem.velocity_bounds},
+                            only=names)
+    if "postures" in names:
+        pts, times = leg_postures(problem, traj)
+        paths.append(plot_stick_strip(out_dir / "postures.png", pts, times, problem.name, problem.seabed_z))
     return paths
 
 
@@ -73,8 +82,10 @@ def retime_path(model: LegModel, knots_q: np.ndarray, flow, gravity, out_dir: Pa
                  envelope=envelope, torque_limits=torque_limits, velocity_limits=velocity_limits)
     export_retimed(model, res, flow, gravity, out_dir, dt=dt, meta=meta)
     if plots:
-        (draw or Drawing(parallel=False)).submit("the retimed path's figures", _plot_retime, out_dir, res,
-                                                 model.leg.joint_names, (meta or {}).get("problem_name", ""))
+        draw = draw or Drawing(parallel=False)
+        for figure in ("retimed_limits", "phase_plane"):  # one child each: they are drawn after the retiming
+            draw.submit(f"the retimed path's figure {figure}", _plot_retime, out_dir, res, model.leg.joint_names,
+                        (meta or {}).get("problem_name", ""), (figure,))
     s = res.summary()
     print(f"  retimed ({gridpoints} grid points): {res.duration:.4g} s (fastest {res.minimum_duration:.4g} s); "
           f"worst ratios torque {_ratio(s['worst_torque_ratio'])}, speed {_ratio(s['worst_speed_ratio'])}"
@@ -83,10 +94,10 @@ def retime_path(model: LegModel, knots_q: np.ndarray, flow, gravity, out_dir: Pa
     return res
 
 
-def _plot_retime(out_dir: Path, res, names, title: str) -> None:
+def _plot_retime(out_dir: Path, res, names, title: str, only: tuple[str, ...]) -> None:
     from crabster_plan.io.figures import plot_retime  # matplotlib: imported where the figure is drawn
 
-    plot_retime(out_dir, res, names, title)
+    plot_retime(out_dir, res, names, title, only)
 
 
 def _ratio(value: float | None) -> str:
@@ -144,13 +155,18 @@ def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose:
     # the figures are drawn in child processes while the retiming runs (io/drawing.py); the folder is
     # committed only after every figure is written
     with folder as tmp, Drawing() as draw:
+        retiming = retime and has_actuators(problem)
         if plots:
+            # the figure modules (and toppra, which imports pyplot) imported once, inherited by the children
+            draw.preload("crabster_plan.plan.plots", "crabster_plan.io.figures",
+                         *(("crabster_plan.motion.retime",) if retiming else ()))
             phase(f"{problem.name}: plotting", progress)
-            draw.submit("the plan's figures", write_plots, problem, traj, ver, tmp)
+            for group in PLAN_FIGURE_GROUPS:
+                draw.submit(f"the plan's figures ({group})", write_plots, problem, traj, ver, tmp, group)
         phase(f"{problem.name}: exporting", progress)
         export(problem, traj, ver, tmp, dt=dt, solution=sol, extra=_problem_link(problem, out))
         _report(problem, sol, ver, out)
-        if retime and has_actuators(problem):
+        if retiming:
             phase(f"{problem.name}: retiming for the actuators (TOPP-RA)", progress)
             res = retime_path(model, _path_knots(traj), problem.environment.flow, problem.environment.gravity, tmp,
                               duration=sol.duration, gridpoints=gridpoints,
@@ -217,8 +233,11 @@ def compare(problem_paths: list[str], out_dir: str, progress: bool = True) -> Pa
             ver = verify(pb, trajectory_of(sol), max_defect=sol.max_defect)
             rows.append(_row(problem, label, ver, sol.solve_time, sol.iterations))
             if label.startswith("drag"):
-                q0, q1 = tr.q_start, tr.q_goal
-        base = quintic_rest_to_rest(q0, q1, problem.duration, 8 * problem.intervals + 1, problem.leg.joint_names)
+                q0, q1, points = tr.q_start, tr.q_goal, tr.P
+        # knots as many as the plans' collocation points: the exported interpolant (quintic Hermite) reproduces
+        # the quintic exactly, and the baseline is then sampled and restarted as densely as the plans it is
+        # compared with
+        base = quintic_rest_to_rest(q0, q1, problem.duration, points, problem.leg.joint_names)
         phase(f"compare: {problem.name}, quintic baseline: verifying (re-simulating)", progress)
         ver = verify(problem, base)
         rows.append(_row(problem, "quintic joint interpolation (baseline)", ver, None, None))
