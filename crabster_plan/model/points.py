@@ -35,6 +35,25 @@ def leg_points_body(model: LegModel, q, which: str = "all"):
     return ca.mtimes(Rb, P) + ca.repmat(pb, 1, P.shape[1])
 
 
+def distinct_point_columns(model: LegModel, which: str = "all") -> list[int]:
+    """Columns of :func:`leg_points_body` ``(model, q, which)`` that are not the same point as an earlier column.
+
+    A segment often starts or ends at a frame origin (``o_{j-1}`` sits at the constant ``-Rx(-alpha)(a, 0, d)``
+    in frame j whatever ``q``), so ``"all"`` lists most points two or three times; a row per column would
+    repeat the same constraint (7 of the CR6000 leg's 12 points are repeats). Equal at four seeded random
+    configurations to 1e-9 m means equal at every one: the coincidences are structural."""
+    cache = model.__dict__.setdefault("_distinct_points", {})
+    if which not in cache:
+        q = ca.SX.sym("q", model.n)
+        f = ca.Function("points", [q], [leg_points_body(model, q, which)])
+        rng = np.random.default_rng(0)
+        P = np.stack([np.asarray(f(rng.uniform(-3.0, 3.0, model.n))) for _ in range(4)])  # (4, 3, m)
+        m = P.shape[2]
+        cache[which] = [i for i in range(m)
+                        if not any(np.max(np.abs(P[:, :, i] - P[:, :, j])) <= 1e-9 for j in range(i))]
+    return list(cache[which])
+
+
 def foot_position(model: LegModel) -> ca.Function:
     q = ca.SX.sym("q", model.n)
     return ca.Function("foot", [q], [leg_points_body(model, q, "foot")[:, 0]], ["q"], ["foot"])

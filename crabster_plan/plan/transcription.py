@@ -30,7 +30,7 @@ import numpy as np
 from crabster_plan.io.errors import SolveError  # noqa: F401 (raised by solve; importable from here)
 from crabster_plan.model.actuators import electrical_power
 from crabster_plan.model.leg_model import LegModel
-from crabster_plan.model.points import inverse_kinematics, leg_points_body
+from crabster_plan.model.points import distinct_point_columns, inverse_kinematics, leg_points_body
 from crabster_plan.motion.trajectory import quintic_guess
 from crabster_plan.ocp import objectives
 from crabster_plan.ocp.collocation import Scheme, lagrange_coefficients, make_scheme
@@ -177,8 +177,9 @@ class Transcription:
         if self.torque_rows:
             rows.add("torque", self.torque_rows, range(P), -1.0, 1.0)
         if p.seabed_z is not None:
-            rows.add("seabed", list(range(n, n + m)), range(P), p.seabed_z + p.clearance, np.inf,
-                     binding="seabed clearance")
+            # one row per distinct point: a repeated row adds nothing but work (forward leg: 3,618 -> 1,407 rows)
+            rows.add("seabed", [n + c for c in distinct_point_columns(self.model, p.clearance_points)], range(P),
+                     p.seabed_z + p.clearance, np.inf, binding="seabed clearance")
         for label, wpt, idx in (("start_foot", p.start, 0), ("goal_foot", p.goal, P - 1)):
             if wpt.foot is not None:
                 target = np.zeros(ny)

@@ -666,16 +666,27 @@ def run_stroke(problem_path: str, out_dir: str | None, plots: bool = True, retim
     if baseline:
         phase(f"{problem.name}: evaluating the sinusoidal baseline", progress)
     base = evaluate(problem, baseline_stroke(problem, sol), ex) if baseline else None
-    if retime and _has_actuators(problem):
+    retiming = retime and _has_actuators(problem)
+
+    def retimed_periods() -> list[RetimedPeriod]:
+        if not retiming:
+            return []
         phase(f"{problem.name}: retiming for the actuators (TOPP-RA)", progress)
-    retimed = retime_stroke(problem, sol, ex) if retime and _has_actuators(problem) else []
-    if folder is not None:
+        return retime_stroke(problem, sol, ex)
+
+    if folder is None:
+        retimed = retimed_periods()
+    else:
         with folder as out, Drawing() as draw:
             if plots:
+                # matplotlib (and toppra, which imports pyplot) imported once here, inherited by the children
+                draw.preload("crabster_plan.stroke.plots", *(("crabster_plan.motion.retime",) if retiming else ()))
                 phase(f"{problem.name}: plotting", progress)
-                # two processes draw while this one exports (io/drawing.py)
+                # two processes draw while this one retimes and exports (io/drawing.py); the figures do not
+                # show the retimed periods
                 for group in ("postures", "curves"):
                     draw.submit(f"the stroke's {group}", _plot_stroke, out, problem, ev, base, ex, group)
+            retimed = retimed_periods()
             phase(f"{problem.name}: exporting", progress)
             export_stroke(problem, sol, ev, ver, out, base, retimed)
             if retimed:

@@ -230,3 +230,27 @@ def test_rear_leg_straight_pose_matches_its_description(shipped_robots):
     np.testing.assert_allclose(o[4], [1.05, 0, -0.90], atol=1e-14)
     np.testing.assert_allclose(np.abs(T[3][:3, 2]), [0, 0, 1], atol=1e-14)  # roll axis along the tibia
     np.testing.assert_allclose(np.abs(T[1][:3, 2]), [0, 1, 0], atol=1e-14)  # hip pitch axis horizontal
+
+
+def test_distinct_point_columns_drop_only_points_that_coincide_everywhere():
+    """The leg points a seabed row is written for: every listed point equals one of the distinct ones at any
+    configuration, and the distinct ones differ pairwise (CR6000 rear leg: 12 listed, 5 distinct)."""
+    from pathlib import Path
+
+    from crabster_plan import LegModel, load_robot
+    from crabster_plan.model.points import distinct_point_columns, leg_points_body
+
+    robot = load_robot(Path(__file__).resolve().parents[2] / "problems" / "robots" / "cr6000_rear_leg.yaml")
+    model = LegModel(robot)
+    q = ca.SX.sym("q", model.n)
+    f = ca.Function("points", [q], [leg_points_body(model, q, "all")])
+    keep = distinct_point_columns(model, "all")
+    assert len(keep) == 5 and f.size2_out(0) == 12
+    rng = np.random.default_rng(7)  # not the seed the function uses
+    for _ in range(20):
+        P = np.asarray(f(rng.uniform(-math.pi, math.pi, model.n)))
+        D = np.linalg.norm(P[:, :, None] - P[:, None, keep], axis=0)  # (12, 5) distances to the distinct points
+        assert np.all(D.min(axis=1) < 1e-12)  # each point is one of them
+        off = D[keep][~np.eye(len(keep), dtype=bool)]
+        assert off.min() > 1e-6  # and they are different points
+    assert distinct_point_columns(model, "foot") == [0]
