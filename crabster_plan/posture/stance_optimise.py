@@ -460,7 +460,9 @@ def endurance(model: StanceModel, direction_deg: float, nominal: Stance, *, cond
     """The strongest current flowing towards ``direction_deg`` that the nominal stance and the best stance
     endure (:class:`Endurance`). The optimised side solves ``objective`` (default: the least friction usage,
     which keeps the stance away from sliding) at each bisection speed, warm-started from the last feasible
-    stance; ``options`` go to :func:`optimise_stance`."""
+    stance (and, until the first bisection step succeeds, from the nominal stance too: past that step the
+    nominal seed only repeated the failing runs near the limit, 300 iterations each, and the shipped study's
+    speeds came out the same without it); ``options`` go to :func:`optimise_stance`."""
     t0 = time.perf_counter()
     base = StanceConditions() if conditions is None else conditions
 
@@ -507,7 +509,7 @@ def endurance(model: StanceModel, direction_deg: float, nominal: Stance, *, cond
         found, res = attempt(mid)
         if found is not None:
             best, lo = found, mid
-            seeds = [next(r["x"] for r in res.runs if r["report"] is found.report), nominal]
+            seeds = [next(r["x"] for r in res.runs if r["report"] is found.report)]
         else:
             hi = mid
     hb = options.get("height_bounds", (0.6, 1.6))
