@@ -223,6 +223,8 @@ def compare(problem_paths: list[str], out_dir: str, progress: bool = True) -> Pa
             raise CrabsterError(f"{path}: comparison needs a fixed duration")
     rows = []
     for problem in problems:
+        # one exact model per problem for its three verifications; the table does not show the open-loop drift
+        exact = LegModel(problem.robot, problem.leg, RECOMMENDED, water=problem.water)
         variants = [("drag-optimal (as in the file)", problem),
                     ("minimum effort", dataclasses.replace(problem, objective=(ObjectiveTerm("effort", 1.0),)))]
         for label, pb in variants:
@@ -230,7 +232,7 @@ def compare(problem_paths: list[str], out_dir: str, progress: bool = True) -> Pa
             tr = Transcription(pb)
             sol = tr.solve(progress=progress)
             phase(f"compare: {problem.name}, {label}: verifying (re-simulating)", progress)
-            ver = verify(pb, trajectory_of(sol), max_defect=sol.max_defect)
+            ver = verify(pb, trajectory_of(sol), max_defect=sol.max_defect, model=exact, open_loop=False)
             rows.append(_row(problem, label, ver, sol.solve_time, sol.iterations))
             if label.startswith("drag"):
                 q0, q1, points = tr.q_start, tr.q_goal, tr.P
@@ -239,7 +241,7 @@ def compare(problem_paths: list[str], out_dir: str, progress: bool = True) -> Pa
         # compared with
         base = quintic_rest_to_rest(q0, q1, problem.duration, points, problem.leg.joint_names)
         phase(f"compare: {problem.name}, quintic baseline: verifying (re-simulating)", progress)
-        ver = verify(problem, base)
+        ver = verify(problem, base, model=exact, open_loop=False)
         rows.append(_row(problem, "quintic joint interpolation (baseline)", ver, None, None))
     lines = ["# Drag-optimal planning against the naive baseline and minimum effort", "",
              "Same start, goal and duration per problem; every plan evaluated with the exact model (eps = 0, "

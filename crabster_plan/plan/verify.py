@@ -116,8 +116,10 @@ def _restart_drift(model: LegModel, traj: Trajectory, flow, g, horizon: float, s
 
 
 def verify(problem: PlanProblem, traj: Trajectory, samples: int | None = None, max_defect: float | None = None,
-           model: LegModel | None = None, simulate_drift: bool = True) -> Verification:
-    """Check ``traj`` for ``problem`` with the exact model; see the module docstring."""
+           model: LegModel | None = None, simulate_drift: bool = True, open_loop: bool = True) -> Verification:
+    """Check ``traj`` for ``problem`` with the exact model; see the module docstring. ``open_loop`` False skips
+    the whole-horizon simulation, which judges nothing (``open_loop_drift`` is then NaN): a caller that does
+    not show it saves its cost (the forward swing: 0.6 s of a 1.2 s verification)."""
     model = model or LegModel(problem.robot, problem.leg, RECOMMENDED, water=problem.water)
     per = samples or problem.samples_per_interval
     K = max(2, (traj.t.size - 1) * per + 1)
@@ -165,12 +167,14 @@ def verify(problem: PlanProblem, traj: Trajectory, samples: int | None = None, m
     if simulate_drift:
         try:
             drift, rdrift = _restart_drift(model, traj, flow, g, problem.drift_horizon)
-            # diagnostic: the whole horizon open loop, torques from the interpolant on a 4x finer grid
-            ts = np.unique(np.concatenate([np.linspace(t[0], t[-1], 4 * (t.size - 1) + 1), traj.t]))
-            qs_, qds_, qdds_ = traj.sample(ts)
-            tau_s = model.batched("inverse_dynamics")(qs_, qds_, qdds_, flow, g, 0.0)[0]
-            sim = simulate(model, ts, tau_s, qs_[:, 0], qds_[:, 0], flow=flow, gravity=g, method="rk4", steps=2)
-            open_drift = float(np.max(np.abs(sim.q - qs_)))
+            if open_loop:
+                # diagnostic: the whole horizon open loop, torques from the interpolant on a 4x finer grid
+                ts = np.unique(np.concatenate([np.linspace(t[0], t[-1], 4 * (t.size - 1) + 1), traj.t]))
+                qs_, qds_, qdds_ = traj.sample(ts)
+                tau_s = model.batched("inverse_dynamics")(qs_, qds_, qdds_, flow, g, 0.0)[0]
+                sim = simulate(model, ts, tau_s, qs_[:, 0], qds_[:, 0], flow=flow, gravity=g, method="rk4",
+                               steps=2)
+                open_drift = float(np.max(np.abs(sim.q - qs_)))
         except SimulationError as exc:
             reasons.append(f"re-simulation failed: {exc}")
         if np.isfinite(drift) and drift > problem.state_drift_tol:
