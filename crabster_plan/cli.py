@@ -117,6 +117,9 @@ def build_parser() -> argparse.ArgumentParser:
     co.add_argument("problems", nargs="+", help="problem YAML files (fixed duration)")
     co.add_argument("-o", "--output", required=True, help="output folder")
     co.add_argument("--quiet", action="store_true", help="no progress line")
+    co.add_argument("--workers", type=int, default=None,
+                    help="processes for the independent plans (default: one per core; 1: this process only); the "
+                         "results do not depend on it")
     co.set_defaults(run="crabster_plan.commands.plan:cmd_compare")
 
     po = sub.add_parser("postures", help="drag-optimal posture benchmark from a YAML problem (kind: postures, "

@@ -376,7 +376,7 @@ def test_worker_pool_stops_its_workers_on_ctrl_c():
     their jobs, no tracebacks from them)."""
     import time
 
-    from crabster_plan.posture.jobs import worker_pool
+    from crabster_plan.io.jobs import worker_pool
 
     t0 = time.perf_counter()
     with pytest.raises(KeyboardInterrupt), worker_pool(1) as pool:

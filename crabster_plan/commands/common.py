@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import os
 import tempfile
 from pathlib import Path
 
@@ -91,6 +92,14 @@ def check_output_dir(out: str, option: str = "-o") -> Path:
         raise InputError(None, key, f"expected a writable output place, cannot write into {probe} "
                          f"({exc.strerror})") from None
     return p
+
+
+def workers_of(args) -> int:
+    """``--workers``: processes for independent jobs, default one per core, 1 to 256."""
+    workers = (os.cpu_count() or 1) if args.workers is None else args.workers
+    if workers < 1 or workers > 256:
+        raise InputError(None, "--workers", f"expected a number of processes from 1 to 256, got {workers}")
+    return workers
 
 
 def check_count(value: int, option: str, low: int, high: int, why: str) -> int:

@@ -21,6 +21,7 @@ from crabster_plan.commands.common import (
     csv_numbers,
     csv_rows,
     parse_vector,
+    workers_of,
 )
 from crabster_plan.io.atomic import OutputFolder, phase
 from crabster_plan.io.errors import InputError, VerificationError
@@ -234,6 +235,7 @@ def cmd_compare(args) -> int:
     for path in args.problems:
         if load_problem(path).free_time:
             raise InputError(path, "task.duration", "compare needs a fixed duration (task.duration_s)")
+    workers = workers_of(args)
     check_output_dir(args.output)
-    compare(args.problems, args.output, progress=not args.quiet)
+    compare(args.problems, args.output, progress=not args.quiet, workers=workers)
     return 0

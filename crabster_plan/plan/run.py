@@ -20,6 +20,7 @@ import numpy as np
 from crabster_plan.io.atomic import OutputFolder, phase, write_text_atomic
 from crabster_plan.io.drawing import Drawing
 from crabster_plan.io.errors import CrabsterError, SolveError, VerificationError
+from crabster_plan.io.jobs import run_jobs
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import leg_points_body
@@ -208,11 +209,36 @@ def _report(problem: PlanProblem, sol: Solution, ver: Verification, out: Path) -
 
 
 # ---- comparison against the naive baseline and minimum effort -------------------------------------------
-def compare(problem_paths: list[str], out_dir: str, progress: bool = True) -> Path:
+COMPARE_PLANS = (("drag", "drag-optimal (as in the file)"), ("effort", "minimum effort"),
+                 ("baseline", "quintic joint interpolation (baseline)"))
+
+
+def compare_job(problem: PlanProblem, plan: str) -> dict:
+    """One row of :func:`compare`: the problem's own plan (``plan`` "drag"), the minimum-effort plan ("effort")
+    or the quintic baseline ("baseline"), verified with the exact model. A module-level function of picklable
+    arguments, so that it runs in a worker process (:func:`~crabster_plan.io.jobs.run_jobs`)."""
+    label = dict(COMPARE_PLANS)[plan]
+    # the table does not show the open-loop drift: its simulation is left out (verify(open_loop=False))
+    exact = LegModel(problem.robot, problem.leg, RECOMMENDED, water=problem.water)
+    if plan == "baseline":
+        tr = Transcription(problem)  # the start and goal postures (inverse kinematics of a foot target)
+        # knots as many as the plans' collocation points: the exported interpolant (quintic Hermite) reproduces
+        # the quintic exactly, and the baseline is then sampled and restarted as densely as the plans
+        base = quintic_rest_to_rest(tr.q_start, tr.q_goal, problem.duration, tr.P, problem.leg.joint_names)
+        return _row(problem, label, verify(problem, base, model=exact, open_loop=False), None, None)
+    pb = problem if plan == "drag" else dataclasses.replace(problem, objective=(ObjectiveTerm("effort", 1.0),))
+    sol = Transcription(pb).solve(progress=False)
+    ver = verify(pb, trajectory_of(sol), max_defect=sol.max_defect, model=exact, open_loop=False)
+    return _row(problem, label, ver, sol.solve_time, sol.iterations)
+
+
+def compare(problem_paths: list[str], out_dir: str, progress: bool = True, workers: int | None = None) -> Path:
     """For each problem: its own objective (drag-optimal), minimum effort, and the quintic joint
     interpolation a user would otherwise run, with the same start, goal and time; all verified with the
     exact model. Writes ``comparison.md``, ``comparison.csv`` and ``comparison.png`` into ``out_dir``, one
-    transaction like :func:`run_solve` (the previous folder replaced only when every plan is done)."""
+    transaction like :func:`run_solve` (the previous folder replaced only when every plan is done). The plans
+    are independent jobs, run in ``workers`` processes (default: one per core); the numbers do not depend on
+    it."""
     from crabster_plan.plan.plots import plot_comparison
 
     folder = OutputFolder(out_dir, files=("comparison.md", "comparison.csv", "comparison.png"),
@@ -221,28 +247,22 @@ def compare(problem_paths: list[str], out_dir: str, progress: bool = True) -> Pa
     for path, problem in zip(problem_paths, problems, strict=True):
         if problem.free_time:
             raise CrabsterError(f"{path}: comparison needs a fixed duration")
-    rows = []
-    for problem in problems:
-        # one exact model per problem for its three verifications; the table does not show the open-loop drift
-        exact = LegModel(problem.robot, problem.leg, RECOMMENDED, water=problem.water)
-        variants = [("drag-optimal (as in the file)", problem),
-                    ("minimum effort", dataclasses.replace(problem, objective=(ObjectiveTerm("effort", 1.0),)))]
-        for label, pb in variants:
-            phase(f"compare: {problem.name}, {label}: building the NLP and solving", progress)
-            tr = Transcription(pb)
-            sol = tr.solve(progress=progress)
-            phase(f"compare: {problem.name}, {label}: verifying (re-simulating)", progress)
-            ver = verify(pb, trajectory_of(sol), max_defect=sol.max_defect, model=exact, open_loop=False)
-            rows.append(_row(problem, label, ver, sol.solve_time, sol.iterations))
-            if label.startswith("drag"):
-                q0, q1, points = tr.q_start, tr.q_goal, tr.P
-        # knots as many as the plans' collocation points: the exported interpolant (quintic Hermite) reproduces
-        # the quintic exactly, and the baseline is then sampled and restarted as densely as the plans it is
-        # compared with
-        base = quintic_rest_to_rest(q0, q1, problem.duration, points, problem.leg.joint_names)
-        phase(f"compare: {problem.name}, quintic baseline: verifying (re-simulating)", progress)
-        ver = verify(problem, base, model=exact, open_loop=False)
-        rows.append(_row(problem, "quintic joint interpolation (baseline)", ver, None, None))
+    jobs = [(problem, plan) for problem in problems for plan, _ in COMPARE_PLANS]
+    # the biggest NLPs first (the minimum-effort plans take the most iterations), so no worker idles at the end
+    order = sorted(range(len(jobs)), key=lambda i: (-jobs[i][0].n * jobs[i][0].intervals,
+                                                    ("effort", "drag", "baseline").index(jobs[i][1])))
+    workers = workers or os.cpu_count() or 1
+    phase(f"compare: {len(jobs)} plans of {len(problems)} problems, solved and verified in "
+          f"{min(workers, len(jobs))} process(es)", progress)
+
+    def done(k: int, i: int, row: dict) -> None:
+        phase(f"compare: [{k}/{len(jobs)}] {row['problem']}, {row['plan']}: verified {row['verified']}", progress)
+
+    values = run_jobs(compare_job, [jobs[i] for i in order], workers,
+                      done=lambda k, j, row: done(k, order[j], row))
+    rows = [None] * len(jobs)
+    for j, i in enumerate(order):
+        rows[i] = values[j]
     lines = ["# Drag-optimal planning against the naive baseline and minimum effort", "",
              "Same start, goal and duration per problem; every plan evaluated with the exact model (eps = 0, "
              f"{RECOMMENDED.label} quadrature) on a fine grid. Regenerate with `crabster-plan compare "

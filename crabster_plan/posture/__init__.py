@@ -9,7 +9,7 @@ Three problem kinds, each with one ``run`` (the only place that draws):
   (loads, foot forces, margins) and :mod:`~crabster_plan.posture.stance_optimise` (the stance NLP).
 
 What they share: :mod:`~crabster_plan.posture.sweep` (``Axis``, ``Sweep``, ``SweepResult``, ``VelocityCase`` and
-their readers), :mod:`~crabster_plan.posture.jobs` (the one job executor behind ``--workers``),
+their readers), :mod:`~crabster_plan.io.jobs` (the one job executor behind ``--workers``),
 :mod:`~crabster_plan.posture.common` (robot and leg of a problem file, cached models, text helpers) and
 :mod:`~crabster_plan.posture.plots` (every figure; imports matplotlib).
 """

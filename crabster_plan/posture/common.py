@@ -1,7 +1,7 @@
 """What the posture studies (``kind: postures``, ``leg_postures``, ``stance``) share at their edges: the one reader
 of the robot and leg a problem file names, one compiled leg model per process, checking a run's arguments, CSV
 text, number formatting and the text progress bar. No physics here. The vocabulary of sweeps is
-:mod:`crabster_plan.posture.sweep`, the job executor :mod:`crabster_plan.posture.jobs`."""
+:mod:`crabster_plan.posture.sweep`, the job executor :mod:`crabster_plan.io.jobs`."""
 
 from __future__ import annotations
 

@@ -49,6 +49,7 @@ import numpy as np
 
 from crabster_plan.io.atomic import write_text_atomic
 from crabster_plan.io.errors import InputError
+from crabster_plan.io.jobs import run_jobs
 from crabster_plan.io.schema import Node
 from crabster_plan.model.constants import DEG, GRAVITY
 from crabster_plan.model.environment import bearing_from
@@ -68,7 +69,6 @@ from crabster_plan.posture.common import (
     problem_leg,
     progress_line,
 )
-from crabster_plan.posture.jobs import run_jobs
 from crabster_plan.posture.search import UNITS
 from crabster_plan.posture.sweep import NAME, Sweep, SweepResult, VelocityCase, read_axes, read_velocity_case
 
@@ -368,7 +368,7 @@ def _label(job) -> str:
 
 def solve_all(problem: LegPostureProblem, workers: int = 1, progress: bool = True) -> list:
     """Run every job; ``workers > 1`` spreads them over that many processes
-    (:func:`~crabster_plan.posture.jobs.run_jobs`). Progress goes to stderr."""
+    (:func:`~crabster_plan.io.jobs.run_jobs`). Progress goes to stderr."""
     todo = jobs(problem)
     t0 = time.perf_counter()
 

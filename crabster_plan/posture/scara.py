@@ -55,6 +55,7 @@ import numpy as np
 
 from crabster_plan.io.atomic import write_atomic, write_text_atomic
 from crabster_plan.io.errors import InputError
+from crabster_plan.io.jobs import run_jobs
 from crabster_plan.io.schema import Node, _suggest
 from crabster_plan.model.constants import DEG
 from crabster_plan.model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature
@@ -69,7 +70,6 @@ from crabster_plan.posture.common import (
     problem_header,
     problem_leg,
 )
-from crabster_plan.posture.jobs import run_jobs
 from crabster_plan.posture.sweep import NAME, Sweep, SweepResult, VelocityCase, joint_ref, read_axes, read_velocity_case
 
 QUANTITIES = ("tau_fluid", "tau_drag", "tau_lift", "D")
@@ -499,7 +499,7 @@ def _solve_job(problem: PostureProblem, index: int) -> SweepResult:
 
 def solve_all(problem: PostureProblem, workers: int = 1, progress: bool = True) -> list[SweepResult]:
     """Solve every sweep; ``workers > 1`` runs sweeps in that many processes
-    (:func:`~crabster_plan.posture.jobs.run_jobs`). Progress goes to stderr when there are several sweeps."""
+    (:func:`~crabster_plan.io.jobs.run_jobs`). Progress goes to stderr when there are several sweeps."""
     total = len(problem.sweeps)
 
     def report(k: int, _i: int, r: SweepResult) -> None:

@@ -48,6 +48,7 @@ import numpy as np
 
 from crabster_plan.io.atomic import write_text_atomic
 from crabster_plan.io.errors import InputError
+from crabster_plan.io.jobs import run_jobs
 from crabster_plan.model.constants import DEG
 from crabster_plan.model.environment import UNIFORM, CurrentProfile, bearing_from, current_from, parse_profile
 from crabster_plan.model.robot import Robot
@@ -61,7 +62,6 @@ from crabster_plan.posture.common import (
     problem_header,
     progress_line,
 )
-from crabster_plan.posture.jobs import run_jobs
 from crabster_plan.posture.stance import Stance, StanceConditions, StanceModel, evaluate_stance, nominal_stance
 from crabster_plan.posture.stance_optimise import (
     OBJECTIVES,
@@ -493,7 +493,7 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
     """Run a ``kind: stance`` problem; write ``cases.csv``, ``foot_forces.csv``, ``stance_<case>.png``,
     ``sweep.csv``, ``sweep.png``, ``endurance.csv``, ``endurance.png`` and ``summary.md`` to ``output_dir``
     (atomically). ``workers > 1`` runs the sweep's and the endurance study's bearings in that many processes
-    (:func:`~crabster_plan.posture.jobs.run_jobs`); the numbers do not depend on it."""
+    (:func:`~crabster_plan.io.jobs.run_jobs`); the numbers do not depend on it."""
     out = check_run_args(workers, output_dir)
     folder = posture_folder(out)
     problem = load_problem(problem_path)

@@ -1,4 +1,4 @@
-"""The one job executor of the posture studies: independent jobs in this process or in a pool of processes.
+"""The one job executor of the studies and comparisons: independent jobs in this process or in a pool of processes.
 
 Every study's ``--workers`` goes through :func:`run_jobs`. It is a plain map: ``fn(*args)`` for each job, the
 values back in the jobs' order, ``done`` called as each one finishes (for progress). A later executor (Dask's
