@@ -41,12 +41,14 @@ from __future__ import annotations
 import math
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from crabster_plan.io.atomic import write_text_atomic
+from crabster_plan.io.drawing import Drawing
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.jobs import run_jobs
 from crabster_plan.model.constants import DEG
@@ -488,6 +490,15 @@ def stance_job(problem: StanceProblem, kind: str, key: float, model: StanceModel
                      tolerance=e.tolerance, **_options(problem))
 
 
+def _draw_figures(figures: list[tuple[Path, str, tuple]]) -> None:
+    """Draw ``(path, function name in posture.plots, arguments)`` figures (in a child of :class:`Drawing`)."""
+    # matplotlib (an optional heavy dependency) is imported only where the figures are drawn
+    from crabster_plan.posture import plots as posture_plots
+
+    for path, fn, args in figures:
+        getattr(posture_plots, fn)(path, *args)
+
+
 def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, progress: bool = True
         ) -> StanceRunReport:
     """Run a ``kind: stance`` problem; write ``cases.csv``, ``foot_forces.csv``, ``stance_<case>.png``,
@@ -528,26 +539,41 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
     endurances = [done[("endurance", d)] for d in problem.endurance.from_deg] if problem.endurance else []
     seconds = time.perf_counter() - t0
 
-    # matplotlib (an optional heavy dependency) is imported only here, where the figures are drawn
-    from crabster_plan.posture import plots as posture_plots
-
     phase("postures: writing the tables and figures", progress)
-    with folder as tmp:
-        files: list[Path] = []
+    with folder as tmp, Drawing() as draw:
+        # the tables in the order summary.md lists them, each as a text or as a figure to draw
+        entries: list[tuple[Path, Callable[[], str] | None, str, tuple]] = []
+
+        def table(name: str, text: Callable[[], str]) -> None:
+            entries.append((tmp / name, text, "", ()))
+
+        def figure(name: str, fn: str, *args) -> None:
+            entries.append((tmp / name, None, fn, args))
+
         if results:
-            files.append(write_text_atomic(tmp / "cases.csv", cases_table(model, results)))
-            files.append(write_text_atomic(tmp / "foot_forces.csv", foot_forces_table(model, results)))
+            table("cases.csv", lambda: cases_table(model, results))
+            table("foot_forces.csv", lambda: foot_forces_table(model, results))
             for r in results:
-                files.append(posture_plots.plot_stance(tmp / f"stance_{r.case.name}.png", model, r))
+                figure(f"stance_{r.case.name}.png", "plot_stance", model, r)
         if rows:
-            files.append(write_text_atomic(tmp / "sweep.csv", sweep_table(model, problem.sweep, rows)))
-            files.append(posture_plots.plot_stance_sweep(tmp / "sweep.png", problem, rows))
+            table("sweep.csv", lambda: sweep_table(model, problem.sweep, rows))
+            figure("sweep.png", "plot_stance_sweep", problem, rows)
         for g in grids:
-            files.append(write_text_atomic(tmp / f"{g.sweep.name}.csv", grid_table(g)))
-            files.append(posture_plots.plot_stance_grid(tmp / f"{g.sweep.name}.png", problem, g))
+            table(f"{g.sweep.name}.csv", lambda g=g: grid_table(g))
+            figure(f"{g.sweep.name}.png", "plot_stance_grid", problem, g)
         if endurances:
-            files.append(write_text_atomic(tmp / "endurance.csv", endurance_table(model, endurances)))
-            files.append(posture_plots.plot_endurance(tmp / "endurance.png", problem, endurances))
+            table("endurance.csv", lambda: endurance_table(model, endurances))
+            figure("endurance.png", "plot_endurance", problem, endurances)
+        drawn = [(path, fn, args) for path, text, fn, args in entries if text is None]
+        if drawn:
+            # matplotlib imported once, inherited by the two children that draw while the tables are written
+            draw.preload("crabster_plan.posture.plots")
+            for k in range(2):
+                draw.submit(f"the stance figures ({k + 1}/2)", _draw_figures, drawn[k::2])
+        for path, text, _, _ in entries:
+            if text is not None:
+                write_text_atomic(path, text())
+        files = [path for path, _, _, _ in entries]
         names = [f.name for f in files] + ["summary.md"]
         files.append(write_text_atomic(tmp / "summary.md", summary_markdown(problem, model, results, rows,
                                                                              sweep_seconds, names, seconds,
