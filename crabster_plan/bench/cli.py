@@ -106,7 +106,7 @@ def _phase_key(line: str) -> str | None:
         return None
     if text.startswith("[") and "/" in text:
         return "the study's parts"
-    return re.split(r"[(:]", text, maxsplit=1)[0].strip() or line.strip()
+    return re.split(r":|\s\(", text, maxsplit=1)[0].strip() or line.strip()
 
 
 def run_once(case: Case, cache: Path, out: Path) -> Run:
