@@ -781,6 +781,7 @@ class BaselineSolve:
     ours_s: list[float]  # our solve() timed right before each baseline run
     ratios: list[float]  # per-run baseline / ours
     lowest_z: float  # lowest leg point [m, body frame] of the baseline solution (knots)
+    first_s: float = math.nan  # the competent baseline: the first solve of its solver (re-solves in call_s)
 
 
 def _problem_path(file: str) -> Path:
@@ -884,19 +885,32 @@ def _lowest_point(problem: Any, q: np.ndarray) -> float:
 
 # -- the straightforward formulation ---------------------------------------------------------------------
 
-def _opti_baseline(problem: Any) -> dict[str, Any]:
-    """The rear-leg OCP as a user writes it first with ``casadi.Opti`` (see the module docstring)."""
+def _keep_evals(stats: dict, evals: dict[str, list[float]]) -> dict:
+    """Append a solve's wall time per NLP function (IPOPT's statistics) to ``evals``; returns ``stats``."""
+    for k in EVAL_KEYS:
+        evals[k].append(float(stats.get(f"t_wall_{k}", float("nan"))))
+    return stats
 
 
-    p = problem
-    n, N, T = p.n, p.intervals, p.duration
-    if T is None or p.scheme != "hermite_simpson" or p.via or not p.rest_to_rest \
+def _check_baseline_problem(p: Any) -> None:
+    """What both baselines transcribe: fixed-duration, rest-to-rest Hermite-Simpson problems between two postures,
+    objective drag energy and effort."""
+    if p.duration is None or p.scheme != "hermite_simpson" or p.via or not p.rest_to_rest \
             or p.start.q is None or p.goal.q is None:
         raise ValueError("the baseline handles fixed-duration, rest-to-rest Hermite-Simpson problems between "
                          "two postures only")
     known = {"drag_energy", "effort"}
     if any(t.name not in known and t.weight for t in p.objective):
         raise ValueError(f"the baseline handles the objective terms {', '.join(sorted(known))} only")
+
+
+def _opti_baseline(problem: Any) -> dict[str, Any]:
+    """The rear-leg OCP as a user writes it first with ``casadi.Opti`` (see the module docstring)."""
+
+
+    p = problem
+    _check_baseline_problem(p)
+    n, N, T = p.n, p.intervals, p.duration
     model = LegModel(p.robot, p.leg, p.quadrature, water=p.water, still_water=not np.any(p.environment.flow))
     fd, ft = model.forward_dynamics, model.fluid_torque  # SX functions, called on MX symbols
     flow, g, eps = ca.DM(p.environment.flow), ca.DM(p.environment.gravity), p.eps
@@ -968,9 +982,7 @@ def _bench_baseline(problem: Any, repeats: int) -> BaselineSolve:
             raise_if_interrupt(exc)
             value = opti.debug.value
         walls.append(time.perf_counter() - t0)
-        stats = opti.stats()
-        for k in EVAL_KEYS:
-            evals[k].append(float(stats.get(f"t_wall_{k}", float("nan"))))
+        stats = _keep_evals(opti.stats(), evals)
         _progress(f"baseline run {r + 1}/{repeats}: build {builds[-1]:.2f} s, solve {walls[-1]:.2f} s, "
                   f"{stats.get('iter_count')} iterations, {stats.get('return_status')}; ours {ours[-1]:.3f} s "
                   f"in the same turn", "solve")
@@ -986,42 +998,17 @@ def _bench_baseline(problem: Any, repeats: int) -> BaselineSolve:
 
 # -- a competent formulation ----------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class CompetentSolve:
-    """The expert's formulation of the rear-leg OCP: built once, solved ``1 + len(ours_s)`` times."""
-
-    nx: int
-    ng: int
-    build_s: float  # SX functions, map, nlpsol (its expansion to SX included)
-    first_s: float  # the first solve of the new solver
-    call_s: float  # median of the re-solves with the solver kept
-    call_lo: float
-    call_hi: float
-    iterations: int
-    status: str
-    success: bool
-    objective: float
-    drag: float
-    effort: float
-    evals: dict[str, float]
-    ours_s: list[float]  # our solve() timed right before each re-solve
-    ratios: list[float]  # per-run competent re-solve / ours
-    lowest_z: float  # lowest leg point [m, body frame] of its solution (knots)
-
-
 def _competent_baseline(problem: Any) -> dict[str, Any]:
     """The rear-leg OCP as someone who knows CasADi writes it (module docstring, "competent baseline").
 
     Implicit dynamics: accelerations are variables at knots and midpoints and the torques are the inverse
     dynamics' outputs, bounded as constraints (no ``M^-1``); per-knot and per-interval SX functions,
-    ``map`` over the grid, the NLP expanded to one SX graph; Hermite-Simpson in separated form."""
+    ``map`` over the grid, the NLP expanded to one SX graph; Hermite-Simpson in the straightforward baseline's
+    compressed form (midpoint states by Hermite interpolation, the midpoint accelerations variables)."""
 
     p = problem
+    _check_baseline_problem(p)
     n, N, T = p.n, p.intervals, p.duration
-    if T is None or p.scheme != "hermite_simpson" or p.via or not p.rest_to_rest \
-            or p.start.q is None or p.goal.q is None:
-        raise ValueError("the baseline handles fixed-duration, rest-to-rest Hermite-Simpson problems between "
-                         "two postures only")
     model = LegModel(p.robot, p.leg, p.quadrature, water=p.water, still_water=not np.any(p.environment.flow))
     flow, g, eps = ca.DM(p.environment.flow), ca.DM(p.environment.gravity), p.eps
     w = {t.name: t.weight for t in p.objective}
@@ -1078,7 +1065,7 @@ def _competent_baseline(problem: Any) -> dict[str, Any]:
     return {"solver": solver, "args": {"x0": x0, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": lbg}, "terms": terms}
 
 
-def _bench_competent(problem: Any, repeats: int) -> CompetentSolve:
+def _bench_competent(problem: Any, repeats: int) -> BaselineSolve:
     """Build the competent formulation once (timed), solve it once (timed, "first"), then ``repeats`` re-solves
     with the solver kept, each right after one timed solve of ours."""
 
@@ -1097,9 +1084,7 @@ def _bench_competent(problem: Any, repeats: int) -> CompetentSolve:
         t0 = time.perf_counter()
         res = solver(**args)
         walls.append(time.perf_counter() - t0)
-        stats = solver.stats()
-        for k in EVAL_KEYS:
-            evals[k].append(float(stats.get(f"t_wall_{k}", float("nan"))))
+        stats = _keep_evals(solver.stats(), evals)
         _progress(f"competent baseline run {r + 1}/{repeats}: re-solve {walls[-1]:.3f} s, "
                   f"{stats.get('iter_count')} iterations, {stats.get('return_status')}; ours {ours[-1]:.3f} s in "
                   "the same turn", "solve")
@@ -1107,10 +1092,10 @@ def _bench_competent(problem: Any, repeats: int) -> CompetentSolve:
     n, N = problem.n, problem.intervals
     Q = np.asarray(res["x"]).ravel()[:n * (N + 1)].reshape(N + 1, n).T
     med = statistics.median
-    return CompetentSolve(int(solver.size1_in("x0")), int(solver.size1_in("lbg")), build, first, med(walls),
-                          min(walls), max(walls), int(stats.get("iter_count", -1)), str(stats.get("return_status")),
-                          bool(stats.get("success")), objective, drag, effort, {k: med(v) for k, v in evals.items()},
-                          ours, [c / o for c, o in zip(walls, ours, strict=True)], _lowest_point(problem, Q))
+    return BaselineSolve(int(solver.size1_in("x0")), int(solver.size1_in("lbg")), build, med(walls), min(walls),
+                         max(walls), int(stats.get("iter_count", -1)), str(stats.get("return_status")),
+                         bool(stats.get("success")), objective, drag, effort, {k: med(v) for k, v in evals.items()},
+                         ours, [c / o for c, o in zip(walls, ours, strict=True)], _lowest_point(problem, Q), first)
 
 
 # -- model build in fresh processes ----------------------------------------------------------------------
@@ -1264,7 +1249,7 @@ def _evals_row(c_evals: dict[str, float], ipopt_s: float) -> list[str]:
 def _render_solve(info: dict[str, str], s: Settings, repeats: int, rear: Any, rear_case: SolveCase,
                   forward_case: SolveCase | None, scaling: list[SolveCase], b: BaselineSolve, rear_lowest: float,
                   builds: list[tuple[Any, dict[str, dict[str, float]]]], build_repeats: int,
-                  competent: CompetentSolve | None = None) -> str:
+                  competent: BaselineSolve | None = None) -> str:
     med = statistics.median
     ratio = med(b.ratios)
     ratio_of_medians = b.call_s / rear_case.call_s
