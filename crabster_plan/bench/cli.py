@@ -42,7 +42,7 @@ from pathlib import Path
 
 from crabster_plan.bench.harness import _cpu_name, _num, _table, _verdict
 from crabster_plan.io.atomic import write_text_atomic
-from crabster_plan.model.compiled import version_info
+from crabster_plan.model.compiled import pending_builds, version_info
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = "{out}"  # replaced by a fresh output folder per run
@@ -144,13 +144,11 @@ def settle(cache: Path, kill: bool, timeout: float = 900.0) -> None:
         subprocess.run(["pkill", "-f", str(cache)], check=False)
     t0 = time.perf_counter()
     announced = False
-    while any(cache.glob("*.building")) and time.perf_counter() - t0 < timeout:
+    # a killed builder's marker is stale and removed by pending_builds
+    while pending_builds(cache) and time.perf_counter() - t0 < timeout:
         if not announced:
             _progress(f"waiting for the background builds into {cache}")
             announced = True
-        if kill:
-            for marker in cache.glob("*.building"):  # killed: nothing removes the markers
-                marker.unlink(missing_ok=True)
         time.sleep(1.0)
 
 

@@ -121,7 +121,7 @@ from crabster_plan.bench.retime import bench_retime
 from crabster_plan.bench.stroke import bench_stroke, strokes_section
 from crabster_plan.io.atomic import raise_if_interrupt, write_text_atomic
 from crabster_plan.io.errors import SolveError
-from crabster_plan.model.compiled import Batched, cache_dir, version_info
+from crabster_plan.model.compiled import Batched, cache_dir, pending_builds, version_info
 from crabster_plan.model.constants import GRAVITY
 from crabster_plan.model.hydrodynamics import RECOMMENDED, Quadrature
 from crabster_plan.model.leg_model import LegModel
@@ -1120,7 +1120,7 @@ def _solve_child_main() -> None:
 def _wait_for_builds(folder: Path, timeout: float) -> bool:
     """Wait until no background library build (lock file ``*.building``) is pending in ``folder``."""
     end = time.monotonic() + timeout
-    while any(folder.glob("*.building")):
+    while pending_builds(folder):
         if time.monotonic() > end:
             return False
         time.sleep(0.2)

@@ -315,6 +315,42 @@ def _compiler() -> str | None:
     return os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
 
 
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` runs (a zombie, killed but not yet reaped by its parent, does not)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process: alive
+        return True
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except (OSError, IndexError):  # no /proc (macOS): trust kill
+        return True
+
+
+def _building(marker: Path) -> bool:
+    """Whether the background build of ``marker`` (``<key>.building``, holding the builder's process id) is
+    still running. A marker whose process is gone (killed, the machine restarted) is removed: otherwise nothing
+    would ever build that library again, and whoever waits for the builds would wait for nothing."""
+    try:
+        pid = int(marker.read_text().strip())
+    except FileNotFoundError:
+        return False
+    except (OSError, ValueError):
+        pid = None
+    if pid is not None and _alive(pid):
+        return True
+    marker.unlink(missing_ok=True)
+    return False
+
+
+def pending_builds(folder: Path | None = None) -> list[Path]:
+    """The markers of the background builds still running in the cache (``folder``: default :func:`cache_dir`);
+    stale markers are removed (:func:`_building`)."""
+    return [m for m in sorted((folder or cache_dir()).glob("*.building")) if _building(m)]
+
+
 def _spawn_upgrade(sources: list[tuple[Path, str]], flags: tuple[str, ...]) -> None:
     """Compile the generated C files ``sources`` (path, library key) with ``flags`` one after another in one
     detached, niced process; the C files move into the cache folder first (generated once, for both builds)."""
@@ -322,20 +358,24 @@ def _spawn_upgrade(sources: list[tuple[Path, str]], flags: tuple[str, ...]) -> N
     folder = cache_dir()
     # niced, so the run that spawned it (and the user's next commands) keep the cores
     nice = "nice -n 19 " if shutil.which("nice") else ""
-    steps = []
+    steps, locks = [], []
     for src, key in sources:
         lock = folder / f"{key}.building"
-        if cc is None or lock.exists() or (folder / f"{key}.so").exists():
+        if cc is None or _building(lock) or (folder / f"{key}.so").exists():
             continue
-        lock.write_text(str(os.getpid()))
+        lock.write_text(str(os.getpid()))  # this process until the builder exists, then the builder
+        locks.append(lock)
         kept = folder / f"{key}.c"
         os.replace(src, kept)
         tmp = folder / f".{key}.so.tmp"
         steps.append(f'{nice}"{cc}" {" ".join(flags)} "{kept}" -o "{tmp}" -lm && mv "{tmp}" '
                      f'"{folder / (key + ".so")}"; rm -f "{kept}" "{tmp}" "{lock}"')
     if steps:
-        subprocess.Popen(["sh", "-c", "; ".join(steps)], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                         stderr=subprocess.DEVNULL, start_new_session=True)
+        proc = subprocess.Popen(["sh", "-c", "; ".join(steps)], stdin=subprocess.DEVNULL,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        for lock in locks:
+            if lock.exists():  # not yet removed by a build that already finished
+                lock.write_text(str(proc.pid))
 
 
 def _build(tmp: str, key: str, flags: tuple[str, ...], label: str | None = None, remove: bool = False,

@@ -182,9 +182,10 @@ def test_bench_cli_stops_the_background_build_of_a_cold_run(tmp_path):
         pytest.skip("needs pkill")
     cache = tmp_path / "cold0"
     cache.mkdir()
-    (cache / "stage_x.building").write_text("1")
-    # a stand-in for the detached upgrade: a shell whose command line names the cache folder
+    # a stand-in for the detached upgrade: a shell whose command line names the cache folder, its marker
+    # holding its process id as compiled._spawn_upgrade writes it
     proc = subprocess.Popen(["sh", "-c", f'sleep 60; echo "{cache}"'], start_new_session=True)
+    (cache / "stage_x.building").write_text(str(proc.pid))
     settle(cache, kill=True, timeout=20)
     assert proc.wait(timeout=10) != 0  # killed, not finished
     assert not any(cache.glob("*.building"))

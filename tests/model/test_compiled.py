@@ -10,6 +10,7 @@
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -233,3 +234,43 @@ def test_a_library_loads_by_source_key_without_its_derivative_graphs(cache, monk
     monkeypatch.setattr(cm.ca, "external", lambda name, path: paths.append(path) or external(name, path))
     cm.compile_library_by_source(key, build, optimize="-O0", upgrade="-O1")
     assert str(up) in paths
+
+
+def test_a_killed_background_build_leaves_no_marker_that_blocks_the_library(cache, monkeypatch):
+    """A marker whose builder is gone (killed, a restart) is stale: it is removed and the next build's upgrade
+    runs; a live builder's marker is respected (no second build of the same library)."""
+    import subprocess
+
+    monkeypatch.delenv("CRABSTER_PLAN_NO_UPGRADE", raising=False)
+    cache.mkdir(parents=True, exist_ok=True)
+
+    def up_marker(f: ca.Function) -> tuple[Path, Path]:
+        key = f"{f.name()}_{cm._key([f], ('-O1', *cm.CFLAGS[1:]))}"
+        return cache / f"{key}.building", cache / f"{key}.so"
+
+    dead = subprocess.Popen(["true"])
+    dead.wait()
+    f = small_function("stale_marker", 7.0)
+    marker, lib = up_marker(f)
+    marker.write_text(str(dead.pid))
+    cm.compile_library([f], optimize="-O0", upgrade="-O1")
+    deadline = time.monotonic() + 60
+    while not lib.exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert lib.exists()  # the stale marker did not stop the upgrade
+    while cm.pending_builds(cache) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not marker.exists()
+
+    g = small_function("live_marker", 8.0)
+    marker, lib = up_marker(g)
+    live = subprocess.Popen(["sleep", "30"])
+    try:
+        marker.write_text(str(live.pid))
+        cm.compile_library([g], optimize="-O0", upgrade="-O1")
+        assert cm.pending_builds(cache) == [marker]
+        assert marker.read_text() == str(live.pid) and not lib.exists()  # not taken over
+    finally:
+        live.kill()
+        live.wait()
+    assert cm.pending_builds(cache) == [] and not marker.exists()  # its builder is gone: stale, removed
