@@ -22,6 +22,7 @@ import importlib
 import multiprocessing
 import os
 import sys
+import threading
 import traceback
 from collections.abc import Callable
 from typing import Any
@@ -36,6 +37,34 @@ def parallel_figures() -> bool:
     off by ``CRABSTER_PLAN_SERIAL_FIGURES=1``)."""
     return ("fork" in multiprocessing.get_all_start_methods() and (os.cpu_count() or 1) > 1
             and os.environ.get("CRABSTER_PLAN_SERIAL_FIGURES", "") in ("", "0"))
+
+
+_importing: list[threading.Thread] = []
+
+
+def import_early(*modules: str) -> None:
+    """Start importing ``modules`` (the figure modules, toppra) in a thread now, while the caller builds and
+    solves: CasADi and IPOPT release the GIL, so the imports (about 0.9 s for matplotlib and toppra) overlap the
+    work instead of following it. Only where figures are drawn in children (:func:`parallel_figures`): the
+    imports must be complete before a child is forked, and :meth:`Drawing.preload` and :meth:`Drawing.submit`
+    wait for them."""
+    if parallel_figures():
+        thread = threading.Thread(target=_import_all, args=(modules,), name="imports", daemon=True)
+        thread.start()
+        _importing.append(thread)
+
+
+def _import_all(modules: tuple[str, ...]) -> None:
+    for name in modules:
+        try:
+            importlib.import_module(name)
+        except Exception:  # noqa: BLE001 (imported again, and its error raised, where it is used)
+            return
+
+
+def _imports_done() -> None:
+    while _importing:
+        _importing.pop().join()
 
 
 def _child(conn, fn: Callable[..., Any], args: tuple, kwargs: dict) -> None:
@@ -63,6 +92,7 @@ class Drawing:
         imports later anyway (toppra imports pyplot) costs the parent nothing more. In-process drawing imports
         them where they are used, as before."""
         if self.parallel:
+            _imports_done()
             for name in modules:
                 importlib.import_module(name)
 
@@ -71,6 +101,7 @@ class Drawing:
         if not self.parallel:
             fn(*args, **kwargs)
             return
+        _imports_done()  # never fork while another thread may hold an import lock
         # buffered output would be written a second time when the child exits
         sys.stdout.flush()
         sys.stderr.flush()

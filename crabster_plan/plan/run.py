@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 
 from crabster_plan.io.atomic import OutputFolder, phase, write_text_atomic
-from crabster_plan.io.drawing import Drawing
+from crabster_plan.io.drawing import Drawing, import_early
 from crabster_plan.io.errors import CrabsterError, SolveError, VerificationError
 from crabster_plan.io.jobs import run_jobs
 from crabster_plan.model.hydrodynamics import RECOMMENDED
@@ -121,6 +121,9 @@ RETIME_FILES = (*(f"retimed{v}.{e}" for v in ("", "_UNVERIFIED") for e in ("csv"
                 "phase_plane.png", "retimed_limits.png")
 
 
+EARLY_IMPORTS_NX = 2000  # NLP variables from which the figure imports overlap the solve (run_solve)
+
+
 def solve_folder(out_dir: str | Path) -> OutputFolder:
     return OutputFolder(out_dir, files=SOLVE_FILES, markers=("solution.json",), command="solve")
 
@@ -138,6 +141,9 @@ def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose:
     problem = load_problem(problem_path)
     out = Path(out_dir)
     folder = solve_folder(out)
+    retiming = retime and has_actuators(problem)
+    figure_modules = ("crabster_plan.plan.plots", "crabster_plan.io.figures",
+                      *(("crabster_plan.motion.retime",) if retiming else ()))
     ws = load_warm_start(warm) if warm else None
     # the exact model of the verification and the retiming: its functions compile on the other core while the
     # NLP is built and solved
@@ -148,6 +154,11 @@ def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose:
     phase(f"{problem.name}: building the NLP", progress)
     tr = Transcription(problem)
     phase(f"{problem.name}: solving ({problem.intervals} intervals)", progress)
+    # while IPOPT runs (it releases the GIL); started earlier they compete with the set-up, and under a short
+    # solve with the verification (measured A/B: forward swing, 3,619 variables, 0.8 s sooner; rear swing, 1,212
+    # variables, 0.15 s later)
+    if plots and tr.x.shape[0] > EARLY_IMPORTS_NX:
+        import_early(*figure_modules)
     sol = tr.solve(warm=ws, verbose=verbose, progress=progress)
     traj = trajectory_of(sol)
     phase(f"{problem.name}: verifying (re-simulating with the exact model)", progress)
@@ -156,11 +167,9 @@ def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose:
     # the figures are drawn in child processes while the retiming runs (io/drawing.py); the folder is
     # committed only after every figure is written
     with folder as tmp, Drawing() as draw:
-        retiming = retime and has_actuators(problem)
         if plots:
             # the figure modules (and toppra, which imports pyplot) imported once, inherited by the children
-            draw.preload("crabster_plan.plan.plots", "crabster_plan.io.figures",
-                         *(("crabster_plan.motion.retime",) if retiming else ()))
+            draw.preload(*figure_modules)
             phase(f"{problem.name}: plotting", progress)
             for group in PLAN_FIGURE_GROUPS:
                 draw.submit(f"the plan's figures ({group})", write_plots, problem, traj, ver, tmp, group)

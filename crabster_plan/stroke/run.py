@@ -43,7 +43,7 @@ import casadi as ca
 import numpy as np
 
 from crabster_plan.io.atomic import OutputFolder, phase, write_atomic, write_text_atomic
-from crabster_plan.io.drawing import Drawing
+from crabster_plan.io.drawing import Drawing, import_early
 from crabster_plan.io.errors import CrabsterError, RetimeError, SolveError, VerificationError
 from crabster_plan.model.actuators import electrical_power
 from crabster_plan.model.body import BodyModel, box_depth
@@ -651,6 +651,8 @@ def run_stroke(problem_path: str, out_dir: str | None, plots: bool = True, retim
     folder = None if out_dir is None else OutputFolder(out_dir, files=STROKE_FILES, folders=("retimed",),
                                                        markers=("stroke.json",), command="stroke")
     shown = shown_dir or out_dir
+    retiming = retime and _has_actuators(problem)
+    figure_modules = ("crabster_plan.stroke.plots", *(("crabster_plan.motion.retime",) if retiming else ()))
     # the exact models of the evaluation: their functions compile on a spare core while the NLP is built and
     # solved (a first run on a machine)
     ex = ExactModels(problem)
@@ -659,6 +661,8 @@ def run_stroke(problem_path: str, out_dir: str | None, plots: bool = True, retim
     phase(f"{problem.name}: building the NLP", progress)
     tr = StrokeTranscription(problem)
     phase(f"{problem.name}: solving ({problem.intervals} intervals)", progress)
+    if plots and folder is not None:  # while IPOPT runs (it releases the GIL), not during the set-up
+        import_early(*figure_modules)
     sol = tr.solve(verbose=verbose, progress=progress)
     phase(f"{problem.name}: evaluating and verifying with the exact model", progress)
     ev = evaluate(problem, motion_of_solution(sol), ex)
@@ -666,8 +670,6 @@ def run_stroke(problem_path: str, out_dir: str | None, plots: bool = True, retim
     if baseline:
         phase(f"{problem.name}: evaluating the sinusoidal baseline", progress)
     base = evaluate(problem, baseline_stroke(problem, sol), ex) if baseline else None
-    retiming = retime and _has_actuators(problem)
-
     def retimed_periods() -> list[RetimedPeriod]:
         if not retiming:
             return []
@@ -680,7 +682,7 @@ def run_stroke(problem_path: str, out_dir: str | None, plots: bool = True, retim
         with folder as out, Drawing() as draw:
             if plots:
                 # matplotlib (and toppra, which imports pyplot) imported once here, inherited by the children
-                draw.preload("crabster_plan.stroke.plots", *(("crabster_plan.motion.retime",) if retiming else ()))
+                draw.preload(*figure_modules)
                 phase(f"{problem.name}: plotting", progress)
                 # two processes draw while this one retimes and exports (io/drawing.py); the figures do not
                 # show the retimed periods

@@ -69,3 +69,19 @@ def test_an_error_in_the_caller_kills_the_children(tmp_path):
     pid = int(marker.read_text())
     with pytest.raises(ProcessLookupError):
         os.kill(pid, 0)
+
+
+def test_early_imports_finish_before_a_child_is_forked(tmp_path):
+    """Modules imported in a thread while the caller works are complete, and the thread gone, before the first
+    fork (a fork while another thread holds an import lock would leave the child unable to import)."""
+    import sys
+
+    from crabster_plan.io import drawing
+
+    sys.modules.pop("colorsys", None)
+    drawing.import_early("colorsys", "no_such_module_here")
+    assert drawing._importing  # running or done, not yet joined
+    with Drawing() as draw:
+        draw.submit("figure", _figure, tmp_path / "f.png", 1)
+        assert not drawing._importing and "colorsys" in sys.modules
+    assert (tmp_path / "f.png").stat().st_size > 1000
