@@ -176,7 +176,10 @@ class Environment:
                            tuple(float(v) for v in bed_normal), float(origin_height))
 
     def relative_flow(self, body_velocity) -> np.ndarray:
-        """[m/s, body frame] the flow a body moving at ``body_velocity`` (body frame, (3,) or (3, K)) sees."""
+        """[m/s, body frame] the flow a body moving at ``body_velocity`` (body frame, (3,) or (3, K); or a 3 x 1
+        CasADi expression, giving one) sees."""
+        if isinstance(body_velocity, (ca.SX, ca.MX)):
+            return ca.DM(self.flow) - body_velocity
         U = np.asarray(body_velocity, float)
         return (self.flow[:, None] if U.ndim == 2 else self.flow) - U
 

@@ -28,7 +28,7 @@ from crabster_plan.motion.simulate import prefetch_dynamics
 from crabster_plan.motion.trajectory import Trajectory, quintic_rest_to_rest
 from crabster_plan.plan.export import export, export_retimed, load_warm_start, verification_outputs
 from crabster_plan.plan.problem import ObjectiveTerm, PlanProblem, load_problem
-from crabster_plan.plan.transcription import Solution, Transcription
+from crabster_plan.plan.transcription import Solution, Transcription, collocation_points, end_postures
 from crabster_plan.plan.verify import Verification, verify
 
 
@@ -230,10 +230,10 @@ def compare_job(problem: PlanProblem, plan: str) -> dict:
     # the table does not show the open-loop drift: its simulation is left out (verify(open_loop=False))
     exact = LegModel(problem.robot, problem.leg, RECOMMENDED, water=problem.water)
     if plan == "baseline":
-        tr = Transcription(problem)  # the start and goal postures (inverse kinematics of a foot target)
         # knots as many as the plans' collocation points: the exported interpolant (quintic Hermite) reproduces
         # the quintic exactly, and the baseline is then sampled and restarted as densely as the plans
-        base = quintic_rest_to_rest(tr.q_start, tr.q_goal, problem.duration, tr.P, problem.leg.joint_names)
+        q0, q1 = end_postures(problem, exact)
+        base = quintic_rest_to_rest(q0, q1, problem.duration, collocation_points(problem), problem.leg.joint_names)
         return _row(problem, label, verify(problem, base, model=exact, open_loop=False), None, None)
     pb = problem if plan == "drag" else dataclasses.replace(problem, objective=(ObjectiveTerm("effort", 1.0),))
     sol = Transcription(pb).solve(progress=False)

@@ -121,6 +121,26 @@ def stage_functions(model: LegModel, clearance_points: str) -> tuple[ca.Function
     return stage, report
 
 
+def end_postures(problem: PlanProblem, model: LegModel) -> tuple[np.ndarray, np.ndarray]:
+    """The task's start and goal postures [rad]: as given, or by inverse kinematics of a foot target (from the
+    middle of the joint ranges, within them)."""
+    lower, upper = problem.q_bounds
+    bounded = np.isfinite(lower) & np.isfinite(upper)
+    q_mid = np.where(bounded, (np.where(bounded, lower, 0) + np.where(bounded, upper, 0)) / 2, 0.0)
+
+    def posture(w: Waypoint, where: str) -> np.ndarray:
+        if w.q is not None:
+            return np.array(w.q)
+        return inverse_kinematics(model, w.foot, q_mid, lower, upper, where)
+
+    return posture(problem.start, "task.start.foot_m"), posture(problem.goal, "task.goal.foot_m")
+
+
+def collocation_points(problem: PlanProblem) -> int:
+    """The number of collocation points of the problem's transcription (``intervals x m + 1``)."""
+    return problem.intervals * make_scheme(problem.scheme, problem.degree).m + 1
+
+
 class Transcription:
     """The NLP of one problem on the shared core (:mod:`crabster_plan.ocp.nlp`): this module gives it the stage,
     the variable layout ``w = [q/q_s; qd/v_s; qdd/a_s]``, the defects and point rows, bounds and initial guess;
@@ -135,12 +155,8 @@ class Transcription:
         self.scheme = make_scheme(p.scheme, p.degree)
         n, N = p.n, p.intervals
         self.n, self.N = n, N
-        self.P = N * self.scheme.m + 1
-        lower, upper = p.q_bounds
-        bounded = np.isfinite(lower) & np.isfinite(upper)
-        q_mid = np.where(bounded, (np.where(bounded, lower, 0) + np.where(bounded, upper, 0)) / 2, 0.0)
-        self.q_start = self._posture(p.start, q_mid, "task.start.foot_m")
-        self.q_goal = self._posture(p.goal, q_mid, "task.goal.foot_m")
+        self.P = collocation_points(p)
+        self.q_start, self.q_goal = end_postures(p, self.model)
         self.horizon = Horizon(p.duration, p.duration_bounds, "duration")
         self.T0 = self.horizon.T0
         dq = np.maximum(np.abs(self.q_goal - self.q_start), 0.2)
@@ -159,12 +175,6 @@ class Transcription:
                                    1.0 / self.tau_ref, self.q_s, self.v_s, self.a_s])
         self._build()
         self.build_time = time.perf_counter() - t0
-
-    def _posture(self, w: Waypoint, q_ref, where: str) -> np.ndarray:
-        if w.q is not None:
-            return np.array(w.q)
-        lower, upper = self.problem.q_bounds
-        return inverse_kinematics(self.model, w.foot, q_ref, lower, upper, where)
 
     # -- NLP -----------------------------------------------------------------------------------------------
     def _point_rows(self) -> PointRows:

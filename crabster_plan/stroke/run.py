@@ -175,13 +175,12 @@ class ExactModels:
         if steps not in cache:
             p = self.problem
             sizes = [sl.leg.dof for sl in p.legs]
-            d = np.array([1.0, 0, 0]) if p.motion == "surge" else np.array(p.direction)
-            current = np.asarray(p.environment.flow, float)
+            d = ca.DM([1.0, 0, 0] if p.motion == "surge" else list(p.direction))
             U, h = ca.MX.sym("U"), ca.MX.sym("h")
             states = [ca.MX.sym(x, sum(sizes)) for x in ("q_a", "qd_a", "q_b", "qd_b", "q_c", "qd_c")]
 
             def rate(q: ca.MX, qd: ca.MX, u: ca.MX) -> ca.MX:
-                flow = current - d * u  # Environment.relative_flow of the body velocity d u
+                flow = p.environment.relative_flow(d * u)  # as ExactModels.flow
                 F, row = 0.0, 0
                 for sl, k in zip(p.legs, sizes, strict=True):
                     R, _ = base_pose(sl.leg)
