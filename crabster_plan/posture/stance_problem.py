@@ -41,7 +41,6 @@ from __future__ import annotations
 import math
 import sys
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -541,39 +540,36 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
 
     phase("postures: writing the tables and figures", progress)
     with folder as tmp, Drawing() as draw:
-        # the tables in the order summary.md lists them, each as a text or as a figure to draw
-        entries: list[tuple[Path, Callable[[], str] | None, str, tuple]] = []
+        # the files in the order summary.md lists them; the figures are drawn after the tables are written
+        files: list[Path] = []
+        drawn: list[tuple[Path, str, tuple]] = []
 
-        def table(name: str, text: Callable[[], str]) -> None:
-            entries.append((tmp / name, text, "", ()))
+        def table(name: str, text: str) -> None:
+            files.append(write_text_atomic(tmp / name, text))
 
         def figure(name: str, fn: str, *args) -> None:
-            entries.append((tmp / name, None, fn, args))
+            files.append(tmp / name)
+            drawn.append((tmp / name, fn, args))
 
         if results:
-            table("cases.csv", lambda: cases_table(model, results))
-            table("foot_forces.csv", lambda: foot_forces_table(model, results))
+            table("cases.csv", cases_table(model, results))
+            table("foot_forces.csv", foot_forces_table(model, results))
             for r in results:
                 figure(f"stance_{r.case.name}.png", "plot_stance", model, r)
         if rows:
-            table("sweep.csv", lambda: sweep_table(model, problem.sweep, rows))
+            table("sweep.csv", sweep_table(model, problem.sweep, rows))
             figure("sweep.png", "plot_stance_sweep", problem, rows)
         for g in grids:
-            table(f"{g.sweep.name}.csv", lambda g=g: grid_table(g))
+            table(f"{g.sweep.name}.csv", grid_table(g))
             figure(f"{g.sweep.name}.png", "plot_stance_grid", problem, g)
         if endurances:
-            table("endurance.csv", lambda: endurance_table(model, endurances))
+            table("endurance.csv", endurance_table(model, endurances))
             figure("endurance.png", "plot_endurance", problem, endurances)
-        drawn = [(path, fn, args) for path, text, fn, args in entries if text is None]
         if drawn:
-            # matplotlib imported once, inherited by the two children that draw while the tables are written
+            # matplotlib imported once, inherited by the two children that draw while summary.md is written
             draw.preload("crabster_plan.posture.plots")
             for k in range(2):
                 draw.submit(f"the stance figures ({k + 1}/2)", _draw_figures, drawn[k::2])
-        for path, text, _, _ in entries:
-            if text is not None:
-                write_text_atomic(path, text())
-        files = [path for path, _, _, _ in entries]
         names = [f.name for f in files] + ["summary.md"]
         files.append(write_text_atomic(tmp / "summary.md", summary_markdown(problem, model, results, rows,
                                                                              sweep_seconds, names, seconds,
