@@ -162,7 +162,14 @@ def _bench(output_dir: Path, s) -> Path:
     import toppra.algorithm as ta
     import toppra.constraint as tc
 
-    from crabster_plan.motion.retime import ArrayConstraint, canonical_coefficients, joint_path, retime
+    from crabster_plan.motion.retime import (
+        ArrayConstraint,
+        RetimeLimits,
+        canonical_coefficients,
+        joint_path,
+        retime,
+        torque_rows,
+    )
 
     started = datetime.now().astimezone()
     load_start = os.getloadavg()
@@ -197,10 +204,9 @@ def _bench(output_dir: Path, s) -> Path:
         return tc.JointTorqueConstraint(callback, np.vstack([-torque_lim, torque_lim]).T, np.zeros(n),
                                         discretization_scheme=tc.DiscretizationType.Interpolation)
 
-    def vectorised_rows():  # ours' rows a u + b x + c <= g, both signs, one batched call
-        a, b, c = canonical_coefficients(model, path, ss, gravity)
-        return ArrayConstraint(np.hstack([a, -a]), np.hstack([b, -b]), np.hstack([c, -c]),
-                               np.concatenate([torque_lim, torque_lim]))
+    def vectorised_rows():  # our own torque rows (retime's torque_rows), from one batched call
+        return ArrayConstraint(*torque_rows(*canonical_coefficients(model, path, ss, gravity),
+                                            RetimeLimits.of(model)))
 
     last: dict[str, Any] = {}
 
@@ -254,12 +260,12 @@ def _bench(output_dir: Path, s) -> Path:
         _progress(f"run {r + 1}/{repeats}: ours {1e3 * samples['ours'][-1]:.1f} ms, stock toppra "
                   f"{1e3 * samples['stock'][-1]:.1f} ms, reference {1e3 * samples['ref'][-1]:.1f} ms")
     med = {k: 1e3 * statistics.median(v) for k, v in samples.items()}  # [ms]
-    speedup = statistics.median(a / b for a, b in zip(samples["stock"], samples["ours"], strict=True))
 
     def ratio(num: Sequence[str], den: str) -> float:
         """Median over runs of (sum of the ``num`` cases) / ``den``."""
         return statistics.median(sum(samples[k][r] for k in num) / samples[den][r] for r in range(repeats))
 
+    speedup = ratio(("stock",), "ours")
     speedup_full = ratio(("stock", "stock_spline"), "ours")
     speedups = {  # every baseline's whole parameterization + spline output against ours, both envelope cases
         f"speedup_{base}_vs_{case}": ratio((base, base + "_spline"), case)
@@ -278,23 +284,21 @@ def _bench(output_dir: Path, s) -> Path:
     T_stock_spline = float(stock_traj.duration) if stock_traj is not None else math.nan
     T_ref = grid_duration(last["ref"][1])
     T_fast, T_vec = grid_duration(last["fast"][1]), grid_duration(last["vec"][1])
-    vec_traj = last["vec_traj"]
-    if vec_traj is not None:
-        tv = np.linspace(0.0, float(vec_traj.duration), SAMPLES_PER_INTERVAL * N + 1)
-        vec_ratio = _worst_ratio(model, vec_traj(tv).T, vec_traj(tv, 1).T, vec_traj(tv, 2).T, torque_lim)[0]
-    else:
-        vec_ratio = math.nan
     agreement = abs(T_stock - T_ours) / T_ours
     agreement_spline = abs(T_stock_spline - T_ours) / T_ours
 
     M = SAMPLES_PER_INTERVAL * N + 1
-    if stock_traj is not None:
-        ts = np.linspace(0.0, T_stock_spline, M)
-        stock_ratio, stock_joint = _worst_ratio(model, stock_traj(ts).T, stock_traj(ts, 1).T, stock_traj(ts, 2).T,
-                                                torque_lim)
-        stock_speed = float(np.max(np.abs(stock_traj(ts, 1).T) / vel_lim[:, None]))
-    else:
-        stock_ratio, stock_joint, stock_speed = math.nan, np.full(n, math.nan), math.nan
+
+    def spline_limits(traj) -> tuple[float, Any, float]:
+        """Worst torque ratio (overall, per joint) and speed ratio of a toppra spline output on M times."""
+        if traj is None:
+            return math.nan, np.full(n, math.nan), math.nan
+        ts = np.linspace(0.0, float(traj.duration), M)
+        ratio, per_joint = _worst_ratio(model, traj(ts).T, traj(ts, 1).T, traj(ts, 2).T, torque_lim)
+        return ratio, per_joint, float(np.max(np.abs(traj(ts, 1).T) / vel_lim[:, None]))
+
+    stock_ratio, stock_joint, stock_speed = spline_limits(stock_traj)
+    vec_ratio = spline_limits(last["vec_traj"])[0]
     to = np.linspace(0.0, T_ours, M)
     qo, qdo, qddo = res.trajectory.sample(to)
     ours_fine, ours_fine_joint = _worst_ratio(model, qo, qdo, qddo, torque_lim)
