@@ -133,9 +133,20 @@ def build_parser() -> argparse.ArgumentParser:
 
     _stroke_parser(sub)
 
+    ca = sub.add_parser("campaign", help="many cases of one problem (a parameter study) on Dask: resumable, one "
+                        "results table, summary figures")
+    ca.add_argument("campaign", help="campaign YAML file (kind: campaign)")
+    ca.add_argument("-o", "--output", required=True, help="campaign folder (re-running the command resumes it)")
+    ca.add_argument("--workers", type=int, default=None,
+                    help="worker processes of the local Dask cluster (default: one per core)")
+    ca.add_argument("--scheduler", help="run on an existing Dask cluster at tcp://HOST:PORT instead")
+    ca.add_argument("--quiet", action="store_true", help="no progress")
+    ca.set_defaults(run="crabster_plan.commands.campaign:cmd_campaign")
+
     b = sub.add_parser("bench", help="speed benchmarks, written to results/")
-    b.add_argument("what", choices=["torque", "solve", "retime", "stroke", "cli"], help="which benchmark (cli: "
-                   "README's commands as whole processes, warm and from an empty cache)")
+    b.add_argument("what", choices=["torque", "solve", "retime", "stroke", "cli", "campaign"],
+                   help="which benchmark (cli: README's commands as whole processes, warm and from an empty cache; "
+                   "campaign: cases per minute on 1 and 2 Dask workers)")
     b.add_argument("-o", "--output", default="results", help="output folder (default results/)")
     b.add_argument("--repeats", type=int, default=7, help="timed runs per case (median reported)")
     b.add_argument("--quick", action="store_true", help="smaller batches, for a smoke run")

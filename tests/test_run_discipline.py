@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -371,21 +372,25 @@ def test_bench_files_are_written_as_one_unit(tmp_path, monkeypatch):
     assert a.read_text(encoding="utf-8") == "new a\n" and b.read_text(encoding="utf-8") == "new b\n"
 
 
-def test_worker_pool_stops_its_workers_on_ctrl_c():
-    """The posture studies' process pool: Ctrl-C in the main process stops the workers at once (no waiting for
-    their jobs, no tracebacks from them)."""
+def test_the_job_cluster_stops_its_workers_on_ctrl_c():
+    """The studies' and campaigns' Dask cluster: Ctrl-C in the main process stops the workers at once (no
+    waiting for their jobs), and no worker process outlives the block."""
     import time
 
-    from crabster_plan.io.jobs import worker_pool
+    import psutil
+
+    from crabster_plan.io.jobs import dask_client
 
     t0 = time.perf_counter()
-    with pytest.raises(KeyboardInterrupt), worker_pool(1) as pool:
-        pool.submit(time.sleep, 60)
+    with pytest.raises(KeyboardInterrupt), dask_client(1) as client:
+        client.submit(time.sleep, 60, pure=False)
+        pids = list(client.run(os.getpid).values())
         time.sleep(0.5)
-        procs = list(pool._processes.values())
         raise KeyboardInterrupt
-    assert time.perf_counter() - t0 < 20
-    assert procs and not any(p.is_alive() for p in procs)
+    assert time.perf_counter() - t0 < 30
+    time.sleep(1.0)
+    assert pids and not any(psutil.pid_exists(p) and psutil.Process(p).status() != psutil.STATUS_ZOMBIE
+                            for p in pids)
 
 
 def test_postures_interrupted_while_writing_leaves_the_previous_folder(tmp_path, capsys, monkeypatch):

@@ -207,12 +207,15 @@ class BaselineCase:
 
 
 def run_bench(what: str, output_dir: Path, repeats: int = 7, quick: bool = False) -> Path:
-    """Run the benchmark ``what`` (``"torque"``, ``"solve"``, ``"retime"``, ``"stroke"``, ``"cli"``), write its
+    """Run the benchmark ``what`` (``"torque"``, ``"solve"``, ``"retime"``, ``"stroke"``, ``"cli"``,
+    ``"campaign"``), write its
     markdown to ``output_dir`` and return the path."""
+
+    from crabster_plan.bench.campaign import bench_campaign  # Dask and the campaign layer only where they run
 
     benches: dict[str, Callable[[Path, Settings], Path]] = {"torque": bench_torque, "solve": bench_solve,
                                                              "retime": bench_retime, "stroke": bench_stroke,
-                                                             "cli": bench_cli}
+                                                             "cli": bench_cli, "campaign": bench_campaign}
     if what not in benches:
         raise ValueError(f"unknown benchmark {what!r}; expected one of {', '.join(benches)}")
     return benches[what](Path(output_dir), Settings.make(repeats, quick))

@@ -1,26 +1,78 @@
-"""The one job executor of the studies and comparisons: independent jobs in this process or in a pool of processes.
+"""The one job executor of the studies, comparisons and campaigns: Dask ``distributed``.
 
-Every study's ``--workers`` goes through :func:`run_jobs`. It is a plain map: ``fn(*args)`` for each job, the
-values back in the jobs' order, ``done`` called as each one finishes (for progress). A later executor (Dask's
-``client.map`` / ``as_completed``) can replace the body without touching a study.
+Every study's ``--workers`` goes through :func:`run_jobs`, a plain map: ``fn(*args)`` for each job, the values back
+in the jobs' order, ``done`` called as each one finishes (for progress). With more than one worker the jobs run on
+a Dask ``LocalCluster`` of that many single-threaded worker processes (:func:`dask_client`), the same engine a
+campaign runs on (``crabster-plan campaign``), which can also be an existing cluster (``--scheduler``). We use
+Dask rather than a process pool of our own because it already does what a pool of long numerical jobs needs and
+ours did not: worker processes that die are replaced and their jobs rescheduled, the same code runs on one
+machine or many, and its scheduler reports which jobs are running.
 """
 
 from __future__ import annotations
 
+import contextlib
+import logging
+import os
 import signal
-from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from multiprocessing import get_context
+from collections.abc import Callable, Iterator, Sequence
+
+from crabster_plan.io.errors import InputError
+
+# a job whose worker process died is run again on another worker this many times, then reported as lost
+ALLOWED_FAILURES = 2
+
+
+def _quiet_worker() -> None:
+    # Ctrl-C is the main process's to handle (it stops the cluster); a worker that took it too would print a
+    # traceback per running job
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@contextlib.contextmanager
+def dask_client(workers: int | None = None, scheduler: str | None = None) -> Iterator:
+    """A ``distributed.Client``: on the cluster at ``scheduler`` (``tcp://HOST:PORT``), or on a ``LocalCluster``
+    of ``workers`` single-threaded processes (default: one per core) that is closed on the way out (also on
+    Ctrl-C or an error, so no worker outlives the command)."""
+    import dask
+    from distributed import Client, LocalCluster
+
+    dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
+                     "distributed.worker.daemon": False,
+                     "distributed.admin.system-monitor.gil.enabled": False})
+    if scheduler is not None:
+        try:
+            client = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise InputError(None, "--scheduler", f"cannot reach a Dask scheduler at {scheduler!r} ({exc})") from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    n = workers or os.cpu_count() or 1
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                           silence_logs=logging.CRITICAL)
+    client = Client(cluster)
+    try:
+        client.run(_quiet_worker)
+        yield client
+    finally:
+        with contextlib.suppress(Exception):
+            client.close(timeout=10)
+        with contextlib.suppress(Exception):
+            cluster.close(timeout=10)
 
 
 def run_jobs(fn: Callable, jobs: Sequence[tuple], workers: int = 1,
              done: Callable[[int, int, object], None] | None = None) -> list:
-    """``[fn(*job) for job in jobs]``, in ``workers`` processes when ``workers > 1`` and there is more than one job.
+    """``[fn(*job) for job in jobs]``, on a Dask ``LocalCluster`` of ``workers`` processes when ``workers > 1``
+    and there is more than one job.
 
-    Processes are started with ``spawn`` (each loads the compiled functions from the disk cache), so ``fn`` must
-    be a module-level function and the jobs picklable. ``done(k, i, value)`` is called in this process after
-    each job finishes: ``k`` counts the finished jobs (1, 2, ...), ``i`` is the job's index in ``jobs``. The
-    values do not depend on ``workers``.
+    ``fn`` must be a module-level function and the jobs picklable (each worker loads the compiled functions from
+    the disk cache). ``done(k, i, value)`` is called in this process after each job finishes: ``k`` counts the
+    finished jobs (1, 2, ...), ``i`` is the job's index in ``jobs``. The values do not depend on ``workers``. An
+    exception of a job is raised here (the others are cancelled).
     """
     values: list = [None] * len(jobs)
     if workers <= 1 or len(jobs) <= 1:
@@ -29,43 +81,17 @@ def run_jobs(fn: Callable, jobs: Sequence[tuple], workers: int = 1,
             if done is not None:
                 done(i + 1, i, values[i])
         return values
-    with worker_pool(min(workers, len(jobs))) as pool:
-        futures = {pool.submit(fn, *job): i for i, job in enumerate(jobs)}
-        for k, fut in enumerate(as_completed(futures), start=1):
-            i = futures[fut]
-            values[i] = fut.result()
-            if done is not None:
-                done(k, i, values[i])
+    from distributed import as_completed
+
+    with dask_client(min(workers, len(jobs))) as client:
+        futures = [client.submit(fn, *job, pure=False, key=f"job-{i}-{os.getpid()}") for i, job in enumerate(jobs)]
+        index = {f.key: i for i, f in enumerate(futures)}
+        try:
+            for k, fut in enumerate(as_completed(futures), start=1):
+                i = index[fut.key]
+                values[i] = fut.result()
+                if done is not None:
+                    done(k, i, values[i])
+        finally:
+            client.cancel(futures)
     return values
-
-
-def _ignore_sigint() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-class worker_pool:  # noqa: N801 (used like a function: ``with worker_pool(n) as pool``)
-    """A ``spawn`` process pool for the long studies whose workers leave Ctrl-C to the main process: on Ctrl-C
-    (or any error) in the main process the pending jobs are cancelled and the workers stopped at once, so the
-    command ends with the single "interrupted" line instead of waiting for them or printing their tracebacks."""
-
-    def __init__(self, max_workers: int) -> None:
-        self.pool = ProcessPoolExecutor(max_workers=max_workers, mp_context=get_context("spawn"),
-                                        initializer=_ignore_sigint)
-
-    def __enter__(self):
-        return self.pool
-
-    def __exit__(self, exc_type, exc, tb) -> bool:
-        if exc_type is None:
-            self.pool.shutdown(wait=True)
-            return False
-        procs = list((getattr(self.pool, "_processes", None) or {}).values())
-        self.pool.shutdown(wait=False, cancel_futures=True)
-        for p in procs:
-            p.terminate()
-        for p in procs:
-            p.join(5)
-            if p.is_alive():  # still starting up on a loaded machine, or stuck in C code: SIGKILL
-                p.kill()
-                p.join()  # a killed process always ends; on a loaded machine the kernel may take over 5 s
-        return False

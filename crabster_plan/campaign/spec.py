@@ -1,0 +1,418 @@
+"""The campaign file (``kind: campaign``): a base problem of any kind and parameters by key path, expanded into
+cases, each a resolved problem (and robot) file that is validated by its kind's own reader before anything runs.
+
+A campaign file::
+
+    kind: campaign
+    name: rear_swing_current
+    base: ../../problems/rear_leg_swing.yaml       # relative to this file
+    sampling: grid                                  # grid (product, default) | zip | {random: {samples, seed}}
+    parameters:
+      current:                                      # a current written as speed and bearing (two axes)
+        key: fluid.current_m_s
+        speed_m_s: [0.0, 0.1, 0.2]
+        bearing_deg: [0, 90, 180, 270]
+      duration: {key: task.duration_s, values: [1.5, 2.0]}
+      paddle: {key: robot.legs.rear.joints.roll.link.segments.0.section.major_m, values: [0.2, 0.3]}
+    warm_start: duration                            # optional: continuation along this axis (plans)
+    case_outputs: {plots: false, retime: true}
+    summary: {metrics: [drag_energy_J, electrical_energy_J], pareto: [drag_energy_J, electrical_energy_J]}
+
+Key paths: mapping keys separated by dots; in a list, an index or the element whose ``name`` (or ``term``) is
+that word. ``robot.`` paths change the base problem's robot file (legs included from other files are inlined
+first, so every joint of the robot can be addressed as ``robot.legs.<leg>.joints.<joint>...``). A speed-and-bearing
+parameter sets ``[s cos b, s sin b, w]`` (``w`` the base's vertical component; the bearing in degrees from +x
+towards +y of the frame the key is written in). Random sampling takes each axis as ``{range: [lo, hi]}``
+(uniform) and the seed, so a campaign is the same cases every time.
+
+Case id: the first 12 hex digits of the SHA-256 of the resolved problem, the resolved robot and the case outputs
+(canonical JSON), so the same case is found again by a later run (resume) and a changed base changes the ids;
+two parameter sets that resolve to the same problem (any bearing at zero speed) are one case.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+import math
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from crabster_plan.io.errors import CrabsterError, InputError
+from crabster_plan.io.schema import Node, _describe, load_yaml
+
+SAMPLINGS = ("grid", "zip", "random")
+MAX_CASES = 20_000  # a campaign's rows; beyond it the table and the validation get slow, say so early
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One column of the campaign's table: ``name``, the ``values`` it takes (grid, zip) or its ``range``
+    (random), and how it writes into its parameter's key."""
+
+    name: str
+    values: tuple | None
+    range: tuple[float, float] | None
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """A parameter by key path: ``scope`` ``problem`` or ``robot``; ``path`` the parts inside it; ``form``
+    ``value`` (one axis) or ``speed_bearing`` (two axes, a current as a vector)."""
+
+    name: str
+    key: str
+    scope: str
+    path: tuple[str, ...]
+    form: str
+    axes: tuple[Axis, ...]
+
+
+@dataclass(frozen=True)
+class Campaign:
+    file: str
+    name: str
+    description: str
+    base: Path
+    kind: str
+    parameters: tuple[Parameter, ...]
+    sampling: str
+    samples: int | None
+    seed: int | None
+    warm_start: str | None
+    plots: bool
+    retime: bool
+    metrics: tuple[str, ...]
+    pareto: tuple[str, str] | None
+
+    @property
+    def axes(self) -> list[Axis]:
+        return [a for p in self.parameters for a in p.axes]
+
+
+@dataclass
+class Case:
+    """One row of the campaign: its ``index``, the axes' ``values`` (name -> value) and the resolved problem
+    and robot (dicts), its ``id``; ``warm_from`` the index of the row it continues from (warm start)."""
+
+    index: int
+    values: dict
+    problem: dict
+    robot: dict
+    id: str = ""
+    warm_from: int | None = None
+    label: str = field(default="")
+
+
+def _value_list(node: Node, key: str) -> tuple:
+    v = node.raw(key)
+    if not isinstance(v, list) or not v:
+        raise node.error(f"expected a non-empty list of values, got {_describe(v)}", key)
+    return tuple(v)
+
+
+def _range(node: Node, key: str) -> tuple[float, float]:
+    r = node.child(key)
+    lo, hi = r.vector("range", 2)
+    if not lo < hi:
+        raise InputError(node.file, f"{r.key_path('range')}", f"expected lo < hi, got [{lo:g}, {hi:g}]")
+    r.finish()
+    return lo, hi
+
+
+def _parameter(node: Node, name: str, random: bool) -> Parameter:
+    key = node.string("key")
+    parts = tuple(p for p in key.split("."))
+    if not parts or any(p == "" for p in parts):
+        raise node.error(f"expected a dotted key path such as fluid.current_m_s, got {key!r}", "key")
+    scope = "robot" if parts[0] == "robot" else "problem"
+    path = parts[1:] if scope == "robot" else parts
+    if not path:
+        raise node.error("expected a key inside the robot file after robot., such as "
+                         "robot.legs.rear.joints.hip_yaw.actuator.gear_ratio", "key")
+    if node.has("speed_m_s") or node.has("bearing_deg"):
+        axes = []
+        for k in ("speed_m_s", "bearing_deg"):
+            if random:
+                axes.append(Axis(f"{name}.{k}", None, _range(node, k)))
+            else:
+                vals = _value_list(node, k)
+                for i, v in enumerate(vals):
+                    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                        raise InputError(node.file, f"{node.key_path(k)}[{i}]",
+                                         f"expected a number, got {_describe(v)}")
+                    if k == "speed_m_s" and v < 0:
+                        raise InputError(node.file, f"{node.key_path(k)}[{i}]", f"expected a speed >= 0, got {v}")
+                axes.append(Axis(f"{name}.{k}", vals, None))
+        form = "speed_bearing"
+    else:
+        axes = [Axis(name, None, _range(node, "values")) if random else Axis(name, _value_list(node, "values"), None)]
+        form = "value"
+    node.finish()
+    return Parameter(name, key, scope, path, form, tuple(axes))
+
+
+def load_campaign(path: str | Path) -> Campaign:
+    """Read and check a campaign file (every key; the cases are checked by :func:`expand`)."""
+    path = Path(path)
+    node = Node(load_yaml(path), str(path))
+    kind = node.string("kind")
+    if kind != "campaign":
+        raise node.error(f"expected kind: campaign, got {kind!r}", "kind")
+    name = node.string("name")
+    if not name or any(c in name for c in "/\\") or name.startswith("."):
+        raise node.error(f"expected a name usable as a file name, got {name!r}", "name")
+    description = node.string("description", "")
+    base_rel = node.string("base")
+    base = path.parent / base_rel
+    if not base.is_file():
+        raise node.error(f"expected a problem file, {base} does not exist", "base")
+    try:
+        data = load_yaml(base)
+    except InputError as exc:
+        raise InputError(str(path), "base", f"cannot read the base problem: {exc}") from None
+    if not isinstance(data, dict):
+        raise InputError(str(base), None, f"expected a mapping, got {_describe(data)}")
+    base_kind = data.get("kind", "plan")
+    from crabster_plan.campaign.kinds import KINDS  # the table of problem kinds (below the campaign)
+
+    if base_kind not in KINDS:
+        raise node.error(f"a base problem of kind {base_kind!r}: campaigns run the kinds {', '.join(KINDS)}", "base")
+    samp = node.raw("sampling", "grid")
+    samples = seed = None
+    if isinstance(samp, dict):
+        sn = node.child("sampling")
+        rn = sn.child("random")
+        samples = rn.integer("samples", min=1, max=MAX_CASES)
+        seed = rn.integer("seed", 0, min=0)
+        rn.finish()
+        sn.finish()
+        sampling = "random"
+    elif samp in ("grid", "zip"):
+        sampling = samp
+    else:
+        raise node.error(f"expected grid, zip or {{random: {{samples: N, seed: S}}}}, got {_describe(samp)}",
+                         "sampling")
+    pn = node.child("parameters")
+    if not pn.data:
+        raise pn.error("expected at least one parameter")
+    params = tuple(_parameter(pn.child(k), str(k), sampling == "random") for k in list(pn.data))
+    pn.finish()
+    axes = [a for p in params for a in p.axes]
+    names = [a.name for a in axes]
+    if sampling == "zip":
+        lens = {a.name: len(a.values) for a in axes}
+        if len(set(lens.values())) > 1:
+            raise node.error("zip sampling needs lists of one length; got "
+                             + ", ".join(f"{k}: {v}" for k, v in lens.items()), "parameters")
+    warm = node.raw("warm_start", None)
+    if warm is not None:
+        if base_kind != "plan":
+            raise node.error(f"warm-start chaining is available for plan problems (the base is a {base_kind})",
+                             "warm_start")
+        if sampling == "random" or warm not in names:
+            raise node.error(f"expected the name of a grid or zip axis ({', '.join(names)}), got {_describe(warm)}",
+                             "warm_start")
+    co = node.child("case_outputs", {})
+    plots, retime = co.boolean("plots", False), co.boolean("retime", True)
+    co.finish()
+    known = KINDS[base_kind].metrics
+    sn = node.child("summary", {})
+    metrics = tuple(sn.raw("metrics", list(KINDS[base_kind].default_metrics)))
+    for i, m in enumerate(metrics):
+        if m not in known:
+            raise InputError(str(path), f"summary.metrics[{i}]", f"expected one of {', '.join(known)}, got {m!r}")
+    pareto = sn.raw("pareto", None)
+    if pareto is not None:
+        if not (isinstance(pareto, list) and len(pareto) == 2 and all(m in known for m in pareto)
+                and pareto[0] != pareto[1]):
+            raise InputError(str(path), "summary.pareto", f"expected two different metrics of {', '.join(known)}, "
+                             f"got {_describe(pareto)}")
+        pareto = tuple(pareto)
+    sn.finish()
+    node.finish()
+    return Campaign(str(path), name, description, base, base_kind, params, sampling, samples, seed, warm,
+                    plots, retime, metrics, pareto)
+
+
+# ---- expansion ----------------------------------------------------------------------------------------------
+def _rows(c: Campaign) -> list[dict]:
+    axes = c.axes
+    if c.sampling == "grid":
+        combos = itertools.product(*(a.values for a in axes))
+    elif c.sampling == "zip":
+        combos = zip(*(a.values for a in axes), strict=True)
+    else:
+        rng = np.random.default_rng(c.seed)
+        u = rng.uniform(size=(c.samples, len(axes)))
+        combos = [tuple(float(a.range[0] + (a.range[1] - a.range[0]) * u[i, j]) for j, a in enumerate(axes))
+                  for i in range(c.samples)]
+    rows = [dict(zip((a.name for a in axes), combo, strict=True)) for combo in combos]
+    if len(rows) > MAX_CASES:
+        raise InputError(c.file, "parameters", f"expected at most {MAX_CASES} cases, got {len(rows)}")
+    return rows
+
+
+def _inline_robot(path: Path) -> dict:
+    """The robot file as a dict, its legs included from other files inlined (their joints, this file's name and
+    base), so that a key path can reach every joint."""
+    data = copy.deepcopy(load_yaml(path))
+    for i, leg in enumerate(data.get("legs", []) if isinstance(data, dict) else []):
+        if isinstance(leg, dict) and "file" in leg:
+            inner = load_yaml(path.parent / leg["file"])
+            il = inner["legs"][0]
+            new = {"name": leg.get("name", il.get("name")), **({"base": leg["base"]} if "base" in leg else {}),
+                   "joints": copy.deepcopy(il["joints"])}
+            data["legs"][i] = new
+    return data
+
+
+def _set(data: Any, path: tuple[str, ...], value: Any, file: str, where: str) -> None:
+    """Write ``value`` at ``path`` inside ``data`` (mappings created where missing; lists by index or name)."""
+    node = data
+    for depth, part in enumerate(path):
+        last = depth == len(path) - 1
+        shown = ".".join(path[:depth + 1])
+        if isinstance(node, dict):
+            if last:
+                node[part] = value
+                return
+            if part not in node or node[part] is None:
+                node[part] = {}
+            node = node[part]
+        elif isinstance(node, list):
+            idx = None
+            if part.lstrip("-").isdigit():
+                idx = int(part)
+                if not -len(node) <= idx < len(node):
+                    raise InputError(file, where, f"{shown}: index {idx} is outside the list of {len(node)}")
+            else:
+                hits = [i for i, e in enumerate(node) if isinstance(e, dict) and part in (e.get("name"), e.get("term"))]
+                if not hits:
+                    names = [str(e.get("name", e.get("term"))) for e in node if isinstance(e, dict)]
+                    raise InputError(file, where, f"{shown}: no element named {part!r} in this list (names: "
+                                     f"{', '.join(names) or 'none'})")
+                idx = hits[0]
+            if last:
+                node[idx] = value
+                return
+            node = node[idx]
+        else:
+            raise InputError(file, where, f"{'.'.join(path[:depth]) or '(top level)'} is {_describe(node)}, "
+                             f"not a mapping or list: cannot reach {part!r}")
+
+
+def _get(data: Any, path: tuple[str, ...]) -> Any:
+    node = data
+    for part in path:
+        if isinstance(node, dict):
+            node = node.get(part)
+        elif isinstance(node, list):
+            if part.lstrip("-").isdigit():
+                node = node[int(part)] if -len(node) <= int(part) < len(node) else None
+            else:
+                node = next((e for e in node if isinstance(e, dict) and part in (e.get("name"), e.get("term"))), None)
+        else:
+            return None
+    return node
+
+
+def _plain(v: Any) -> Any:
+    """YAML/JSON-safe numbers (numpy scalars to Python)."""
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, list | tuple):
+        return [_plain(x) for x in v]
+    return v
+
+
+def case_id(problem: dict, robot: dict, c: Campaign) -> str:
+    blob = json.dumps({"problem": {k: v for k, v in problem.items() if k != "robot"}, "robot": robot,
+                       "kind": c.kind, "outputs": {"plots": c.plots, "retime": c.retime}},
+                      sort_keys=True, default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+
+def expand(c: Campaign) -> list[Case]:
+    """The campaign's rows as resolved cases (not yet validated: :func:`validate_cases`)."""
+    base = load_yaml(c.base)
+    robot_rel = base.get("robot") if isinstance(base, dict) else None
+    robot_path = c.base.parent / robot_rel if isinstance(robot_rel, str) else None
+    if robot_path is None or not robot_path.is_file():
+        raise InputError(str(c.base), "robot", f"expected the robot file, {robot_path} does not exist")
+    robot0 = _inline_robot(robot_path)
+    cases = []
+    for i, row in enumerate(_rows(c)):
+        prob, rob = copy.deepcopy(base), copy.deepcopy(robot0)
+        for p in c.parameters:
+            target = rob if p.scope == "robot" else prob
+            where = f"parameters.{p.name}.key"
+            if p.form == "speed_bearing":
+                s, b = row[p.axes[0].name], row[p.axes[1].name]
+                old = _get(target, p.path)
+                vertical = isinstance(old, list) and len(old) == 3 and isinstance(old[2], int | float)
+                w = float(old[2]) if vertical else 0.0
+                br = math.radians(b)
+                # rounded so that the zero speed is one case whatever the bearing, and ids do not hang on 1e-17
+                val = [round(s * math.cos(br), 12) + 0.0, round(s * math.sin(br), 12) + 0.0, w]
+            else:
+                val = _plain(row[p.axes[0].name])
+            _set(target, p.path, val, c.file, where)
+        cases.append(Case(i, {k: _plain(v) for k, v in row.items()}, prob, rob))
+    for cs in cases:
+        cs.id = case_id(cs.problem, cs.robot, c)
+        cs.label = ", ".join(f"{k}={v:g}" if isinstance(v, int | float) else f"{k}={v}" for k, v in cs.values.items())
+    if c.warm_start is not None:
+        # continuation along one axis: each row starts from the row with the previous value of that axis and
+        # the same values of the others
+        ax = next(a for a in c.axes if a.name == c.warm_start)
+        order = {v: k for k, v in enumerate(ax.values)}
+        by_key = {}
+        for cs in cases:
+            others = tuple((k, json.dumps(v)) for k, v in cs.values.items() if k != ax.name)
+            by_key[(others, order[cs.values[ax.name]])] = cs.index
+        for cs in cases:
+            others = tuple((k, json.dumps(v)) for k, v in cs.values.items() if k != ax.name)
+            cs.warm_from = by_key.get((others, order[cs.values[ax.name]] - 1))
+    return cases
+
+
+def write_case_inputs(case: Case, folder: Path) -> Path:
+    """``folder/problem.yaml`` and ``folder/robot.yaml`` of one case; returns the problem file."""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "robot.yaml").write_text(yaml.safe_dump(case.robot, sort_keys=False))
+    prob = dict(case.problem)
+    prob["robot"] = "robot.yaml"
+    path = folder / "problem.yaml"
+    path.write_text(f"# case {case.id} of a campaign: {case.label}\n" + yaml.safe_dump(prob, sort_keys=False))
+    return path
+
+
+def validate_cases(c: Campaign, cases: list[Case]) -> None:
+    """Every distinct case read by its kind's own reader (in a scratch folder); the first bad one raises one
+    :class:`InputError` that names the campaign file, the case and the key."""
+    from crabster_plan.campaign.kinds import KINDS
+
+    load = KINDS[c.kind].load
+    seen = set()
+    with tempfile.TemporaryDirectory(prefix="crabster_campaign_") as tmp:
+        for cs in cases:
+            if cs.id in seen:
+                continue
+            seen.add(cs.id)
+            path = write_case_inputs(cs, Path(tmp) / cs.id)
+            try:
+                load(str(path))
+            except CrabsterError as exc:
+                key = getattr(exc, "key", None)
+                what = getattr(exc, "expected", str(exc))
+                src = "robot " if getattr(exc, "file", "") and str(exc.file).endswith("robot.yaml") else ""
+                raise InputError(c.file, f"case {cs.index} ({cs.label})",
+                                 f"{src}{key + ': ' if key else ''}{what}") from None
