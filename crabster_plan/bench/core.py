@@ -121,7 +121,7 @@ from crabster_plan.bench.retime import bench_retime
 from crabster_plan.bench.stroke import bench_stroke, strokes_section
 from crabster_plan.io.atomic import raise_if_interrupt, write_text_atomic
 from crabster_plan.io.errors import SolveError
-from crabster_plan.model.compiled import Batched, cache_dir, pending_builds, version_info
+from crabster_plan.model.compiled import Batched, cache_dir, pending_builds, thread_count, version_info
 from crabster_plan.model.constants import GRAVITY
 from crabster_plan.model.hydrodynamics import RECOMMENDED, Quadrature
 from crabster_plan.model.leg_model import LegModel
@@ -130,7 +130,6 @@ from crabster_plan.model.points import leg_points_body
 from crabster_plan.model.reference import fluid_torque_strips, fluid_torque_strips_batched
 from crabster_plan.model.robot import Leg, load_robot
 from crabster_plan.motion.trajectory import quintic_guess
-from crabster_plan.plan import transcription as planner
 from crabster_plan.plan.problem import load_problem
 from crabster_plan.plan.transcription import REGULARIZATION, Transcription
 
@@ -1216,7 +1215,7 @@ def bench_solve(output_dir: Path, s: Settings) -> Path:
             "processor": _cpu_name(), "platform": platform.platform(), **version_info(),
             "IPOPT": f"bundled with CasADi {ca.__version__}, linear solver "
                      f"{rear.ipopt.get('linear_solver', 'mumps (default)')}",
-            "planner map threads": str(getattr(planner, "THREADS", "serial")),
+            "planner map threads": str(thread_count()),
             "load average (1 min) at start / end": f"{load_start[0]:.2f} / {os.getloadavg()[0]:.2f}",
             "wall time of the benchmark": f"{(datetime.now().astimezone() - started).total_seconds():.0f} s"}
     md = _render_solve(info, s, repeats, rear, rear_case, forward_case, scaling, baseline, rear_lowest,

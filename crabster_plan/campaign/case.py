@@ -66,8 +66,11 @@ def run_case(task: CaseTask, warm: dict | None = None) -> dict:
             figures = kind.figures(out)
         except (OSError, ValueError, KeyError) as exc:
             status, message = "error", f"cannot read the case's results: {exc}"
+    if status == "verified" and figures.get("verified") is False:  # a study with an unconverged optimisation
+        status = "unverified"
+        message = f"{figures.get('unconverged_runs', 'some')} optimisation(s) of the study did not converge"
     versions = figures.pop("versions", {})
-    figures.pop("verified", None)  # the status says it (the export's own flag agrees by construction)
+    figures.pop("verified", None)  # the status says it
     rec = {"case": task.id, "status": status, "verified": status == "verified", "message": message, **figures,
            "wall_time_s": time.perf_counter() - t0, "worker": f"{socket.gethostname()}:{os.getpid()}",
            "folder": f"cases/{task.id}" if status in ("verified", "unverified") else None,

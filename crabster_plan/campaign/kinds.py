@@ -1,5 +1,7 @@
 """The table of problem kinds a campaign runs: for each, its reader, its run into one output folder, and the key
-figures read back from the folder's own JSON (so a verified and an UNVERIFIED case report the same way)."""
+figures read back from the folder's own files (JSON for plans and strokes, so that a verified and an UNVERIFIED
+case report the same way; the CSV tables of the posture studies, a study counting as verified when every
+optimisation in it converged)."""
 
 from __future__ import annotations
 
@@ -10,6 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from crabster_plan.plan.problem import load_problem
+from crabster_plan.posture import leg, stance_problem
 from crabster_plan.stroke.problem import load_stroke_problem
 
 
@@ -68,6 +71,72 @@ def _stroke_figures(out: Path) -> dict:
             "solve_time_s": _num(s.get("solve_time_s")), "versions": meta.get("versions", {})}
 
 
+# ---- posture studies (their folders hold CSV tables) ----------------------------------------------------
+def _run_posture(kind: str):
+    def run(path: str, out: str, plots: bool, retime: bool, warm: str | None) -> None:
+        # one process per case: the campaign's workers are the parallelism
+        {"leg_postures": leg, "stance": stance_problem}[kind].run(path, out, workers=1, progress=False)
+
+    return run
+
+
+def _csv_rows(path: Path) -> list[dict]:
+    import csv
+
+    if not path.is_file():
+        return []
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _float(v) -> float:
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _unconverged(rows: list[dict]) -> int:
+    fine = (None, "", "Solve_Succeeded", "Solved_To_Acceptable_Level")
+    return sum(1 for r in rows if r.get("ipopt_status") not in fine)
+
+
+def _study_status(figures: dict, unconverged: int) -> dict:
+    # a study is verified when every optimisation in it converged (its nominal rows have no status)
+    figures["verified"] = unconverged == 0
+    figures["unconverged_runs"] = unconverged
+    return figures
+
+
+def _stance_figures(out: Path) -> dict:
+    cases, endurance = _csv_rows(out / "cases.csv"), _csv_rows(out / "endurance.csv")
+    opt = [r for r in cases if r["stance"].startswith("optimum")]
+    tip = [_float(r["tipover_margin"]) for r in opt if r["objective"] == "tipover_margin"]
+    fri = [_float(r["friction_usage"]) for r in opt if r["objective"] == "friction_usage"]
+    nom = [_float(r["friction_usage"]) for r in cases if r["stance"] == "nominal"]
+    return _study_status({
+        "best_tipover_margin_m": max(tip) if tip else math.nan,
+        "best_friction_usage": min(fri) if fri else math.nan,
+        "nominal_friction_usage": max(nom) if nom else math.nan,
+        "endured_current_m_s": min((_float(r["best_speed_m_s"]) for r in endurance), default=math.nan),
+        "nominal_endured_current_m_s": min((_float(r["nominal_speed_m_s"]) for r in endurance), default=math.nan),
+        "solve_time_s": math.nan, "iterations": -1, "objective": math.nan, "versions": {}},
+        _unconverged(cases))
+
+
+def _leg_posture_figures(out: Path) -> dict:
+    rows = [r for r in _csv_rows(out / "searches.csv") if r.get("rank") == "1"]
+    savings = [_float(r["saving"]) for r in rows]
+    worst = [_float(r["value"]) for r in rows if r["quantity"] == "worst_drag"]
+    drag = [_float(r["value"]) for r in rows if r["quantity"] == "drag_torque"]
+    return _study_status({
+        "least_drag_torque_N_m": min(drag) if drag else math.nan,
+        "least_worst_drag_N_m": min(worst) if worst else math.nan,
+        "mean_saving": sum(savings) / len(savings) if savings else math.nan,
+        "solve_time_s": math.nan, "iterations": -1, "objective": math.nan, "versions": {}},
+        _unconverged(_csv_rows(out / "searches.csv")))
+
+
 KINDS: dict[str, Kind] = {
     "plan": Kind(load_problem, _run_plan, _plan_figures,
                  ("objective", "drag_energy_J", "electrical_energy_J", "peak_torque_ratio", "min_clearance_m",
@@ -78,4 +147,13 @@ KINDS: dict[str, Kind] = {
                     "cost_of_transport_J_m", "peak_torque_ratio", "iterations", "solve_time_s"),
                    ("mean_thrust_N", "mean_electrical_power_W", "thrust_per_power_N_W"),
                    larger_is_better=("mean_thrust_N", "thrust_per_power_N_W", "mean_speed_m_s")),
+    "stance": Kind(stance_problem.load_problem, _run_posture("stance"), _stance_figures,
+                   ("best_tipover_margin_m", "best_friction_usage", "nominal_friction_usage", "endured_current_m_s",
+                    "nominal_endured_current_m_s", "unconverged_runs"),
+                   ("best_friction_usage", "best_tipover_margin_m", "endured_current_m_s"),
+                   larger_is_better=("best_tipover_margin_m", "endured_current_m_s", "nominal_endured_current_m_s")),
+    "leg_postures": Kind(leg.load_problem, _run_posture("leg_postures"), _leg_posture_figures,
+                         ("least_drag_torque_N_m", "least_worst_drag_N_m", "mean_saving", "unconverged_runs"),
+                         ("least_drag_torque_N_m", "least_worst_drag_N_m", "mean_saving"),
+                         larger_is_better=("mean_saving",)),
 }

@@ -207,6 +207,12 @@ def load_campaign(path: str | Path) -> Campaign:
     pn.finish()
     axes = [a for p in params for a in p.axes]
     names = [a.name for a in axes]
+    reserved = {"row", "case", "kind", "status", "verified", "message", "worker", "wall_time_s",
+                "computed_in_this_run", "crabster_plan", "casadi", "python", *KINDS[base_kind].metrics}
+    for nm in names:
+        if nm in reserved:
+            raise pn.error(f"{nm!r} is a column of the results table; name the parameter otherwise",
+                           nm.split(".")[0])
     if sampling == "zip":
         lens = {a.name: len(a.values) for a in axes}
         if len(set(lens.values())) > 1:
@@ -225,7 +231,10 @@ def load_campaign(path: str | Path) -> Campaign:
     co.finish()
     known = KINDS[base_kind].metrics
     sn = node.child("summary", {})
-    metrics = tuple(sn.raw("metrics", list(KINDS[base_kind].default_metrics)))
+    metrics = sn.raw("metrics", list(KINDS[base_kind].default_metrics))
+    if not isinstance(metrics, list) or not metrics:
+        raise sn.error(f"expected a list of metrics of {', '.join(known)}, got {_describe(metrics)}", "metrics")
+    metrics = tuple(metrics)
     for i, m in enumerate(metrics):
         if m not in known:
             raise InputError(str(path), f"summary.metrics[{i}]", f"expected one of {', '.join(known)}, got {m!r}")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 from crabster_plan.campaign.run import run_campaign
 from crabster_plan.io.errors import InputError
 
@@ -11,6 +13,9 @@ def cmd_campaign(args) -> int:
         raise InputError(None, "--workers", "give either --workers (a local cluster) or --scheduler (an existing one)")
     if args.workers is not None and (isinstance(args.workers, bool) or args.workers < 1):
         raise InputError(None, "--workers", f"expected a whole number >= 1, got {args.workers}")
+    if args.scheduler is not None and not re.fullmatch(r"([a-z]+://)?[\w.\-\[\]:]+:\d+", args.scheduler):
+        raise InputError(None, "--scheduler", f"expected a Dask scheduler address such as tcp://HOST:8786, got "
+                         f"{args.scheduler!r}")
     res = run_campaign(args.campaign, args.output, workers=args.workers, scheduler=args.scheduler,
                        progress=not args.quiet)
     rows = res.rows()

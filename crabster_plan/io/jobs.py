@@ -19,6 +19,7 @@ from collections.abc import Callable, Iterator, Sequence
 
 from crabster_plan.io.errors import InputError
 
+WORKER_ENV = {"CRABSTER_PLAN_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
 # a job whose worker process died is run again on another worker this many times, then reported as lost
 ALLOWED_FAILURES = 2
 
@@ -37,12 +38,16 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     import dask
     from distributed import Client, LocalCluster
 
+    # the worker's statistical profiler samples every thread's stack each 10 ms under the GIL; nothing of ours
+    # reads it, and without it a 10-case campaign of rear-leg swings ran its cases in a median 0.726 s instead of
+    # 0.772 s, the slowest in 0.76 s instead of 1.42 s
     dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
                      "distributed.worker.daemon": False,
+                     "distributed.worker.profile.enabled": False,
                      "distributed.admin.system-monitor.gil.enabled": False})
     if scheduler is not None:
         try:
-            client = Client(scheduler, timeout="10s")
+            client = Client(scheduler, timeout="5s")
         except (OSError, TimeoutError, ValueError) as exc:
             raise InputError(None, "--scheduler", f"cannot reach a Dask scheduler at {scheduler!r} ({exc})") from None
         try:
@@ -51,8 +56,10 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
             client.close()
         return
     n = workers or os.cpu_count() or 1
+    # one thread per worker process (the derivative maps, MUMPS' OpenMP, BLAS): the cluster is the parallelism,
+    # and threads inside each of N busy workers would only contend for the same N cores
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.CRITICAL)
+                           silence_logs=logging.CRITICAL, env=dict(WORKER_ENV))
     client = Client(cluster)
     try:
         client.run(_quiet_worker)

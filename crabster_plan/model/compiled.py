@@ -46,6 +46,22 @@ def cache_dir() -> Path:
     return Path(os.environ.get("CRABSTER_PLAN_CACHE", Path.home() / ".cache" / "crabster_plan"))
 
 
+def thread_count() -> int:
+    """Threads of the batched evaluations and the NLPs' per-point derivative maps: ``CRABSTER_PLAN_THREADS``, or
+    both cores (at most 2: more did not pay on these sizes). A campaign's and a study's worker processes are
+    given 1, the cluster being the parallelism. The bits do not depend on it (each point is its own evaluation)."""
+    raw = os.environ.get("CRABSTER_PLAN_THREADS")
+    if raw is None:
+        return min(2, os.cpu_count() or 1)
+    try:
+        n = int(raw)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise InputError(None, "CRABSTER_PLAN_THREADS", f"expected a whole number >= 1, got {raw!r}")
+    return n
+
+
 def _ready_cache_dir() -> Path:
     """The cache folder, created if needed; a place that cannot be a folder is an input error naming the
     variable (not a traceback from deep inside a solve)."""
@@ -426,7 +442,7 @@ class Batched:
 
     def __init__(self, f: ca.Function, threads: int | None = None) -> None:
         self.f = f
-        self.threads = threads or min(2, os.cpu_count() or 1)
+        self.threads = threads or thread_count()
         self._plans: dict[int, tuple] = {}
 
     def _plan(self, n: int) -> tuple:

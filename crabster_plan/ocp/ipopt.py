@@ -18,8 +18,6 @@ import casadi as ca
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.schema import _describe, _suggest
 
-THREADS = min(2, os.cpu_count() or 1)  # per-point derivative maps run on both cores
-
 
 def ipopt_options(user: dict, label: str, nx: int, ng: int, verbose: bool, progress: bool
                   ) -> tuple[dict, ca.Callback | None]:

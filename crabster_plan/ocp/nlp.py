@@ -23,7 +23,8 @@ provides
 with ``omega`` the scheme's quadrature weights on a unit horizon, and the exact derivatives IPOPT needs from
 the compiled per-point functions: the gradient, the Jacobian (block-diagonal over the points, picked by a
 selection matrix) and the Lagrangian's Hessian (block-diagonal over the points, plus the ``z_T`` row and column
-from the bilinear rows and the objective), each per-point block mapped over the points on ``THREADS`` threads.
+from the bilinear rows and the objective), each per-point block mapped over the points on
+:func:`~crabster_plan.model.compiled.thread_count` threads.
 The same NLP on the symbolic stage (``nlp_automatic``) is CasADi's own-derivative reference.
 
 Symbols: ``P`` points, ``nw`` variables per point, ``W`` (nw x P) the scaled variables, ``T`` [s].
@@ -42,9 +43,9 @@ import numpy as np
 
 from crabster_plan.io.atomic import check_ipopt_interrupt, watch_interrupts
 from crabster_plan.io.errors import SolveError
-from crabster_plan.model.compiled import compile_library_by_source, source_key
+from crabster_plan.model.compiled import compile_library_by_source, source_key, thread_count
 from crabster_plan.ocp.collocation import Scheme
-from crabster_plan.ocp.ipopt import THREADS, ipopt_options
+from crabster_plan.ocp.ipopt import ipopt_options
 
 BIG = 1e20  # IPOPT's infinity in bounds
 TOL = 1e-6  # violation that a failure message reports
@@ -343,7 +344,8 @@ class CollocationNLP:
         # row) is never written and IPOPT used whatever its buffer held, which made the hover stroke's result
         # change from run to run. Densify so that every entry is written.
         grad = ca.densify(grad)
-        Jy = stage.jac_y.map(P, "thread", THREADS)(W, parm)  # ny x nw P
+        threads = thread_count()
+        Jy = stage.jac_y.map(P, "thread", threads)(W, parm)  # ny x nw P
         J_point = ca.mtimes(S.T, ca.diagcat(*ca.horzsplit(Jy, nw)))
         blocks = [ca.jacobian(linear_g, x), J_point if not var.free else ca.horzcat(J_point, ca.MX(nsel, 1))]
         if ni:
@@ -359,7 +361,7 @@ class CollocationNLP:
             NU = (ca.mtimes(ca.mtimes(ca.DM(A).T, lam_g[nl + nsel:]), omega.T) if ni
                   else ca.MX.zeros(stage.nc, P))
             hargs.append(NU)
-        Hb = stage.hess.map(P, "thread", THREADS)(*hargs)  # nw x nw P (upper triangles)
+        Hb = stage.hess.map(P, "thread", threads)(*hargs)  # nw x nw P (upper triangles)
         H = ca.diagcat(*ca.horzsplit(Hb, nw))
         if var.free:
             # the horizon's couplings: the bilinear rows (h = T / N) and, for an integral, T sum(omega l)

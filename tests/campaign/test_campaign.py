@@ -199,6 +199,8 @@ def test_an_infeasible_case_is_recorded_and_the_others_finish(tmp_path):
      {"sampling": "zip"}, "zip sampling needs lists of one length"),
     ({"x": {"key": "task.duration_s", "valuse": [1.0]}}, {}, "valuse"),
     ({"x": {"key": "task.duration_s", "values": [2.0]}}, {"summary": {"metrics": ["thrust"]}}, "summary.metrics[0]"),
+    ({"status": {"key": "task.duration_s", "values": [2.0]}}, {}, "is a column of the results table"),
+    ({"x": {"key": "task.duration_s", "values": [2.0]}}, {"warm_start": "y"}, "warm_start"),
 ])
 def test_bad_campaign_files_get_one_line_and_exit_2(tmp_path, capsys, params, extra, expect):
     camp = write_campaign(tmp_path, params, **extra)
@@ -217,3 +219,67 @@ def test_a_folder_of_other_files_is_refused_before_any_work(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "not a campaign folder" in err[0]
     assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
+
+
+def test_warm_start_chaining_continues_from_the_neighbouring_case(tmp_path):
+    params = {"duration": {"key": "task.duration_s", "values": [2.0, 2.5, 3.0]}}
+    chained = run_campaign(write_campaign(tmp_path, params, warm_start="duration"), tmp_path / "warm",
+                           serial=True, progress=False)
+    cold_dir = tmp_path / "c"
+    cold_dir.mkdir()
+    cold = run_campaign(write_campaign(cold_dir, params), tmp_path / "cold", serial=True, progress=False)
+    rows = chained.rows()
+    recs = [chained.records[r["case"]] for r in rows]
+    assert recs[0]["warm_start_from"] is None
+    assert [r["warm_start_from"] for r in recs[1:]] == [rows[0]["case"], rows[1]["case"]]
+    for r, c in zip(rows, cold.rows(), strict=True):
+        assert r["status"] == c["status"] == "verified"
+        # the same problem from another start: the same optimum
+        assert math.isclose(r["objective"], c["objective"], rel_tol=1e-5)
+
+
+def _small_stance(folder: Path) -> Path:
+    data = yaml.safe_load((PROBLEMS / "postures" / "cr6000_stance.yaml").read_text())
+    data["robot"] = str(PROBLEMS / "robots" / "cr6000.yaml")
+    data["cases"] = [c for c in data["cases"] if c["name"] == "ahead_friction"]
+    for k in ("sweep", "endurance", "grids"):
+        data.pop(k, None)
+    path = folder / "stance.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def test_a_stance_campaign_reports_friction_usage_that_scales_as_one_over_mu(tmp_path):
+    _small_stance(tmp_path)
+    doc = {"kind": "campaign", "name": "mu", "base": "stance.yaml",
+           "parameters": {"mu": {"key": "friction", "values": [0.4, 0.6]}}}
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump(doc))
+    rows = run_campaign(tmp_path / "c.yaml", tmp_path / "out", serial=True, progress=False).rows()
+    assert all(r["status"] == "verified" for r in rows), [r["message"] for r in rows]
+    u = {r["mu"]: r["best_friction_usage"] for r in rows}
+    # usage = |f_t| / (mu f_n): the least-usage stance does not depend on mu, so usage * mu is one number
+    assert 0 < u[0.6] < u[0.4]
+    assert math.isclose(u[0.4] * 0.4, u[0.6] * 0.6, rel_tol=1e-4)
+
+
+@pytest.mark.parametrize("args, expect", [(["--scheduler", "garbage"], "--scheduler"),
+                                          (["--workers", "0"], "--workers"),
+                                          (["--workers", "2", "--scheduler", "tcp://h:1"], "either")])
+def test_bad_engine_options_get_one_line_and_exit_2(tmp_path, capsys, args, expect):
+    camp = write_campaign(tmp_path, {"x": {"key": "task.duration_s", "values": [2.0]}})
+    assert main(["campaign", str(camp), "-o", str(tmp_path / "out"), "--quiet", *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and expect in err[0], err
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_campaign_runs_on_an_existing_cluster_given_by_its_scheduler_address(tmp_path):
+    from distributed import LocalCluster
+
+    camp = write_campaign(tmp_path, {"duration": {"key": "task.duration_s", "values": [2.0, 3.0]}})
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        res = run_campaign(camp, tmp_path / "out", scheduler=cluster.scheduler_address, progress=False)
+        assert len(cluster.scheduler.workers) == 1  # the cluster outlives the campaign: it is not ours to close
+    ser = run_campaign(camp, tmp_path / "ser", serial=True, progress=False)
+    assert numbers(res.rows()) == numbers(ser.rows())
+    assert all(r["status"] == "verified" for r in res.rows())

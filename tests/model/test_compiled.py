@@ -9,6 +9,7 @@
 
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
 
@@ -274,3 +275,17 @@ def test_a_killed_background_build_leaves_no_marker_that_blocks_the_library(cach
         live.kill()
         live.wait()
     assert cm.pending_builds(cache) == [] and not marker.exists()  # its builder is gone: stale, removed
+
+
+def test_the_thread_count_comes_from_the_environment_or_is_refused_in_one_line(monkeypatch):
+    from crabster_plan.io.errors import InputError
+    from crabster_plan.model.compiled import thread_count
+
+    monkeypatch.setenv("CRABSTER_PLAN_THREADS", "3")
+    assert thread_count() == 3
+    for bad in ("0", "two", "-1"):
+        monkeypatch.setenv("CRABSTER_PLAN_THREADS", bad)
+        with pytest.raises(InputError, match="CRABSTER_PLAN_THREADS: expected a whole number >= 1"):
+            thread_count()
+    monkeypatch.delenv("CRABSTER_PLAN_THREADS")
+    assert thread_count() == min(2, os.cpu_count() or 1)
