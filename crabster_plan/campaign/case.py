@@ -72,7 +72,8 @@ def run_case(task: CaseTask, warm: dict | None = None) -> dict:
     versions = figures.pop("versions", {})
     figures.pop("verified", None)  # the status says it
     rec = {"case": task.id, "status": status, "verified": status == "verified", "message": message, **figures,
-           "wall_time_s": time.perf_counter() - t0, "worker": f"{socket.gethostname()}:{os.getpid()}",
+           "wall_time_s": time.perf_counter() - t0, "finished_at": time.time(),
+           "worker": f"{socket.gethostname()}:{os.getpid()}",
            "folder": f"cases/{task.id}" if status in ("verified", "unverified") else None,
            "versions": versions, "warm_start_from": (warm or {}).get("case") if warm_dir else None}
     write_text_atomic(task.record, json.dumps(rec, indent=1, sort_keys=True) + "\n")

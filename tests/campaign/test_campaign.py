@@ -80,6 +80,8 @@ def test_a_local_cluster_of_two_workers_gives_the_serial_table(tmp_path):
         assert abs(e[0.2] - e[0.0]) > 0.05 * e[0.0]
     summary = (tmp_path / "par" / "summary.md").read_text()
     assert "6 parameter sets, 6 distinct cases" in summary and "verified 6" in summary
+    # three columns (duration, speed, one bearing): a metric against each column
+    assert (tmp_path / "par" / "metrics.png").stat().st_size > 10_000 and "`metrics.png`" in summary
 
 
 def test_zero_speed_is_one_case_whatever_the_bearing_and_ids_follow_the_base(tmp_path):
