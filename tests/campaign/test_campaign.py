@@ -13,7 +13,6 @@ import threading
 import time
 from pathlib import Path
 
-import psutil
 import pyarrow.parquet as pq
 import pytest
 import yaml
@@ -157,29 +156,24 @@ def test_an_interrupted_campaign_resumes_with_only_the_missing_cases(tmp_path):
 
 
 def test_a_worker_killed_during_a_case_has_the_case_run_again(tmp_path):
-    camp = write_campaign(tmp_path, {"duration": {"key": "task.duration_s", "values": [2.0, 2.5, 3.0]}})
+    camp = write_campaign(tmp_path, {"duration": {"key": "task.duration_s", "values": [2.0, 2.3, 2.6, 3.0]}})
     out = tmp_path / "out"
     box = {}
     th = threading.Thread(target=lambda: box.update(res=run_campaign(camp, out, workers=2, progress=False)))
     th.start()
-    killed = []
-
-    def a_case_running() -> bool:
-        # a running case writes into .<id>.tmp-<pid of its worker> (its output folder's transaction)
-        for p in (out / "cases").glob(".*.tmp-*") if (out / "cases").is_dir() else ():
-            pid = int(p.name.rsplit("-", 1)[-1])
-            if pid != os.getpid() and psutil.pid_exists(pid):
-                os.kill(pid, signal.SIGKILL)
-                killed.append(pid)
-                return True
-        return False
-
-    _wait(a_case_running, 240, "a running case")
+    records = out / "records"
+    _wait(lambda: records.is_dir() and any(records.glob("*.json")), 300, "the first finished case")
+    # the worker that finished the first case took the next one at once (four cases, two workers): kill it
+    first = json.loads(next(records.glob("*.json")).read_text())
+    victim = int(first["worker"].rsplit(":", 1)[-1])
+    t_kill = time.time()
+    os.kill(victim, signal.SIGKILL)
     th.join(timeout=300)
     assert not th.is_alive()
-    rows = box["res"].rows()
-    assert all(r["status"] == "verified" for r in rows), [r["message"] for r in rows]
-    assert killed[0] not in {int(r["worker"].rsplit(":", 1)[-1]) for r in rows}  # finished by another worker
+    res = box["res"]
+    assert all(r["status"] == "verified" for r in res.rows()), [r["message"] for r in res.rows()]
+    later = [rec for rec in res.records.values() if rec["finished_at"] > t_kill]
+    assert later and all(int(rec["worker"].rsplit(":", 1)[-1]) != victim for rec in later)
 
 
 def test_an_infeasible_case_is_recorded_and_the_others_finish(tmp_path):
