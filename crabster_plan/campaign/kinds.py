@@ -41,14 +41,27 @@ def _run_plan(path: str, out: str, plots: bool, retime: bool, warm: str | None) 
     run_solve(path, out, plots=plots, retime=retime, progress=False, warm=warm)
 
 
-def _plan_figures(out: Path) -> dict:
-    meta = json.loads((out / "solution.json").read_text())
-    v, s = meta["verification"], meta["solver"]
-    return {"verified": bool(meta["verified"]), "objective": _num(s.get("objective")),
-            "drag_energy_J": _num(v.get("drag_energy_J")), "electrical_energy_J": _num(v.get("electrical_energy_J")),
-            "peak_torque_ratio": _num(v.get("worst_torque_ratio")),
-            "min_clearance_m": _num(v.get("min_clearance_m")), "iterations": int(s.get("iterations", -1)),
-            "solve_time_s": _num(s.get("solve_time_s")), "versions": meta.get("versions", {})}
+def _json_figures(name: str, figures: dict[str, tuple[str, str]]) -> Callable[[Path], dict]:
+    """The key figures of a folder's ``name`` JSON export: the solver's, and ``figures`` (metric -> (section,
+    key))."""
+
+    def read(out: Path) -> dict:
+        meta = json.loads((out / name).read_text())
+        s = meta["solver"]
+        fig = {"verified": bool(meta["verified"]), "objective": _num(s.get("objective")),
+               "iterations": int(s.get("iterations", -1)), "solve_time_s": _num(s.get("solve_time_s")),
+               "versions": meta.get("versions", {})}
+        fig.update({m: _num(meta[sec].get(key)) for m, (sec, key) in figures.items()})
+        return fig
+
+    return read
+
+
+_plan_figures = _json_figures("solution.json", {
+    "drag_energy_J": ("verification", "drag_energy_J"),
+    "electrical_energy_J": ("verification", "electrical_energy_J"),
+    "peak_torque_ratio": ("verification", "worst_torque_ratio"),
+    "min_clearance_m": ("verification", "min_clearance_m")})
 
 
 # ---- strokes --------------------------------------------------------------------------------------------
@@ -58,17 +71,9 @@ def _run_stroke(path: str, out: str, plots: bool, retime: bool, warm: str | None
     run_stroke(path, out, plots=plots, retime=retime, baseline=False, progress=False)
 
 
-def _stroke_figures(out: Path) -> dict:
-    meta = json.loads((out / "stroke.json").read_text())
-    e, s = meta["exact"], meta["solver"]
-    return {"verified": bool(meta["verified"]), "objective": _num(s.get("objective")),
-            "mean_thrust_N": _num(e.get("mean_thrust_N")),
-            "mean_electrical_power_W": _num(e.get("mean_electrical_power_W")),
-            "thrust_per_power_N_W": _num(e.get("thrust_per_power_N_W")),
-            "mean_speed_m_s": _num(e.get("mean_speed_m_s")),
-            "cost_of_transport_J_m": _num(e.get("cost_of_transport_J_m")),
-            "peak_torque_ratio": _num(e.get("peak_torque_ratio")), "iterations": int(s.get("iterations", -1)),
-            "solve_time_s": _num(s.get("solve_time_s")), "versions": meta.get("versions", {})}
+_stroke_figures = _json_figures("stroke.json", {m: ("exact", m) for m in (
+    "mean_thrust_N", "mean_electrical_power_W", "thrust_per_power_N_W", "mean_speed_m_s", "cost_of_transport_J_m",
+    "peak_torque_ratio")})
 
 
 # ---- posture studies (their folders hold CSV tables) ----------------------------------------------------
