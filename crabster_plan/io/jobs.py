@@ -20,6 +20,7 @@ from collections.abc import Callable, Iterator, Sequence
 from crabster_plan.io.errors import InputError
 
 WORKER_ENV = {"CRABSTER_PLAN_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+STUDY_ENV: dict = {}
 # a job whose worker process died is run again on another worker this many times, then reported as lost
 ALLOWED_FAILURES = 2
 
@@ -31,19 +32,26 @@ def _quiet_worker() -> None:
 
 
 @contextlib.contextmanager
-def dask_client(workers: int | None = None, scheduler: str | None = None) -> Iterator:
+def dask_client(workers: int | None = None, scheduler: str | None = None,
+                worker_env: dict | None = WORKER_ENV) -> Iterator:
     """A ``distributed.Client``: on the cluster at ``scheduler`` (``tcp://HOST:PORT``), or on a ``LocalCluster``
     of ``workers`` single-threaded processes (default: one per core) that is closed on the way out (also on
     Ctrl-C or an error, so no worker outlives the command)."""
     import dask
     from distributed import Client, LocalCluster
 
-    # the worker's statistical profiler samples every thread's stack each 10 ms under the GIL; nothing of ours
-    # reads it, and without it a 10-case campaign of rear-leg swings ran its cases in a median 0.726 s instead of
-    # 0.772 s, the slowest in 0.76 s instead of 1.42 s
+    # Dask's own monitors take the GIL from the job's thread: the statistical profiler samples every thread's
+    # stack each 10 ms (without it a 10-case campaign of rear-leg swings ran its cases in a median 0.726 s instead
+    # of 0.772 s, the slowest in 0.76 s instead of 1.42 s), the memory and system monitors poll psutil every
+    # 100-500 ms (the stance study took 41.7-44.8 s with them, 35.8-37.1 s at 5 s intervals, 37.3-38.5 s on the
+    # process pool it replaces). Nothing of ours reads them, and the jobs return small results: no spilling
     dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
                      "distributed.worker.daemon": False,
                      "distributed.worker.profile.enabled": False,
+                     "distributed.worker.memory.target": False, "distributed.worker.memory.spill": False,
+                     "distributed.worker.memory.pause": False, "distributed.worker.memory.terminate": False,
+                     "distributed.worker.memory.monitor-interval": "5s",
+                     "distributed.admin.system-monitor.interval": "5s",
                      "distributed.admin.system-monitor.gil.enabled": False})
     if scheduler is not None:
         try:
@@ -59,7 +67,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     # one thread per worker process (the derivative maps, MUMPS' OpenMP, BLAS): the cluster is the parallelism,
     # and threads inside each of N busy workers would only contend for the same N cores
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.CRITICAL, env=dict(WORKER_ENV))
+                           silence_logs=logging.CRITICAL, env=dict(worker_env or {}))
     client = Client(cluster)
     try:
         client.run(_quiet_worker)
@@ -90,7 +98,7 @@ def run_jobs(fn: Callable, jobs: Sequence[tuple], workers: int = 1,
         return values
     from distributed import as_completed
 
-    with dask_client(min(workers, len(jobs))) as client:
+    with dask_client(min(workers, len(jobs)), worker_env=STUDY_ENV) as client:
         futures = [client.submit(fn, *job, pure=False, key=f"job-{i}-{os.getpid()}") for i, job in enumerate(jobs)]
         index = {f.key: i for i, f in enumerate(futures)}
         try:
