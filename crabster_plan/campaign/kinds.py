@@ -162,3 +162,14 @@ KINDS: dict[str, Kind] = {
                          ("least_drag_torque_N_m", "least_worst_drag_N_m", "mean_saving"),
                          larger_is_better=("mean_saving",)),
 }
+
+
+def pareto_front(rows: list[dict], metrics: tuple[str, str], larger_is_better: tuple[str, ...]) -> list[dict]:
+    """The rows not dominated in the two metrics (each minimised, or maximised when in ``larger_is_better``),
+    sorted by the first."""
+    sgn = [(-1.0 if m in larger_is_better else 1.0) for m in metrics]
+    pts = [(r, sgn[0] * r[metrics[0]], sgn[1] * r[metrics[1]]) for r in rows
+           if all(isinstance(r[m], float) and math.isfinite(r[m]) for m in metrics)]
+    front = [r for r, a, b in pts
+             if not any((a2 <= a and b2 <= b) and (a2 < a or b2 < b) for _, a2, b2 in pts)]
+    return sorted(front, key=lambda r: sgn[0] * r[metrics[0]])

@@ -1,49 +1,25 @@
 """The campaign's summary figures, chosen by the shape of its parameters: a metric against one parameter, heat maps
 over two (a polar map for a current's speed and bearing), scatter plots otherwise, and the Pareto front of two
-metrics. They take the table's rows; they run nothing."""
+metrics. They take the table's rows; they run nothing. Imported by the campaign's run only when it draws
+(matplotlib, with the Agg backend of :mod:`crabster_plan.io.figures`)."""
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
 
-from crabster_plan.io.atomic import write_atomic
+from crabster_plan.campaign.kinds import KINDS, pareto_front
+from crabster_plan.io.figures import plt  # pyplot on the Agg backend
+from crabster_plan.io.figures import save_figure as _save
 
 
 def _numeric(rows: list[dict], key: str) -> bool:
     return all(isinstance(r[key], int | float) and not isinstance(r[key], bool) for r in rows)
 
 
-def pareto_front(rows: list[dict], metrics: tuple[str, str], larger_is_better: tuple[str, ...]) -> list[dict]:
-    """The rows not dominated in the two metrics (each minimised, or maximised when in ``larger_is_better``),
-    sorted by the first."""
-    sgn = [(-1.0 if m in larger_is_better else 1.0) for m in metrics]
-    pts = [(r, sgn[0] * r[metrics[0]], sgn[1] * r[metrics[1]]) for r in rows
-           if all(isinstance(r[m], float) and math.isfinite(r[m]) for m in metrics)]
-    front = [r for r, a, b in pts
-             if not any((a2 <= a and b2 <= b) and (a2 < a or b2 < b) for _, a2, b2 in pts)]
-    return sorted(front, key=lambda r: sgn[0] * r[metrics[0]])
-
-
-def _save(fig, path: Path) -> Path:
-    import matplotlib.pyplot as plt
-
-    write_atomic(path, lambda p: fig.savefig(p, dpi=110, format="png"))
-    plt.close(fig)
-    return path
-
-
 def summary_figures(c, rows: list[dict], out: Path) -> list[Path]:
     """Write the figures of the verified rows into ``out``; returns their paths."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from crabster_plan.campaign.kinds import KINDS
-
     ok = [r for r in rows if r["verified"]]
     axes = [a.name for a in c.axes]
     metrics = list(c.metrics)
@@ -53,13 +29,13 @@ def summary_figures(c, rows: list[dict], out: Path) -> list[Path]:
     num = [a for a in axes if _numeric(ok, a)]
     pair = next((p for p in c.parameters if p.form == "speed_bearing"), None)
     if pair is not None and len(axes) == 2 and c.sampling != "random":
-        files.append(_polar_maps(plt, c, ok, pair, metrics, out))
+        files.append(_polar_maps(c, ok, pair, metrics, out))
     elif len(num) == 2 and len(axes) == 2 and c.sampling == "grid":
-        files.append(_heat_maps(plt, c, ok, num, metrics, out))
+        files.append(_heat_maps(c, ok, num, metrics, out))
     elif len(num) >= 1:
-        files.append(_against_each(plt, c, ok, num, metrics, out))
+        files.append(_against_each(c, ok, num, metrics, out))
     if c.pareto:
-        files.append(_pareto(plt, c, ok, KINDS[c.kind].larger_is_better, out))
+        files.append(_pareto(c, ok, KINDS[c.kind].larger_is_better, out))
     return files
 
 
@@ -67,7 +43,7 @@ def _grid_values(ok: list[dict], key: str) -> list:
     return sorted({r[key] for r in ok})
 
 
-def _heat_maps(plt, c, ok, num, metrics, out: Path) -> Path:
+def _heat_maps(c, ok, num, metrics, out: Path) -> Path:
     xs, ys = _grid_values(ok, num[0]), _grid_values(ok, num[1])
     fig, axs = plt.subplots(1, len(metrics), figsize=(4.6 * len(metrics), 4.0), squeeze=False)
     for ax, m in zip(axs[0], metrics, strict=True):
@@ -91,7 +67,7 @@ def _heat_maps(plt, c, ok, num, metrics, out: Path) -> Path:
     return _save(fig, out / "heatmaps.png")
 
 
-def _polar_maps(plt, c, ok, pair, metrics, out: Path) -> Path:
+def _polar_maps(c, ok, pair, metrics, out: Path) -> Path:
     s_key, b_key = (a.name for a in pair.axes)
     speeds, bearings = _grid_values(ok, s_key), _grid_values(ok, b_key)
     fig = plt.figure(figsize=(4.8 * len(metrics), 4.4))
@@ -116,7 +92,7 @@ def _polar_maps(plt, c, ok, pair, metrics, out: Path) -> Path:
     return _save(fig, out / "polar_maps.png")
 
 
-def _against_each(plt, c, ok, num, metrics, out: Path) -> Path:
+def _against_each(c, ok, num, metrics, out: Path) -> Path:
     fig, axs = plt.subplots(len(metrics), len(num), figsize=(4.4 * len(num), 2.8 * len(metrics)), squeeze=False)
     for i, m in enumerate(metrics):
         for j, a in enumerate(num):
@@ -132,7 +108,7 @@ def _against_each(plt, c, ok, num, metrics, out: Path) -> Path:
     return _save(fig, out / "metrics.png")
 
 
-def _pareto(plt, c, ok, larger, out: Path) -> Path:
+def _pareto(c, ok, larger, out: Path) -> Path:
     a, b = c.pareto
     front = pareto_front(ok, (a, b), larger)
     fig, ax = plt.subplots(figsize=(5.6, 4.4))

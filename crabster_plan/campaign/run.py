@@ -27,9 +27,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from crabster_plan.campaign import plots
 from crabster_plan.campaign.case import CaseTask, lost_record, run_case
-from crabster_plan.campaign.kinds import KINDS
+from crabster_plan.campaign.kinds import KINDS, pareto_front
 from crabster_plan.campaign.spec import Campaign, Case, expand, load_campaign, validate_cases, write_case_inputs
 from crabster_plan.io.atomic import phase, write_atomic, write_files_atomic, write_text_atomic
 from crabster_plan.io.errors import InputError
@@ -258,6 +257,8 @@ def write_results(res: CampaignResult) -> list[Path]:
     table = pa.table({k: [r[k] for r in rows] for k in cols})
     out = res.folder
     write_atomic(out / "results.parquet", lambda p: pq.write_table(table, str(p)))
+    from crabster_plan.campaign import plots  # matplotlib only where the figures are drawn
+
     figs = plots.summary_figures(res.campaign, rows, out)
     texts = {out / "results.csv": _csv(rows, cols), out / "summary.md": summary_markdown(res, rows, figs)}
     write_files_atomic(texts)
@@ -324,7 +325,7 @@ def summary_markdown(res: CampaignResult, rows: list[dict], figs: list[Path]) ->
             lines.append(f"- {m}: {_fmt(best[m])} at " + ", ".join(f"{a} = {_fmt(best[a])}" for a in axes)
                          + f" (row {best['row']})")
     if c.pareto:
-        front = plots.pareto_front(ok, c.pareto, kind.larger_is_better)
+        front = pareto_front(ok, c.pareto, kind.larger_is_better)
         lines += ["", f"## Pareto front of {c.pareto[0]} and {c.pareto[1]}", "",
                   f"{len(front)} of {len(ok)} verified parameter sets are not dominated: "
                   + "; ".join(f"row {r['row']} ({_fmt(r[c.pareto[0]])}, {_fmt(r[c.pareto[1]])})" for r in front)]
