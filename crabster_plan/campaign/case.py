@@ -15,7 +15,7 @@ from pathlib import Path
 
 from crabster_plan.campaign.kinds import KINDS
 from crabster_plan.io.atomic import write_text_atomic
-from crabster_plan.io.errors import CrabsterError, SolveError, VerificationError
+from crabster_plan.io.errors import CrabsterError, VerificationError
 
 # what a record's status means; only "verified" cases are not run again by a later run of the campaign
 STATUSES = ("verified", "unverified", "failed", "error", "lost")
@@ -52,9 +52,7 @@ def run_case(task: CaseTask, warm: dict | None = None) -> dict:
             kind.run(task.problem, str(out), task.plots, task.retime, warm_dir)
     except VerificationError as exc:
         status, message = "unverified", str(exc)
-    except SolveError as exc:
-        status, message = "failed", str(exc)
-    except CrabsterError as exc:
+    except CrabsterError as exc:  # a solver failure (IPOPT's status, the binding rows) or a bad input
         status, message = "failed", str(exc)
     except KeyboardInterrupt:
         raise

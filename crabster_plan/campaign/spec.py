@@ -283,6 +283,15 @@ def _inline_robot(path: Path) -> dict:
     return data
 
 
+def _element(node: list, part: str) -> int | None:
+    """The index in a list that a key-path word names: an index, or the element whose ``name`` (or ``term``) it
+    is; None when there is none."""
+    if part.lstrip("-").isdigit():
+        return int(part) if -len(node) <= int(part) < len(node) else None
+    return next((i for i, e in enumerate(node) if isinstance(e, dict) and part in (e.get("name"), e.get("term"))),
+                None)
+
+
 def _set(data: Any, path: tuple[str, ...], value: Any, file: str, where: str) -> None:
     """Write ``value`` at ``path`` inside ``data`` (mappings created where missing; lists by index or name)."""
     node = data
@@ -290,32 +299,24 @@ def _set(data: Any, path: tuple[str, ...], value: Any, file: str, where: str) ->
         last = depth == len(path) - 1
         shown = ".".join(path[:depth + 1])
         if isinstance(node, dict):
-            if last:
-                node[part] = value
-                return
-            if part not in node or node[part] is None:
+            key = part
+            if not last and node.get(part) is None:
                 node[part] = {}
-            node = node[part]
         elif isinstance(node, list):
-            idx = None
-            if part.lstrip("-").isdigit():
-                idx = int(part)
-                if not -len(node) <= idx < len(node):
-                    raise InputError(file, where, f"{shown}: index {idx} is outside the list of {len(node)}")
-            else:
-                hits = [i for i, e in enumerate(node) if isinstance(e, dict) and part in (e.get("name"), e.get("term"))]
-                if not hits:
-                    names = [str(e.get("name", e.get("term"))) for e in node if isinstance(e, dict)]
-                    raise InputError(file, where, f"{shown}: no element named {part!r} in this list (names: "
-                                     f"{', '.join(names) or 'none'})")
-                idx = hits[0]
-            if last:
-                node[idx] = value
-                return
-            node = node[idx]
+            key = _element(node, part)
+            if key is None and part.lstrip("-").isdigit():
+                raise InputError(file, where, f"{shown}: index {part} is outside the list of {len(node)}")
+            if key is None:
+                names = [str(e.get("name", e.get("term"))) for e in node if isinstance(e, dict)]
+                raise InputError(file, where, f"{shown}: no element named {part!r} in this list (names: "
+                                 f"{', '.join(names) or 'none'})")
         else:
             raise InputError(file, where, f"{'.'.join(path[:depth]) or '(top level)'} is {_describe(node)}, "
                              f"not a mapping or list: cannot reach {part!r}")
+        if last:
+            node[key] = value
+            return
+        node = node[key]
 
 
 def _get(data: Any, path: tuple[str, ...]) -> Any:
@@ -324,10 +325,8 @@ def _get(data: Any, path: tuple[str, ...]) -> Any:
         if isinstance(node, dict):
             node = node.get(part)
         elif isinstance(node, list):
-            if part.lstrip("-").isdigit():
-                node = node[int(part)] if -len(node) <= int(part) < len(node) else None
-            else:
-                node = next((e for e in node if isinstance(e, dict) and part in (e.get("name"), e.get("term"))), None)
+            i = _element(node, part)
+            node = None if i is None else node[i]
         else:
             return None
     return node
