@@ -26,6 +26,14 @@ def _run(target: str, args: argparse.Namespace) -> int:
     return getattr(importlib.import_module(module), func)(args)
 
 
+def _format_arg(p: argparse.ArgumentParser) -> None:
+    """``--format``: the export formats of the trajectories a command writes (checked by the command)."""
+    p.add_argument("--format", metavar="LIST",
+                   help="comma-separated export formats of the trajectories: csv, npz, json (metadata), ros2 "
+                        "(trajectory_msgs/JointTrajectory YAML for ros2 topic pub), mcap (that message in an MCAP "
+                        "file); default csv,npz,json")
+
+
 def _stroke_parser(sub) -> None:
     st = sub.add_parser("stroke", help="swimming strokes: periodic collocation for thrust, verified, retimed, "
                         "compared with a sinusoidal baseline")
@@ -34,6 +42,7 @@ def _stroke_parser(sub) -> None:
     st.add_argument("--intervals", type=int, help="override the number of collocation intervals")
     st.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     st.add_argument("--no-retime", action="store_true", help="do not retime the strokes for the actuators")
+    _format_arg(st)
     st.add_argument("--quiet", action="store_true", help="no progress lines")
     st.set_defaults(run="crabster_plan.commands.stroke:cmd_stroke")
 
@@ -86,6 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
     so.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     so.add_argument("--no-retime", action="store_true", help="do not retime the path for the actuators")
     so.add_argument("--gridpoints", type=int, default=1000, help="TOPP-RA grid points (default 1000)")
+    _format_arg(so)
     so.set_defaults(run="crabster_plan.commands.plan:cmd_solve")
 
     rt = sub.add_parser("retime", help="retime a joint path for the actuators: TOPP-RA with the exact model")
@@ -101,6 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
     rt.add_argument("--rad", action="store_true", help="waypoint CSV angles in radians")
     rt.add_argument("--no-envelope", action="store_true", help="no torque-speed envelope, only the limits")
     rt.add_argument("-o", "--output", required=True, help="output folder")
+    _format_arg(rt)
     rt.set_defaults(run="crabster_plan.commands.plan:cmd_retime")
 
     va = sub.add_parser("validate", help="check problem files (planning, or kind: postures) and summarise them")

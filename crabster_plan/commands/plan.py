@@ -31,14 +31,24 @@ from crabster_plan.model.environment import Environment
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.robot import load_robot
+from crabster_plan.motion.export import export_formats
 from crabster_plan.motion.trajectory import Trajectory
 from crabster_plan.plan.export import load_warm_start
 from crabster_plan.plan.problem import load_problem
-from crabster_plan.plan.run import RETIME_FILES, _path_knots, compare, retime_path, run_solve, write_plots
+from crabster_plan.plan.run import (
+    RETIME_FILES,
+    RETIME_MARKERS,
+    _path_knots,
+    compare,
+    retime_path,
+    run_solve,
+    write_plots,
+)
 from crabster_plan.plan.verify import verify
 
 
 def cmd_solve(args) -> int:
+    formats = export_formats(args.format)
     if args.dt is not None and not (args.dt > 0 and math.isfinite(args.dt)):
         raise InputError(None, "--dt", f"expected a positive time step in seconds, got {args.dt}")
     check_count(args.gridpoints, "--gridpoints", 10, MAX_GRIDPOINTS, "TOPP-RA's time grows with it")
@@ -48,7 +58,7 @@ def cmd_solve(args) -> int:
     check_output_dir(args.output)
     run_solve(args.problem, args.output, dt=args.dt, verbose=args.verbose, warm=args.warm,
               plots=not args.no_plots, progress=not args.quiet, retime=not args.no_retime,
-              gridpoints=args.gridpoints)
+              gridpoints=args.gridpoints, formats=formats)
     return 0
 
 
@@ -140,6 +150,7 @@ def _check_path_limits(source: str, leg, q: np.ndarray) -> None:
 
 
 def cmd_retime(args) -> int:
+    formats = export_formats(args.format)
     robot = load_robot(args.robot)
     leg = choose_leg(robot, args.leg)
 
@@ -149,7 +160,7 @@ def cmd_retime(args) -> int:
     if args.dt is not None and not (args.dt > 0 and math.isfinite(args.dt)):
         raise InputError(None, "--dt", f"expected a positive time step in seconds, got {args.dt}")
     check_output_dir(args.output)
-    folder = OutputFolder(args.output, files=RETIME_FILES, markers=("retimed.json",), command="retime")
+    folder = OutputFolder(args.output, files=RETIME_FILES, markers=RETIME_MARKERS, command="retime")
     q = _read_path(args.source, leg, args.rad)
     if q.shape[0] != leg.dof:
         raise InputError(args.source, None, f"expected a path of leg {leg.name} ({leg.dof} joints), got "
@@ -163,7 +174,7 @@ def cmd_retime(args) -> int:
     model = LegModel(robot, leg, RECOMMENDED)
     with folder as tmp:
         res = retime_path(model, knots, flow, gravity, tmp, args.duration, args.gridpoints, args.dt,
-                          envelope=not args.no_envelope, meta={"source": args.source})
+                          envelope=not args.no_envelope, meta={"source": args.source}, formats=formats)
     print(f"wrote {args.output}/")
     if not res.valid:
         raise VerificationError(f"{args.source}: the retimed trajectory breaks a limit: {'; '.join(res.reasons)}")

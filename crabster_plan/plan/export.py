@@ -9,24 +9,35 @@ Files in the output folder (``<name>`` the problem's name):
 ``solution.json``    metadata: problem file and its SHA-256, package versions, solver status, iterations,
                      objective and its terms, timings, verification figures, pass/fail
 
-A trajectory that fails verification is written as ``trajectory_UNVERIFIED.csv`` / ``.npz`` with
+``trajectory.ros2.yaml`` the trajectory as a ROS 2 ``trajectory_msgs/msg/JointTrajectory`` (``ros2 topic pub``)
+``trajectory.mcap``  the same message in an MCAP file (:mod:`crabster_plan.motion.ros`)
+
+Which of them are written is the ``formats`` list (``--format``; default CSV, NPZ and JSON). A trajectory that
+fails verification is written as ``trajectory_UNVERIFIED.*`` (and its message says UNVERIFIED) with
 ``"verified": false`` in the JSON, so nothing downstream can take it for a good one.
 """
 
 from __future__ import annotations
 
-import json
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
-from crabster_plan.io.atomic import write_atomic, write_text_atomic
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.versions import package_version
 from crabster_plan.model.compiled import version_info
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.leg_model import LegModel
-from crabster_plan.motion.export import csv_text, jsonable, model_outputs, outputs_of
+from crabster_plan.motion.export import (
+    DEFAULT_FORMATS,
+    csv_text,
+    message_of,
+    model_outputs,
+    outputs_of,
+    write_trajectory,
+)
+from crabster_plan.motion.ros import controller_joint_names, topic_of
 from crabster_plan.motion.trajectory import Trajectory
 from crabster_plan.plan.problem import PlanProblem
 from crabster_plan.plan.verify import Verification
@@ -46,10 +57,10 @@ def verification_outputs(problem: PlanProblem, verification: Verification) -> di
 
 
 def export(problem: PlanProblem, traj: Trajectory, verification: Verification, out_dir: str | Path,
-           dt: float | None = None, solution=None, extra: dict | None = None) -> dict[str, Path]:
+           dt: float | None = None, solution=None, extra: dict | None = None,
+           formats: Sequence[str] = DEFAULT_FORMATS) -> dict[str, Path]:
     """Write the trajectory (resampled every ``dt`` [s] if given, else the problem's ``output.dt_s``, else the
-    verification grid) and its metadata into ``out_dir``; returns the paths written."""
-    out = Path(out_dir)
+    verification grid) and its metadata into ``out_dir`` in ``formats``; returns the paths written."""
     dt = dt if dt is not None else problem.dt
     if dt is not None:
         samples = traj.resample(dt)
@@ -57,17 +68,9 @@ def export(problem: PlanProblem, traj: Trajectory, verification: Verification, o
     else:
         arrays = verification_outputs(problem, verification)
         samples = Trajectory(arrays["t"], arrays["q"], arrays["qd"], arrays["qdd"], traj.joint_names)
-    stem = "trajectory" if verification.passed else "trajectory_UNVERIFIED"
-    paths = {"csv": write_text_atomic(out / f"{stem}.csv", csv_text(traj.joint_names, arrays))}
-    npz = {k: v for k, v in arrays.items()}
+    npz = dict(arrays)
     npz.update({"knot_t": traj.t, "knot_q": traj.q, "knot_qd": traj.qd, "knot_qdd": traj.qdd,
                 "joint_names": np.array(traj.joint_names)})
-
-    def write_npz(p: Path) -> None:
-        with open(p, "wb") as fh:
-            np.savez(fh, **npz)
-
-    paths["npz"] = write_atomic(out / f"{stem}.npz", write_npz)
     meta = {"problem": problem.name, "problem_file": problem.file, "problem_sha256": problem.file_sha256,
             "robot": problem.robot.name, "leg": problem.leg.name, "joints": list(traj.joint_names),
             "versions": {**version_info(), "crabster_plan": package_version()}, "verified": verification.passed,
@@ -82,37 +85,39 @@ def export(problem: PlanProblem, traj: Trajectory, verification: Verification, o
                           "smoothing_eps_m_s": problem.eps}
     if extra:
         meta.update(extra)
-    paths["json"] = write_text_atomic(out / "solution.json", json.dumps(meta, indent=2, default=jsonable) + "\n")
-    return paths
+    return write_trajectory(out_dir, "trajectory", verification.passed, formats,
+                            table=csv_text(traj.joint_names, arrays), arrays=npz,
+                            message=message_of(arrays, controller_joint_names(problem.robot, problem.leg.name)),
+                            topic=topic_of(problem.robot.name),
+                            metadata={"problem": problem.name, "robot": problem.robot.name, "leg": problem.leg.name,
+                                      "trajectory": "plan"},
+                            json_file=("solution.json", meta))
 
 
 def export_retimed(model: LegModel, result, flow, gravity, out_dir: str | Path, dt: float | None = None,
-                   meta: dict | None = None) -> dict[str, Path]:
+                   meta: dict | None = None, formats: Sequence[str] = DEFAULT_FORMATS) -> dict[str, Path]:
     """Write a retimed trajectory (:class:`crabster_plan.motion.retime.RetimeResult`) like :func:`export`:
-    ``retimed.csv``/``.npz`` (``retimed_UNVERIFIED.*`` when its check fails) and ``retimed.json``."""
-    out = Path(out_dir)
+    ``retimed.*`` (``retimed_UNVERIFIED.*`` when its check fails) and ``retimed.json``."""
     traj = result.trajectory
     samples = traj.resample(dt) if dt else Trajectory(traj.t, traj.q, traj.qd, traj.qdd, traj.joint_names)
     arrays = model_outputs(model, samples, flow, gravity)
-    stem = "retimed" if result.valid else "retimed_UNVERIFIED"
-    paths = {"csv": write_text_atomic(out / f"{stem}.csv", csv_text(traj.joint_names, arrays))}
     npz = dict(arrays)
     npz.update({"path_s": result.s, "path_sd": result.sd, "path_sdd": result.sdd,
                 "joint_names": np.array(traj.joint_names)})
-
-    def write_npz(p: Path) -> None:
-        with open(p, "wb") as fh:
-            np.savez(fh, **npz)
-
-    paths["npz"] = write_atomic(out / f"{stem}.npz", write_npz)
     info = {"robot": model.robot.name, "leg": model.leg.name, "joints": list(traj.joint_names),
             "versions": {**version_info(), "crabster_plan": package_version()}, "verified": bool(result.valid),
             "export_dt_s": dt, "samples": int(samples.t.size), "retime": result.summary(),
             "durations_per_iteration_s": list(result.durations)}
     if meta:
         info.update(meta)
-    paths["json"] = write_text_atomic(out / "retimed.json", json.dumps(info, indent=2, default=jsonable) + "\n")
-    return paths
+    return write_trajectory(out_dir, "retimed", bool(result.valid), formats,
+                            table=csv_text(traj.joint_names, arrays), arrays=npz,
+                            message=message_of(arrays, controller_joint_names(model.robot, model.leg.name)),
+                            topic=topic_of(model.robot.name),
+                            metadata={"robot": model.robot.name, "leg": model.leg.name, "trajectory": "retimed",
+                                      **({"problem": meta["problem_name"]} if meta and "problem_name" in meta
+                                         else {})},
+                            json_file=("retimed.json", info))
 
 
 def load_warm_start(path: str | Path) -> dict[str, np.ndarray]:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 import casadi as ca
@@ -24,6 +25,7 @@ from crabster_plan.io.jobs import run_jobs
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import leg_points_body
+from crabster_plan.motion.export import DEFAULT_FORMATS, trajectory_files, unverified_file
 from crabster_plan.motion.simulate import prefetch_dynamics
 from crabster_plan.motion.trajectory import Trajectory, quintic_rest_to_rest
 from crabster_plan.plan.export import export, export_retimed, load_warm_start, verification_outputs
@@ -73,15 +75,17 @@ def has_actuators(problem: PlanProblem) -> bool:
 
 def retime_path(model: LegModel, knots_q: np.ndarray, flow, gravity, out_dir: Path, duration: float | None,
                 gridpoints: int, dt: float | None, envelope: bool = True, plots: bool = True,
-                meta: dict | None = None, torque_limits=None, velocity_limits=None, draw: Drawing | None = None):
-    """Retime the path through ``knots_q`` (n x K) with TOPP-RA and the exact model; export and plot it.
-    ``torque_limits`` [N m] and ``velocity_limits`` [rad/s] (n,) tighten the actuators' limits (a problem's
-    ``bounds``; ``inf`` where the problem sets none). ``draw``: where the figures are drawn (default: here)."""
+                meta: dict | None = None, torque_limits=None, velocity_limits=None, draw: Drawing | None = None,
+                formats: Sequence[str] = DEFAULT_FORMATS):
+    """Retime the path through ``knots_q`` (n x K) with TOPP-RA and the exact model; export it in ``formats``
+    and plot it. ``torque_limits`` [N m] and ``velocity_limits`` [rad/s] (n,) tighten the actuators' limits (a
+    problem's ``bounds``; ``inf`` where the problem sets none). ``draw``: where the figures are drawn (default:
+    here)."""
     from crabster_plan.motion.retime import retime
 
     res = retime(model, knots_q, flow=flow, gravity=gravity, duration=duration, gridpoints=gridpoints,
                  envelope=envelope, torque_limits=torque_limits, velocity_limits=velocity_limits)
-    export_retimed(model, res, flow, gravity, out_dir, dt=dt, meta=meta)
+    export_retimed(model, res, flow, gravity, out_dir, dt=dt, meta=meta, formats=formats)
     if plots:
         draw = draw or Drawing(parallel=False)
         for figure in ("retimed_limits", "phase_plane"):  # one child each: they are drawn after the retiming
@@ -113,27 +117,28 @@ def _path_knots(traj: Trajectory) -> np.ndarray:
     return q[:, keep]
 
 
-# the names a solve writes into its folder (and the markers of an earlier solve output)
-SOLVE_FILES = ("trajectory.csv", "trajectory.npz", "trajectory_UNVERIFIED.csv", "trajectory_UNVERIFIED.npz",
-               "solution.json", *(f"retimed{v}.{e}" for v in ("", "_UNVERIFIED") for e in ("csv", "npz")),
-               "retimed.json", "*.png")
-RETIME_FILES = (*(f"retimed{v}.{e}" for v in ("", "_UNVERIFIED") for e in ("csv", "npz")), "retimed.json",
-                "phase_plane.png", "retimed_limits.png")
+# the names a solve writes into its folder, in any of the export formats; an earlier output holds one of the
+# markers (its JSON, or a trajectory file when the JSON was not asked for)
+SOLVE_MARKERS = ("solution.json", *trajectory_files("trajectory"))
+SOLVE_FILES = (*SOLVE_MARKERS, *trajectory_files("retimed"), "retimed.json", "*.png")
+RETIME_MARKERS = ("retimed.json", *trajectory_files("retimed"))
+RETIME_FILES = (*RETIME_MARKERS, "phase_plane.png", "retimed_limits.png")
 
 
 EARLY_IMPORTS_NX = 2000  # NLP variables from which the figure imports overlap the solve (run_solve)
 
 
 def solve_folder(out_dir: str | Path) -> OutputFolder:
-    return OutputFolder(out_dir, files=SOLVE_FILES, markers=("solution.json",), command="solve")
+    return OutputFolder(out_dir, files=SOLVE_FILES, markers=SOLVE_MARKERS, command="solve")
 
 
 def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose: bool = False,
               warm: str | None = None, plots: bool = True, progress: bool = True, retime: bool = True,
-              gridpoints: int = 1000) -> tuple[Solution, Verification]:
-    """Solve, verify and export one problem file; raises :class:`SolveError` or :class:`VerificationError`
-    (the latter after committing the UNVERIFIED export). When every joint has an actuator model, the planned
-    path is also retimed for the actuators (TOPP-RA, same duration) into ``retimed.*`` in the same folder.
+              gridpoints: int = 1000, formats: Sequence[str] = DEFAULT_FORMATS) -> tuple[Solution, Verification]:
+    """Solve, verify and export one problem file (in ``formats``, see :mod:`crabster_plan.plan.export`);
+    raises :class:`SolveError` or :class:`VerificationError` (the latter after committing the UNVERIFIED
+    export). When every joint has an actuator model, the planned path is also retimed for the actuators
+    (TOPP-RA, same duration) into ``retimed.*`` in the same folder.
 
     ``out_dir`` is one transaction (:class:`~crabster_plan.atomic.OutputFolder`): checked before any work,
     written into a temporary sibling, and replacing the previous folder only when the run completes (verified or
@@ -174,7 +179,7 @@ def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose:
             for group in PLAN_FIGURE_GROUPS:
                 draw.submit(f"the plan's figures ({group})", write_plots, problem, traj, ver, tmp, group)
         phase(f"{problem.name}: exporting", progress)
-        export(problem, traj, ver, tmp, dt=dt, solution=sol, extra=_problem_link(problem, out))
+        export(problem, traj, ver, tmp, dt=dt, solution=sol, extra=_problem_link(problem, out), formats=formats)
         _report(problem, sol, ver, out)
         if retiming:
             phase(f"{problem.name}: retiming for the actuators (TOPP-RA)", progress)
@@ -184,14 +189,15 @@ def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose:
                               meta={"problem_file": problem.file, "problem_sha256": problem.file_sha256,
                                     "problem_name": problem.name, "verified_plan": ver.passed},
                               torque_limits=problem.torque_bounds, velocity_limits=problem.velocity_bounds,
-                              draw=draw)
+                              draw=draw, formats=formats)
     print(f"  wrote {out}/")
     if res is not None and not res.valid:
         raise VerificationError(f"{problem.file}: the retimed trajectory breaks a limit: "
-                                f"{'; '.join(res.reasons)}; exported as {out / 'retimed_UNVERIFIED.csv'}")
+                                f"{'; '.join(res.reasons)}; exported as "
+                                f"{out / unverified_file('retimed', formats, 'retimed.json')}")
     if not ver.passed:
         raise VerificationError(f"{problem.file}: the solution fails verification: {'; '.join(ver.reasons)}; "
-                                 f"exported as {out / 'trajectory_UNVERIFIED.csv'}")
+                                 f"exported as {out / unverified_file('trajectory', formats, 'solution.json')}")
     return sol, ver
 
 

@@ -24,17 +24,20 @@ and the mismatch of its path speed at both ends is reported. Legs are retimed se
 actuator); a common stroke period is the longest of the legs'.
 
 **Outputs** (atomic): ``stroke.csv`` / ``stroke.npz`` (``stroke_UNVERIFIED.*`` when verification fails) with
-the joints, torques, per-leg force history, body speed and electrical power over one period; ``stroke.json``;
-``retimed/<leg>/retimed.*``; figures ``thrust.png``, ``angle_of_attack.png``, ``joints.png``, ``postures.png``.
+the joints, torques, per-leg force history, body speed and electrical power over one period; ``stroke.ros2.yaml``
+/ ``stroke.mcap``: one period of every leg's joints as one ROS 2 ``JointTrajectory`` (joints named
+``<leg>_<joint>`` on a robot with several legs, :func:`~crabster_plan.motion.ros.controller_joint_names`);
+``stroke.json``; ``retimed/<leg>/retimed.*``; the ``formats`` asked for (``--format``, default CSV, NPZ and
+JSON); figures ``thrust.png``, ``angle_of_attack.png``, ``joints.png``, ``postures.png``.
 """
 
 from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -42,7 +45,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from crabster_plan.io.atomic import OutputFolder, phase, write_atomic, write_text_atomic
+from crabster_plan.io.atomic import OutputFolder, phase, write_text_atomic
 from crabster_plan.io.drawing import Drawing, import_early
 from crabster_plan.io.errors import CrabsterError, RetimeError, SolveError, VerificationError
 from crabster_plan.model.actuators import electrical_power
@@ -51,7 +54,16 @@ from crabster_plan.model.compiled import version_info
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.kinematics import forward_kinematics, link_twists
 from crabster_plan.model.points import feathering_joints, leg_points_body
-from crabster_plan.motion.export import csv_text, jsonable, model_outputs
+from crabster_plan.motion.export import (
+    DEFAULT_FORMATS,
+    csv_text,
+    message_of,
+    model_outputs,
+    trajectory_files,
+    unverified_file,
+    write_trajectory,
+)
+from crabster_plan.motion.ros import JointTrajectoryMessage, controller_joint_names, joined, topic_of
 from crabster_plan.motion.trajectory import Trajectory
 from crabster_plan.stroke.problem import StrokeProblem, load_stroke_problem
 from crabster_plan.stroke.transcription import (
@@ -565,27 +577,32 @@ def summary(problem: StrokeProblem, ev: StrokeEvaluation) -> dict:
             "mean_force_per_leg_N": {k: period_mean(ev.motion.t, v).tolist() for k, v in ev.force.items()}}
 
 
+def stroke_message(problem: StrokeProblem, motion: StrokeMotion, tau: dict) -> JointTrajectoryMessage:
+    """One period of every leg of ``motion`` as one ROS 2 message: the legs' joints in the file's order under
+    their controller names, ``tau`` (leg -> n x K) [N m] as the effort."""
+    return joined([JointTrajectoryMessage(motion.t, controller_joint_names(problem.robot, sl.name), motion.q[sl.name],
+                                          motion.qd[sl.name], motion.qdd[sl.name], tau[sl.name])
+                   for sl in problem.legs])
+
+
+def _ros_metadata(problem: StrokeProblem, trajectory: str) -> dict:
+    return {"problem": problem.name, "robot": problem.robot.name, "legs": ", ".join(sl.name for sl in problem.legs),
+            "trajectory": trajectory}
+
+
 def export_stroke(problem: StrokeProblem, sol: StrokeSolution, ev: StrokeEvaluation, ver: StrokeVerification,
-                  out_dir: Path, baseline: StrokeEvaluation | None = None, retimed: list | None = None
-                  ) -> dict[str, Path]:
-    stem = "stroke" if ver.passed else "stroke_UNVERIFIED"
+                  out_dir: Path, baseline: StrokeEvaluation | None = None, retimed: list | None = None,
+                  formats: Sequence[str] = DEFAULT_FORMATS) -> dict[str, Path]:
     header, data = stroke_arrays(problem, ev)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(header)
     for row in data.T:
         w.writerow([f"{v:.10g}" for v in row])
-    paths = {"csv": write_text_atomic(out_dir / f"{stem}.csv", buf.getvalue())}
     npz = {h: data[i] for i, h in enumerate(header)}
     npz.update({"knot_t": sol.t, "knot_U": sol.U, "knot_Ud": sol.Ud})
     for k in sol.q:
         npz.update({f"knot_q.{k}": sol.q[k], f"knot_qd.{k}": sol.qd[k], f"knot_qdd.{k}": sol.qdd[k]})
-
-    def write_npz(p: Path) -> None:
-        with open(p, "wb") as fh:
-            np.savez(fh, **npz)
-
-    paths["npz"] = write_atomic(out_dir / f"{stem}.npz", write_npz)
     meta = {"problem": problem.name, "problem_file": problem.file, "problem_sha256": problem.file_sha256,
             "robot": problem.robot.name, "legs": [sl.name for sl in problem.legs], "verified": ver.passed,
             "verification": {"reasons": list(ver.reasons), **ver.figures}, "period_s": sol.period,
@@ -600,13 +617,15 @@ def export_stroke(problem: StrokeProblem, sol: StrokeSolution, ev: StrokeEvaluat
         meta["baseline"] = summary(problem, baseline)
     if retimed:
         meta["retimed"] = {r.leg: {"valid": r.valid, "reasons": list(r.reasons), **r.summary} for r in retimed}
-    paths["json"] = write_text_atomic(out_dir / "stroke.json", json.dumps(meta, indent=2, default=jsonable) + "\n")
-    return paths
+    return write_trajectory(out_dir, "stroke", ver.passed, formats, table=buf.getvalue(), arrays=npz,
+                            message=stroke_message(problem, ev.motion, ev.tau), topic=topic_of(problem.robot.name),
+                            metadata=_ros_metadata(problem, "stroke, one period"), json_file=("stroke.json", meta))
 
 
 def export_retimed_periods(problem: StrokeProblem, retimed: list[RetimedPeriod], ex: ExactModels, U: float,
-                           out_dir: Path) -> None:
-
+                           out_dir: Path, formats: Sequence[str] = DEFAULT_FORMATS) -> None:
+    """Each leg's retimed middle period into ``retimed/<leg>/``: ``retimed.csv`` (``retimed_UNVERIFIED.*``
+    when it breaks a limit), its ROS 2 message in ``formats``, and ``retimed.json``."""
     for r in retimed:
         if r.trajectory is None:
             continue
@@ -615,12 +634,13 @@ def export_retimed_periods(problem: StrokeProblem, retimed: list[RetimedPeriod],
         model = ex.models.of[r.leg]
         arrays = model_outputs(model, r.trajectory, R.T @ ex.flow(np.array([U]))[:, 0],
                                R.T @ problem.environment.gravity)
-        stem = "retimed" if r.valid else "retimed_UNVERIFIED"
-        folder = out_dir / "retimed" / r.leg
-        write_text_atomic(folder / f"{stem}.csv", csv_text(sl.leg.joint_names, arrays))
-        write_text_atomic(folder / "retimed.json", json.dumps({"leg": r.leg, "valid": r.valid,
-                                                               "reasons": list(r.reasons), **r.summary},
-                                                              indent=2, default=jsonable) + "\n")
+        write_trajectory(out_dir / "retimed" / r.leg, "retimed", r.valid, formats,
+                         table=csv_text(sl.leg.joint_names, arrays),
+                         message=message_of(arrays, controller_joint_names(problem.robot, r.leg)),
+                         topic=topic_of(problem.robot.name),
+                         metadata={**_ros_metadata(problem, "stroke, retimed middle period"), "legs": r.leg},
+                         json_file=("retimed.json", {"leg": r.leg, "valid": r.valid, "reasons": list(r.reasons),
+                                                     **r.summary}))
 
 
 # ---- the command ------------------------------------------------------------------------------------------
@@ -634,21 +654,22 @@ class StrokeRun:
     retimed: list
 
 
-STROKE_FILES = ("stroke.csv", "stroke.npz", "stroke_UNVERIFIED.csv", "stroke_UNVERIFIED.npz", "stroke.json", "*.png")
+STROKE_MARKERS = ("stroke.json", *trajectory_files("stroke"))  # its JSON, or a trajectory file without the JSON
+STROKE_FILES = (*STROKE_MARKERS, "*.png")
 
 
 def run_stroke(problem_path: str, out_dir: str | None, plots: bool = True, retime: bool = True,
                baseline: bool = True, verbose: bool = False, progress: bool = True, intervals: int | None = None,
-               shown_dir: str | None = None) -> StrokeRun:
+               shown_dir: str | None = None, formats: Sequence[str] = DEFAULT_FORMATS) -> StrokeRun:
     """Solve, evaluate, verify, compare with the baseline, retime, export and plot one stroke problem. Raises
     :class:`~crabster_plan.io.errors.SolveError` or :class:`~crabster_plan.io.errors.VerificationError` (after
     committing the
     UNVERIFIED export). ``out_dir`` is one transaction (:class:`~crabster_plan.io.atomic.OutputFolder`): the
     previous folder is replaced only when the run completes; ``shown_dir`` is the folder named in messages
-    (default ``out_dir``)."""
+    (default ``out_dir``); ``formats`` the export formats (:data:`~crabster_plan.motion.export.EXPORT_FORMATS`)."""
     problem = load_stroke_problem(problem_path, intervals=intervals)
     folder = None if out_dir is None else OutputFolder(out_dir, files=STROKE_FILES, folders=("retimed",),
-                                                       markers=("stroke.json",), command="stroke")
+                                                       markers=STROKE_MARKERS, command="stroke")
     shown = shown_dir or out_dir
     retiming = retime and _has_actuators(problem)
     figure_modules = ("crabster_plan.stroke.plots", *(("crabster_plan.motion.retime",) if retiming else ()))
@@ -689,16 +710,16 @@ def run_stroke(problem_path: str, out_dir: str | None, plots: bool = True, retim
                     draw.submit(f"the stroke's {group}", _plot_stroke, out, problem, ev, base, ex, group)
             retimed = retimed_periods()
             phase(f"{problem.name}: exporting", progress)
-            export_stroke(problem, sol, ev, ver, out, base, retimed)
+            export_stroke(problem, sol, ev, ver, out, base, retimed, formats=formats)
             if retimed:
-                export_retimed_periods(problem, retimed, ex, float(np.mean(sol.U)), out)
+                export_retimed_periods(problem, retimed, ex, float(np.mean(sol.U)), out, formats=formats)
     run = StrokeRun(problem, sol, ev, ver, base, retimed)
     if progress:
         print(report_text(run) + (f"\n  wrote {shown}/" if out_dir else ""))
     if not ver.passed:
+        shown_file = Path(shown) / unverified_file("stroke", formats, "stroke.json") if out_dir else None
         raise VerificationError(f"{problem.file}: the stroke fails verification: {'; '.join(ver.reasons)}"
-                                + (f"; exported as {Path(shown) / 'stroke_UNVERIFIED.csv'}" if out_dir
-                                         else ""))
+                                + (f"; exported as {shown_file}" if shown_file else ""))
     return run
 
 
@@ -734,7 +755,8 @@ def report_text(run: StrokeRun) -> str:
 
 # ---- several problems: the results table -------------------------------------------------------------------
 def run_strokes(problem_paths: list[str], out_dir: str, plots: bool = True, retime: bool = True,
-                progress: bool = True, intervals: int | None = None) -> Path:
+                progress: bool = True, intervals: int | None = None, formats: Sequence[str] = DEFAULT_FORMATS
+                ) -> Path:
     """:func:`run_stroke` for each problem into ``out_dir/<problem name>/``, then ``out_dir/summary.md`` and
     ``summary.csv``: per problem the optimised stroke and the baseline with the exact model, and the gains.
     Every problem is attempted; the first failure is raised after the table of the others is written.
@@ -755,7 +777,7 @@ def run_strokes(problem_paths: list[str], out_dir: str, plots: bool = True, reti
         for path, name in zip(problem_paths, names, strict=True):
             try:
                 run = run_stroke(path, str(tmp / name), plots=plots, retime=retime, progress=progress,
-                                 intervals=intervals, shown_dir=str(Path(out_dir) / name))
+                                 intervals=intervals, shown_dir=str(Path(out_dir) / name), formats=formats)
             except CrabsterError as exc:
                 failures.append(exc)
                 print(f"crabster-plan: {exc}", file=sys.stderr)

@@ -437,10 +437,22 @@ def test_every_shipped_stroke_problem_solves_coarse(rear_run, four_run):
 
 def test_cli_stroke_writes_verified_outputs(tmp_path, capsys):
     out = tmp_path / "out"
-    assert main(["stroke", str(REAR), "-o", str(out), "--intervals", "20", "--no-retime", "--quiet"]) == 0
+    assert main(["stroke", str(REAR), "-o", str(out), "--intervals", "20", "--no-retime", "--quiet",
+                 "--format", "csv,npz,json,ros2"]) == 0
     folder = out / "rear_leg_stroke"
-    for name in ("stroke.csv", "stroke.npz", "stroke.json", "thrust.png", "angle_of_attack.png", "postures.png"):
+    for name in ("stroke.csv", "stroke.npz", "stroke.json", "stroke.ros2.yaml", "thrust.png", "angle_of_attack.png",
+                 "postures.png"):
         assert (folder / name).exists(), name
+    # the ROS 2 message: one period of the leg, the NPZ's columns bit for bit
+    msg = yaml.safe_load((folder / "stroke.ros2.yaml").read_text())
+    names = ["hip_yaw", "hip_pitch", "knee", "roll"]
+    assert msg["joint_names"] == names
+    with np.load(folder / "stroke.npz") as z:
+        for field, key, unit in (("positions", "q", "rad"), ("effort", "tau", "N_m")):
+            np.testing.assert_array_equal([p[field] for p in msg["points"]],
+                                          np.array([z[f"rear.{key}_{n}_{unit}"] for n in names]).T)
+        t = [p["time_from_start"]["sec"] + 1e-9 * p["time_from_start"]["nanosec"] for p in msg["points"]]
+        assert np.max(np.abs(np.array(t) - z["time_s"])) <= 1e-9
     meta = json.loads((folder / "stroke.json").read_text())
     assert meta["verified"] is True
     assert meta["exact"]["mean_thrust_N"] > 0
@@ -483,10 +495,11 @@ def test_failed_verification_is_exported_as_unverified(tmp_path, capsys, monkeyp
     monkeypatch.setattr(stroke, "verify_stroke", failing)
     out = tmp_path / "o"
     assert main(["stroke", str(REAR), "-o", str(out), "--intervals", "10", "--no-retime", "--no-plots",
-                 "--quiet"]) == 3
+                 "--quiet", "--format", "csv,npz,json,ros2"]) == 3
     folder = out / "rear_leg_stroke"
     assert (folder / "stroke_UNVERIFIED.csv").exists()
     assert not (folder / "stroke.csv").exists()
+    assert "# UNVERIFIED" in (folder / "stroke_UNVERIFIED.ros2.yaml").read_text()
     assert json.loads((folder / "stroke.json").read_text())["verified"] is False
     assert "fails verification" in capsys.readouterr().err
 
