@@ -24,7 +24,7 @@ The MCAP file holds one message on the topic :func:`topic_of` (``/<robot>/joint_
 publish time 0 and the schema text in the form rosbag2 records (the top-level definition, then each dependency
 after a line of 80 ``=`` and ``MSG: <package>/<Type>``, depth first in sorted order), so the same input gives
 the same bytes. ``mcap`` and ``mcap_ros2`` are imported in :func:`write_mcap` only: the writer stack costs
-~70 ms of imports that the commands exporting no MCAP (and ``--help``) need not pay.
+0.07 s of imports (0.3 s from a cold disk) that the commands exporting no MCAP (and ``--help``) need not pay.
 """
 
 from __future__ import annotations
