@@ -273,6 +273,25 @@ def test_cli_format_writes_only_the_formats_asked_for(solved, tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["trajectory.mcap"]
 
 
+def test_cli_retime_exports_the_message(solved, tmp_path):
+    """``retime`` of the solve folder with ``--format ros2,mcap``: the two message files (and its figures), the
+    same message in both, on the robot's topic."""
+    _, out = solved
+    dst = tmp_path / "rt"
+    assert main(["retime", str(out), "--robot", str(ROBOTS / "cr6000_rear_leg.yaml"), "--duration", "2.5",
+                 "-o", str(dst), "--format", "ros2,mcap"]) == 0
+    assert sorted(p.name for p in dst.iterdir()) == ["phase_plane.png", "retimed.mcap", "retimed.ros2.yaml",
+                                                   "retimed_limits.png"]
+    doc = yaml.safe_load((dst / "retimed.ros2.yaml").read_text(encoding="utf-8"))
+    rec = the_message(dst / "retimed.mcap")
+    assert rec.channel.topic == TOPIC and list(rec.ros_msg.joint_names) == doc["joint_names"]
+    for field in ARRAYS:
+        np.testing.assert_array_equal([getattr(p, field) for p in rec.ros_msg.points],
+                                      [p[field] for p in doc["points"]])
+    last = doc["points"][-1]["time_from_start"]
+    assert last["sec"] + 1e-9 * last["nanosec"] == pytest.approx(2.5, abs=1e-9)
+
+
 def test_cli_default_formats_are_unchanged(solved, tmp_path):
     problem, _ = solved
     out = tmp_path / "default"
