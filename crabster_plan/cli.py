@@ -1,7 +1,8 @@
 """Command line: argparse subcommands over the public API, with clear one-line errors and exit codes.
 
 Exit codes: 0 success, 2 bad input (file, key, expectation on one line), 3 a solver failure (with IPOPT's
-status and the binding constraints) or a trajectory that fails verification.
+status and the binding constraints), a trajectory that fails verification, or ``ik`` finding no posture (out of
+reach, or only outside the joint limits).
 
 The commands live in :mod:`crabster_plan.commands`; each is imported only when it runs (``set_defaults(run=...)``
 names its module and function), so a quick command such as ``torque`` starts without the planner, the posture
@@ -38,13 +39,18 @@ def _stroke_parser(sub) -> None:
     st.set_defaults(run="crabster_plan.commands.stroke:cmd_stroke")
 
 
-def _model_args(p: argparse.ArgumentParser) -> None:
-    """The arguments that pick a leg model and its state units (torque, dynamics)."""
+def _leg_args(p: argparse.ArgumentParser) -> None:
+    """The arguments that pick a leg and its joints' units (torque, dynamics, fk, ik)."""
     p.add_argument("robot", help="robot YAML file")
     p.add_argument("--leg", help="leg name (required when the robot has several legs)")
+    p.add_argument("--rad", action="store_true", help="angles in radians")
+
+
+def _model_args(p: argparse.ArgumentParser) -> None:
+    """The arguments that pick a leg model and its state units (torque, dynamics)."""
+    _leg_args(p)
     p.add_argument("--flow", help="water velocity relative to the body, body frame, vx,vy,vz [m/s] "
                    "(default: the robot file's current_m_s, world frame, seen by a level, still body)")
-    p.add_argument("--rad", action="store_true", help="angles in radians")
     p.add_argument("--quadrature", default="exact", help="strips, midpoint, gauss, gauss_split or exact")
     p.add_argument("-n", type=int, default=10, help="strips or Gauss points per segment (default 10)")
 
@@ -69,6 +75,23 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--gravity", help="gravity in the body frame gx,gy,gz [m/s^2] (default 0,0,-9.80665)")
     d.add_argument("--json", action="store_true", help="print JSON (with M and the power flows)")
     d.set_defaults(run="crabster_plan.commands.model:cmd_dynamics")
+
+    fk = sub.add_parser("fk", help="forward kinematics: the frame origins, segment end points and foot of a posture, "
+                        "body frame")
+    _leg_args(fk)
+    fk.add_argument("--q", required=True, help="joint positions, comma-separated (deg, or rad with --rad; m for "
+                    "prismatic)")
+    fk.add_argument("--json", action="store_true", help="print JSON")
+    fk.set_defaults(run="crabster_plan.commands.model:cmd_fk")
+
+    ik = sub.add_parser("ik", help="inverse kinematics: a posture within the joint limits with the foot at a point, "
+                        "or why there is none (exit 3)")
+    _leg_args(ik)
+    ik.add_argument("--foot", required=True, help="foot position x,y,z [m], body frame")
+    ik.add_argument("--seed", help="the posture to stay nearest to (deg, or rad with --rad; default: the middle of "
+                    "the joint ranges, as a plan's foot_m)")
+    ik.add_argument("--json", action="store_true", help="print JSON (also when there is no posture)")
+    ik.set_defaults(run="crabster_plan.commands.model:cmd_ik")
 
     mj = sub.add_parser("mjcf", help="export a robot (or one leg) as MJCF for MuJoCo")
     mj.add_argument("robot", help="robot YAML file")
@@ -154,7 +177,7 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-_VECTOR_OPTIONS = ("--q", "--qd", "--qdd", "--flow", "--gravity")
+_VECTOR_OPTIONS = ("--q", "--qd", "--qdd", "--flow", "--gravity", "--foot", "--seed")
 
 
 def _join_negative_vectors(argv: list[str]) -> list[str]:

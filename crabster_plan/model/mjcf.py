@@ -7,7 +7,8 @@ masses and inertias, and visual geometry of the segments. The tests load it to c
 DH to MJCF: ``A_j = J(q_j) F_j`` with the joint motion ``J`` (rotation about / translation along z) first and
 the fixed part ``F_j = Rz(theta_j) Tz(d_j) Tx(a_j) Rx(alpha_j)``. MuJoCo body j is therefore placed at
 ``F_{j-1}`` in body j-1 (at the base pose for j = 1) with its joint along its own z axis, and link j's DH frame
-sits at ``F_j`` inside body j; centres of mass and inertias are moved there.
+sits at ``F_j`` inside body j; centres of mass and inertias are moved there. The foot, the origin of the last DH
+frame, is the site ``<leg>/foot`` of the last body.
 """
 
 from __future__ import annotations
@@ -87,6 +88,8 @@ def _leg_xml(leg: Leg, rho: float, indent: str) -> list[str]:
         lines.append("")
         place = F
         depth = inner
+    # the foot (origin of the last DH frame, what a plan's foot_m places) as a site, so MuJoCo reports it
+    lines.append(f'{depth}<site name={quoteattr(leg.name + "/foot")} pos="{_f(place[:3, 3])}" size="0.02"/>')
     for _ in leg.joints:
         depth = depth[:-2]
         lines.append(f"{depth}</body>")

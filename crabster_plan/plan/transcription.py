@@ -30,7 +30,7 @@ import numpy as np
 from crabster_plan.io.errors import SolveError  # noqa: F401 (raised by solve; importable from here)
 from crabster_plan.model.actuators import electrical_power
 from crabster_plan.model.leg_model import LegModel
-from crabster_plan.model.points import distinct_point_columns, inverse_kinematics, leg_points_body
+from crabster_plan.model.points import distinct_point_columns, inverse_kinematics, leg_points_body, mid_range
 from crabster_plan.motion.trajectory import quintic_guess
 from crabster_plan.ocp import objectives
 from crabster_plan.ocp.collocation import Scheme, lagrange_coefficients, make_scheme
@@ -125,8 +125,7 @@ def end_postures(problem: PlanProblem, model: LegModel) -> tuple[np.ndarray, np.
     """The task's start and goal postures [rad]: as given, or by inverse kinematics of a foot target (from the
     middle of the joint ranges, within them)."""
     lower, upper = problem.q_bounds
-    bounded = np.isfinite(lower) & np.isfinite(upper)
-    q_mid = np.where(bounded, (np.where(bounded, lower, 0) + np.where(bounded, upper, 0)) / 2, 0.0)
+    q_mid = mid_range(lower, upper)
 
     def posture(w: Waypoint, where: str) -> np.ndarray:
         if w.q is not None:
