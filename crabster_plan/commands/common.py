@@ -34,33 +34,41 @@ def angle_scale(leg, rad: bool) -> np.ndarray:
     return np.array([1.0 if (rad or j.type == "prismatic") else DEG for j in leg.joints])
 
 
-def csv_rows(path: str, what: str) -> tuple[list[str], list[list[str]]]:
-    """Header and data rows of a CSV file (lines starting with '#' skipped)."""
+def csv_rows(path: str, what: str) -> tuple[list[str], list[list[str]], list[int]]:
+    """Header, data rows and each data row's line in the file (from 1); lines starting with '#' and blank lines
+    are skipped."""
 
-    text = read_text(path, what)
-    rows = [r for r in csv.reader(io.StringIO(text)) if r and not r[0].lstrip().startswith("#")]
+    reader = csv.reader(io.StringIO(read_text(path, what)))
+    rows, lines = [], []
+    for r in reader:
+        if r and not r[0].lstrip().startswith("#"):
+            rows.append(r)
+            lines.append(reader.line_num)
     if not rows:
-        return [], []
-    return [h.strip() for h in rows[0]], rows[1:]
+        return [], [], []
+    return [h.strip() for h in rows[0]], rows[1:], lines[1:]
 
 
-def csv_numbers(path: str, header: list[str], rows: list[list[str]], cols: list[int]) -> np.ndarray:
-    """The finite numbers in columns ``cols`` (len(rows) x len(cols)); errors name line and column."""
+def csv_numbers(path: str, header: list[str], rows: list[list[str]], cols: list[int], lines: list[int]) -> np.ndarray:
+    """The finite numbers in columns ``cols`` (len(rows) x len(cols)); errors name the line and the column."""
     data = np.zeros((len(rows), len(cols)))
-    for r, row in enumerate(rows, start=2):
+    for r, (row, line) in enumerate(zip(rows, lines, strict=True)):
+        if len(row) > len(header) and any(cell.strip() for cell in row[len(header):]):
+            raise InputError(path, f"line {line}", f"expected {len(header)} values (one per header column), got "
+                             f"{len(row)}")
         for c, k in enumerate(cols):
+            cell = row[k] if k < len(row) else ""
             try:
-                data[r - 2, c] = float(row[k])
-            except (ValueError, IndexError):
-                cell = row[k] if k < len(row) else ""
-                raise InputError(path, f"line {r}, column {header[k]}", f"expected a number, got {cell!r}") from None
-            if not math.isfinite(data[r - 2, c]):
-                raise InputError(path, f"line {r}, column {header[k]}", "expected a finite number")
+                data[r, c] = float(cell)
+            except ValueError:
+                raise InputError(path, f"line {line}, column {header[k]}", f"expected a number, got {cell!r}") from None
+            if not math.isfinite(data[r, c]):
+                raise InputError(path, f"line {line}, column {header[k]}", f"expected a finite number, got {cell!r}")
     return data
 
 
 def read_states(path: str, n: int) -> tuple[np.ndarray, np.ndarray]:
-    header, rows = csv_rows(path, "states file")
+    header, rows, lines = csv_rows(path, "states file")
     if not header:
         raise InputError(path, None, "expected a header row q1..qn, qd1..qdn and at least one state")
     want = [f"q{i}" for i in range(1, n + 1)] + [f"qd{i}" for i in range(1, n + 1)]
@@ -69,7 +77,7 @@ def read_states(path: str, n: int) -> tuple[np.ndarray, np.ndarray]:
         raise InputError(path, "header", f"expected columns {', '.join(want)}; missing {', '.join(missing)}")
     if not rows:
         raise InputError(path, None, "expected at least one state row after the header")
-    data = csv_numbers(path, header, rows, [header.index(w) for w in want])
+    data = csv_numbers(path, header, rows, [header.index(w) for w in want], lines)
     return data[:, :n].T, data[:, n:].T
 
 

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import csv
 import hashlib
-import io
 import json
 import math
 import os
@@ -25,7 +23,7 @@ from crabster_plan.commands.common import (
 )
 from crabster_plan.io.atomic import OutputFolder, phase
 from crabster_plan.io.errors import InputError, VerificationError
-from crabster_plan.io.schema import MAX_GRIDPOINTS, read_text
+from crabster_plan.io.schema import MAX_GRIDPOINTS, _suggest
 from crabster_plan.model.constants import DEG, GRAVITY
 from crabster_plan.model.environment import Environment
 from crabster_plan.model.hydrodynamics import RECOMMENDED
@@ -82,46 +80,67 @@ def _check_warm(source: str, leg) -> None:
                          "matching sizes, as crabster-plan solve writes them")
 
 
-def _read_path(source: str, leg, rad: bool) -> np.ndarray:
-    """Joint-space waypoints (n x K) [rad] from a solve folder / NPZ, an exported CSV (``q_<joint>_rad``
-    columns) or a waypoint CSV (columns ``q1..qn``, degrees unless ``--rad``)."""
+TIME_COLUMNS = ("t", "time_s")
+
+
+def _read_path(source: str, leg, rad: bool) -> tuple[np.ndarray, list[int] | None]:
+    """Joint-space waypoints (n x K) [rad] and, for a CSV, each waypoint's line in the file.
+
+    The source is a solve folder or its NPZ, an exported trajectory CSV (every ``q_<joint>_rad`` column, in
+    radians; its other columns ignored) or a waypoint CSV (:func:`_waypoint_columns`: the joints by name or as
+    ``q1..qn``, degrees unless ``--rad``, metres for prismatic joints)."""
 
     p = Path(source)
     if p.is_dir() or p.suffix == ".npz":
-        return load_warm_start(p)["q"]
-    header, rows = csv_rows(source, "path file")
+        return load_warm_start(p)["q"], None
+    header, rows, lines = csv_rows(source, "path file")
     if len(rows) < 2:
         raise InputError(source, None, "expected a header and at least two waypoints")
-    names = [f"q_{nm}_rad" for nm in leg.joint_names]
-    if all(nm in header for nm in names):
-        cols, scale = [header.index(nm) for nm in names], np.ones(leg.dof)
+    exported = [f"q_{nm}_rad" for nm in leg.joint_names]
+    if all(nm in header for nm in exported):
+        cols, scale = [header.index(nm) for nm in exported], np.ones(leg.dof)
     else:
-        want = [f"q{i}" for i in range(1, leg.dof + 1)]
-        missing = [w for w in want if w not in header]
-        if missing:
-            raise InputError(source, "header", f"expected columns {', '.join(names)} or {', '.join(want)}; "
-                             f"missing {', '.join(missing)}")
-        cols, scale = [header.index(w) for w in want], angle_scale(leg, rad)
-    data = csv_numbers(source, header, rows, cols).T
-    return data * scale[:, None]
+        cols, scale = _waypoint_columns(source, header, leg), angle_scale(leg, rad)
+    return csv_numbers(source, header, rows, cols, lines).T * scale[:, None], lines
 
 
-def _data_lines(path: str) -> list[int]:
-    """Line numbers (from 1) of the data rows :func:`csv_rows` returns (comments, blank lines and the header
-    skipped)."""
+def _waypoint_columns(source: str, header: list[str], leg) -> list[int]:
+    """The column of each joint of ``leg`` in a waypoint CSV's header: every joint once, by its name or as
+    ``q<i>`` (i from 1, in the leg's joint order), in any column order, not both kinds; a time column (``t`` or
+    ``time_s``) is allowed and ignored (retime finds the timing). Anything else is an error naming the column."""
 
-    reader = csv.reader(io.StringIO(read_text(path)))
-    lines = []
-    for r in reader:
-        if r and not r[0].lstrip().startswith("#"):
-            lines.append(reader.line_num)
-    return lines[1:]
+    n = leg.dof
+    by_index = {f"q{i}": i - 1 for i in range(1, n + 1)}
+    by_name = {nm: i for i, nm in enumerate(leg.joint_names)}
+    expected = (f"the joint names of leg {leg.name} ({', '.join(leg.joint_names)}) or q1..q{n}, in any order, "
+                f"and optionally a time column {' or '.join(TIME_COLUMNS)}")
+    cols: list[int | None] = [None] * n
+    kinds = set()
+    for c, h in enumerate(header):
+        where = f"header, column {c + 1} ({h!r})"
+        if h in TIME_COLUMNS:
+            continue
+        if h not in by_index and h not in by_name:
+            raise InputError(source, where, f"unknown column{_suggest(h, [*by_name, *by_index])}; expected {expected}")
+        kinds.add("name" if h in by_name else "index")
+        k = by_name[h] if h in by_name else by_index[h]
+        if cols[k] is not None:
+            raise InputError(source, where, f"joint {leg.joint_names[k]} is already in column {cols[k] + 1} "
+                             f"({header[cols[k]]!r}); expected each joint once")
+        cols[k] = c
+    if len(kinds) > 1:
+        raise InputError(source, "header", f"expected either the joint names or q1..q{n}, not both; got "
+                         f"{', '.join(h for h in header if h not in TIME_COLUMNS)}")
+    missing = [k for k in range(n) if cols[k] is None]
+    if missing:
+        label = (lambda k: leg.joint_names[k]) if kinds == {"name"} else (lambda k: f"q{k + 1} ({leg.joint_names[k]})")
+        raise InputError(source, "header", f"missing {', '.join(label(k) for k in missing)}; expected {expected}")
+    return [c for c in cols if c is not None]
 
 
-def _check_path_limits(source: str, leg, q: np.ndarray) -> None:
+def _check_path_limits(source: str, leg, q: np.ndarray, lines: list[int] | None) -> None:
     """Every waypoint inside its joints' position limits (a path outside them cannot be retimed into a valid
     motion); the error names the joint and the waypoint (its CSV line)."""
-    csv_file = not (Path(source).is_dir() or Path(source).suffix == ".npz")
     for j, joint in enumerate(leg.joints):
         lo = joint.limits.lower if joint.limits.lower is not None else -np.inf
         hi = joint.limits.upper if joint.limits.upper is not None else np.inf
@@ -132,8 +151,7 @@ def _check_path_limits(source: str, leg, q: np.ndarray) -> None:
         k = int(bad[0])
         f = 1.0 if joint.type == "prismatic" else DEG
         unit = "m" if joint.type == "prismatic" else "deg"
-        lines = _data_lines(source) if csv_file else []
-        where = f"line {lines[k]}" if k < len(lines) else f"waypoint {k + 1}"
+        where = f"line {lines[k]}" if lines else f"waypoint {k + 1}"
         raise InputError(source, where, f"joint {joint.name} at {q[j, k] / f:g} {unit} is outside its limits "
                          f"[{lo / f:g}, {hi / f:g}] {unit} (waypoint {k + 1}); expected a path within the joint "
                          "limits")
@@ -150,11 +168,11 @@ def cmd_retime(args) -> int:
         raise InputError(None, "--dt", f"expected a positive time step in seconds, got {args.dt}")
     check_output_dir(args.output)
     folder = OutputFolder(args.output, files=RETIME_FILES, markers=("retimed.json",), command="retime")
-    q = _read_path(args.source, leg, args.rad)
+    q, lines = _read_path(args.source, leg, args.rad)
     if q.shape[0] != leg.dof:
         raise InputError(args.source, None, f"expected a path of leg {leg.name} ({leg.dof} joints), got "
                          f"{q.shape[0]} joints")
-    _check_path_limits(args.source, leg, q)
+    _check_path_limits(args.source, leg, q, lines)
     knots = _path_knots(Trajectory(np.arange(q.shape[1], dtype=float), q, q * 0, q * 0, leg.joint_names))
     flow = parse_vector(args.flow, "--flow", 3) if args.flow else Environment.of_robot(robot).flow
     gravity = parse_vector(args.gravity, "--gravity", 3) if args.gravity else np.array(GRAVITY)

@@ -143,6 +143,85 @@ def test_waypoint_csv_in_degrees(tmp_path):
     np.testing.assert_allclose(qd[:, [0, -1]], 0.0, atol=1e-9)
 
 
+def retimed_q(out: Path) -> np.ndarray:
+    with np.load(out / "retimed.npz") as z:
+        return np.array(z["q"])
+
+
+def test_shipped_example_waypoints(tmp_path):
+    """``problems/waypoints_rear_leg.csv`` (README's example): retimed and verified; the motion starts and ends
+    at its first and last waypoints, read here with the csv module."""
+    example = ROOT / "problems" / "waypoints_rear_leg.csv"
+    rows = [r for r in csv.reader(io.StringIO(example.read_text(encoding="utf-8"))) if r and not r[0].startswith("#")]
+    names = load_robot(REAR).leg().joint_names
+    assert sorted(rows[0]) == sorted(names)
+    wp = np.radians([[float(v) for v in r] for r in rows[1:]])[:, [rows[0].index(nm) for nm in names]]
+    out = tmp_path / "out"
+    assert retime_cli(str(example), out, "--gridpoints", "100") == 0
+    info = json.loads((out / "retimed.json").read_text(encoding="utf-8"))
+    assert info["verified"] is True
+    q = retimed_q(out)
+    np.testing.assert_allclose(q[:, 0], wp[0], atol=1e-12)
+    np.testing.assert_allclose(q[:, -1], wp[-1], atol=1e-12)
+
+
+def test_waypoint_header_variants_give_the_same_path(tmp_path):
+    """Columns by index, by joint name in another order with a time column, and radians with --rad: the same
+    retimed motion, bit for bit or to roundoff."""
+    names = load_robot(REAR).leg().joint_names
+    order = [2, 0, 3, 1]
+    rows_named = [[w[k] for k in order] for w in WAYPOINTS_DEG]
+    index = write_waypoints(tmp_path / "index.csv", "q1,q2,q3,q4", WAYPOINTS_DEG)
+    named = tmp_path / "named.csv"
+    named.write_text("# comment\n\nt," + ",".join(names[k] for k in order) + "\n"
+                     + "".join(f"{i}," + ",".join(f"{v:g}" for v in r) + "\n" for i, r in enumerate(rows_named)),
+                     encoding="utf-8")
+    rad = tmp_path / "rad.csv"
+    rad.write_text(",".join(names) + "\n" + "".join(",".join(repr(float(math.radians(v))) for v in w) + "\n"
+                                                     for w in WAYPOINTS_DEG), encoding="utf-8")
+    outs = {}
+    for key, src, extra in (("index", index, ()), ("named", str(named), ()), ("rad", str(rad), ("--rad",))):
+        outs[key] = tmp_path / f"out_{key}"
+        assert retime_cli(src, outs[key], "--gridpoints", "60", *extra) == 0, key
+    q = {k: retimed_q(v) for k, v in outs.items()}
+    np.testing.assert_array_equal(q["named"], q["index"])
+    np.testing.assert_allclose(q["rad"], q["index"], atol=1e-12)
+    np.testing.assert_allclose(q["index"][:, 0], np.radians(WAYPOINTS_DEG[0]), atol=1e-12)
+
+
+BAD_WAYPOINTS = {
+    "unknown-name": ("hip_yaw,hip_pitch,knee,rol\n0,0,0,0\n10,10,10,10\n",
+                     r"header, column 4 \('rol'\): unknown column \(did you mean 'roll'\?\); expected the joint names "
+                     r"of leg rear \(hip_yaw, hip_pitch, knee, roll\) or q1\.\.q4"),
+    "missing-name": ("knee,hip_yaw,roll\n0,0,0\n10,10,10\n", r"header: missing hip_pitch; expected the joint names"),
+    "index-beyond-the-leg": ("q1,q2,q3,q4,q5\n0,0,0,0,0\n1,1,1,1,1\n", r"header, column 5 \('q5'\): unknown column"),
+    "names-and-indices": ("q1,hip_pitch,knee,roll\n0,0,0,0\n1,1,1,1\n", r"header: expected either the joint names "
+                          r"or q1\.\.q4, not both"),
+    "joint-twice": ("knee,hip_yaw,hip_pitch,roll,knee\n0,0,0,0,0\n1,1,1,1,1\n",
+                    r"header, column 5 \('knee'\): joint knee is already in column 1"),
+    "bad-number": ("# a comment\nhip_yaw,hip_pitch,knee,roll\n0,0,0,0\n\n10,1O,10,10\n",
+                   r"line 5, column hip_pitch: expected a number, got '1O'"),
+    "missing-value": ("q1,q2,q3,q4\n0,0,0,0\n10,10,10\n", r"line 3, column q4: expected a number, got ''"),
+    "too-many-values": ("q1,q2,q3,q4\n0,0,0,0\n10,10,10,10,10\n", r"line 3: expected 4 values \(one per header "
+                        r"column\), got 5"),
+    "infinite": ("q1,q2,q3,q4\n0,0,0,0\n10,inf,10,10\n", r"line 3, column q2: expected a finite number, got 'inf'"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_WAYPOINTS))
+def test_bad_waypoint_file_is_one_line_exit_2(tmp_path, capsys, case):
+    text, expected = BAD_WAYPOINTS[case]
+    src = tmp_path / f"{case}.csv"
+    src.write_text(text, encoding="utf-8")
+    capsys.readouterr()
+    assert retime_cli(str(src), tmp_path / "out") == 2
+    err = capsys.readouterr().err
+    lines = err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"crabster-plan: error: {src}: "), err
+    assert re.search(expected, lines[0]), lines[0]
+    assert not (tmp_path / "out").exists()
+
+
 # ---- (c) bad input: one line on stderr, no traceback ---------------------------------------------------------
 def cli(*args: str) -> subprocess.CompletedProcess:
     env = dict(os.environ, PYTHONWARNINGS="ignore")
