@@ -115,7 +115,10 @@ def check_count(value: int, option: str, low: int, high: int, why: str) -> int:
 
 
 def choose_leg(robot, name: str | None):
+    """The leg ``--leg`` names (or the robot's only leg); errors name the option, the file and the legs."""
+    names = ", ".join(lg.name for lg in robot.legs)
     if name is None and len(robot.legs) > 1:
-        names = ", ".join(lg.name for lg in robot.legs)
         raise InputError(robot.file, "legs", f"the robot has several legs ({names}); choose one with --leg")
+    if name is not None and name not in [lg.name for lg in robot.legs]:
+        raise InputError(None, f"--leg {name}", f"no leg called {name!r} in {robot.file}; expected one of {names}")
     return robot.leg(name)

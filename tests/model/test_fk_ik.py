@@ -230,6 +230,21 @@ def test_ik_reaches_the_feet_of_random_postures(robot, leg):
     assert worst < 1e-6, worst
 
 
+def test_ik_with_prismatic_joints_and_a_rotated_base(capsys, slider_chain):
+    model = LegModel(load_robot(slider_chain))
+    lo, hi = model.leg.position_limits()
+    rng = np.random.default_rng(77)
+    for _ in range(10):
+        target = numpy_foot(model.leg, in_limits(model.leg, rng))
+        res = solve_foot_ik(model, target, mid_range(lo, hi), lo, hi)
+        assert res.success, res.message
+        assert np.all(res.q >= lo) and np.all(res.q <= hi)
+        assert float(np.linalg.norm(numpy_foot(model.leg, res.q) - target)) < 1e-6
+    # the slides cannot leave their rails: 10 m away is out of reach whatever the revolute joints' limits
+    code, out, err = run(capsys, "ik", slider_chain, "--foot", "10,0,0")
+    assert code == 3 and "out of reach" in err and "whatever the revolute joints' limits" in err
+
+
 def test_ik_command_posture_reaches_the_point_and_is_what_foot_m_resolves_to(capsys, tmp_path):
     target = (1.2, 0.3, -0.8)
     code, out, err = run(capsys, "ik", REAR, "--foot", ",".join(map(str, target)))
@@ -322,7 +337,8 @@ def test_ik_reachable_only_outside_the_limits_names_the_joint(capsys):
     (("fk", REAR, "--q", "10,x,30,0"), r"--q: expected comma-separated numbers, got '10,x,30,0'"),
     (("fk", REAR, "--q", "10,nan,30,0"), r"--q: expected finite numbers"),
     (("fk", WHOLE, "--q", "0,0,0,0"), r"several legs .* choose one with --leg"),
-    (("fk", WHOLE, "--leg", "tail", "--q", "0,0,0,0"), r"no leg called 'tail'"),
+    (("fk", WHOLE, "--leg", "tail", "--q", "0,0,0,0"),
+     r"--leg tail: no leg called 'tail' in .*cr6000\.yaml; expected one of forward_left"),
     (("ik", REAR, "--foot", "1,0"), r"--foot: expected 3 comma-separated numbers, got 2"),
     (("ik", REAR, "--foot", "1,0,a"), r"--foot: expected comma-separated numbers"),
     (("ik", REAR, "--foot", "1,0,-0.8", "--seed", "1,2"), r"--seed: expected 4 comma-separated numbers, got 2"),
