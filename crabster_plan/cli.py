@@ -112,7 +112,8 @@ def build_parser() -> argparse.ArgumentParser:
     so.set_defaults(run="crabster_plan.commands.plan:cmd_solve")
 
     rt = sub.add_parser("retime", help="retime a joint path for the actuators: TOPP-RA with the exact model")
-    rt.add_argument("source", help="solve output folder, trajectory NPZ, or CSV of waypoints")
+    rt.add_argument("source", help="solve output folder, trajectory NPZ, or CSV of waypoints (a header of the leg's "
+                    "joint names or q1..qn, any order; one waypoint per line)")
     rt.add_argument("--robot", required=True, help="robot YAML file")
     rt.add_argument("--leg", help="leg name (required when the robot has several legs)")
     rt.add_argument("--duration", type=float, help="prescribed duration [s] (default: as fast as possible)")
