@@ -23,7 +23,7 @@ from crabster_plan.commands.common import (
     parse_vector,
     workers_of,
 )
-from crabster_plan.io.atomic import OutputFolder, phase
+from crabster_plan.io.atomic import OutputFolder
 from crabster_plan.io.errors import InputError, VerificationError
 from crabster_plan.io.schema import MAX_GRIDPOINTS, read_text
 from crabster_plan.model.constants import DEG, GRAVITY
@@ -34,8 +34,7 @@ from crabster_plan.model.robot import load_robot
 from crabster_plan.motion.trajectory import Trajectory
 from crabster_plan.plan.export import load_warm_start
 from crabster_plan.plan.problem import load_problem
-from crabster_plan.plan.run import RETIME_FILES, _path_knots, compare, retime_path, run_solve, write_plots
-from crabster_plan.plan.verify import verify
+from crabster_plan.plan.run import RETIME_FILES, _path_knots, compare, redraw_plan, retime_path, run_solve
 
 
 def cmd_solve(args) -> int:
@@ -205,11 +204,6 @@ def cmd_plot(args) -> int:
     except (OSError, ValueError) as exc:
         raise InputError(str(meta_path), None, f"expected the solution.json of a crabster-plan solve ({exc})") from None
     problem = load_problem(_plot_problem(folder, meta if isinstance(meta, dict) else {}, meta_path, args.problem))
-    knots = load_warm_start(folder)
-    traj = Trajectory(knots["t"], knots["q"], knots["qd"], knots["qdd"], problem.leg.joint_names)
-    phase(f"{problem.name}: evaluating the exact model on the fine grid")
-    ver = verify(problem, traj, simulate_drift=False)
-    phase(f"{problem.name}: plotting")
     # the redraw is a transaction of its own: the folder's files linked into a temporary sibling, the figures
     # drawn there, then the folder replaced in one step (Ctrl-C or an error leaves it byte-identical)
     with OutputFolder(folder, files=("*",), folders=("*",), command="plot") as tmp:
@@ -218,7 +212,7 @@ def cmd_plot(args) -> int:
                 shutil.copytree(entry, tmp / entry.name, copy_function=_link_or_copy)
             elif not entry.name.startswith("."):
                 _link_or_copy(entry, tmp / entry.name)
-        written = write_plots(problem, traj, ver, tmp)
+        written = redraw_plan(problem, folder, tmp)
     for p in written:
         print(f"wrote {folder / p.name}")
     return 0

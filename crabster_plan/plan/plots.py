@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np  # noqa: E402
 
-from crabster_plan.io.figures import plt, save_figure  # noqa: E402
+from crabster_plan.io.figures import JOINT_COLOURS, limit_panel, plt, save_figure  # noqa: E402
 
 # ---- planned trajectories ---------------------------------------------------------------------------------
 TRAJECTORY_FIGURES = ("joints", "torque_breakdown", "water_power")
@@ -39,31 +39,59 @@ def plot_trajectory(out_dir: str | Path, arrays: dict, names: Sequence[str], tit
 
 
 def _plot_joints(out: Path, arrays: dict, names: Sequence[str], title: str, knot_t, limits: dict) -> Path:
+    return save_figure(joints_figure(arrays, names, title, knot_t, limits), out / "joints.png")
+
+
+def joints_figure(arrays: dict, names: Sequence[str], title: str, knot_t=None, limits: dict | None = None):
+    """Angles [deg], rates [deg/s] and torques [N m] per joint, and where ``arrays`` holds ``envelope_ratio``
+    (n x K, :func:`crabster_plan.model.actuators.envelope_ratio`) the torque-speed envelope ratio. The rate and
+    torque panels are scaled to the motion; their limits (``limits["velocity"]`` [rad/s], ``limits["torque"]``
+    [N m]) are drawn and labelled per joint where they fall inside (:func:`~crabster_plan.io.figures.limit_panel`)
+    and the worst ratio of every joint is written in the panel. Returns the figure (not saved)."""
+    limits = limits or {}
     t = arrays["t"]
-    fig, axes = plt.subplots(3, 1, figsize=(8, 8.5), sharex=True)
-    for ax, key, label, scale in ((axes[0], "q", "angle [deg]", 180 / np.pi),
-                                  (axes[1], "qd", "rate [deg/s]", 180 / np.pi),
-                                  (axes[2], "tau", "torque [N m]", 1.0)):
+    n = len(names)
+    inf = np.full(n, np.inf)
+    env = arrays.get("envelope_ratio")
+    has_env = env is not None and np.any(np.isfinite(env))
+    rows = 4 if has_env else 3
+    fig, axes = plt.subplots(rows, 1, figsize=(9.5, 2.6 * rows + 0.9), sharex=True, layout="constrained")
+    colours = JOINT_COLOURS
+    ax = axes[0]
+    for i, nm in enumerate(names):
+        ax.plot(t, np.degrees(arrays["q"][i]), color=colours[i % len(colours)], lw=1.4, label=nm)
+    if knot_t is not None:  # a rug of the collocation points' times along the bottom of the angle panel
+        ax.plot(knot_t, np.full(len(knot_t), 0.015), "|", color="k", ms=5, mew=0.6,
+                transform=ax.get_xaxis_transform(), label="collocation points (times)")
+    ax.set_ylabel("angle [deg]")
+    limit_panel(axes[1], t, arrays["qd"], names, limits.get("velocity", inf), colours, scale=180 / np.pi,
+                unit="rate [deg/s]")
+    limit_panel(axes[2], t, arrays["tau"], names, limits.get("torque", inf), colours, unit="torque [N m]")
+    if has_env:
+        a = axes[3]
         for i, nm in enumerate(names):
-            line, = ax.plot(t, arrays[key][i] * scale, label=nm)
-            lim = limits.get({"qd": "velocity", "tau": "torque"}.get(key, ""))
-            if lim is not None and np.isfinite(lim[i]):
-                for sgn in (1, -1):
-                    ax.axhline(sgn * lim[i] * scale, color=line.get_color(), ls=":", lw=0.8)
-        if knot_t is not None and key == "q":
-            ax.plot(knot_t, np.interp(knot_t, t, arrays[key][0]) * scale, "k.", ms=2, label="collocation points")
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=7, ncol=3)
-    axes[2].set_xlabel("time [s]")
-    fig.suptitle(f"{title}: joint motion (dotted: limits)")
-    return save_figure(fig, out / "joints.png")
+            if np.any(np.isfinite(env[i])):
+                a.plot(t, np.clip(env[i], 0, 10), color=colours[i % len(colours)], lw=1.4, label=nm)
+        worst = float(np.nanmax(np.where(np.isfinite(env), env, np.nan)))
+        a.axhline(1.0, color="C3", ls="--", lw=1.0, label="envelope (ratio 1)", gid="limit")
+        a.set_ylim(0, max(1.1, 1.1 * min(worst, 10)))
+        a.set_ylabel("|tau| / envelope")
+        a.set_title(f"torque-speed envelope: worst {worst:.2f} = |tau| / (stall (1 - |qd| / no-load)); above 1 the "
+                    "actuator cannot deliver it", loc="left", fontsize=7, gid="ratios")
+    for a in axes:
+        a.grid(alpha=0.3)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=min(len(labels), 7), fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(f"{title}: joint motion (dashed: limits, labelled on the right; thick: where a limit binds)",
+                 fontsize=11)
+    return fig
 
 
 def _plot_breakdown(out: Path, arrays: dict, names: Sequence[str], title: str) -> Path:
     t = arrays["t"]
     n = len(names)
-    fig, axes = plt.subplots(n, 1, figsize=(8, 1.9 * n + 1), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(n, 1, figsize=(8, 1.9 * n + 1), sharex=True, squeeze=False, layout="constrained")
     for i, nm in enumerate(names):
         ax = axes[i, 0]
         ax.plot(t, arrays["tau"][i], "k", lw=1.6, label="tau")
@@ -72,15 +100,16 @@ def _plot_breakdown(out: Path, arrays: dict, names: Sequence[str], title: str) -
             ax.plot(t, arrays[key][i], lw=1, label=lab)
         ax.set_ylabel(f"{nm}\n[N m]", fontsize=8)
         ax.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize=7, ncol=5, loc="upper center", bbox_to_anchor=(0.5, 1.5))
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside upper center", ncol=5, fontsize=7)
     axes[-1, 0].set_xlabel("time [s]")
-    fig.suptitle(f"{title}: torque breakdown", y=0.995)
+    fig.suptitle(f"{title}: torque breakdown")
     return save_figure(fig, out / "torque_breakdown.png")
 
 
 def _plot_water_power(out: Path, arrays: dict, title: str) -> Path:
     t = arrays["t"]
-    fig, ax = plt.subplots(figsize=(8, 3.2))
+    fig, ax = plt.subplots(figsize=(8, 3.2), layout="constrained")
     ax.plot(t, arrays["water_power"], "C0")
     ax.fill_between(t, 0, arrays["water_power"], color="C0", alpha=0.25)
     energy = float(np.sum(0.5 * (arrays["water_power"][1:] + arrays["water_power"][:-1]) * np.diff(t)))

@@ -10,6 +10,7 @@ fails verification is a complete run of its own: the folder then holds only its 
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import sys
 from pathlib import Path
@@ -19,8 +20,9 @@ import numpy as np
 
 from crabster_plan.io.atomic import OutputFolder, phase, write_text_atomic
 from crabster_plan.io.drawing import Drawing, import_early
-from crabster_plan.io.errors import CrabsterError, SolveError, VerificationError
+from crabster_plan.io.errors import CrabsterError, InputError, SolveError, VerificationError
 from crabster_plan.io.jobs import run_jobs
+from crabster_plan.model.actuators import envelope_ratio
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import leg_points_body
@@ -57,7 +59,9 @@ def write_plots(problem: PlanProblem, traj: Trajectory, verification: Verificati
     from crabster_plan.plan.plots import plot_trajectory
 
     names = [f for g in PLAN_FIGURE_GROUPS.values() for f in g] if group is None else PLAN_FIGURE_GROUPS[group]
-    arrays = verification_outputs(problem, verification)
+    arrays = dict(verification_outputs(problem, verification))
+    if has_actuators(problem):
+        arrays["envelope_ratio"] = envelope_ratio(problem.leg, arrays["tau"], arrays["qd"])
     paths = plot_trajectory(out_dir, arrays, traj.joint_names, problem.name, knot_t=traj.t,
                             limits={"torque": problem.torque_bounds, "velocity": problem.velocity_bounds},
                             only=names)
@@ -73,20 +77,25 @@ def has_actuators(problem: PlanProblem) -> bool:
 
 def retime_path(model: LegModel, knots_q: np.ndarray, flow, gravity, out_dir: Path, duration: float | None,
                 gridpoints: int, dt: float | None, envelope: bool = True, plots: bool = True,
-                meta: dict | None = None, torque_limits=None, velocity_limits=None, draw: Drawing | None = None):
+                meta: dict | None = None, torque_limits=None, velocity_limits=None, draw: Drawing | None = None,
+                export: bool = True):
     """Retime the path through ``knots_q`` (n x K) with TOPP-RA and the exact model; export and plot it.
     ``torque_limits`` [N m] and ``velocity_limits`` [rad/s] (n,) tighten the actuators' limits (a problem's
-    ``bounds``; ``inf`` where the problem sets none). ``draw``: where the figures are drawn (default: here)."""
+    ``bounds``; ``inf`` where the problem sets none). ``draw``: where the figures are drawn (default: here).
+    ``export`` False: only the figures (``plot`` redrawing a solve folder)."""
     from crabster_plan.motion.retime import retime
 
     res = retime(model, knots_q, flow=flow, gravity=gravity, duration=duration, gridpoints=gridpoints,
                  envelope=envelope, torque_limits=torque_limits, velocity_limits=velocity_limits)
-    export_retimed(model, res, flow, gravity, out_dir, dt=dt, meta=meta)
+    if export:
+        export_retimed(model, res, flow, gravity, out_dir, dt=dt, meta=meta)
     if plots:
         draw = draw or Drawing(parallel=False)
-        for figure in ("retimed_limits", "phase_plane"):  # one child each: they are drawn after the retiming
+        meta = meta or {}
+        title = meta.get("problem_name") or Path(str(meta.get("source", ""))).name
+        for figure in RETIME_FIGURES:  # one child each: they are drawn after the retiming
             draw.submit(f"the retimed path's figure {figure}", _plot_retime, out_dir, res, model.leg.joint_names,
-                        (meta or {}).get("problem_name", ""), (figure,))
+                        title, (figure,))
     s = res.summary()
     print(f"  retimed ({gridpoints} grid points): {res.duration:.4g} s (fastest {res.minimum_duration:.4g} s); "
           f"worst ratios torque {_ratio(s['worst_torque_ratio'])}, speed {_ratio(s['worst_speed_ratio'])}"
@@ -117,6 +126,7 @@ def _path_knots(traj: Trajectory) -> np.ndarray:
 SOLVE_FILES = ("trajectory.csv", "trajectory.npz", "trajectory_UNVERIFIED.csv", "trajectory_UNVERIFIED.npz",
                "solution.json", *(f"retimed{v}.{e}" for v in ("", "_UNVERIFIED") for e in ("csv", "npz")),
                "retimed.json", "*.png")
+RETIME_FIGURES = ("retimed_limits", "phase_plane")  # as io.figures.RETIME_FIGURES (imported only to draw)
 RETIME_FILES = (*(f"retimed{v}.{e}" for v in ("", "_UNVERIFIED") for e in ("csv", "npz")), "retimed.json",
                 "phase_plane.png", "retimed_limits.png")
 
@@ -178,13 +188,10 @@ def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose:
         _report(problem, sol, ver, out)
         if retiming:
             phase(f"{problem.name}: retiming for the actuators (TOPP-RA)", progress)
-            res = retime_path(model, _path_knots(traj), problem.environment.flow, problem.environment.gravity, tmp,
-                              duration=sol.duration, gridpoints=gridpoints,
-                              dt=dt if dt is not None else problem.dt, plots=plots,
+            res = retime_plan(problem, model, traj, tmp, sol.duration, gridpoints,
+                              dt if dt is not None else problem.dt, plots, draw,
                               meta={"problem_file": problem.file, "problem_sha256": problem.file_sha256,
-                                    "problem_name": problem.name, "verified_plan": ver.passed},
-                              torque_limits=problem.torque_bounds, velocity_limits=problem.velocity_bounds,
-                              draw=draw)
+                                    "problem_name": problem.name, "verified_plan": ver.passed})
     print(f"  wrote {out}/")
     if res is not None and not res.valid:
         raise VerificationError(f"{problem.file}: the retimed trajectory breaks a limit: "
@@ -193,6 +200,56 @@ def run_solve(problem_path: str, out_dir: str, dt: float | None = None, verbose:
         raise VerificationError(f"{problem.file}: the solution fails verification: {'; '.join(ver.reasons)}; "
                                  f"exported as {out / 'trajectory_UNVERIFIED.csv'}")
     return sol, ver
+
+
+def retime_plan(problem: PlanProblem, model: LegModel, traj: Trajectory, out_dir: Path, duration: float,
+                gridpoints: int, dt: float | None, plots: bool, draw: Drawing | None, meta: dict | None = None,
+                export: bool = True):
+    """The plan's path retimed for the actuators within the problem's bounds (:func:`retime_path`): the solve's
+    retiming, and ``plot``'s (``export`` False) to redraw its figures."""
+    return retime_path(model, _path_knots(traj), problem.environment.flow, problem.environment.gravity, out_dir,
+                       duration=duration, gridpoints=gridpoints, dt=dt, plots=plots,
+                       meta=meta if meta is not None else {"problem_name": problem.name},
+                       torque_limits=problem.torque_bounds, velocity_limits=problem.velocity_bounds, draw=draw,
+                       export=export)
+
+
+def redraw_plan(problem: PlanProblem, folder: Path, out_dir: Path) -> list[Path]:
+    """Every figure a solve drew into ``folder``, drawn again into ``out_dir`` by the solve's own functions: the
+    plan's (:func:`write_plots`: joints, water_power, torque_breakdown, postures) from the collocation points of
+    ``trajectory.npz`` re-evaluated with the exact model, and, where the folder holds ``retimed.json``, the
+    retimed path's (phase_plane, retimed_limits) from that path retimed again as the solve did (same duration and
+    grid; TOPP-RA is deterministic; refused if the duration differs from ``retimed.json``). Nothing but the PNGs
+    is written."""
+    knots = load_warm_start(folder)
+    traj = Trajectory(knots["t"], knots["q"], knots["qd"], knots["qdd"], problem.leg.joint_names)
+    phase(f"{problem.name}: evaluating the exact model on the fine grid")
+    ver = verify(problem, traj, simulate_drift=False)
+    stored = _retimed_summary(folder)
+    phase(f"{problem.name}: plotting")
+    paths = write_plots(problem, traj, ver, out_dir)
+    if stored is not None and has_actuators(problem):
+        phase(f"{problem.name}: retiming the path again for its figures (TOPP-RA)")
+        model = LegModel(problem.robot, problem.leg, RECOMMENDED, water=problem.water)
+        res = retime_plan(problem, model, traj, out_dir, float(traj.t[-1]), int(stored["gridpoints"]) - 1, None,
+                          True, None, export=False)
+        if not np.isclose(res.duration, stored["duration_s"], rtol=1e-9, atol=0.0):
+            raise InputError(str(folder / "retimed.json"), "retime.duration_s", f"the retimed duration "
+                             f"{stored['duration_s']:.12g} s; retiming again gives {res.duration:.12g} s (the code or "
+                             "the robot changed since the solve; solve again)")
+        paths += [out_dir / f"{f}.png" for f in RETIME_FIGURES]
+    return paths
+
+
+def _retimed_summary(folder: Path) -> dict | None:
+    path = folder / "retimed.json"
+    if not path.exists():
+        return None
+    try:
+        s = json.loads(path.read_text(encoding="utf-8"))["retime"]
+        return {"gridpoints": int(s["gridpoints"]), "duration_s": float(s["duration_s"])}
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise InputError(str(path), "retime", f"expected the retimed.json of a crabster-plan solve ({exc})") from None
 
 
 def _problem_link(problem: PlanProblem, out: Path) -> dict:
