@@ -249,6 +249,29 @@ def test_plot_from_another_working_directory(verified, tmp_path, capsys, monkeyp
             assert after[name] == snap[name], name
 
 
+def test_plot_redraws_every_figure_of_the_solve_the_same_twice(verified, tmp_path, capsys):
+    """``plot`` rewrites every PNG the solve wrote (the plan's four and the retimed path's two), nothing else;
+    drawn twice the figures are byte-identical (Agg is deterministic), and the retimed path's figures equal the
+    solve's own (the path retimed again as the solve did)."""
+    _, out, snap = fresh_copy(verified, tmp_path)
+    pngs = sorted(n for n in snap if n.endswith(".png"))
+    assert pngs == sorted(f"{n}.png" for n in ("joints", "water_power", "torque_breakdown", "postures",
+                                               "phase_plane", "retimed_limits"))
+    inodes = {n: (out / n).stat().st_ino for n in pngs}
+    capsys.readouterr()
+    assert main(["plot", str(out)]) == 0
+    wrote = sorted(line.split("/")[-1] for line in capsys.readouterr().out.splitlines() if line.startswith("wrote"))
+    assert wrote == pngs
+    first = snapshot(out)
+    assert set(first) == set(snap)
+    assert all((out / n).stat().st_ino != inodes[n] for n in pngs)  # each file written anew
+    assert all(first[n] == snap[n] for n in snap if not n.endswith(".png"))
+    assert first["retimed_limits.png"] == snap["retimed_limits.png"]
+    assert first["phase_plane.png"] == snap["phase_plane.png"]
+    assert main(["plot", str(out)]) == 0
+    assert snapshot(out) == first
+
+
 def test_plot_of_a_shipped_style_folder_from_elsewhere(verified, tmp_path, capsys, monkeypatch):
     """As the shipped results: ``problem_file`` relative to the repository root (an ancestor of the folder),
     no path relative to the folder; plotted from another working directory."""

@@ -100,7 +100,7 @@ _NAME = re.compile(r"^[\w.-]+: ")
 def _phase_key(line: str) -> str | None:
     """``cr6000_rear_leg: verifying (re-simulating ...)`` -> ``verifying``: the phase without the problem's name
     and details, so the runs of one case and the cases of one kind line up. None for a progress line inside a
-    phase (the solver's iteration lines); a study's progress bar (``[###...] 3/13 ...``) is one phase."""
+    phase (the solver's iteration lines); a study's progress lines (``postures: [3/13] ...``) are one phase."""
     text = _NAME.sub("", line.strip(), count=1)
     if text.startswith("IPOPT iteration"):
         return None

@@ -33,6 +33,7 @@ from crabster_plan.campaign.spec import Campaign, Case, expand, load_campaign, v
 from crabster_plan.io.atomic import phase, write_atomic, write_files_atomic, write_text_atomic
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.jobs import dask_client
+from crabster_plan.io.progress import ProgressBar
 
 TIMING_COLUMNS = ("wall_time_s", "solve_time_s", "worker", "computed_in_this_run")
 
@@ -131,11 +132,7 @@ class _Progress:
         self.total, self.label, self.workers, self.show = total, label, workers, show
         self.done = self.failed = 0
         self.t0 = time.perf_counter()
-        self.bar = None
-        if show and total and sys.stderr.isatty():
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, desc=label, unit="case", file=sys.stderr, dynamic_ncols=True)
+        self.bar = ProgressBar(total, label, "case", show).bar  # tqdm on a terminal, None when piped
 
     def update(self, rec: dict) -> None:
         self.done += 1

@@ -197,13 +197,28 @@ def _plot_problem(folder: Path, meta: dict, meta_path: Path, given: str | None) 
 
 
 def cmd_plot(args) -> int:
+    """Redraw every figure of an output folder through the functions its command drew them with: a solve folder
+    (``solution.json``: :func:`~crabster_plan.plan.run.redraw_plan`) or a stroke folder (``stroke.json``:
+    :func:`~crabster_plan.stroke.run.redraw_stroke`); a folder of several strokes (``summary.md`` and stroke
+    subfolders) redraws each."""
     folder = Path(args.folder)
-    meta_path = folder / "solution.json"
-    try:
-        meta = json.loads(meta_path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        raise InputError(str(meta_path), None, f"expected the solution.json of a crabster-plan solve ({exc})") from None
-    problem = load_problem(_plot_problem(folder, meta if isinstance(meta, dict) else {}, meta_path, args.problem))
+    subfolders = sorted(p for p in folder.iterdir() if (p / "stroke.json").is_file()) if folder.is_dir() else []
+    kind = ("solve" if (folder / "solution.json").exists() else "stroke" if (folder / "stroke.json").exists()
+            else "strokes" if subfolders else "solve")
+    meta_path = folder / ("stroke.json" if kind == "stroke" else "solution.json")
+    metas = {}
+    for sub in ([folder] if kind != "strokes" else subfolders):
+        path = sub / meta_path.name if kind != "strokes" else sub / "stroke.json"
+        try:
+            meta = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as exc:
+            raise InputError(str(path), None, "expected the solution.json of a crabster-plan solve or the stroke.json "
+                             f"of a crabster-plan stroke ({exc})") from None
+        metas[sub] = (path, meta if isinstance(meta, dict) else {})
+    if kind == "strokes" and args.problem:
+        raise InputError(None, "--problem", "expected no --problem for a folder of several strokes (each subfolder "
+                         "names its own)")
+    problems = {sub: _plot_problem(sub, meta, path, args.problem) for sub, (path, meta) in metas.items()}
     # the redraw is a transaction of its own: the folder's files linked into a temporary sibling, the figures
     # drawn there, then the folder replaced in one step (Ctrl-C or an error leaves it byte-identical)
     with OutputFolder(folder, files=("*",), folders=("*",), command="plot") as tmp:
@@ -212,9 +227,19 @@ def cmd_plot(args) -> int:
                 shutil.copytree(entry, tmp / entry.name, copy_function=_link_or_copy)
             elif not entry.name.startswith("."):
                 _link_or_copy(entry, tmp / entry.name)
-        written = redraw_plan(problem, folder, tmp)
+        written = []
+        for sub, problem_file in problems.items():
+            target = tmp / sub.relative_to(folder)
+            if kind == "solve":
+                written += redraw_plan(load_problem(problem_file), sub, target)
+            else:
+                from crabster_plan.stroke.problem import load_stroke_problem
+                from crabster_plan.stroke.run import redraw_stroke
+
+                intervals = metas[sub][1].get("solver", {}).get("intervals")
+                written += redraw_stroke(load_stroke_problem(problem_file, intervals=intervals), sub, target)
     for p in written:
-        print(f"wrote {folder / p.name}")
+        print(f"wrote {folder / p.relative_to(tmp)}")
     return 0
 
 

@@ -1,7 +1,7 @@
 """What the posture studies (``kind: postures``, ``leg_postures``, ``stance``) share at their edges: the one reader
 of the robot and leg a problem file names, one compiled leg model per process, checking a run's arguments, CSV
-text, number formatting and the text progress bar. No physics here. The vocabulary of sweeps is
-:mod:`crabster_plan.posture.sweep`, the job executor :mod:`crabster_plan.io.jobs`."""
+text and number formatting. No physics here. The vocabulary of sweeps is :mod:`crabster_plan.posture.sweep`, the
+job executor :mod:`crabster_plan.io.jobs`, the progress bars :mod:`crabster_plan.io.progress`."""
 
 from __future__ import annotations
 
@@ -96,9 +96,3 @@ def csv_text(rows: list[list]) -> str:
 def fmt(x: float | None, digits: int = 6) -> str:
     """``x`` to ``digits`` significant digits; ``nan`` for None, NaN or infinity."""
     return "nan" if x is None or not math.isfinite(x) else f"{x:.{digits}g}"
-
-
-def progress_line(k: int, total: int, label: str, seconds: float, width: int = 24) -> str:
-    """A text progress bar, e.g. ``[#########...............]  3/8  search 0 / unit_q1  1.2 s``."""
-    fill = round(width * k / total) if total else width
-    return f"[{'#' * fill}{'.' * (width - fill)}] {k:>{len(str(total))}}/{total}  {label}  {seconds:.1f} s"

@@ -50,6 +50,7 @@ import numpy as np
 from crabster_plan.io.atomic import write_text_atomic
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.jobs import run_jobs
+from crabster_plan.io.progress import ProgressBar
 from crabster_plan.io.schema import Node
 from crabster_plan.model.constants import DEG, GRAVITY
 from crabster_plan.model.environment import bearing_from
@@ -67,7 +68,6 @@ from crabster_plan.posture.common import (
     posture_folder,
     problem_header,
     problem_leg,
-    progress_line,
 )
 from crabster_plan.posture.search import UNITS
 from crabster_plan.posture.sweep import NAME, Sweep, SweepResult, VelocityCase, read_axes, read_velocity_case
@@ -370,14 +370,9 @@ def solve_all(problem: LegPostureProblem, workers: int = 1, progress: bool = Tru
     """Run every job; ``workers > 1`` spreads them over that many processes
     (:func:`~crabster_plan.io.jobs.run_jobs`). Progress goes to stderr."""
     todo = jobs(problem)
-    t0 = time.perf_counter()
-
-    def report(k: int, i: int, _value) -> None:
-        if progress:
-            print(progress_line(k, len(todo), _label(todo[i]), time.perf_counter() - t0), file=sys.stderr,
-                  flush=True)
-
-    return run_jobs(run_job, [(problem, job) for job in todo], workers, report)
+    with ProgressBar(len(todo), "postures", "job", progress) as bar:
+        return run_jobs(run_job, [(problem, job) for job in todo], workers,
+                        lambda _k, i, _value: bar.update(_label(todo[i])))
 
 
 # --------------------------------------------------------------------------------------------------------

@@ -56,6 +56,7 @@ import numpy as np
 from crabster_plan.io.atomic import write_atomic, write_text_atomic
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.jobs import run_jobs
+from crabster_plan.io.progress import ProgressBar
 from crabster_plan.io.schema import Node, _suggest
 from crabster_plan.model.constants import DEG
 from crabster_plan.model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature
@@ -501,13 +502,10 @@ def solve_all(problem: PostureProblem, workers: int = 1, progress: bool = True) 
     """Solve every sweep; ``workers > 1`` runs sweeps in that many processes
     (:func:`~crabster_plan.io.jobs.run_jobs`). Progress goes to stderr when there are several sweeps."""
     total = len(problem.sweeps)
-
-    def report(k: int, _i: int, r: SweepResult) -> None:
-        if progress and total > 1:
-            print(f"postures: [{k}/{total}] {r.sweep.name}: {r.sweep.states:,} states, model "
-                  f"{r.eval_seconds:.3f} s, sweep {r.seconds:.2f} s", file=sys.stderr, flush=True)
-
-    return run_jobs(_solve_job, [(problem, i) for i in range(total)], workers, report)
+    with ProgressBar(total, "postures", "sweep", progress and total > 1) as bar:
+        return run_jobs(_solve_job, [(problem, i) for i in range(total)], workers,
+                        lambda _k, _i, r: bar.update(f"{r.sweep.name}: {r.sweep.states:,} states, model "
+                                                     f"{r.eval_seconds:.3f} s, sweep {r.seconds:.2f} s"))
 
 
 # --------------------------------------------------------------------------------------------------------

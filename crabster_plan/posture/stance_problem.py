@@ -50,6 +50,7 @@ from crabster_plan.io.atomic import write_text_atomic
 from crabster_plan.io.drawing import Drawing
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.jobs import run_jobs
+from crabster_plan.io.progress import ProgressBar
 from crabster_plan.model.constants import DEG
 from crabster_plan.model.environment import UNIFORM, CurrentProfile, bearing_from, current_from, parse_profile
 from crabster_plan.model.robot import Robot
@@ -61,7 +62,6 @@ from crabster_plan.posture.common import (
     phase,
     posture_folder,
     problem_header,
-    progress_line,
 )
 from crabster_plan.posture.stance import Stance, StanceConditions, StanceModel, evaluate_stance, nominal_stance
 from crabster_plan.posture.stance_optimise import (
@@ -256,11 +256,6 @@ class CaseResult:
 def _options(problem: StanceProblem) -> dict:
     return {"height_bounds": problem.height_bounds, "attitude_bounds_deg": problem.attitude_bounds_deg,
             "body_clearance": problem.body_clearance}
-
-
-def _progress(label: str, k: int, total: int, t0: float, show: bool) -> None:
-    if show:
-        print(progress_line(k, total, label, time.perf_counter() - t0), file=sys.stderr, flush=True)
 
 
 REPORT_COLUMNS = ("drag_force_N", "overturning_moment_N_m", "friction_usage", "tipover_margin_m",
@@ -522,11 +517,11 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
             return f"{kind} {(problem.cases if kind == 'case' else problem.grids)[d].name}"
         return f"{kind} from {d:g}°"
 
-    def finished(k: int, i: int, _value) -> None:
-        _progress(label(*jobs[i]), k, total, t0, progress)
-
     phase(f"postures: {total} parts of the stance study in {min(workers, total)} process(es)", progress)
-    done = dict(zip(jobs, run_jobs(stance_job, [(problem, *job) for job in jobs], workers, finished), strict=True))
+    with ProgressBar(total, "postures", "part", progress) as bar:
+        values = run_jobs(stance_job, [(problem, *job) for job in jobs], workers,
+                          lambda _k, i, _value: bar.update(label(*jobs[i])))
+    done = dict(zip(jobs, values, strict=True))
     results = [done[("case", k)] for k in range(len(problem.cases))]
     grids = [done[("grid", k)] for k in range(len(problem.grids))]
     rows = []

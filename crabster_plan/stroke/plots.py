@@ -10,8 +10,9 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from crabster_plan.io.figures import plot_stick_strip, plt, save_figure
+from crabster_plan.io.figures import JOINT_COLOURS, plot_stick_strip, plt, save_figure
 from crabster_plan.model.points import feathering_joints, leg_points_body
+from crabster_plan.stroke.run import period_mean
 from crabster_plan.stroke.transcription import base_pose
 
 
@@ -97,56 +98,94 @@ def plot_posture_strip(path: Path, problem, ev, chains: dict, count: int = 8) ->
     return save_figure(fig, path)
 
 
+def leg_styles(problem) -> dict[str, dict]:
+    """One colour per leg and a line style per side (left solid, right dashed, others dash-dot), so that the legs
+    of a mirror-symmetric stroke, whose curves coincide, stay visible one over the other."""
+    out = {}
+    for k, sl in enumerate(problem.legs):
+        name = sl.name.lower()
+        ls = "-" if "left" in name else "--" if "right" in name else "-."
+        out[sl.name] = {"color": JOINT_COLOURS[k % len(JOINT_COLOURS)], "ls": ls, "lw": 1.6 if ls == "-" else 1.3}
+    return out
+
+
+def _direction_text(d) -> str:
+    return f"d = ({', '.join(f'{v:.3g}' for v in d)})"
+
+
 def plot_thrust(path: Path, problem, ev, baseline=None) -> Path:
+    return save_figure(thrust_figure(problem, ev, baseline), path)
+
+
+def thrust_figure(problem, ev, baseline=None):
+    """Thrust ``d . F`` [N] of each leg and of all legs over the period (``d`` the problem's unit thrust
+    direction, body frame; ``F`` the hydrodynamic force of a leg on the body), and the total force's body-frame
+    components. Returns the figure (not saved)."""
     d = np.array(problem.direction)
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
+    fig, axes = plt.subplots(2, 1, figsize=(9.5, 7), sharex=True, layout="constrained")
     t = ev.motion.t
+    styles = leg_styles(problem)
     for k, F in ev.force.items():
-        axes[0].plot(t, d @ F, lw=1.2, label=f"{k}")
-    axes[0].plot(t, d @ ev.total_force, "k", lw=2, label=f"total (mean {ev.mean_thrust:.1f} N)")
-    axes[0].axhline(ev.mean_thrust, color="k", ls=":", lw=1)
+        axes[0].plot(t, d @ F, label=f"{k} (mean {float(period_mean(t, d @ F)):.1f} N)", **styles[k])
+    axes[0].plot(t, d @ ev.total_force, "k", lw=2.2, label=f"all legs (mean {ev.mean_thrust:.1f} N)")
+    axes[0].axhline(ev.mean_thrust, color="k", ls=":", lw=1, label="mean of all legs")
     if baseline is not None:
         axes[0].plot(baseline.motion.t, d @ baseline.total_force, color="grey", ls="--", lw=1.5,
-                     label=f"baseline total (mean {baseline.mean_thrust:.1f} N)")
-    axes[0].set_ylabel("thrust along d [N]")
-    axes[0].legend(fontsize=8, ncol=2)
+                     label=f"sinusoidal baseline, all legs (mean {baseline.mean_thrust:.1f} N)")
+    axes[0].set_ylabel("thrust d . F [N]")
+    axes[0].set_title(f"thrust = d . F: the legs' hydrodynamic force F along the swimming direction "
+                      f"{_direction_text(d)} (body frame); positive pushes the body along d", fontsize=8, loc="left")
+    axes[0].legend(fontsize=7, ncol=2)
     axes[0].grid(alpha=0.3)
     for i, a in enumerate("xyz"):
-        axes[1].plot(t, ev.total_force[i], lw=1.3, label=f"total F_{a} (mean {ev.mean_force[i]:.1f} N)")
-    axes[1].set_ylabel("hydrodynamic force on the legs [N, body frame]")
+        axes[1].plot(t, ev.total_force[i], lw=1.4, ls=("-", "--", "-.")[i],
+                     label=f"all legs F_{a} (mean {ev.mean_force[i]:.1f} N)")
+    axes[1].set_ylabel("force on the body [N, body frame]")
+    axes[1].set_title("the legs' total hydrodynamic force, body-frame components", fontsize=8, loc="left")
     axes[1].set_xlabel("time in the period [s]")
-    axes[1].legend(fontsize=8)
+    axes[1].legend(fontsize=7)
     axes[1].grid(alpha=0.3)
     fig.suptitle(f"{problem.name}: thrust over one period (exact model)")
-    return save_figure(fig, path)
+    return fig
 
 
 def plot_incidence(path: Path, problem, ev, baseline=None) -> Path:
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
+    return save_figure(incidence_figure(problem, ev, baseline), path)
+
+
+def incidence_figure(problem, ev, baseline=None):
+    """The paddle's incidence at mid-length [deg] per leg (90 broadside, 0 edge-on) with the first leg's thrust on
+    the right axis, and the feathering (roll) joints [deg]. Returns the figure (not saved)."""
+    fig, axes = plt.subplots(2, 1, figsize=(9.5, 7), sharex=True, layout="constrained")
     t = ev.motion.t
+    styles = leg_styles(problem)
     for sl in problem.legs:
         k = sl.name
-        axes[0].plot(t, np.degrees(ev.incidence[k]), lw=1.3, label=k)
+        axes[0].plot(t, np.degrees(ev.incidence[k]), label=f"{k} incidence", **styles[k])
         for j in feathering_joints(sl.leg):
-            axes[1].plot(t, np.degrees(ev.motion.q[k][j]), lw=1.3, label=f"{k}.{sl.leg.joint_names[j]}")
+            axes[1].plot(t, np.degrees(ev.motion.q[k][j]), label=f"{k}.{sl.leg.joint_names[j]}", **styles[k])
+    k0 = problem.legs[0].name
     if baseline is not None:
-        k0 = problem.legs[0].name
-        axes[0].plot(baseline.motion.t, np.degrees(baseline.incidence[k0]), color="grey", ls="--",
-                     label=f"baseline {k0}")
+        axes[0].plot(baseline.motion.t, np.degrees(baseline.incidence[k0]), color="grey", ls=":", lw=1.6,
+                     label=f"{k0} incidence, sinusoidal baseline")
     axes[0].set_ylabel("paddle incidence [deg]\n(90 broadside, 0 edge-on)")
     axes[0].set_ylim(-5, 95)
-    axes[0].legend(fontsize=8, ncol=2)
     axes[0].grid(alpha=0.3)
     ax2 = axes[0].twinx()
     d = np.array(problem.direction)
-    ax2.plot(t, d @ ev.force[problem.legs[0].name], color="k", lw=0.8, alpha=0.5)
-    ax2.set_ylabel(f"thrust of {problem.legs[0].name} [N] (thin)")
+    ax2.plot(t, d @ ev.force[k0], color="k", lw=0.9, alpha=0.45, label=f"{k0} thrust d . F (right axis)")
+    ax2.set_ylabel(f"thrust of {k0} [N]")
+    h0, l0 = axes[0].get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    axes[0].legend(h0 + h2, l0 + l2, fontsize=7, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.06),
+                   framealpha=0.9)
+    axes[0].set_title("incidence of the paddle's mid-length strip to the flow it meets", fontsize=8, loc="left")
     axes[1].set_ylabel("feathering (roll) joint [deg]")
     axes[1].set_xlabel("time in the period [s]")
-    axes[1].legend(fontsize=8, ncol=2)
+    axes[1].legend(fontsize=7, ncol=2)
     axes[1].grid(alpha=0.3)
     fig.suptitle(f"{problem.name}: the paddle's angle of attack (exact model)")
-    return save_figure(fig, path)
+    return fig
 
 
 def plot_joints(path: Path, problem, ev) -> Path:

@@ -44,7 +44,7 @@ import numpy as np
 
 from crabster_plan.io.atomic import OutputFolder, phase, write_atomic, write_text_atomic
 from crabster_plan.io.drawing import Drawing, import_early
-from crabster_plan.io.errors import CrabsterError, RetimeError, SolveError, VerificationError
+from crabster_plan.io.errors import CrabsterError, InputError, RetimeError, SolveError, VerificationError
 from crabster_plan.model.actuators import electrical_power
 from crabster_plan.model.body import BodyModel, box_depth
 from crabster_plan.model.compiled import version_info
@@ -53,6 +53,7 @@ from crabster_plan.model.kinematics import forward_kinematics, link_twists
 from crabster_plan.model.points import feathering_joints, leg_points_body
 from crabster_plan.motion.export import csv_text, jsonable, model_outputs
 from crabster_plan.motion.trajectory import Trajectory
+from crabster_plan.ocp.collocation import make_scheme
 from crabster_plan.stroke.problem import StrokeProblem, load_stroke_problem
 from crabster_plan.stroke.transcription import (
     StrokeModels,
@@ -685,7 +686,7 @@ def run_stroke(problem_path: str, out_dir: str | None, plots: bool = True, retim
                 phase(f"{problem.name}: plotting", progress)
                 # two processes draw while this one retimes and exports (io/drawing.py); the figures do not
                 # show the retimed periods
-                for group in ("postures", "curves"):
+                for group in STROKE_FIGURE_GROUPS:
                     draw.submit(f"the stroke's {group}", _plot_stroke, out, problem, ev, base, ex, group)
             retimed = retimed_periods()
             phase(f"{problem.name}: exporting", progress)
@@ -702,10 +703,53 @@ def run_stroke(problem_path: str, out_dir: str | None, plots: bool = True, retim
     return run
 
 
-def _plot_stroke(out: Path, problem: StrokeProblem, ev, base, ex, group: str) -> None:
+STROKE_FIGURE_GROUPS = ("postures", "curves")  # plot_stroke's groups, each drawn in its own process
+
+
+def load_stroke_solution(problem: StrokeProblem, folder: Path) -> StrokeSolution:
+    """The collocation solution a stroke run exported into ``folder`` (``stroke.npz``'s ``knot_*`` arrays and
+    ``stroke.json``'s solver block), for redrawing its figures."""
+    npz = next((folder / f"{s}.npz" for s in ("stroke", "stroke_UNVERIFIED") if (folder / f"{s}.npz").exists()),
+               folder / "stroke.npz")
+    try:
+        meta = json.loads((folder / "stroke.json").read_text(encoding="utf-8"))
+        solver = meta["solver"]
+        with np.load(npz) as z:
+            q, qd, qdd = ({sl.name: z[f"{key}.{sl.name}"] for sl in problem.legs}
+                          for key in ("knot_q", "knot_qd", "knot_qdd"))
+            t, U, Ud = z["knot_t"], z["knot_U"], z["knot_Ud"]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise InputError(str(npz), None, f"expected the stroke.npz and stroke.json of a crabster-plan stroke run of "
+                         f"{problem.name} ({exc})") from None
+    return StrokeSolution(problem=problem, scheme=make_scheme(problem.scheme), t=t, q=q, qd=qd, qdd=qdd, U=U, Ud=Ud,
+                          status=str(solver["status"]), success=True, iterations=int(solver["iterations"]),
+                          objective=float(solver["objective"]), mean_force=np.array(solver["nlp_mean_force_N"]),
+                          mean_power=float(solver["nlp_mean_power_W"]), mean_speed=float("nan"), max_defect=0.0,
+                          periodicity_error=0.0, build_time=0.0, solve_time=0.0)
+
+
+def redraw_stroke(problem: StrokeProblem, folder: Path, out_dir: Path) -> list[Path]:
+    """Every figure a stroke run drew into ``folder`` (:func:`~crabster_plan.stroke.plots.plot_stroke`: thrust,
+    angle_of_attack, joints, postures, posture_strip), drawn again into ``out_dir`` by the same function from the
+    exported collocation solution, evaluated again with the exact model as the run did (with the sinusoidal
+    baseline where the run had one, ``stroke.json`` ``baseline``)."""
+    sol = load_stroke_solution(problem, folder)
+    ex = ExactModels(problem)
+    phase(f"{problem.name}: evaluating with the exact model")
+    ev = evaluate(problem, motion_of_solution(sol), ex)
+    meta = json.loads((folder / "stroke.json").read_text(encoding="utf-8"))
+    base = evaluate(problem, baseline_stroke(problem, sol), ex) if "baseline" in meta else None
+    phase(f"{problem.name}: plotting")
+    paths = []
+    for group in STROKE_FIGURE_GROUPS:
+        paths += _plot_stroke(out_dir, problem, ev, base, ex, group)
+    return paths
+
+
+def _plot_stroke(out: Path, problem: StrokeProblem, ev, base, ex, group: str) -> list[Path]:
     from crabster_plan.stroke.plots import plot_stroke  # matplotlib: imported where the figures are drawn
 
-    plot_stroke(out, problem, ev, base, ex, group=group)
+    return plot_stroke(out, problem, ev, base, ex, group=group)
 
 
 def _has_actuators(problem: StrokeProblem) -> bool:
