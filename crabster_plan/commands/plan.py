@@ -197,11 +197,13 @@ def _plot_problem(folder: Path, meta: dict, meta_path: Path, given: str | None) 
 
 
 def cmd_plot(args) -> int:
-    """Redraw every figure of an output folder through the functions its command drew them with: a solve folder
-    (``solution.json``: :func:`~crabster_plan.plan.run.redraw_plan`) or a stroke folder (``stroke.json``:
-    :func:`~crabster_plan.stroke.run.redraw_stroke`); a folder of several strokes (``summary.md`` and stroke
-    subfolders) redraws each."""
+    """Redraw the figures of an output folder through the functions its command drew them with: every figure of a
+    solve folder (``solution.json``: :func:`~crabster_plan.plan.run.redraw_plan`) or a stroke folder
+    (``stroke.json``: :func:`~crabster_plan.stroke.run.redraw_stroke`); a folder of several strokes (stroke
+    subfolders) redraws each; a leg_postures folder (``searches.csv``, with ``--problem``) its best postures."""
     folder = Path(args.folder)
+    if (folder / "searches.csv").is_file() and not (folder / "solution.json").exists():
+        return _plot_leg_postures(folder, args.problem)
     subfolders = sorted(p for p in folder.iterdir() if (p / "stroke.json").is_file()) if folder.is_dir() else []
     kind = ("solve" if (folder / "solution.json").exists() else "stroke" if (folder / "stroke.json").exists()
             else "strokes" if subfolders else "solve")
@@ -240,6 +242,24 @@ def cmd_plot(args) -> int:
                 written += redraw_stroke(load_stroke_problem(problem_file, intervals=intervals), sub, target)
     for p in written:
         print(f"wrote {folder / p.relative_to(tmp)}")
+    return 0
+
+
+def _plot_leg_postures(folder: Path, problem: str | None) -> int:
+    """A leg_postures folder: its ``best_postures.png`` redrawn from ``searches.csv`` (the folder does not name its
+    problem file: ``--problem`` is needed)."""
+    from crabster_plan.posture.leg import redraw
+
+    if problem is None:
+        raise InputError(None, "--problem", f"expected the leg_postures problem file of {folder} (a postures folder "
+                         "does not record it)")
+    with OutputFolder(folder, files=("*",), folders=("*",), command="plot") as tmp:
+        for entry in folder.iterdir():
+            if not entry.name.startswith(".") and entry.is_file():
+                _link_or_copy(entry, tmp / entry.name)
+        written = redraw(problem, folder, tmp)
+    for p in written:
+        print(f"wrote {folder / p.name}")
     return 0
 
 

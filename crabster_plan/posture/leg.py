@@ -39,6 +39,8 @@ Quantities: those of :data:`crabster_plan.posture.search.QUANTITIES`.
 
 from __future__ import annotations
 
+import csv
+import io
 import math
 import sys
 import time
@@ -395,6 +397,55 @@ def searches_table(problem: LegPostureProblem, cases: list[SearchCase]) -> str:
     return csv_text(rows)
 
 
+@dataclass(frozen=True)
+class BestPosture:
+    """The best posture of one search case as ``searches.csv`` holds it (its rank-1 row): what
+    ``best_postures.png`` draws. ``q`` [rad]; ``saving`` against the nominal posture (NaN where it is zero)."""
+
+    search: str
+    velocity: str | None
+    value: float
+    saving: float
+    q: np.ndarray
+
+
+def best_postures(problem: LegPostureProblem, table: str, source: str = "searches.csv") -> list[BestPosture]:
+    """The rank-1 rows of a :func:`searches_table` text, in its order. The run draws ``best_postures.png`` from
+    the table it writes and ``plot DIR`` from the folder's ``searches.csv``: one path, the same figure."""
+    rows = [r for r in csv.reader(io.StringIO(table)) if r]
+    cols = ["search", "velocity", "rank", "value", "saving", *[f"{j}_deg" for j in problem.joint_names]]
+    if not rows or any(c not in rows[0] for c in cols):
+        raise InputError(source, "header", f"expected the searches.csv of a leg_postures run of {problem.name} "
+                         f"(columns {', '.join(cols)})")
+    at = {c: rows[0].index(c) for c in cols}
+    out = []
+    try:
+        for r in rows[1:]:
+            if int(r[at["rank"]]) != 1:
+                continue
+            q = np.array([float(r[at[f"{j}_deg"]]) for j in problem.joint_names]) * DEG
+            out.append(BestPosture(r[at["search"]], r[at["velocity"]] or None, float(r[at["value"]]),
+                                   float(r[at["saving"]]), q))
+    except (ValueError, IndexError) as exc:
+        raise InputError(source, None, f"expected numbers in the searches table ({exc})") from None
+    return out
+
+
+def redraw(problem_path: str | Path, folder: Path, out_dir: Path) -> list[Path]:
+    """``best_postures.png`` of a leg_postures folder drawn again from its ``searches.csv`` (the figure of the
+    searches; the maps and current sweeps are drawn only by the run, from the study's results)."""
+    from crabster_plan.posture import plots as posture_plots
+
+    problem = load_problem(problem_path)
+    source = folder / "searches.csv"
+    try:
+        table = source.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InputError(str(source), None, f"expected the searches.csv of a leg_postures run ({exc})") from None
+    best = best_postures(problem, table, str(source))
+    return [posture_plots.plot_leg_postures(out_dir / "best_postures.png", problem.model(), problem, best)]
+
+
 def sweep_table(sw: SweepResult) -> str:
     """A 1-D sweep as columns (angle [deg], value, and per joint the torques of ``drag_torque``/holding); a 2-D
     sweep as a matrix: first column the first axis [deg], header the second axis [deg]."""
@@ -533,8 +584,10 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
     with folder as tmp:
         files: list[Path] = []
         if cases:
-            files.append(write_text_atomic(tmp / "searches.csv", searches_table(problem, cases)))
-            files.append(posture_plots.plot_leg_postures(tmp / "best_postures.png", model, problem, cases))
+            table = searches_table(problem, cases)
+            files.append(write_text_atomic(tmp / "searches.csv", table))
+            files.append(posture_plots.plot_leg_postures(tmp / "best_postures.png", model, problem,
+                                                         best_postures(problem, table)))
         for r in results:
             if isinstance(r, SweepResult):
                 files.append(write_text_atomic(tmp / f"{r.sweep.name}.csv", sweep_table(r)))

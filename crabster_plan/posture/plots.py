@@ -19,6 +19,7 @@ from matplotlib.lines import Line2D
 from crabster_plan.io.figures import plt, save_figure
 from crabster_plan.model.constants import DEG
 from crabster_plan.model.environment import bearing_from
+from crabster_plan.model.points import feathering_joints
 from crabster_plan.posture.search import UNITS as LEG_UNITS
 from crabster_plan.posture.stance import attitude
 from crabster_plan.posture.stance_optimise import UNITS as STANCE_UNITS
@@ -29,7 +30,7 @@ if TYPE_CHECKING:
 
 # The studies' own result types (posture.leg, posture.scara): not imported, because those studies import this
 # module (lazily, when they draw); figures take the results as they come.
-CurrentResult = LegPostureProblem = SearchCase = SliceCheck = Any
+BestPosture = CurrentResult = LegPostureProblem = SearchCase = SliceCheck = Any
 
 _COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive")
 _JOINT_COLOURS = _COLOURS[:6]
@@ -41,34 +42,76 @@ def _chain(model: LegModel, q) -> np.ndarray:
 
 
 def plot_leg_postures(path: str | Path, model: LegModel, problem: LegPostureProblem,
-                      cases: Sequence[SearchCase]) -> Path:
-    """The leg in its nominal posture (grey) and, per search case, its best posture; side view (leg base x-z)
-    and top view (x-y), leg base frame [m]. The value of each and its saving are in the legend."""
-    fig, axes = plt.subplots(1, 2, figsize=(12, 5.2))
-    P0 = _chain(model, problem.nominal)
-    for ax, (i, j) in zip(axes, ((0, 2), (0, 1)), strict=True):
-        ax.plot(P0[i], P0[j], "-o", color="0.6", lw=3, ms=4, label="nominal", zorder=1)
-    for k, c in enumerate(cases):
-        if c.best is None or not np.isfinite(c.saving):  # nothing to show where the quantity is zero anyway
-            continue
-        P = _chain(model, c.best.q)
+                      best: Sequence[BestPosture]) -> Path:
+    return save_figure(leg_postures_figure(model, problem, best), path)
+
+
+def leg_postures_figure(model: LegModel, problem: LegPostureProblem, best: Sequence[BestPosture]):
+    """The leg in its nominal posture (grey) and, per search case, its best posture
+    (:class:`crabster_plan.posture.leg.BestPosture`, as ``searches.csv`` holds them): side view (leg base x-z), top
+    view (x-y) where the postures differ in it (else a note: they lie in one vertical plane), and every joint's
+    angle [deg] per posture, the feathering (roll) joints hatched, so that the paddle's roll reads at once. The
+    value of each posture, its saving and its roll angle are in the legend.
+    Returns the figure (not saved)."""
+    shown = [(k, c) for k, c in enumerate(best) if np.isfinite(c.saving)]
+    leg = problem.robot.leg(problem.leg)
+    feather = set(feathering_joints(leg))
+    chains = [_chain(model, problem.nominal)] + [_chain(model, c.q) for _, c in shown]
+    flat = max(float(np.ptp(P[1])) for P in chains) < 0.01  # every posture in the x-z plane: no top view to see
+    fig, axes = plt.subplots(1, 3, figsize=(15, 5.4), layout="constrained",
+                             gridspec_kw={"width_ratios": (1.2, 0.8 if flat else 1.0, 1.0)})
+    side, top, bars = axes
+    P0 = chains[0]
+
+    def roll_of(q) -> str:
+        return ", ".join(f"{leg.joint_names[j]} {np.degrees(q[j]):+.0f}°" for j in sorted(feather))
+
+    side.plot(P0[0], P0[2], "-o", color="0.6", lw=3, ms=4, label=f"nominal ({roll_of(problem.nominal)})", zorder=1)
+    if not flat:
+        top.plot(P0[0], P0[1], "-o", color="0.6", lw=3, ms=4, zorder=1)
+    postures = [("nominal", np.asarray(problem.nominal, float), "0.6")]
+    for (k, c), P in zip(shown, chains[1:], strict=True):
         colour = _COLOURS[k % len(_COLOURS)]
-        label = f"{c.search}{' / ' + c.velocity if c.velocity else ''}: {c.best.value:.3g} ({100 * c.saving:.0f} %)"
-        for ax, (i, j) in zip(axes, ((0, 2), (0, 1)), strict=True):
-            ax.plot(P[i], P[j], "-o", color=colour, lw=1.6, ms=3, label=label if ax is axes[0] else None)
+        name = f"{c.search}{' / ' + c.velocity if c.velocity else ''}"
+        side.plot(P[0], P[2], "-o", color=colour, lw=1.6, ms=3,
+                  label=f"{name}: {c.value:.3g} ({100 * c.saving:.0f} %), {roll_of(c.q)}")
+        if not flat:
+            top.plot(P[0], P[1], "-o", color=colour, lw=1.6, ms=3)
+        postures.append((name, np.asarray(c.q, float), colour))
     if problem.foot is not None:
-        z = problem.foot.height - problem.robot.leg(problem.leg).base_xyz[2]
-        axes[0].axhline(z, color="saddlebrown", lw=1.5, ls="--", label="foot height")
-    for ax, (a, b), title in zip(axes, (("x", "z"), ("x", "y")), ("side view", "top view"), strict=True):
+        z = problem.foot.height - leg.base_xyz[2]
+        side.axhline(z, color="saddlebrown", lw=1.5, ls="--", label="foot height")
+    views = ((side, ("x", "z"), "side view"),) + (() if flat else ((top, ("x", "y"), "top view"),))
+    for ax, (a, b), title in views:
         ax.set_xlabel(f"{a} leg base frame [m]")
         ax.set_ylabel(f"{b} leg base frame [m]")
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(alpha=0.3)
         ax.set_title(title, fontsize=10)
-    axes[0].legend(fontsize=7, loc="upper center", bbox_to_anchor=(1.1, -0.12), ncol=2)
-    fig.suptitle(f"{problem.name}: best postures of {problem.leg} (value, saving against nominal)", fontsize=11)
-    fig.tight_layout()
-    return save_figure(fig, path)
+    if flat:
+        top.axis("off")
+        top.text(0.5, 0.5, "top view left out:\nevery posture lies in the leg's\nvertical x-z plane (y spread\n"
+                 f"{max(float(np.ptp(P[1])) for P in chains) * 1000:.1f} mm); the side view shows it all",
+                 ha="center", va="center", fontsize=9, transform=top.transAxes)
+    n = len(leg.joint_names)
+    width = 0.8 / len(postures)
+    for m, (_name, q, colour) in enumerate(postures):
+        x = np.arange(n) + (m - (len(postures) - 1) / 2) * width
+        bars_ = bars.bar(x, np.degrees(q[:n]), width, color=colour, edgecolor="k", lw=0.4)
+        for j in feather:
+            bars_[j].set_hatch("///")
+    bars.axhline(0, color="k", lw=0.6)
+    bars.set_xticks(np.arange(n))
+    bars.set_xticklabels([nm + (" (feathering)" if j in feather else "") for j, nm in enumerate(leg.joint_names)],
+                         fontsize=8, rotation=25, ha="right")
+    bars.set_ylabel("joint angle [deg]")
+    bars.set_title("joint angles of each posture (hatched: feathering)", fontsize=9)
+    bars.grid(alpha=0.3, axis="y")
+    handles, labels = side.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=2, fontsize=7)
+    fig.suptitle(f"{problem.name}: best postures of {problem.leg} (value, saving against nominal, roll angle)",
+                 fontsize=11)
+    return fig
 
 
 def plot_leg_sweep(path: str | Path, problem: LegPostureProblem, result: SweepResult,

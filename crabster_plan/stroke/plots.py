@@ -134,7 +134,8 @@ def thrust_figure(problem, ev, baseline=None):
                      label=f"sinusoidal baseline, all legs (mean {baseline.mean_thrust:.1f} N)")
     axes[0].set_ylabel("thrust d . F [N]")
     axes[0].set_title(f"thrust = d . F: the legs' hydrodynamic force F along the swimming direction "
-                      f"{_direction_text(d)} (body frame); positive pushes the body along d", fontsize=8, loc="left")
+                      f"{_direction_text(d)} (body frame); positive pushes the body along d.\nLeft legs solid, right "
+                      "legs dashed (a mirror leg's curve lies on its twin's)", fontsize=8, loc="left")
     axes[0].legend(fontsize=7, ncol=2)
     axes[0].grid(alpha=0.3)
     for i, a in enumerate("xyz"):
@@ -179,7 +180,8 @@ def incidence_figure(problem, ev, baseline=None):
     h2, l2 = ax2.get_legend_handles_labels()
     axes[0].legend(h0 + h2, l0 + l2, fontsize=7, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.06),
                    framealpha=0.9)
-    axes[0].set_title("incidence of the paddle's mid-length strip to the flow it meets", fontsize=8, loc="left")
+    axes[0].set_title("incidence of the paddle's mid-length strip to the flow it meets.\nLeft legs solid, right legs "
+                      "dashed (a mirror leg's curve lies on its twin's)", fontsize=8, loc="left")
     axes[1].set_ylabel("feathering (roll) joint [deg]")
     axes[1].set_xlabel("time in the period [s]")
     axes[1].legend(fontsize=7, ncol=2)
@@ -190,7 +192,7 @@ def incidence_figure(problem, ev, baseline=None):
 
 def plot_joints(path: Path, problem, ev) -> Path:
     refs = problem.references
-    fig, axes = plt.subplots(len(refs), 2, figsize=(10, 3.4 * len(refs)), squeeze=False)
+    fig, axes = plt.subplots(len(refs), 2, figsize=(10, 3.4 * len(refs) + 0.4), squeeze=False, layout="constrained")
     t = ev.motion.t
     for r, sl in enumerate(refs):
         k = sl.name

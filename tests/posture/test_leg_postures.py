@@ -170,6 +170,13 @@ def test_run_writes_tables_figures_and_summary(tmp_path, left):
     names = sorted(p.name for p in out.iterdir())
     assert names == ["best_postures.png", "currents.csv", "currents.png", "knee_line.csv", "knee_line.png", "pk.csv",
                      "pk.png", "searches.csv", "summary.md"]
+    # plot redraws best_postures.png from searches.csv through the run's own path (the run draws from the table it
+    # writes): the same bytes; the folder does not name its problem, so --problem is needed
+    drawn = (out / "best_postures.png").read_bytes()
+    assert main(["plot", str(out)]) == 2
+    assert main(["plot", str(out), "--problem", str(path)]) == 0
+    assert (out / "best_postures.png").read_bytes() == drawn
+    assert sorted(p.name for p in out.iterdir()) == names
     rows = list(csv.DictReader((out / "searches.csv").open()))
     _, results = left
     standing = _by(results, lp.SearchCase, "standing")
@@ -199,7 +206,3 @@ def test_validate_and_errors_from_the_command_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "leg" in err[0] and "rear_left" in err[0]
 
-
-def test_progress_line():
-    assert lp.progress_line(3, 8, "map 0", 1.25, width=8) == "[###.....] 3/8  map 0  1.2 s"
-    assert lp.progress_line(8, 8, "x", 0.0, width=4).startswith("[####] 8/8")

@@ -447,6 +447,18 @@ def test_cli_stroke_writes_verified_outputs(tmp_path, capsys):
     header = (folder / "stroke.csv").read_text().splitlines()[0].split(",")
     assert "rear.force_y_N" in header and "total_force_x_N" in header
     assert "| rear_leg_stroke | baseline |" in (out / "summary.md").read_text()
+    # plot redraws every figure of the strokes' folder from stroke.npz, through the run's own plot_stroke: the same
+    # bytes as the run drew (in its child processes), and nothing but the PNGs rewritten
+    files = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    pngs = sorted(str(p) for p in files if p.suffix == ".png")
+    assert pngs == sorted(f"rear_leg_stroke/{n}.png" for n in ("thrust", "angle_of_attack", "joints", "postures",
+                                                               "posture_strip"))
+    capsys.readouterr()
+    assert main(["plot", str(out)]) == 0
+    wrote = sorted(str(Path(line.split(" ", 1)[1]).relative_to(out)) for line in capsys.readouterr().out.splitlines())
+    assert wrote == pngs
+    after = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    assert after == files
 
 
 def test_cli_bad_stroke_file_is_one_line_exit_2(tmp_path, capsys):
