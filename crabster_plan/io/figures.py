@@ -202,13 +202,17 @@ def retimed_limits_figure(result, names: Sequence[str], title: str = ""):
             env = stall * np.clip(1 - np.abs(qd[i]) / nl, 0, None)
             a0.plot(t, env, color="0.4", lw=0.8, ls=":")
             a0.plot(t, -env, color="0.4", lw=0.8, ls=":")
-        for tj, step in torque_jumps(t, tau[i], lim.torque[i]):
+        jumps = torque_jumps(t, tau[i], lim.torque[i])
+        for tj, step in jumps:  # every jump marked; the largest one named, with the count of the others
             k = int(np.searchsorted(t, tj))
-            y = float(tau[i][min(k, tau.shape[1] - 1)])
-            a0.plot([tj], [y], "v", color="C3", ms=6, gid="jump")
-            a0.annotate(f"jump {step:+.3g} N m", (tj, y), xytext=(4, 6), textcoords="offset points", fontsize=7,
-                        color="C3")
+            a0.plot([tj], [float(tau[i][min(k, tau.shape[1] - 1)])], "v", color="C3", ms=5, gid="jump")
             jumps_all.append((nm, tj, step))
+        if jumps:
+            tj, step = max(jumps, key=lambda j: abs(j[1]))
+            more = f" (+{len(jumps) - 1} more)" if len(jumps) > 1 else ""
+            a0.annotate(f"jump {step:+.3g} N m at {tj:.2f} s{more}", (tj, float(np.interp(tj, t, tau[i]))),
+                        xytext=(0, 10), textcoords="offset points", fontsize=7, color="C3", ha="center",
+                        bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "none", "pad": 1})
         limit_panel(a1, t, qd[i][None], [nm], [lim.velocity[i]], [colour], scale=180 / np.pi, unit="[deg/s]",
                     fit="limits")
         for a in (a0, a1):
