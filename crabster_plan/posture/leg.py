@@ -39,6 +39,8 @@ Quantities: those of :data:`crabster_plan.posture.search.QUANTITIES`.
 
 from __future__ import annotations
 
+import csv
+import io
 import math
 import sys
 import time
@@ -50,6 +52,7 @@ import numpy as np
 from crabster_plan.io.atomic import write_text_atomic
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.jobs import run_jobs
+from crabster_plan.io.progress import ProgressBar
 from crabster_plan.io.schema import Node
 from crabster_plan.model.constants import DEG, GRAVITY
 from crabster_plan.model.environment import bearing_from
@@ -67,7 +70,6 @@ from crabster_plan.posture.common import (
     posture_folder,
     problem_header,
     problem_leg,
-    progress_line,
 )
 from crabster_plan.posture.search import UNITS
 from crabster_plan.posture.sweep import NAME, Sweep, SweepResult, VelocityCase, read_axes, read_velocity_case
@@ -370,14 +372,9 @@ def solve_all(problem: LegPostureProblem, workers: int = 1, progress: bool = Tru
     """Run every job; ``workers > 1`` spreads them over that many processes
     (:func:`~crabster_plan.io.jobs.run_jobs`). Progress goes to stderr."""
     todo = jobs(problem)
-    t0 = time.perf_counter()
-
-    def report(k: int, i: int, _value) -> None:
-        if progress:
-            print(progress_line(k, len(todo), _label(todo[i]), time.perf_counter() - t0), file=sys.stderr,
-                  flush=True)
-
-    return run_jobs(run_job, [(problem, job) for job in todo], workers, report)
+    with ProgressBar(len(todo), "postures", "job", progress) as bar:
+        return run_jobs(run_job, [(problem, job) for job in todo], workers,
+                        lambda _k, i, _value: bar.update(_label(todo[i])))
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -398,6 +395,55 @@ def searches_table(problem: LegPostureProblem, cases: list[SearchCase]) -> str:
                          fmt(1 - o.value / c.nominal_value if c.nominal_value > ZERO else math.nan), o.hits,
                          f"{o.foot_z:.6f}", o.status, *_deg(o.q)])
     return csv_text(rows)
+
+
+@dataclass(frozen=True)
+class BestPosture:
+    """The best posture of one search case as ``searches.csv`` holds it (its rank-1 row): what
+    ``best_postures.png`` draws. ``q`` [rad]; ``saving`` against the nominal posture (NaN where it is zero)."""
+
+    search: str
+    velocity: str | None
+    value: float
+    saving: float
+    q: np.ndarray
+
+
+def best_postures(problem: LegPostureProblem, table: str, source: str = "searches.csv") -> list[BestPosture]:
+    """The rank-1 rows of a :func:`searches_table` text, in its order. The run draws ``best_postures.png`` from
+    the table it writes and ``plot DIR`` from the folder's ``searches.csv``: one path, the same figure."""
+    rows = [r for r in csv.reader(io.StringIO(table)) if r]
+    cols = ["search", "velocity", "rank", "value", "saving", *[f"{j}_deg" for j in problem.joint_names]]
+    if not rows or any(c not in rows[0] for c in cols):
+        raise InputError(source, "header", f"expected the searches.csv of a leg_postures run of {problem.name} "
+                         f"(columns {', '.join(cols)})")
+    at = {c: rows[0].index(c) for c in cols}
+    out = []
+    try:
+        for r in rows[1:]:
+            if int(r[at["rank"]]) != 1:
+                continue
+            q = np.array([float(r[at[f"{j}_deg"]]) for j in problem.joint_names]) * DEG
+            out.append(BestPosture(r[at["search"]], r[at["velocity"]] or None, float(r[at["value"]]),
+                                   float(r[at["saving"]]), q))
+    except (ValueError, IndexError) as exc:
+        raise InputError(source, None, f"expected numbers in the searches table ({exc})") from None
+    return out
+
+
+def redraw(problem_path: str | Path, folder: Path, out_dir: Path) -> list[Path]:
+    """``best_postures.png`` of a leg_postures folder drawn again from its ``searches.csv`` (the figure of the
+    searches; the maps and current sweeps are drawn only by the run, from the study's results)."""
+    from crabster_plan.posture import plots as posture_plots
+
+    problem = load_problem(problem_path)
+    source = folder / "searches.csv"
+    try:
+        table = source.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InputError(str(source), None, f"expected the searches.csv of a leg_postures run ({exc})") from None
+    best = best_postures(problem, table, str(source))
+    return [posture_plots.plot_leg_postures(out_dir / "best_postures.png", problem.model(), problem, best)]
 
 
 def sweep_table(sw: SweepResult) -> str:
@@ -538,8 +584,10 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
     with folder as tmp:
         files: list[Path] = []
         if cases:
-            files.append(write_text_atomic(tmp / "searches.csv", searches_table(problem, cases)))
-            files.append(posture_plots.plot_leg_postures(tmp / "best_postures.png", model, problem, cases))
+            table = searches_table(problem, cases)
+            files.append(write_text_atomic(tmp / "searches.csv", table))
+            files.append(posture_plots.plot_leg_postures(tmp / "best_postures.png", model, problem,
+                                                         best_postures(problem, table)))
         for r in results:
             if isinstance(r, SweepResult):
                 files.append(write_text_atomic(tmp / f"{r.sweep.name}.csv", sweep_table(r)))
