@@ -133,6 +133,19 @@ def build_parser() -> argparse.ArgumentParser:
 
     _stroke_parser(sub)
 
+    an = sub.add_parser("animate", help="a 3-D stick animation (GIF, or MP4 where ffmpeg is installed) of a solve "
+                        "or stroke output folder: legs, body, seabed, current and the legs' fluid forces")
+    an.add_argument("folder", help="output folder of crabster-plan solve, or one problem's folder of crabster-plan "
+                    "stroke")
+    an.add_argument("-o", "--output", required=True, help="output file: .gif, or .mp4 (needs ffmpeg)")
+    an.add_argument("--fps", type=int, default=10, help="frames per second (default 10)")
+    an.add_argument("--frames", type=int, help="number of frames (default: one every 1/fps s of the motion, "
+                    "at most 200)")
+    an.add_argument("--problem", help="the problem file (default: the one the folder was solved from, found from "
+                    "the folder and refused if it has changed)")
+    an.add_argument("--quiet", action="store_true", help="no progress")
+    an.set_defaults(run="crabster_plan.commands.animate:cmd_animate")
+
     ca = sub.add_parser("campaign", help="many cases of one problem (a parameter study) on Dask: resumable, one "
                         "results table, summary figures")
     ca.add_argument("campaign", help="campaign YAML file (kind: campaign)")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import math
 import os
@@ -111,3 +112,52 @@ def choose_leg(robot, name: str | None):
         names = ", ".join(lg.name for lg in robot.legs)
         raise InputError(robot.file, "legs", f"the robot has several legs ({names}); choose one with --leg")
     return robot.leg(name)
+
+
+def find_problem_file(folder: Path, meta: dict, meta_path: Path, given: str | None) -> str:
+    """The problem file of an output folder (``meta``: its ``solution.json`` or ``stroke.json``, read from
+    ``meta_path``): ``--problem`` if given, else found from the folder (the path stored
+    relative to it, then the stored path relative to the working directory and to the folder's ancestors) and
+    refused when its SHA-256 differs from the one the run stored."""
+
+    if given is not None:
+        return given
+    stored = meta.get("problem_file")
+    if not isinstance(stored, str):
+        raise InputError(str(meta_path), "problem_file", "expected the problem file's path; give --problem FILE")
+    cands = []
+    if isinstance(meta.get("problem_file_from_output"), str):
+        cands.append(folder / meta["problem_file_from_output"])
+    cands.append(Path(stored))
+    if not Path(stored).is_absolute():
+        cands += [anc / stored for anc in folder.absolute().parents]
+    found = next((c for c in cands if c.is_file()), None)
+    if found is None:
+        raise InputError(str(meta_path), "problem_file", f"the problem file {stored} is not found from the working "
+                         f"directory or from {folder}; give --problem FILE")
+    want = meta.get("problem_sha256")
+    if want and hashlib.sha256(found.read_bytes()).hexdigest() != want:
+        raise InputError(str(found), None, f"changed since it was solved into {folder} (SHA-256 differs from "
+                         f"{meta_path.name}); redraw with --problem FILE to use it as it is now")
+    return str(found)
+
+
+def check_output_file(out: str, option: str = "-o") -> Path:
+    """Refuse, before any work, an output file that names an existing folder or a place that cannot be written
+    (the nearest existing ancestor is tried with a temporary file, removed at once)."""
+
+    p = Path(out)
+    key = f"{option} {out}"
+    if p.is_dir():
+        raise InputError(None, key, "expected an output file, got an existing folder")
+    probe = p.parent
+    while not probe.exists() and not probe.is_symlink() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir():
+        raise InputError(None, key, f"expected an output file, but {probe} is a file (cannot make a folder in it)")
+    try:
+        tempfile.TemporaryFile(prefix=".crabster-plan-check-", dir=probe).close()
+    except OSError as exc:
+        raise InputError(None, key, f"expected a writable output place, cannot write into {probe} "
+                         f"({exc.strerror})") from None
+    return p

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import hashlib
 import io
 import json
 import math
@@ -20,6 +19,7 @@ from crabster_plan.commands.common import (
     choose_leg,
     csv_numbers,
     csv_rows,
+    find_problem_file,
     parse_vector,
     workers_of,
 )
@@ -170,33 +170,6 @@ def cmd_retime(args) -> int:
     return 0
 
 
-def _plot_problem(folder: Path, meta: dict, meta_path: Path, given: str | None) -> str:
-    """The problem file of a solve folder: ``--problem`` if given, else found from the folder (the path stored
-    relative to it, then the stored path relative to the working directory and to the folder's ancestors) and
-    refused when its SHA-256 differs from the one the run stored."""
-
-    if given is not None:
-        return given
-    stored = meta.get("problem_file")
-    if not isinstance(stored, str):
-        raise InputError(str(meta_path), "problem_file", "expected the problem file's path; give --problem FILE")
-    cands = []
-    if isinstance(meta.get("problem_file_from_output"), str):
-        cands.append(folder / meta["problem_file_from_output"])
-    cands.append(Path(stored))
-    if not Path(stored).is_absolute():
-        cands += [anc / stored for anc in folder.absolute().parents]
-    found = next((c for c in cands if c.is_file()), None)
-    if found is None:
-        raise InputError(str(meta_path), "problem_file", f"the problem file {stored} is not found from the working "
-                         f"directory or from {folder}; give --problem FILE")
-    want = meta.get("problem_sha256")
-    if want and hashlib.sha256(found.read_bytes()).hexdigest() != want:
-        raise InputError(str(found), None, f"changed since it was solved into {folder} (SHA-256 differs from "
-                         "solution.json); redraw with --problem FILE to use it as it is now")
-    return str(found)
-
-
 def cmd_plot(args) -> int:
     folder = Path(args.folder)
     meta_path = folder / "solution.json"
@@ -204,7 +177,7 @@ def cmd_plot(args) -> int:
         meta = json.loads(meta_path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
         raise InputError(str(meta_path), None, f"expected the solution.json of a crabster-plan solve ({exc})") from None
-    problem = load_problem(_plot_problem(folder, meta if isinstance(meta, dict) else {}, meta_path, args.problem))
+    problem = load_problem(find_problem_file(folder, meta if isinstance(meta, dict) else {}, meta_path, args.problem))
     knots = load_warm_start(folder)
     traj = Trajectory(knots["t"], knots["q"], knots["qd"], knots["qdd"], problem.leg.joint_names)
     phase(f"{problem.name}: evaluating the exact model on the fine grid")

@@ -44,14 +44,17 @@ import numpy as np
 
 from crabster_plan.io.atomic import OutputFolder, phase, write_atomic, write_text_atomic
 from crabster_plan.io.drawing import Drawing, import_early
-from crabster_plan.io.errors import CrabsterError, RetimeError, SolveError, VerificationError
+from crabster_plan.io.errors import CrabsterError, InputError, RetimeError, SolveError, VerificationError
+from crabster_plan.io.frames import ANIMATION_FILES, PLACEHOLDER_BODY, Frames
 from crabster_plan.model.actuators import electrical_power
 from crabster_plan.model.body import BodyModel, box_depth
 from crabster_plan.model.compiled import version_info
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.kinematics import forward_kinematics, link_twists
+from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import feathering_joints, leg_points_body
 from crabster_plan.motion.export import csv_text, jsonable, model_outputs
+from crabster_plan.motion.frames import leg_frames
 from crabster_plan.motion.trajectory import Trajectory
 from crabster_plan.stroke.problem import StrokeProblem, load_stroke_problem
 from crabster_plan.stroke.transcription import (
@@ -87,12 +90,46 @@ def motion_of_solution(sol: StrokeSolution, samples_per_interval: int | None = N
     p = sol.problem
     spi = samples_per_interval or p.samples_per_interval
     K = p.intervals * spi + 1
-    t = np.linspace(0.0, sol.period, K)
-    q, qd, qdd = {}, {}, {}
-    for sl in p.legs:
-        tr = Trajectory(sol.t, sol.q[sl.name], sol.qd[sl.name], sol.qdd[sl.name], sl.leg.joint_names)
-        q[sl.name], qd[sl.name], qdd[sl.name] = tr.sample(t)
-    return StrokeMotion(t, q, qd, qdd, _hermite3(sol.t, sol.U, sol.Ud, t))
+    return sample_knots(p, sol.t, sol.q, sol.qd, sol.qdd, sol.U, sol.Ud, np.linspace(0.0, sol.period, K))
+
+
+def sample_knots(problem: StrokeProblem, tk: np.ndarray, q: dict, qd: dict, qdd: dict, U: np.ndarray,
+                 Ud: np.ndarray, times: np.ndarray) -> StrokeMotion:
+    """The stroke through the knots ``tk`` (per leg ``q, qd, qdd`` n x P, body speed ``U, Ud``) at ``times``
+    [s]: quintic Hermite in the joints (the exported interpolant), cubic Hermite in ``U``."""
+    qs, qds, qdds = {}, {}, {}
+    for sl in problem.legs:
+        tr = Trajectory(tk, q[sl.name], qd[sl.name], qdd[sl.name], sl.leg.joint_names)
+        qs[sl.name], qds[sl.name], qdds[sl.name] = tr.sample(times)
+    return StrokeMotion(np.asarray(times, float), qs, qds, qdds, _hermite3(tk, U, Ud, times))
+
+
+def load_stroke_motion(folder: str | Path, problem: StrokeProblem, times: np.ndarray) -> StrokeMotion:
+    """The stroke of an output folder of ``crabster-plan stroke`` (its ``stroke.npz``, or ``stroke_UNVERIFIED.npz``)
+    at ``times`` [s], from the collocation knots it stores."""
+    folder = Path(folder)
+    path = next((c for c in (folder / "stroke.npz", folder / "stroke_UNVERIFIED.npz") if c.is_file()),
+                folder / "stroke.npz")
+    try:
+        with np.load(path) as z:
+            tk, U, Ud = z["knot_t"], z["knot_U"], z["knot_Ud"]
+            q = {sl.name: z[f"knot_q.{sl.name}"] for sl in problem.legs}
+            qd = {sl.name: z[f"knot_qd.{sl.name}"] for sl in problem.legs}
+            qdd = {sl.name: z[f"knot_qdd.{sl.name}"] for sl in problem.legs}
+    except (OSError, KeyError, ValueError) as exc:
+        raise InputError(str(path), None, f"expected the stroke NPZ crabster-plan stroke writes for {problem.file} "
+                         f"({exc})") from None
+    return sample_knots(problem, tk, q, qd, qdd, U, Ud, times)
+
+
+def stroke_period_of(folder: str | Path) -> float:
+    """[s] the period a stroke output folder's ``stroke.json`` records."""
+    path = Path(folder) / "stroke.json"
+    try:
+        period = float(json.loads(path.read_text(encoding="utf-8"))["period_s"])
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise InputError(str(path), "period_s", f"expected the stroke.json of crabster-plan stroke ({exc})") from None
+    return period
 
 
 def _hermite3(tk, y, yd, t):
@@ -310,6 +347,38 @@ def evaluate(problem: StrokeProblem, motion: StrokeMotion, exact: ExactModels | 
                             mean_power=float(period_mean(t, total_power)), mean_speed=float(period_mean(t, U)),
                             mean_thrust=float(mean_force @ d), peak_torque=peak, torque_ratio=tr, speed_ratio=sr,
                             body_force=body_force, body_clearance=clear)
+
+
+def animation_frames(problem: StrokeProblem, motion: StrokeMotion, period: float, exact: ExactModels | None = None
+                     ) -> Frames:
+    """The stroke (of ``period`` [s]) for :mod:`crabster_plan.io.animation` at the motion's times: each leg's stick (its
+    own model, base pose included) and net hydrodynamic force (``force_body`` of the exact models, the flow
+    relative to the swimming body: :meth:`ExactModels.leg_loads`); the body swimming at ``U`` along the thrust
+    direction (prescribed) or body x (surge) from the world origin, with the problem's attitude; the seabed
+    plane ``z = seabed_z`` of the body frame, placed where the body starts (the body swims parallel to it)."""
+    ex = exact or ExactModels(problem)
+    t, U = motion.t, motion.U
+    legs = []
+    for sl in problem.legs:
+        F, _, _ = ex.leg_loads(sl.name, motion.q[sl.name], motion.qd[sl.name], None, U)
+        legs.append(leg_frames(LegModel(problem.robot, sl.leg), motion.q[sl.name], F))
+    env = problem.environment
+    R = np.asarray(env.rotation, float)
+    d = np.array([1.0, 0, 0]) if problem.motion == "surge" else np.array(problem.direction, float)
+    velocity = (R @ d)[None, :] * np.asarray(U, float)[:, None]  # [m/s, world]
+    # travelled distance by the trapezoidal rule on the frames' times
+    position = np.vstack([np.zeros(3), np.cumsum(0.5 * (velocity[1:] + velocity[:-1]) * np.diff(t)[:, None], 0)])
+    seabed = None
+    if problem.seabed_z is not None:
+        seabed = (R @ np.array([0.0, 0.0, problem.seabed_z]), R[:, 2].copy())
+    body = problem.robot.body
+    motion_text = {"still": "body still", "prescribed": f"swimming at {problem.speed:g} m/s",
+                   "surge": f"free surge, mean {float(np.mean(U)):.3g} m/s"}[problem.motion]
+    return Frames(title=problem.name, subtitle=f"stroke of {len(problem.legs)} leg(s), period {period:.3g} s, "
+                  f"{motion_text}", t=np.asarray(t, float), duration=float(period), legs=tuple(legs),
+                  body_position=position, body_rotation=np.repeat(R[None], t.size, axis=0), body_velocity=velocity,
+                  body_size=tuple(body.size) if body is not None else PLACEHOLDER_BODY, body_given=body is not None,
+                  current=np.asarray(env.current_world, float), seabed=seabed)
 
 
 # ---- the body's surge, re-integrated ----------------------------------------------------------------------------
@@ -634,7 +703,8 @@ class StrokeRun:
     retimed: list
 
 
-STROKE_FILES = ("stroke.csv", "stroke.npz", "stroke_UNVERIFIED.csv", "stroke_UNVERIFIED.npz", "stroke.json", "*.png")
+STROKE_FILES = ("stroke.csv", "stroke.npz", "stroke_UNVERIFIED.csv", "stroke_UNVERIFIED.npz", "stroke.json", "*.png",
+                *ANIMATION_FILES)
 
 
 def run_stroke(problem_path: str, out_dir: str | None, plots: bool = True, retime: bool = True,

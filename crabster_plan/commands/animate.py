@@ -1,0 +1,134 @@
+"""``animate``: a 3-D stick animation (GIF, or MP4 where ffmpeg is installed) of a solve or stroke output folder.
+
+The folder's kind is told by its record (``solution.json``: a solve; ``stroke.json``: a stroke); its problem file
+is found as ``plot`` finds it (:func:`~crabster_plan.commands.common.find_problem_file`: refused if it changed,
+unless ``--problem``). The task computes the frames with the model (``plan.run.animation_frames``,
+``stroke.run.animation_frames``); :mod:`crabster_plan.io.animation` draws them.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from crabster_plan.commands.common import check_count, check_output_file, find_problem_file
+from crabster_plan.io.atomic import phase
+from crabster_plan.io.errors import InputError
+from crabster_plan.io.frames import Frames
+from crabster_plan.motion.trajectory import Trajectory
+from crabster_plan.plan.export import load_warm_start
+from crabster_plan.plan.problem import load_problem
+from crabster_plan.plan.run import animation_frames as plan_frames
+from crabster_plan.stroke.problem import load_stroke_problem
+from crabster_plan.stroke.run import animation_frames as stroke_frames
+from crabster_plan.stroke.run import load_stroke_motion, stroke_period_of
+
+MAX_FRAMES = 2000
+DEFAULT_MAX_FRAMES = 200  # frames of a default run: a long horizon plays faster than real time instead
+FPS_RANGE = (1, 50)  # a GIF's frame times are hundredths of a second
+
+
+def cmd_animate(args) -> int:
+    from crabster_plan.io.animation import FORMATS, ffmpeg_available  # matplotlib: only for this command
+
+    out = Path(args.output)
+    suffix = out.suffix.lower()
+    if suffix not in FORMATS:
+        raise InputError(None, f"-o {args.output}", f"expected a .gif file (or .mp4 where ffmpeg is installed), "
+                         f"got {suffix or 'no suffix'!r}")
+    if suffix == ".mp4" and not ffmpeg_available():
+        raise InputError(None, f"-o {args.output}", "no MP4 encoder is installed (ffmpeg not found); write a .gif "
+                         "instead, which works everywhere")
+    check_count(args.fps, "--fps", *FPS_RANGE, "a GIF's frame times are hundredths of a second")
+    if args.frames is not None:
+        check_count(args.frames, "--frames", 2, MAX_FRAMES, "each frame is drawn by matplotlib (~0.1 s)")
+    check_output_file(args.output)
+    frames = folder_frames(args.folder, args.problem, args.fps, args.frames, progress=not args.quiet)
+
+    from crabster_plan.io.animation import write_animation
+
+    with _Progress(frames.count, f"{frames.title}: drawing", not args.quiet) as bar:
+        write_animation(frames, out, fps=args.fps, progress=bar.update)
+    print(f"wrote {out}")
+    return 0
+
+
+def folder_frames(folder: str, problem_file: str | None, fps: int, count: int | None,
+                  progress: bool = True) -> Frames:
+    """The frames of an output folder of ``solve`` or ``stroke`` (see the module docstring): ``count`` frames,
+    or by default one every ``1/fps`` seconds of the motion (at most :data:`DEFAULT_MAX_FRAMES`); a plan from its
+    start to its end, a periodic stroke over one period without its repeated end."""
+    path = Path(folder)
+    if (path / "solution.json").is_file():
+        meta_path = path / "solution.json"
+        problem = load_problem(find_problem_file(path, _record(meta_path), meta_path, problem_file))
+        knots = load_warm_start(path)
+        traj = Trajectory(knots["t"], knots["q"], knots["qd"], knots["qdd"], problem.leg.joint_names)
+        if traj.q.shape[0] != problem.leg.dof:
+            raise InputError(str(path), None, f"holds a trajectory of {traj.q.shape[0]} joints; {problem.file} "
+                             f"plans leg {problem.leg.name} ({problem.leg.dof} joints)")
+        duration = float(traj.t[-1] - traj.t[0])
+        k = count or min(DEFAULT_MAX_FRAMES, max(2, round(duration * fps) + 1))
+        phase(f"{problem.name}: evaluating the exact model at {k} frames", progress)
+        return plan_frames(problem, traj, k)
+    if (path / "stroke.json").is_file():
+        meta_path = path / "stroke.json"
+        problem = load_stroke_problem(find_problem_file(path, _record(meta_path), meta_path, problem_file))
+        period = stroke_period_of(path)
+        if not (math.isfinite(period) and period > 0):
+            raise InputError(str(meta_path), "period_s", f"expected a positive period, got {period}")
+        k = count or min(DEFAULT_MAX_FRAMES, max(2, round(period * fps)))
+        # one period without its end, which repeats the start: the GIF loops seamlessly
+        times = np.arange(k) * (period / k)
+        motion = load_stroke_motion(path, problem, times)
+        phase(f"{problem.name}: evaluating the exact model at {k} frames", progress)
+        return stroke_frames(problem, motion, period)
+    inner = sorted(p.parent.name for p in path.glob("*/stroke.json")) if path.is_dir() else []
+    hint = f"; it holds the stroke folders {', '.join(inner)}: animate one of them" if inner else ""
+    what = "is not a folder" if not path.is_dir() else "has no solution.json or stroke.json"
+    raise InputError(folder, None, f"expected an output folder of crabster-plan solve or stroke; it {what}{hint}")
+
+
+def _record(path: Path) -> dict:
+    try:
+        meta = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise InputError(str(path), None, f"expected the record crabster-plan writes ({exc})") from None
+    if not isinstance(meta, dict):
+        raise InputError(str(path), None, "expected the record crabster-plan writes (a JSON object)")
+    return meta
+
+
+class _Progress:
+    """Frames drawn: a tqdm bar on a terminal; on a pipe one line at each quarter (tqdm's bar would be a line per
+    redraw)."""
+
+    def __init__(self, total: int, label: str, show: bool) -> None:
+        self.total, self.label, self.show = total, label, show
+        self.bar = None
+        self.next_quarter = 1
+        if show and sys.stderr.isatty():
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, desc=label, unit="frame", file=sys.stderr, dynamic_ncols=True)
+        elif show:
+            phase(f"{label} {total} frames")
+
+    def update(self, k: int) -> None:
+        if self.bar is not None:
+            self.bar.update(1)
+        elif self.show and (k + 1) * 4 >= self.next_quarter * self.total:
+            while (k + 1) * 4 >= self.next_quarter * self.total and self.next_quarter <= 4:
+                self.next_quarter += 1
+            phase(f"{self.label}: {k + 1}/{self.total} frames")
+
+    def __enter__(self) -> _Progress:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.bar is not None:
+            self.bar.close()
