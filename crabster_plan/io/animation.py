@@ -48,6 +48,7 @@ CURRENT_COLOUR = "navy"
 BODY_COLOUR = "0.35"
 VELOCITY_COLOUR = "black"
 PALETTE_SAMPLES = 8  # frames the GIF's one palette is made from
+MIN_SIDE = (0.7, 0.3)  # the x and y sides, and the z side, of the drawn box at least this fraction of its longest
 ARROW_FRACTION = 0.3  # the longest force arrow, as a fraction of the scene's largest extent
 _BOX_EDGES = ((0, 1), (1, 3), (3, 2), (2, 0), (4, 5), (5, 7), (7, 6), (6, 4), (0, 4), (1, 5), (2, 6), (3, 7))
 
@@ -96,7 +97,7 @@ class SharedPaletteGif(animation.PillowWriter):
     """matplotlib's Pillow GIF writer with one palette for every frame (median cut of a few frames, no
     dithering): a pixel that does not change keeps its index, so Pillow stores each frame as its change from the
     previous one. With a palette per frame (PillowWriter's own) the anti-aliased edges get new indices in every
-    frame: the four-leg stroke's 40 frames took 1.9 MB instead of 0.5 MB."""
+    frame: the four-leg hover stroke's 40 frames take 897 KB instead of 231 KB."""
 
     def setup(self, fig, outfile, dpi=None) -> None:
         super().setup(fig, outfile, dpi=dpi)
@@ -146,7 +147,13 @@ class _Scene:
             zs = self.seabed_z(fr.seabed, np.array([lo[0], hi[0]]), np.array([lo[1], hi[1]]))
             lo[2], hi[2] = min(lo[2], np.min(zs)), max(hi[2], np.max(zs))
         pad = 0.06 * max(float(np.max(hi - lo)), 1e-3)
-        self.lo, self.hi = lo - pad, hi + pad
+        lo, hi = lo - pad, hi + pad
+        # a scene much taller than wide (or flat) leaves the box's projection too narrow (or overflowing the
+        # figure): widen the short sides about their middle
+        span = float(np.max(hi - lo))
+        least = np.array([MIN_SIDE[0], MIN_SIDE[0], MIN_SIDE[1]]) * span
+        grow = np.maximum(least - (hi - lo), 0.0)
+        self.lo, self.hi = lo - grow / 2, hi + grow / 2
         self.extent = float(np.max(self.hi - self.lo))
 
     @staticmethod
@@ -168,7 +175,7 @@ def _draw(frames: Frames, scene: _Scene):
     ax.set_xlim(sc.lo[0], sc.hi[0])
     ax.set_ylim(sc.lo[1], sc.hi[1])
     ax.set_zlim(sc.lo[2], sc.hi[2])
-    ax.set_box_aspect(tuple(sc.hi - sc.lo), zoom=1.05)  # equal scale along x, y and z
+    ax.set_box_aspect(tuple(sc.hi - sc.lo), zoom=0.95)  # equal scale along x, y and z
     ax.set_xlabel("x world [m]", fontsize=7, labelpad=-4)
     ax.set_ylabel("y world [m]", fontsize=7, labelpad=-4)
     ax.set_zlabel("z world [m]", fontsize=7, labelpad=-4)
