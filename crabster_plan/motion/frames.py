@@ -13,9 +13,11 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from crabster_plan.io.frames import LegFrames
+from crabster_plan.io.frames import PLACEHOLDER_BODY, LegFrames
+from crabster_plan.model.environment import Environment
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import leg_points_body
+from crabster_plan.model.robot import Robot
 
 
 def leg_stick(model: LegModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -51,3 +53,15 @@ def leg_frames(model: LegModel, q: np.ndarray, force: np.ndarray, name: str | No
     (3 x K) [N, body frame], as the task evaluated it with the model (``force_body`` of ``fluid_torque``)."""
     chain, segs = leg_stick(model, q)
     return LegFrames(name or model.leg.name, chain, segs, np.asarray(force, float).T.copy(), leg_middle(chain, segs))
+
+
+def scene(robot: Robot, environment: Environment, seabed_z: float | None) -> dict:
+    """The parts of :class:`~crabster_plan.io.frames.Frames` a problem fixes for the whole animation: the body's
+    box (``body.size``, or :data:`~crabster_plan.io.frames.PLACEHOLDER_BODY` without a body block), the current
+    [m/s, world] and the seabed plane ``z = seabed_z`` of the body frame placed in the world by the body's
+    attitude at the world origin (point, upward normal)."""
+    R = np.asarray(environment.rotation, float)
+    body = robot.body
+    seabed = None if seabed_z is None else (R @ np.array([0.0, 0.0, seabed_z]), R[:, 2].copy())
+    return {"body_size": tuple(body.size) if body is not None else PLACEHOLDER_BODY, "body_given": body is not None,
+            "current": np.asarray(environment.current_world, float), "seabed": seabed}

@@ -20,12 +20,12 @@ import numpy as np
 from crabster_plan.io.atomic import OutputFolder, phase, write_text_atomic
 from crabster_plan.io.drawing import Drawing, import_early
 from crabster_plan.io.errors import CrabsterError, SolveError, VerificationError
-from crabster_plan.io.frames import ANIMATION_FILES, PLACEHOLDER_BODY, Frames
+from crabster_plan.io.frames import ANIMATION_FILES, Frames
 from crabster_plan.io.jobs import run_jobs
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import leg_points_body
-from crabster_plan.motion.frames import leg_frames
+from crabster_plan.motion.frames import leg_frames, scene
 from crabster_plan.motion.simulate import prefetch_dynamics
 from crabster_plan.motion.trajectory import Trajectory, quintic_rest_to_rest
 from crabster_plan.plan.export import export, export_retimed, load_warm_start, verification_outputs
@@ -57,19 +57,11 @@ def animation_frames(problem: PlanProblem, traj: Trajectory, count: int) -> Fram
     times = np.linspace(traj.t[0], traj.t[-1], count)
     q, qd, _ = traj.sample(times)
     force = model.evaluate_fluid(q, qd, problem.environment.flow)["force_body"]
-    env = problem.environment
-    R = np.asarray(env.rotation, float)
-    body = problem.robot.body
-    seabed = None
-    if problem.seabed_z is not None:
-        seabed = (R @ np.array([0.0, 0.0, problem.seabed_z]), R[:, 2].copy())
+    R = np.asarray(problem.environment.rotation, float)
     return Frames(title=problem.name, subtitle=f"plan of leg {problem.leg.name}, {traj.t[-1] - traj.t[0]:.3g} s",
-                  t=times - times[0], duration=float(traj.t[-1] - traj.t[0]),
-                  legs=(leg_frames(model, q, force),),
+                  t=times - times[0], duration=float(traj.t[-1] - traj.t[0]), legs=(leg_frames(model, q, force),),
                   body_position=np.zeros((count, 3)), body_rotation=np.repeat(R[None], count, axis=0),
-                  body_velocity=np.zeros((count, 3)),
-                  body_size=tuple(body.size) if body is not None else PLACEHOLDER_BODY,
-                  body_given=body is not None, current=np.asarray(env.current_world, float), seabed=seabed)
+                  body_velocity=np.zeros((count, 3)), **scene(problem.robot, problem.environment, problem.seabed_z))
 
 
 # the plan's figures in two groups of about equal drawing time, each drawn in its own child process

@@ -45,7 +45,7 @@ import numpy as np
 from crabster_plan.io.atomic import OutputFolder, phase, write_atomic, write_text_atomic
 from crabster_plan.io.drawing import Drawing, import_early
 from crabster_plan.io.errors import CrabsterError, InputError, RetimeError, SolveError, VerificationError
-from crabster_plan.io.frames import ANIMATION_FILES, PLACEHOLDER_BODY, Frames
+from crabster_plan.io.frames import ANIMATION_FILES, Frames
 from crabster_plan.model.actuators import electrical_power
 from crabster_plan.model.body import BodyModel, box_depth
 from crabster_plan.model.compiled import version_info
@@ -54,7 +54,7 @@ from crabster_plan.model.kinematics import forward_kinematics, link_twists
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import feathering_joints, leg_points_body
 from crabster_plan.motion.export import csv_text, jsonable, model_outputs
-from crabster_plan.motion.frames import leg_frames
+from crabster_plan.motion.frames import leg_frames, scene
 from crabster_plan.motion.trajectory import Trajectory
 from crabster_plan.stroke.problem import StrokeProblem, load_stroke_problem
 from crabster_plan.stroke.transcription import (
@@ -368,17 +368,12 @@ def animation_frames(problem: StrokeProblem, motion: StrokeMotion, period: float
     velocity = (R @ d)[None, :] * np.asarray(U, float)[:, None]  # [m/s, world]
     # travelled distance by the trapezoidal rule on the frames' times
     position = np.vstack([np.zeros(3), np.cumsum(0.5 * (velocity[1:] + velocity[:-1]) * np.diff(t)[:, None], 0)])
-    seabed = None
-    if problem.seabed_z is not None:
-        seabed = (R @ np.array([0.0, 0.0, problem.seabed_z]), R[:, 2].copy())
-    body = problem.robot.body
     motion_text = {"still": "body still", "prescribed": f"swimming at {problem.speed:g} m/s",
                    "surge": f"free surge, mean {float(np.mean(U)):.3g} m/s"}[problem.motion]
     return Frames(title=problem.name, subtitle=f"stroke of {len(problem.legs)} leg(s), period {period:.3g} s, "
                   f"{motion_text}", t=np.asarray(t, float), duration=float(period), legs=tuple(legs),
                   body_position=position, body_rotation=np.repeat(R[None], t.size, axis=0), body_velocity=velocity,
-                  body_size=tuple(body.size) if body is not None else PLACEHOLDER_BODY, body_given=body is not None,
-                  current=np.asarray(env.current_world, float), seabed=seabed)
+                  **scene(problem.robot, env, problem.seabed_z))
 
 
 # ---- the body's surge, re-integrated ----------------------------------------------------------------------------
