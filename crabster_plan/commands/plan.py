@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import os
@@ -18,6 +17,7 @@ from crabster_plan.commands.common import (
     choose_leg,
     csv_numbers,
     csv_rows,
+    find_problem_file,
     parse_vector,
     workers_of,
 )
@@ -198,33 +198,6 @@ def cmd_retime(args) -> int:
     return 0
 
 
-def _plot_problem(folder: Path, meta: dict, meta_path: Path, given: str | None) -> str:
-    """The problem file of a solve folder: ``--problem`` if given, else found from the folder (the path stored
-    relative to it, then the stored path relative to the working directory and to the folder's ancestors) and
-    refused when its SHA-256 differs from the one the run stored."""
-
-    if given is not None:
-        return given
-    stored = meta.get("problem_file")
-    if not isinstance(stored, str):
-        raise InputError(str(meta_path), "problem_file", "expected the problem file's path; give --problem FILE")
-    cands = []
-    if isinstance(meta.get("problem_file_from_output"), str):
-        cands.append(folder / meta["problem_file_from_output"])
-    cands.append(Path(stored))
-    if not Path(stored).is_absolute():
-        cands += [anc / stored for anc in folder.absolute().parents]
-    found = next((c for c in cands if c.is_file()), None)
-    if found is None:
-        raise InputError(str(meta_path), "problem_file", f"the problem file {stored} is not found from the working "
-                         f"directory or from {folder}; give --problem FILE")
-    want = meta.get("problem_sha256")
-    if want and hashlib.sha256(found.read_bytes()).hexdigest() != want:
-        raise InputError(str(found), None, f"changed since it was solved into {folder} (SHA-256 differs from "
-                         "solution.json); redraw with --problem FILE to use it as it is now")
-    return str(found)
-
-
 def cmd_plot(args) -> int:
     """Redraw the figures of an output folder through the functions its command drew them with: every figure of a
     solve folder (``solution.json``: :func:`~crabster_plan.plan.run.redraw_plan`) or a stroke folder
@@ -249,7 +222,7 @@ def cmd_plot(args) -> int:
     if kind == "strokes" and args.problem:
         raise InputError(None, "--problem", "expected no --problem for a folder of several strokes (each subfolder "
                          "names its own)")
-    problems = {sub: _plot_problem(sub, meta, path, args.problem) for sub, (path, meta) in metas.items()}
+    problems = {sub: find_problem_file(sub, meta, path, args.problem) for sub, (path, meta) in metas.items()}
     # the redraw is a transaction of its own: the folder's files linked into a temporary sibling, the figures
     # drawn there, then the folder replaced in one step (Ctrl-C or an error leaves it byte-identical)
     with OutputFolder(folder, files=("*",), folders=("*",), command="plot") as tmp:
