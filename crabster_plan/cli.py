@@ -76,6 +76,12 @@ def build_parser() -> argparse.ArgumentParser:
     mj.add_argument("-o", "--output", required=True, help="output .xml file")
     mj.set_defaults(run="crabster_plan.commands.model:cmd_mjcf")
 
+    ur = sub.add_parser("urdf", help="export a robot (or one leg) as URDF plus its hydrodynamic sidecar YAML")
+    ur.add_argument("robot", help="robot YAML file (or a URDF with its sidecar)")
+    ur.add_argument("--leg", help="export only this leg")
+    ur.add_argument("-o", "--output", required=True, help="output .urdf file (FILE.hydro.yaml is written next to it)")
+    ur.set_defaults(run="crabster_plan.commands.model:cmd_urdf")
+
     so = sub.add_parser("solve", help="plan a drag-optimal trajectory: solve, verify, export, plot")
     so.add_argument("problem", help="planning problem YAML file")
     so.add_argument("-o", "--output", required=True, help="output folder")

@@ -1,10 +1,12 @@
-"""``torque``, ``dynamics``, ``mjcf``: one leg's model at given states, and its MJCF export."""
+"""``torque``, ``dynamics``, ``mjcf``, ``urdf``: one leg's model at given states, its MJCF and URDF export."""
 
 from __future__ import annotations
 
 import csv
 import json
+import os
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -23,6 +25,7 @@ from crabster_plan.model.hydrodynamics import QUADRATURES, Quadrature
 from crabster_plan.model.leg_model import FLUID_OUTPUTS, POWER_OUTPUTS, TERM_OUTPUTS, LegModel
 from crabster_plan.model.mjcf import export_mjcf
 from crabster_plan.model.robot import load_robot
+from crabster_plan.model.urdf import export_urdf, sidecar_path
 
 
 def _load_model(args):
@@ -118,4 +121,34 @@ def cmd_mjcf(args) -> int:
     except OSError as exc:
         raise InputError(args.output, None, f"cannot write the MJCF file ({exc.strerror})") from None
     print(f"wrote {path}")
+    return 0
+
+
+def _check_output_file(out: str, suffix: str) -> Path:
+    """Refuse, before any work, an output file without ``suffix``, naming a folder, or in a place that does not
+    exist or cannot be written."""
+    p = Path(out)
+    key = f"-o {out}"
+    if p.suffix.lower() != suffix:
+        raise InputError(None, key, f"expected a {suffix} file name (the sidecar is written next to it)")
+    for q in (p, sidecar_path(p)):
+        if q.is_dir():
+            raise InputError(None, key, f"expected a file, but {q} is a folder")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(None, key, f"the folder {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(None, key, f"cannot write in {parent}")
+    return p
+
+
+def cmd_urdf(args) -> int:
+    out = _check_output_file(args.output, ".urdf")
+    robot = load_robot(args.robot)
+    legs = [robot.leg(args.leg).name] if args.leg else None
+    try:
+        paths = export_urdf(robot, out, legs)
+    except OSError as exc:
+        raise InputError(args.output, None, f"cannot write the URDF file ({exc.strerror})") from None
+    print(f"wrote {paths[0]} and its hydrodynamic sidecar {paths[1]}")
     return 0

@@ -96,14 +96,19 @@ def rnea_inertial(leg: Leg, inertias: list[LinkInertia], fr: Frames, qd, qdd):
     w, al, v, a = z3, z3, z3, z3  # base: at rest
     forces, moments = [z3], [z3]
     for j in range(1, n + 1):
-        z = fr.z(j - 1)
-        r = fr.o[j] - fr.o[j - 1]
+        z = fr.axes[j - 1]
+        if not leg.joints[j - 1].is_dh:
+            # carry v, a from o_{j-1} to the joint's axis point p_j, a point of link j-1 (a DH row's p_j is o_{j-1})
+            dp = fr.points[j - 1] - fr.o[j - 1]
+            v = v + ca.cross(w, dp)
+            a = a + ca.cross(al, dp) + ca.cross(w, ca.cross(w, dp))
+        r = fr.o[j] - fr.points[j - 1]
         if leg.joints[j - 1].type == "revolute":
             al = al + z * qdd[j - 1] + ca.cross(w, z * qd[j - 1])
             w = w + z * qd[j - 1]
             v = v + ca.cross(w, r)
             a = a + ca.cross(al, r) + ca.cross(w, ca.cross(w, r))
-            # (v, a of o_{j-1} were carried in v, a; r is fixed in link j)
+            # (v, a of p_j were carried in v, a; r is fixed in link j)
         else:
             v = v + ca.cross(w, r) + z * qd[j - 1]
             a = a + ca.cross(al, r) + ca.cross(w, ca.cross(w, r)) + 2 * ca.cross(w, z * qd[j - 1]) \
@@ -133,9 +138,9 @@ def link_jacobians(leg: Leg, fr: Frames) -> list:
             if i > j:
                 cols.append(ca.SX.zeros(6))
                 continue
-            z = fr.z(i - 1)
+            z = fr.axes[i - 1]
             if leg.joints[i - 1].type == "revolute":
-                cols.append(ca.vertcat(ca.cross(z, fr.o[j] - fr.o[i - 1]), z))
+                cols.append(ca.vertcat(ca.cross(z, fr.o[j] - fr.points[i - 1]), z))
             else:
                 cols.append(ca.vertcat(z, ca.SX.zeros(3)))
         J = ca.horzcat(*cols)

@@ -7,7 +7,9 @@ masses and inertias, and visual geometry of the segments. The tests load it to c
 DH to MJCF: ``A_j = J(q_j) F_j`` with the joint motion ``J`` (rotation about / translation along z) first and
 the fixed part ``F_j = Rz(theta_j) Tz(d_j) Tx(a_j) Rx(alpha_j)``. MuJoCo body j is therefore placed at
 ``F_{j-1}`` in body j-1 (at the base pose for j = 1) with its joint along its own z axis, and link j's DH frame
-sits at ``F_j`` inside body j; centres of mass and inertias are moved there.
+sits at ``F_j`` inside body j; centres of mass and inertias are moved there. A general joint
+``A_j = O_j Rot(k_j, q_j) P_j`` (:mod:`crabster_plan.model.robot`) is the same with ``F_j`` replaced by ``P_j``
+(its link offset): body j sits at ``P_{j-1} O_j`` in body j-1 with its joint along ``k_j``.
 """
 
 from __future__ import annotations
@@ -21,13 +23,7 @@ import numpy as np
 from crabster_plan.io.atomic import write_text_atomic
 from crabster_plan.model.constants import GRAVITY
 from crabster_plan.model.inertia import link_inertia
-from crabster_plan.model.robot import Joint, Leg, Robot
-
-
-def _fixed(j: Joint) -> np.ndarray:
-    ct, st, ca, sa = math.cos(j.theta), math.sin(j.theta), math.cos(j.alpha), math.sin(j.alpha)
-    return np.array([[ct, -st * ca, st * sa, j.a * ct], [st, ct * ca, -ct * sa, j.a * st],
-                     [0, sa, ca, j.d], [0, 0, 0, 1.0]])
+from crabster_plan.model.robot import Leg, Robot, joint_parts
 
 
 def _quat(R: np.ndarray) -> np.ndarray:
@@ -61,6 +57,9 @@ def _leg_xml(leg: Leg, rho: float, indent: str) -> list[str]:
     place = base
     depth = indent
     for j in leg.joints:
+        O, k, F = joint_parts(j)
+        if not j.is_dh:
+            place = place @ O
         li = link_inertia(j, rho, include_added_mass=False)
         if li.mass <= 0:
             raise ValueError(f"link {j.name} of leg {leg.name} has no mass; MuJoCo needs positive masses")
@@ -71,8 +70,7 @@ def _leg_xml(leg: Leg, rho: float, indent: str) -> list[str]:
         rng = ""
         if j.limits.lower is not None and j.limits.upper is not None:
             rng = f' limited="true" range="{j.limits.lower:.17g} {j.limits.upper:.17g}"'
-        lines.append(f'{inner}<joint name={quoteattr(leg.name + "/" + j.name)} type="{jtype}" axis="0 0 1"{rng}/>')
-        F = _fixed(j)
+        lines.append(f'{inner}<joint name={quoteattr(leg.name + "/" + j.name)} type="{jtype}" axis="{_f(k)}"{rng}/>')
         R = F[:3, :3]
         com = F[:3, :3] @ li.com + F[:3, 3]
         I = R @ li.inertia_com @ R.T

@@ -13,6 +13,7 @@ import numpy as np
 from crabster_plan.io.errors import InputError
 from crabster_plan.model.kinematics import forward_kinematics
 from crabster_plan.model.leg_model import LegModel
+from crabster_plan.model.robot import joint_parts
 
 
 def leg_points_body(model: LegModel, q, which: str = "all"):
@@ -90,11 +91,20 @@ def inverse_kinematics(model: LegModel, target, q_ref: np.ndarray, lower: np.nda
 
 def feathering_joints(leg) -> list[int]:
     """Indices of the joints that turn a non-circular segment about its own axis (the roll joints): joint j's
-    axis z_{j-1} equals z_j (``alpha = 0``) and every segment of link j lies along z_j."""
+    axis z_{j-1} equals z_j (``alpha = 0``) and every segment of link j lies along z_j; for a general joint,
+    every segment of link j lies along the joint's axis (seen in the link frame, ``P_R^T k``)."""
     out = []
     for j, joint in enumerate(leg.joints):
-        if not joint.segments or abs(joint.alpha) > 1e-9 or abs(joint.a) > 1e-12:
+        if not joint.segments:
             continue
-        if all(not s.section.circular and abs(abs(float(np.asarray(s.axis)[2])) - 1) < 1e-9 for s in joint.segments):
+        if joint.is_dh:
+            if abs(joint.alpha) > 1e-9 or abs(joint.a) > 1e-12:
+                continue
+            axis = np.array([0.0, 0.0, 1.0])
+        else:
+            _O, k, P = joint_parts(joint)
+            axis = P[:3, :3].T @ k
+        if all(not s.section.circular and abs(abs(float(np.asarray(s.axis) @ axis)) - 1) < 1e-9
+               for s in joint.segments):
             out.append(j)
     return out

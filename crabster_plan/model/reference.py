@@ -2,7 +2,8 @@
 
 It serves two purposes: the baseline that ``crabster-plan bench torque`` measures the compiled model
 against, and an independent brute-force reference for the tests. It shares no code with the CasADi model
-(:mod:`crabster_plan.model`) except the coefficient models: its own DH chain, a point Jacobian per strip
+(:mod:`crabster_plan.model`) except the coefficient models: its own DH chain (general joints ``O Rot(k, q) P``
+with the rotation from scipy's rotation vectors), a point Jacobian per strip
 built column by column, the angle of attack from ``atan2`` as MODEL.md §4 defines it, and ``J_p^T f`` per
 strip (eq. (10)-(17)) instead of per-link wrenches. A non-circular section turning about its own axis adds
 its rotational damping ``-rho C_D(90 deg) w_e|w_e| c^4/64`` per unit length (:mod:`.hydrodynamics`), here
@@ -14,8 +15,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
-from crabster_plan.model.robot import Leg
+from crabster_plan.model.robot import Leg, joint_parts
 from crabster_plan.model.sections import coefficient
 
 
@@ -25,14 +27,35 @@ def _dh(theta: float, d: float, a: float, alpha: float) -> np.ndarray:
                      [0.0, sal, cal, d], [0.0, 0.0, 0.0, 1.0]])
 
 
-def _frames(leg: Leg, q) -> list[np.ndarray]:
-    """Homogeneous transforms base <- frame i, i = 0..n (own DH chain, MODEL.md §1)."""
-    T = [np.eye(4)]
+def _motion(k: np.ndarray, q, prismatic: bool) -> np.ndarray:
+    """Motion of a general joint, (K, 4, 4) for K positions ``q``: rotation vector ``q k`` or translation."""
+    q = np.atleast_1d(np.asarray(q, float))
+    A = np.broadcast_to(np.eye(4), (q.size, 4, 4)).copy()
+    if prismatic:
+        A[:, :3, 3] = np.outer(q, k)
+    else:
+        A[:, :3, :3] = Rotation.from_rotvec(np.outer(q, k)).as_matrix()
+    return A
+
+
+def _frames(leg: Leg, q) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
+    """Homogeneous transforms base <- frame i, i = 0..n (own DH chain, MODEL.md §1), and each joint's axis and
+    a point on it in the base frame (a DH row: z and origin of the previous frame)."""
+    T, axes, points = [np.eye(4)], [], []
     for i, j in enumerate(leg.joints):
-        th = j.theta + (q[i] if j.type == "revolute" else 0.0)
-        d = j.d + (q[i] if j.type == "prismatic" else 0.0)
-        T.append(T[-1] @ _dh(th, d, j.a, j.alpha))
-    return T
+        if j.is_dh:
+            axes.append(T[-1][:3, 2])
+            points.append(T[-1][:3, 3])
+            th = j.theta + (q[i] if j.type == "revolute" else 0.0)
+            d = j.d + (q[i] if j.type == "prismatic" else 0.0)
+            T.append(T[-1] @ _dh(th, d, j.a, j.alpha))
+        else:
+            O, k, P = joint_parts(j)
+            Tj = T[-1] @ O
+            axes.append(Tj[:3, :3] @ k)
+            points.append(Tj[:3, 3])
+            T.append(Tj @ _motion(k, q[i], j.type == "prismatic")[0] @ P)
+    return T, axes, points
 
 
 def _segment_axes(seg, R: np.ndarray):
@@ -53,7 +76,7 @@ def fluid_torque_strips(leg: Leg, rho: float, q, qd, flow_body=(0.0, 0.0, 0.0), 
     Rb = np.asarray(leg.base_rotation)
     pb = np.asarray(leg.base_xyz)
     vw = Rb.T @ np.asarray(flow_body, float)
-    T = _frames(leg, q)
+    T, axes, points = _frames(leg, q)
     n = leg.dof
     tau_d, tau_l = np.zeros(n), np.zeros(n)
     F, M = np.zeros(3), np.zeros(3)
@@ -65,7 +88,7 @@ def fluid_torque_strips(leg: Leg, rho: float, q, qd, flow_body=(0.0, 0.0, 0.0), 
             pts = o + (R @ (s0[:, None] + np.outer(s1 - s0, t))).T  # strips x 3
             J = np.zeros((strips, 3, n))
             for i in range(1, jl + 1):
-                z, oi = T[i - 1][:3, 2], T[i - 1][:3, 3]
+                z, oi = axes[i - 1], points[i - 1]
                 J[:, :, i - 1] = np.cross(z, pts - oi) if leg.joints[i - 1].type == "revolute" else z
             u = vw if water is None else np.asarray(water(pts @ Rb.T + pb), float) @ Rb
             v = J @ qd - u
@@ -86,7 +109,7 @@ def fluid_torque_strips(leg: Leg, rho: float, q, qd, flow_body=(0.0, 0.0, 0.0), 
             F += (fd + fl).sum(axis=0)
             M += np.cross(pts, fd + fl).sum(axis=0)
             if not sec.circular:  # the section turning about its own axis (hydrodynamics module docstring)
-                w = sum((qd[i - 1] * T[i - 1][:3, 2] for i in range(1, jl + 1)
+                w = sum((qd[i - 1] * axes[i - 1] for i in range(1, jl + 1)
                          if leg.joints[i - 1].type == "revolute"), np.zeros(3))
                 Me = _axial_moment(sec, rho, float(w @ e), L) * e
                 if sec.moment is not None:  # centre-of-pressure moment, -1/2 rho d^2 C_M |v_n|^2 per length
@@ -95,7 +118,7 @@ def fluid_torque_strips(leg: Leg, rho: float, q, qd, flow_body=(0.0, 0.0, 0.0), 
                 M += Me
                 for i in range(1, jl + 1):
                     if leg.joints[i - 1].type == "revolute":
-                        tau_d[i - 1] += T[i - 1][:3, 2] @ Me
+                        tau_d[i - 1] += axes[i - 1] @ Me
     Fb = Rb @ F
     Mb = Rb @ M + np.cross(pb, Fb)
     tf = tau_d + tau_l
@@ -165,8 +188,18 @@ def _strip_sums(leg: Leg, rho: float, q: np.ndarray, qd: np.ndarray, flow: np.nd
     Rb = np.asarray(leg.base_rotation)
     vw = Rb.T @ flow  # 3 x K, leg base frame
     T = np.broadcast_to(np.eye(4), (K, 4, 4)).copy()
-    frames = [T]
+    frames, z, pa = [T], [], []  # z, pa: each joint's axis and a point on it, 3 x K
     for i, j in enumerate(leg.joints):
+        if not j.is_dh:
+            O, k, P = joint_parts(j)
+            Tj = frames[-1] @ O
+            z.append(Tj[:, :3, :3] @ k)
+            z[-1] = z[-1].T
+            pa.append(Tj[:, :3, 3].T)
+            frames.append(Tj @ _motion(k, q[i], j.type == "prismatic") @ P)
+            continue
+        z.append(frames[-1][:, :3, 2].T)
+        pa.append(frames[-1][:, :3, 3].T)
         th = j.theta + (q[i] if j.type == "revolute" else 0.0)
         d = j.d + (q[i] if j.type == "prismatic" else 0.0)
         ct, st, cal, sal = np.cos(th), np.sin(th), math.cos(j.alpha), math.sin(j.alpha)
@@ -176,8 +209,7 @@ def _strip_sums(leg: Leg, rho: float, q: np.ndarray, qd: np.ndarray, flow: np.nd
         A[:, 2, 1], A[:, 2, 2], A[:, 2, 3] = sal, cal, d
         A[:, 3, 3] = 1.0
         frames.append(frames[-1] @ A)
-    z = [f[:, :3, 2].T for f in frames]  # 3 x K
-    o = [f[:, :3, 3].T for f in frames]
+    o = [f[:, :3, 3].T for f in frames]  # 3 x K
     tau_d, tau_l = np.zeros((n, K)), np.zeros((n, K))
     t = (np.arange(strips) + 0.5) / strips
     for jl, joint in enumerate(leg.joints, start=1):
@@ -188,7 +220,7 @@ def _strip_sums(leg: Leg, rho: float, q: np.ndarray, qd: np.ndarray, flow: np.nd
         for i in range(1, jl + 1):
             if leg.joints[i - 1].type == "revolute":
                 w += qd[i - 1] * z[i - 1]
-                v_o += qd[i - 1] * _cross(z[i - 1], oj - o[i - 1])
+                v_o += qd[i - 1] * _cross(z[i - 1], oj - pa[i - 1])
             else:
                 v_o += qd[i - 1] * z[i - 1]
         for seg in joint.segments:
@@ -220,7 +252,7 @@ def _strip_sums(leg: Leg, rho: float, q: np.ndarray, qd: np.ndarray, flow: np.nd
                     M = M + _axial_moment(sec, rho, (w * e).sum(axis=0), L) * e
                 for i in range(1, jl + 1):
                     if leg.joints[i - 1].type == "revolute":
-                        tau[i - 1] += (z[i - 1] * (M - _cross(o[i - 1], F))).sum(axis=0)
+                        tau[i - 1] += (z[i - 1] * (M - _cross(pa[i - 1], F))).sum(axis=0)
                     else:
                         tau[i - 1] += (z[i - 1] * F).sum(axis=0)
     return tau_d, tau_l
@@ -246,7 +278,7 @@ def added_mass_energy(leg: Leg, rho: float, q, qd, water, points: int = 24) -> f
     own axis is left out: the water does not turn, so it has no cross term with the flow."""
     q, qd = np.asarray(q, float), np.asarray(qd, float)
     Rb, pb = np.asarray(leg.base_rotation), np.asarray(leg.base_xyz)
-    T = _frames(leg, q)
+    T, axes, pts = _frames(leg, q)
     t, wt = np.polynomial.legendre.leggauss(points)
     energy = 0.0
     for jl, joint in enumerate(leg.joints, start=1):
@@ -259,7 +291,7 @@ def added_mass_energy(leg: Leg, rho: float, q, qd, water, points: int = 24) -> f
                 p = o + R @ (s0 + (tk + 1) / 2 * (s1 - s0))
                 v = np.zeros(3)
                 for i in range(1, jl + 1):
-                    z, oi = T[i - 1][:3, 2], T[i - 1][:3, 3]
+                    z, oi = axes[i - 1], pts[i - 1]
                     v += qd[i - 1] * (np.cross(z, p - oi) if leg.joints[i - 1].type == "revolute" else z)
                 u = Rb.T @ np.asarray(water(Rb @ p + pb), float)
                 r = v - u

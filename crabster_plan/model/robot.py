@@ -4,9 +4,24 @@ Units are converted here and only here: every field below is SI (m, kg, rad, s).
 their units (``a_m``, ``alpha_deg``); angles in degrees become radians on reading.
 
 A robot file holds a fluid and one or more legs. A leg is a base pose in the body frame and a chain of
-joints in standard Denavit-Hartenberg form (MODEL.md §1)::
+joints, each in standard Denavit-Hartenberg form (MODEL.md §1)::
 
     A_i = Rz(theta_i + q_i) Tz(d_i + q_i [prismatic]) Tx(a_i) Rx(alpha_i)
+
+or as a **general joint**, as URDF writes one: a fixed origin ``O_i`` (``origin: {xyz_m, rpy_deg}`` in the
+robot file), a unit axis ``k_i`` in the joint frame after the origin (``axis: [x, y, z]``), and the motion
+about / along it::
+
+    A_i = O_i · Rot(k_i, q_i) · P_i        (prismatic: Trans(k_i q_i))
+
+``P_i`` (``Joint.link_offset``, identity unless the joint comes from a URDF whose link frames follow the
+moving frame through fixed joints, :mod:`crabster_plan.model.urdf`) is a fixed part after the motion; a DH
+row is the general joint ``O = I``, ``k = z``, ``P = Rz(theta) Tz(d) Tx(a) Rx(alpha)``
+(:func:`joint_parts`). Either way frame i (the *link frame* of joint i's link) is ``T_{i-1} A_i(q_i)``, and
+**the link's segments, centre of mass, inertia and centre of buoyancy are given in that link frame**; the
+joint's axis in the leg base frame is ``R_{i-1} O_R k_i`` through the point ``o_{i-1} + R_{i-1} O_t`` (for a
+DH row: ``z_{i-1}`` through ``o_{i-1}``), which is what kinematics and dynamics use
+(:class:`crabster_plan.model.kinematics.Frames`). The foot is the origin of the last link frame.
 
 Each joint carries the link it moves. A link is zero or more straight slender *segments*, each given by its
 two end points in the link's own frame, a cross-section and hydrodynamic coefficient models (MODEL.md §2).
@@ -160,7 +175,10 @@ class Actuator:
 
 @dataclass(frozen=True)
 class Joint:
-    """One DH row and the link it moves. ``theta``/``alpha`` [rad], ``d``/``a`` [m]."""
+    """One joint and the link it moves: a DH row (``theta``/``alpha`` [rad], ``d``/``a`` [m]; ``origin`` None)
+    or a general joint (module docstring): ``origin`` the fixed 4x4 transform parent link frame <- joint frame
+    [m], ``axis`` the unit joint axis in the joint frame, ``link_offset`` the fixed 4x4 transform moving joint
+    frame <- link frame (None: identity); a general joint has ``theta = d = a = alpha = 0``."""
 
     name: str
     type: str  # "revolute" | "prismatic"
@@ -173,6 +191,14 @@ class Joint:
     material_density: float | None = None  # [kg/m^3], derive mass from segments when no inertia is given
     limits: Limits = field(default_factory=Limits)
     actuator: Actuator | None = None
+    origin: tuple[tuple[float, ...], ...] | None = None
+    axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    link_offset: tuple[tuple[float, ...], ...] | None = None
+
+    @property
+    def is_dh(self) -> bool:
+        """Whether the joint is a DH row (its axis is the z axis of the previous frame, through its origin)."""
+        return self.origin is None
 
     @property
     def torque_limit(self) -> float | None:
@@ -284,9 +310,57 @@ def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
                      [-sp, cp * sr, cp * cr]])
 
 
+def homogeneous(xyz=(0.0, 0.0, 0.0), R=None) -> np.ndarray:
+    """4x4 homogeneous transform of a translation ``xyz`` [m] and a rotation ``R`` (3x3, None: identity)."""
+    T = np.eye(4)
+    if R is not None:
+        T[:3, :3] = np.asarray(R, float)
+    T[:3, 3] = np.asarray(xyz, float)
+    return T
+
+
+def dh_fixed(joint: Joint) -> np.ndarray:
+    """``Rz(theta) Tz(d) Tx(a) Rx(alpha)`` (4x4): the fixed part of a DH row, after its joint motion."""
+    ct, st, ca, sa = (math.cos(joint.theta), math.sin(joint.theta), math.cos(joint.alpha),
+                      math.sin(joint.alpha))
+    return np.array([[ct, -st * ca, st * sa, joint.a * ct], [st, ct * ca, -ct * sa, joint.a * st],
+                     [0, sa, ca, joint.d], [0, 0, 0, 1.0]])
+
+
+def joint_parts(joint: Joint) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(O, k, P)`` with ``A(q) = O · motion(k, q) · P`` (module docstring): origin (4x4), unit axis (3,) in
+    the joint frame, link offset (4x4). A DH row gives ``(I, z, Rz(theta) Tz(d) Tx(a) Rx(alpha))``."""
+    if joint.is_dh:
+        return np.eye(4), np.array([0.0, 0.0, 1.0]), dh_fixed(joint)
+    P = np.eye(4) if joint.link_offset is None else np.asarray(joint.link_offset, float)
+    return np.asarray(joint.origin, float), np.asarray(joint.axis, float), P
+
+
+def axis_rotation(k, q: float) -> np.ndarray:
+    """Rotation by ``q`` [rad] about the unit axis ``k`` (Rodrigues), 3x3."""
+    k = np.asarray(k, float)
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + math.sin(q) * K + (1 - math.cos(q)) * K @ K
+
+
+def matrix_rpy(R) -> tuple[float, float, float]:
+    """Roll, pitch, yaw [rad] of a rotation matrix, the inverse of :func:`rpy_matrix` (URDF's convention)."""
+    R = np.asarray(R, float)
+    pitch = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
+    if math.hypot(R[0, 0], R[1, 0]) < 1e-12:  # gimbal lock: put the whole turn in the roll
+        return math.atan2(-R[1, 2], R[1, 1]), pitch, 0.0
+    return math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0])
+
+
 def load_robot(path: str | Path) -> Robot:
-    """Read and validate a robot file. Raises :class:`InputError` naming file, key path and expectation."""
+    """Read and validate a robot file, or a URDF (``.urdf``) with its hydrodynamic sidecar
+    (:func:`crabster_plan.model.urdf.load_urdf`). Raises :class:`InputError` naming file, key path and
+    expectation."""
     path = Path(path)
+    if path.suffix.lower() == ".urdf":
+        from crabster_plan.model.urdf import load_urdf  # noqa: PLC0415 (it imports yourdfpy, trimesh)
+
+        return load_urdf(path)
     node = Node(load_yaml(path), str(path))
     return _parse_robot(node, path, depth=0)
 
@@ -295,12 +369,7 @@ def _parse_robot(node: Node, path: Path, depth: int) -> Robot:
     name = node.string("name")
     source = node.string("source", "")
     description = node.string("description", "")
-    fluid_node = node.child("fluid", None)
-    fluid = Fluid()
-    if fluid_node is not None:
-        fluid = Fluid(density=fluid_node.number("density_kg_m3", 1025.0, positive=True),
-                      current=fluid_node.vector("current_m_s", 3, (0.0, 0.0, 0.0)))
-        fluid_node.finish()
+    fluid = _parse_fluid(node)
     body_node = node.child("body", None)
     body = _parse_body(body_node) if body_node is not None else None
     legs = []
@@ -315,11 +384,23 @@ def _parse_robot(node: Node, path: Path, depth: int) -> Robot:
                  file=str(path), body=body)
 
 
-def _parse_body(node: Node) -> Body:
+def _parse_fluid(node: Node) -> Fluid:
+    fluid_node = node.child("fluid", None)
+    if fluid_node is None:
+        return Fluid()
+    fluid = Fluid(density=fluid_node.number("density_kg_m3", 1025.0, positive=True),
+                  current=fluid_node.vector("current_m_s", 3, (0.0, 0.0, 0.0)))
+    fluid_node.finish()
+    return fluid
+
+
+def _parse_body(node: Node, mass: float | None = None, com: tuple[float, float, float] | None = None) -> Body:
+    """The ``body`` block; ``mass`` [kg] and ``com`` [m] are the defaults of ``mass_kg`` and ``centre_of_mass_m``
+    (a URDF's base link gives them; a robot file must give the mass)."""
     size = node.vector("size_m", 3, positive=True)
     centre = node.vector("centre_of_pressure_m", 3, (0.0, 0.0, 0.0))
-    com = node.vector("centre_of_mass_m", 3, (0.0, 0.0, 0.0))
-    body = Body(mass=node.number("mass_kg", positive=True), com=com,
+    com = node.vector("centre_of_mass_m", 3, (0.0, 0.0, 0.0) if com is None else com)
+    body = Body(mass=node.number("mass_kg", *(() if mass is None else (mass,)), positive=True), com=com,
                 volume=node.number("volume_m3", 0.0, min=0.0),
                 cob=node.vector("centre_of_buoyancy_m", 3, com),
                 size=size, drag_coefficients=node.vector("drag_coefficients", 3, min=0.0),
@@ -329,8 +410,9 @@ def _parse_body(node: Node) -> Body:
     return body
 
 
-def _parse_base(node: Node) -> tuple[tuple[float, float, float], tuple[tuple[float, ...], ...]]:
-    base = node.child("base", None)
+def _parse_base(node: Node, key: str = "base") -> tuple[tuple[float, float, float], tuple[tuple[float, ...], ...]]:
+    """A pose block ``{xyz_m, rpy_deg}`` (a leg's ``base``, a general joint's ``origin``): xyz [m], rotation."""
+    base = node.child(key, None)
     if base is None:
         return (0.0, 0.0, 0.0), tuple(map(tuple, np.eye(3)))
     xyz = base.vector("xyz_m", 3, (0.0, 0.0, 0.0))
@@ -364,9 +446,22 @@ def _parse_leg(node: Node, path: Path, depth: int) -> Leg:
     return Leg(name=name, joints=joints, base_xyz=xyz, base_rotation=R)
 
 
-def _parse_joint(node: Node) -> Joint:
-    name = node.string("name")
-    jtype = node.string("type", "revolute", choices=("revolute", "prismatic"))
+def _parse_frame(node: Node) -> tuple[float, float, float, float, tuple | None, tuple[float, float, float]]:
+    """A joint's place: a DH row (``dh:``) or a general origin and axis (``origin:``, ``axis:``), exactly one.
+    Returns ``theta, d, a, alpha, origin (4x4 or None), axis``."""
+    general = [k for k in ("origin", "axis") if node.has(k)]
+    if node.has("dh") and general:
+        raise node.error("give either a DH row (dh) or a general joint (origin and axis), not both", general[0])
+    if not node.has("dh") and not node.has("axis"):
+        raise node.error("expected a DH row (dh: {theta_deg, d_m, a_m, alpha_deg}) or a general joint "
+                         "(origin: {xyz_m, rpy_deg} and axis: [x, y, z])", "dh" if not general else "axis")
+    if general:
+        k = np.array(node.vector("axis", 3), float)
+        norm = float(np.linalg.norm(k))
+        if norm < 1e-9:
+            raise node.error(f"expected a non-zero joint axis [x, y, z], got {list(k)}", "axis")
+        xyz, R = _parse_base(node, "origin")
+        return 0.0, 0.0, 0.0, 0.0, tuple(map(tuple, homogeneous(xyz, R))), tuple(float(v) for v in k / norm)
     dh = node.child("dh")
     if not isinstance(dh.data, dict) or len(dh.data) == 0:
         raise node.error("expected a DH row with theta_deg, d_m, a_m, alpha_deg", "dh")
@@ -375,9 +470,31 @@ def _parse_joint(node: Node) -> Joint:
     a = dh.number("a_m", 0.0, min=0.0)
     alpha = dh.number("alpha_deg", 0.0) * DEG
     dh.finish()
-    link = node.child("link")
+    return theta, d, a, alpha, None, (0.0, 0.0, 1.0)
+
+
+def _parse_joint(node: Node, link: Node | None = None, given: dict | None = None) -> Joint:
+    """A joint of a robot file; or, for the URDF reader (:mod:`crabster_plan.model.urdf`), of a sidecar: then
+    ``given`` holds what the URDF says (``name``, ``type``, ``frame`` as :func:`_parse_frame` returns it,
+    ``link_offset``, ``rigid``: the link's :class:`Inertia` or None, ``limits``), ``node`` is the sidecar's block
+    of the joint (``actuator``) and ``link`` the sidecar's block of its link (``segments``, ``volume_m3``,
+    ``cob_m``)."""
+    if given is None:
+        name = node.string("name")
+        jtype = node.string("type", "revolute", choices=("revolute", "prismatic"))
+        theta, d, a, alpha, origin, axis = _parse_frame(node)
+        link_offset = None
+        link = node.child("link")
+    else:
+        name, jtype, link_offset = given["name"], given["type"], given["link_offset"]
+        theta, d, a, alpha, origin, axis = given["frame"]
     segments = tuple(_parse_segment(s) for s in link.children("segments", min_len=0))
-    inertia = None
+    inertia = None if given is None else given["rigid"]
+    if given is not None:
+        for key in ("mass_kg", "com_m", "inertia_kg_m2", "material_density_kg_m3"):
+            if link.has(key):
+                raise link.error("the URDF's <inertial> gives the link's mass, centre of mass and inertia; "
+                                 f"remove {key}", key)
     material_density = link.number("material_density_kg_m3", None, positive=True) if link.has(
         "material_density_kg_m3") else None
     if link.has("mass_kg"):
@@ -396,12 +513,13 @@ def _parse_joint(node: Node) -> Joint:
         # buoyancy override the segment solids
         inertia = Inertia(0.0, (0.0, 0.0, 0.0), ((0.0,) * 3,) * 3, volume, cob)
     link.finish()
-    limits = _parse_limits(node.child("limits", None), jtype)
+    limits = _parse_limits(node.child("limits", None), jtype) if given is None else given["limits"]
     act_node = node.child("actuator", None)
     actuator = _parse_actuator(act_node) if act_node is not None else None
     node.finish()
     return Joint(name=name, type=jtype, theta=theta, d=d, a=a, alpha=alpha, segments=segments,
-                 inertia=inertia, material_density=material_density, limits=limits, actuator=actuator)
+                 inertia=inertia, material_density=material_density, limits=limits, actuator=actuator,
+                 origin=origin, axis=axis, link_offset=link_offset)
 
 
 def _parse_inertia(link: Node) -> Inertia:
