@@ -1,6 +1,6 @@
 """Spatial inertias of the links: rigid body plus strip-theory added mass (MODEL.md §6).
 
-Each link j gets one constant, symmetric 6x6 *spatial inertia* ``S_j`` in its own DH frame, about the frame
+Each link j gets one constant, symmetric 6x6 *spatial inertia* ``S_j`` in its own link frame, about the frame
 origin, ordered ``[linear; angular]``: the kinetic energy of link j and of the water it drags along is
 ``T_j = 1/2 xi^T S_j xi`` with ``xi = [v_o; w]`` (link frame). Summed over the legs' links this is
 ``T = 1/2 qd^T M(q) qd`` with ``M = M_RB + M_A``; the Coriolis terms follow from it (see :mod:`.dynamics`).

@@ -50,6 +50,7 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 from pathlib import Path
+from xml.etree import ElementTree
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
@@ -295,6 +296,13 @@ def _parse_urdf(path: Path):
 
     if not path.is_file():
         raise InputError(str(path), None, "no such file (expected a URDF)")
+    # yourdfpy recovers from broken XML (a truncated file loads as its first half): check it is well formed first
+    try:
+        root = ElementTree.parse(path).getroot()
+    except (ElementTree.ParseError, UnicodeDecodeError) as exc:
+        raise InputError(str(path), None, f"not a valid URDF: {exc}") from None
+    if root.tag != "robot":
+        raise InputError(str(path), None, f"not a valid URDF: the top element is <{root.tag}>, not <robot>")
     try:
         return yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False,
                                   load_collision_meshes=False).robot
@@ -523,11 +531,16 @@ def _joint_from_urdf(jt, offset: np.ndarray, frame_link: str, path_part: list, c
                 todo.append(c.child)
     rigid = _merged([_moved(d, T) for name, T in to_frame.items()
                      if (d := _inertial_data(ufile, links[name])) is not None])
-    link_block = links_node.child(frame_link, {})
+    link_block = links_node.child(frame_link, {"segments": []})  # no block: a link without segments
     extra = []
     for name, T in to_frame.items():
         if name != frame_link and links_node.has(name):
             other = links_node.child(name)
+            for key in other.data:
+                if key != "segments":
+                    raise other.error(f"link {name!r} is fixed to {frame_link!r}, the model's link frame of joint "
+                                      f"{jt.name!r}: give only its segments here ({key} belongs to {frame_link!r}, "
+                                      "mass data to the URDF's <inertial>)", str(key))
             extra += [_moved_segment(_parse_segment(s), T) for s in other.children("segments", min_len=0)]
             other.finish()
     jnode = joints_node.child(jt.name, {})
