@@ -62,6 +62,7 @@ from crabster_plan.io.schema import Node, load_yaml
 from crabster_plan.model.constants import DEG
 from crabster_plan.model.inertia import link_inertia
 from crabster_plan.model.robot import (
+    RPM,
     Body,
     Coefficient,
     Inertia,
@@ -193,13 +194,23 @@ def to_urdf(robot: Robot, legs: list[str] | None = None) -> str:
     return "\n".join(out)
 
 
+def _in(value: float, unit: float) -> float:
+    """``value`` [SI] in ``unit`` (deg, rpm), as the shortest decimal that the reader turns back into the same
+    float (``3000`` rpm, not ``3000.0000000000005``), else the plain quotient."""
+    for digits in range(1, 18):
+        x = float(f"{value / unit:.{digits}g}")
+        if x * unit == value:
+            return x
+    return value / unit
+
+
 def _coefficient(c: Coefficient) -> dict:
     if c.model == "constant":
         return {"model": "constant", "C": c.value}
     if c.model == "flat_plate":
         return {"model": "flat_plate", "C_N": c.value}
-    return {"model": "table", "sigma_deg": [s / DEG for s in c.sigma], "C": list(c.values),
-            "period_deg": c.period / DEG}
+    return {"model": "table", "sigma_deg": [_in(s, DEG) for s in c.sigma], "C": list(c.values),
+            "period_deg": _in(c.period, DEG)}
 
 
 def _segment(seg: Segment) -> dict:
@@ -217,7 +228,7 @@ def _segment(seg: Segment) -> dict:
         section["diameter_m"] = sec.major
     else:
         section.update(major_m=sec.major, minor_m=sec.minor)
-    section.update(major_ref=ref_name, sigma0_deg=sigma0 / DEG, added_mass_coefficient=sec.added_mass_coefficient)
+    section.update(major_ref=ref_name, sigma0_deg=_in(sigma0, DEG), added_mass_coefficient=sec.added_mass_coefficient)
     out = {"from_m": list(seg.start), "to_m": list(seg.end), "section": section,
            "drag": {**_coefficient(sec.drag), "d_ref_m": sec.drag_width}}
     for key, c, width in (("lift", sec.lift, sec.lift_width), ("moment", sec.moment, sec.moment_width)):
@@ -228,10 +239,9 @@ def _segment(seg: Segment) -> dict:
 
 def _actuator(j: Joint) -> dict:
     a = j.actuator
-    rpm = 2 * math.pi / 60.0
     out = {"gear_ratio": a.gear_ratio, "efficiency": a.efficiency, "motor_peak_torque_N_m": a.peak_torque,
            "motor_continuous_torque_N_m": a.continuous_torque, "motor_stall_torque_N_m": a.stall_torque,
-           "motor_no_load_speed_rpm": a.no_load_speed / rpm, "regeneration": a.regeneration}
+           "motor_no_load_speed_rpm": _in(a.no_load_speed, RPM), "regeneration": a.regeneration}
     if a.torque_constant is not None:
         out["torque_constant_N_m_A"] = a.torque_constant
     if a.resistance is not None:
@@ -431,7 +441,8 @@ def load_urdf(path: str | Path, sidecar: str | Path | None = None) -> Robot:
         for i in moving:
             jname = path_joints[i].name
             if jname in owner:
-                raise InputError(ufile, f"joint {jname!r}", f"is on the legs {owner[jname]!r} and {leg_name!r}; "
+                where = (str(side), "legs") if node.has("legs") else (ufile, f"joint {jname!r}")
+                raise InputError(*where, f"the legs {owner[jname]!r} and {leg_name!r} share the joint {jname!r}; "
                                  "legs must be separate chains from the body (name their tips in the sidecar's legs)")
             owner[jname] = leg_name
         base = np.eye(4)
@@ -455,6 +466,10 @@ def load_urdf(path: str | Path, sidecar: str | Path | None = None) -> Robot:
             raise InputError(ufile, None, f"leg {leg_name!r}: joint names repeat after removing the leg prefix")
         legs.append(Leg(name=leg_name, joints=tuple(model_joints), base_xyz=tuple(float(x) for x in base[:3, 3]),
                         base_rotation=tuple(tuple(float(x) for x in r) for r in base[:3, :3])))
+    for jt in urdf.joints:
+        if jt.type in MOVING and jt.name not in owner:
+            raise InputError(ufile, f"joint {jt.name!r}", "is on no leg (a leg is the chain from the root link to "
+                             "a leaf or to a tip_link the sidecar's legs name)")
     lnames = [leg.name for leg in legs]
     if len(set(lnames)) != len(lnames):
         raise InputError(str(side), "legs", "leg names must be unique")

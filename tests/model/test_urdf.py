@@ -513,6 +513,14 @@ BAD_URDF = [  # (what, edit of the URDF text or of the sidecar dict, file: "urdf
      "links.l3.segments[0].to_m", "3 numbers"),
     ("unknown_tip", lambda s: s["legs"][0].update(tip_link="toe"), "sidecar", "legs[0].tip_link", "no link 'toe'"),
     ("missing_sidecar", None, "sidecar", None, "missing"),
+    ("joint_on_no_leg", lambda t: _edit(t, '<link name="foot"/>', '<link name="foot"/><joint name="toe" '
+     'type="revolute"><parent link="l2"/><child link="toe"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" '
+     'effort="1" velocity="1"/></joint><link name="toe"/>'), "urdf", "joint 'toe'", "on no leg"),
+    ("shared_joint", lambda s: s.update(legs=[{"name": "a", "tip_link": "foot"}, {"name": "b", "tip_link": "sensor"}]),
+     "sidecar", "legs", "legs 'a' and 'b' share the joint 'j1'"),
+    ("shared_leaf", lambda t: _edit(t, '<link name="foot"/>', '<link name="foot"/><joint name="toe" type="fixed">'
+     '<parent link="l3"/><child link="toe"/></joint><link name="toe"/>'), "urdf-no-legs", "joint 'j1'",
+     "share the joint 'j1'"),
 ]
 
 
@@ -521,6 +529,9 @@ def test_bad_urdf_inputs(tmp_path, capsys, what, edit, where, key, words):
     path = tmp_path / "tilted.urdf"
     side = sidecar_path(path)
     text, data = GENERAL_URDF, yaml.safe_load(yaml.safe_dump(GENERAL_SIDECAR))
+    if where == "urdf-no-legs":  # the legs found from the URDF's leaves, not named in the sidecar
+        where = "urdf"
+        data.pop("legs")
     if where == "urdf":
         text = edit(text)
     elif edit is not None:
@@ -550,3 +561,17 @@ def test_cli_refuses_a_bad_output_before_work(tmp_path, out):
     lines = proc.stderr.splitlines()
     assert len(lines) == 1 and "-o" in lines[0], proc.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_readme_sidecar_example_loads(tmp_path):
+    """README's sidecar example is a complete sidecar of the exported rear leg."""
+    block = (ROOT / "README.md").read_text(encoding="utf-8").split("## URDF")[1].split("```yaml\n")[1]
+    robot = load_robot(ROBOTS / "cr6000_rear_leg.yaml")
+    path, side = export_urdf(robot, tmp_path / "rear.urdf")
+    side.write_text(block.split("```")[0], encoding="utf-8")
+    leg = load_robot(path).leg()
+    assert leg.joint_names == robot.leg().joint_names
+    assert [len(j.segments) for j in leg.joints] == [0, 0, 0, 1]
+    assert leg.joints[3].segments[0] == robot.leg().joints[3].segments[0]
+    a, b = leg.joints[3].actuator, robot.leg().joints[3].actuator
+    assert (a.joint_peak_torque, a.joint_no_load_speed) == (b.joint_peak_torque, b.joint_no_load_speed)
