@@ -195,6 +195,22 @@ class Joint:
     axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
     link_offset: tuple[tuple[float, ...], ...] | None = None
 
+    @classmethod
+    def general(cls, name: str, type: str = "revolute", xyz=(0.0, 0.0, 0.0), rpy=None, rotation=None,
+                axis=(0.0, 0.0, 1.0), segments: tuple[Segment, ...] = (), **link) -> Joint:
+        """A general joint (module docstring) from its origin, ``xyz`` [m] and either ``rpy`` [rad] (URDF's
+        roll-pitch-yaw, :func:`rpy_matrix`) or a 3x3 ``rotation``, and its ``axis`` (any non-zero length: made
+        unit). ``link`` takes the other fields (``inertia``, ``limits``, ``actuator``, ...)."""
+        if rpy is not None and rotation is not None:
+            raise ValueError("give rpy or rotation, not both")
+        R = rpy_matrix(*rpy) if rpy is not None else rotation
+        k = np.asarray(axis, float)
+        if not np.linalg.norm(k) > 1e-9:
+            raise ValueError(f"joint {name}: the axis must be non-zero, got {list(k)}")
+        origin = tuple(map(tuple, homogeneous(xyz, R)))
+        return cls(name=name, type=type, theta=0.0, d=0.0, a=0.0, alpha=0.0, segments=tuple(segments),
+                   origin=origin, axis=tuple(float(v) for v in k / np.linalg.norm(k)), **link)
+
     @property
     def is_dh(self) -> bool:
         """Whether the joint is a DH row (its axis is the z axis of the previous frame, through its origin)."""

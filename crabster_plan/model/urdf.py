@@ -301,9 +301,8 @@ def export_urdf(robot: Robot, path: str | Path, legs: list[str] | None = None) -
 
 def _parse_urdf(path: Path):
     """The yourdfpy model of ``path``; a malformed file is one InputError."""
-    # yourdfpy pulls in trimesh (and lxml): imported here, when a URDF is read, not with the model package
-    import yourdfpy  # noqa: PLC0415
-
+    if path.is_dir():
+        raise InputError(str(path), None, "expected a URDF file, got a folder")
     if not path.is_file():
         raise InputError(str(path), None, "no such file (expected a URDF)")
     # yourdfpy recovers from broken XML (a truncated file loads as its first half): check it is well formed first
@@ -313,6 +312,9 @@ def _parse_urdf(path: Path):
         raise InputError(str(path), None, f"not a valid URDF: {exc}") from None
     if root.tag != "robot":
         raise InputError(str(path), None, f"not a valid URDF: the top element is <{root.tag}>, not <robot>")
+    # yourdfpy pulls in trimesh (and lxml): imported here, when a URDF is read, not with the model package
+    import yourdfpy  # noqa: PLC0415
+
     try:
         return yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False,
                                   load_collision_meshes=False).robot
@@ -383,6 +385,11 @@ def load_urdf(path: str | Path, sidecar: str | Path | None = None) -> Robot:
     node = Node(load_yaml(side), str(side))
     links = {lk.name: lk for lk in urdf.links}
     joints = {jt.name: jt for jt in urdf.joints}
+    for what, items, named in (("link", urdf.links, links), ("joint", urdf.joints, joints)):
+        if len(named) != len(items):
+            names = [x.name for x in items]
+            twice = next(n for i, n in enumerate(names) if n in names[:i])
+            raise InputError(ufile, f"{what} {twice!r}", f"{what} names must be unique")
     for jt in urdf.joints:
         if jt.type not in (*MOVING, "fixed"):
             raise InputError(ufile, f"joint {jt.name!r}", f"a {jt.type} joint is not supported (revolute, "
@@ -392,7 +399,12 @@ def load_urdf(path: str | Path, sidecar: str | Path | None = None) -> Robot:
                              "is a coordinate of its own)")
         if jt.parent not in links or jt.child not in links:
             raise InputError(ufile, f"joint {jt.name!r}", "names a link the URDF does not have")
-    parent_joint = {jt.child: jt for jt in urdf.joints}
+    parent_joint = {}
+    for jt in urdf.joints:
+        if jt.child in parent_joint:
+            raise InputError(ufile, f"joint {jt.name!r}", f"link {jt.child!r} is the child of two joints "
+                             f"({parent_joint[jt.child].name!r} too): a URDF is a tree")
+        parent_joint[jt.child] = jt
     children: dict[str, list] = {name: [] for name in links}
     for jt in urdf.joints:
         children[jt.parent].append(jt)
@@ -404,6 +416,8 @@ def load_urdf(path: str | Path, sidecar: str | Path | None = None) -> Robot:
     def chain(tip: str) -> list:
         out, at = [], tip
         while at != root:
+            if at not in parent_joint or len(out) > len(links):
+                raise InputError(ufile, f"link {tip!r}", f"is not connected to the root link {root!r}")
             jt = parent_joint[at]
             out.append(jt)
             at = jt.parent

@@ -397,6 +397,21 @@ def test_general_yaml_joint_equals_the_urdf_joint(tmp_path):
     assert "__moving" not in text and text.count("<joint ") == 4
 
 
+def test_joint_general_constructor_equals_the_yaml_joint():
+    from crabster_plan.model.robot import Joint, Node, _parse_robot, rpy_matrix
+
+    robot = _parse_robot(Node(_general_yaml(), "general.yaml"), Path("general.yaml"), 0)
+    for (name, jtype, xyz, rpy, axis), joint in zip(GENERAL, robot.leg().joints, strict=True):
+        made = Joint.general(name, jtype, xyz, rpy=[a * DEG for a in rpy], axis=axis, segments=joint.segments,
+                             inertia=joint.inertia, limits=joint.limits)
+        assert made == joint
+        R = rpy_matrix(*(a * DEG for a in rpy))
+        assert Joint.general(name, jtype, xyz, rotation=R, axis=axis, segments=joint.segments,
+                             inertia=joint.inertia, limits=joint.limits) == joint
+    with pytest.raises(ValueError, match="non-zero"):
+        Joint.general("j", axis=(0, 0, 0))
+
+
 def test_general_yaml_form_against_the_numpy_reference():
     """A general chain through the CasADi model and the independent numpy strips (own chain, scipy rotations)."""
     from crabster_plan.model.reference import fluid_torque_strips
@@ -513,6 +528,11 @@ BAD_URDF = [  # (what, edit of the URDF text or of the sidecar dict, file: "urdf
      "links.l3.segments[0].to_m", "3 numbers"),
     ("unknown_tip", lambda s: s["legs"][0].update(tip_link="toe"), "sidecar", "legs[0].tip_link", "no link 'toe'"),
     ("missing_sidecar", None, "sidecar", None, "missing"),
+    ("not_a_tree", lambda t: _edit(t, '<link name="foot"/>', '<link name="foot"/><joint name="loop" type="fixed">'
+     '<parent link="l1"/><child link="foot"/></joint>'), "urdf", "joint 'loop'", "a URDF is a tree"),
+    ("duplicate_link", lambda t: _edit(t, '<link name="foot"/>', '<link name="foot"/><link name="foot"/>'), "urdf",
+     "link 'foot'", "unique"),
+    ("not_robot", lambda t: "<sdf><model/></sdf>", "urdf", None, "not <robot>"),
     ("joint_on_no_leg", lambda t: _edit(t, '<link name="foot"/>', '<link name="foot"/><joint name="toe" '
      'type="revolute"><parent link="l2"/><child link="toe"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" '
      'effort="1" velocity="1"/></joint><link name="toe"/>'), "urdf", "joint 'toe'", "on no leg"),
