@@ -289,6 +289,9 @@ class Fluid:
     current: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [m/s], world frame
 
 
+JOINT_ID_SEP = "__"  # between a leg's name and its joint's in robot-wide joint names (Robot.joint_ids)
+
+
 @dataclass(frozen=True)
 class Robot:
     name: str
@@ -298,6 +301,16 @@ class Robot:
     description: str = ""
     file: str | None = None
     body: Body | None = None
+
+    def joint_ids(self, leg_name: str) -> tuple[str, ...]:
+        """The robot-wide names of leg ``leg_name``'s joints, as the URDF export and the ROS 2 / MCAP trajectories
+        name them (one rule, so a controller loaded with the exported URDF knows the exported trajectories'
+        joints): the joint's own name on a one-leg robot, else ``<leg>__<joint>`` (``rear_left__hip_yaw``: a
+        ``/`` is not a valid name in every tool, and the double underscore splits back into leg and joint)."""
+        leg = self.leg(leg_name)
+        if len(self.legs) == 1:
+            return leg.joint_names
+        return tuple(f"{leg.name}{JOINT_ID_SEP}{j}" for j in leg.joint_names)
 
     def leg(self, name: str | None = None) -> Leg:
         """The leg called ``name``; without a name, the only leg (error if the robot has several)."""

@@ -62,6 +62,7 @@ from crabster_plan.io.schema import Node, load_yaml
 from crabster_plan.model.constants import DEG
 from crabster_plan.model.inertia import link_inertia
 from crabster_plan.model.robot import (
+    JOINT_ID_SEP,
     RPM,
     Body,
     Coefficient,
@@ -83,7 +84,7 @@ from crabster_plan.model.robot import (
 )
 
 UNLIMITED = 1e30  # effort / velocity / position bound written for "no limit" (URDF requires a number)
-SEP = "__"  # leg prefix separator of joint and link names
+SEP = JOINT_ID_SEP  # leg prefix separator of joint and link names (one rule with Robot.joint_ids)
 BASE_LINK = "base_link"
 
 

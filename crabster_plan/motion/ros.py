@@ -16,9 +16,10 @@ Everything is SI as ROS expects (REP 103): nothing is converted, the trajectory 
 package) rounded to the nearest nanosecond; rounding is monotone, and a running maximum keeps it from ever
 going backwards where two samples lie within half a nanosecond.
 
-Joint names (:func:`controller_joint_names`): the robot's own joint names where they are unique across its legs
-(a one-leg robot), else ``<leg>_<joint>`` for every joint of the robot (``rear_left_hip_yaw``), so that a
-message for several legs names each joint once and the same joint has the same name in every output.
+Joint names (:func:`controller_joint_names`): those of the robot's URDF export (``crabster-plan urdf``), so that a
+controller configured from that URDF knows them: the joint's own name on a one-leg robot, else
+``<leg>__<joint>`` for every joint of the robot (``rear_left__hip_yaw``); a message for several legs names each
+joint once and the same joint has the same name in every output.
 
 The MCAP file holds one message on the topic :func:`topic_of` (``/<robot>/joint_trajectory``) with log and
 publish time 0 and the schema text in the form rosbag2 records (the top-level definition, then each dependency
@@ -124,12 +125,9 @@ def joined(parts: list[JointTrajectoryMessage], note: str = "") -> JointTrajecto
 
 
 def controller_joint_names(robot, leg_name: str) -> tuple[str, ...]:
-    """The names a controller knows the joints of leg ``leg_name`` of ``robot`` by (see the module docstring)."""
-    names = [j.name for lg in robot.legs for j in lg.joints]
-    leg = robot.leg(leg_name)
-    if len(set(names)) == len(names):
-        return leg.joint_names
-    return tuple(f"{leg.name}_{j}" for j in leg.joint_names)
+    """The names a controller knows the joints of leg ``leg_name`` of ``robot`` by: the exported URDF's
+    (:meth:`~crabster_plan.model.robot.Robot.joint_ids`)."""
+    return robot.joint_ids(leg_name)
 
 
 def topic_of(robot_name: str) -> str:

@@ -26,7 +26,8 @@ actuator); a common stroke period is the longest of the legs'.
 **Outputs** (atomic): ``stroke.csv`` / ``stroke.npz`` (``stroke_UNVERIFIED.*`` when verification fails) with
 the joints, torques, per-leg force history, body speed and electrical power over one period; ``stroke.ros2.yaml``
 / ``stroke.mcap``: one period of every leg's joints as one ROS 2 ``JointTrajectory`` (joints named
-``<leg>_<joint>`` on a robot with several legs, :func:`~crabster_plan.motion.ros.controller_joint_names`);
+``<leg>__<joint>`` on a robot with several legs, as its URDF export names them:
+:func:`~crabster_plan.motion.ros.controller_joint_names`);
 ``stroke.json``; ``retimed/<leg>/retimed.*``; the ``formats`` asked for (``--format``, default CSV, NPZ and
 JSON); figures ``thrust.png``, ``angle_of_attack.png``, ``joints.png``, ``postures.png``.
 """

@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import hashlib
 import math
+import xml.etree.ElementTree as ET
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -22,6 +23,7 @@ from mcap_ros2.decoder import DecoderFactory
 
 from crabster_plan.cli import main
 from crabster_plan.model.robot import load_robot
+from crabster_plan.model.urdf import to_urdf
 from crabster_plan.motion.export import message_of, write_trajectory
 from crabster_plan.motion.ros import (
     JointTrajectoryMessage,
@@ -221,8 +223,12 @@ def test_joint_names_are_the_robots_or_prefixed_by_the_leg():
     robot = load_robot(ROBOTS / "cr6000.yaml")
     names = [n for leg in robot.legs for n in controller_joint_names(robot, leg.name)]
     assert len(set(names)) == len(names) == sum(leg.dof for leg in robot.legs)
-    assert controller_joint_names(robot, "rear_left") == tuple(f"rear_left_{j}" for j in robot.leg("rear_left")
+    assert controller_joint_names(robot, "rear_left") == tuple(f"rear_left__{j}" for j in robot.leg("rear_left")
                                                                 .joint_names)
+    # a controller configured from the URDF export knows the trajectories' joints by the same names
+    root = ET.fromstring(to_urdf(robot))
+    moving = {j.get("name") for j in root.iter("joint") if j.get("type") != "fixed"}
+    assert set(names) == moving
     assert topic_of("cr6000") == "/cr6000/joint_trajectory" and topic_of("9 legs-v2") == "/_9_legs_v2/joint_trajectory"
 
 
@@ -236,7 +242,7 @@ def test_multi_leg_stroke_is_one_message_with_unique_names():
               for k in ("q", "qd", "qdd", "tau")}
     msg = stroke_message(problem, StrokeMotion(t, arrays["q"], arrays["qd"], arrays["qdd"], np.zeros(t.size)),
                          arrays["tau"])
-    want = [f"{sl.name}_{j}" for sl in problem.legs for j in problem.robot.leg(sl.name).joint_names]
+    want = [f"{sl.name}__{j}" for sl in problem.legs for j in problem.robot.leg(sl.name).joint_names]
     assert list(msg.joint_names) == want and len(set(want)) == len(want) == 16
     doc = yaml.safe_load(yaml_text(msg))
     assert doc["joint_names"] == want
