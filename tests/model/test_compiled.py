@@ -161,8 +161,10 @@ def test_a_warm_load_by_source_key_skips_the_graph_and_gives_the_same_values(cac
     h = cm.compile_by_source(key, lambda: build(3.0))
     assert built == [3.0]  # loaded by the reference file, not built again
     x = np.array([0.3, -1.2, 2.5])
-    want = np.sin(x) * 3.0 + x @ x
-    np.testing.assert_array_equal(np.asarray(g(x)).ravel(), want)
+    # the closed form to rounding (numpy's own sin may differ from the C library's by an ulp on some CPUs),
+    # CasADi's virtual machine on the same C library bit for bit
+    np.testing.assert_allclose(np.asarray(g(x)).ravel(), np.sin(x) * 3.0 + x @ x, rtol=1e-15, atol=0)
+    np.testing.assert_array_equal(np.asarray(g(x)).ravel(), np.asarray(small_function("by_source", 3.0)(x)).ravel())
     np.testing.assert_array_equal(np.asarray(h(x)).ravel(), np.asarray(g(x)).ravel())
     # another model description is another key: built, never served the first library
     other = cm.source_key("test function", ("model", 4.0))
