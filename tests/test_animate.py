@@ -134,9 +134,9 @@ def test_progress_on_a_pipe_is_a_line_per_quarter(tmp_path, capsys):
     assert main(["animate", str(REAR), "-o", str(tmp_path / "a.gif"), "--frames", "8"]) == 0
     err = capsys.readouterr().err
     assert "\r" not in err  # no tqdm bar redrawn on a pipe
-    lines = [ln for ln in err.splitlines() if "frames" in ln]
-    assert lines == ["rear_leg_swing: evaluating the exact model at 8 frames", "rear_leg_swing: drawing 8 frames",
-                     *(f"rear_leg_swing: drawing: {k}/8 frames" for k in (2, 4, 6, 8))]
+    lines = [ln.rsplit("  ", 1)[0] for ln in err.splitlines() if "frame" in ln]  # the elapsed time cut off
+    assert lines == ["rear_leg_swing: evaluating the exact model at 8 frames",
+                     *(f"rear_leg_swing: drawing: [{k}/8] frame {k}" for k in (2, 4, 6, 8))]
 
 
 def _one_error(capsys) -> str:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +18,7 @@ from crabster_plan.commands.common import check_count, check_output_file, find_p
 from crabster_plan.io.atomic import phase
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.frames import Frames
+from crabster_plan.io.progress import ProgressBar
 from crabster_plan.motion.trajectory import Trajectory
 from crabster_plan.plan.export import load_warm_start
 from crabster_plan.plan.problem import load_problem
@@ -51,8 +51,10 @@ def cmd_animate(args) -> int:
 
     from crabster_plan.io.animation import write_animation
 
-    with _Progress(frames.count, f"{frames.title}: drawing", not args.quiet) as bar:
-        write_animation(frames, out, fps=args.fps, progress=bar.update)
+    # when piped, a line at each quarter: a line per frame would flood a log
+    with ProgressBar(frames.count, f"{frames.title}: drawing", unit="frame", show=not args.quiet,
+                     piped_lines=4) as bar:
+        write_animation(frames, out, fps=args.fps, progress=lambda k: bar.update(f"frame {k + 1}"))
     print(f"wrote {out}")
     return 0
 
@@ -101,34 +103,3 @@ def _record(path: Path) -> dict:
     if not isinstance(meta, dict):
         raise InputError(str(path), None, "expected the record crabster-plan writes (a JSON object)")
     return meta
-
-
-class _Progress:
-    """Frames drawn: a tqdm bar on a terminal; on a pipe one line at each quarter (tqdm's bar would be a line per
-    redraw)."""
-
-    def __init__(self, total: int, label: str, show: bool) -> None:
-        self.total, self.label, self.show = total, label, show
-        self.bar = None
-        self.next_quarter = 1
-        if show and sys.stderr.isatty():
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, desc=label, unit="frame", file=sys.stderr, dynamic_ncols=True)
-        elif show:
-            phase(f"{label} {total} frames")
-
-    def update(self, k: int) -> None:
-        if self.bar is not None:
-            self.bar.update(1)
-        elif self.show and (k + 1) * 4 >= self.next_quarter * self.total:
-            while (k + 1) * 4 >= self.next_quarter * self.total and self.next_quarter <= 4:
-                self.next_quarter += 1
-            phase(f"{self.label}: {k + 1}/{self.total} frames")
-
-    def __enter__(self) -> _Progress:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        if self.bar is not None:
-            self.bar.close()
