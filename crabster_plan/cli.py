@@ -107,6 +107,14 @@ def build_parser() -> argparse.ArgumentParser:
     va.add_argument("problems", nargs="+", help="problem YAML files")
     va.set_defaults(run="crabster_plan.commands.validate:cmd_validate")
 
+    sc = sub.add_parser("schema", help="the problem-file reference: every key of a kind with its type, unit, "
+                        "default and meaning, generated from the readers that validate the files")
+    sc.add_argument("kinds", nargs="*", help="kinds to print (default: all): plan, stroke, postures, leg_postures, "
+                    "stance, campaign, robot")
+    sc.add_argument("--markdown", metavar="FILE", help="write the Markdown reference (docs/problem-files.md) to FILE "
+                    "(- for standard output) instead")
+    sc.set_defaults(run="crabster_plan.commands.schema:cmd_schema")
+
     pl = sub.add_parser("plot", help="redraw the figures of a solve output folder")
     pl.add_argument("folder", help="output folder of crabster-plan solve")
     pl.add_argument("--problem", help="redraw with this problem file (default: the one the folder was solved from, "

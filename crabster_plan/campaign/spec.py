@@ -111,16 +111,16 @@ class Case:
     label: str = field(default="")
 
 
-def _value_list(node: Node, key: str) -> tuple:
-    v = node.raw(key)
+def _value_list(node: Node, key: str, doc: str = "", default_doc: str | None = None) -> tuple:
+    v = node.raw(key, form="non-empty list of values", doc=doc, default_doc=default_doc)
     if not isinstance(v, list) or not v:
         raise node.error(f"expected a non-empty list of values, got {_describe(v)}", key)
     return tuple(v)
 
 
-def _range(node: Node, key: str) -> tuple[float, float]:
-    r = node.child(key)
-    lo, hi = r.vector("range", 2)
+def _range(node: Node, key: str, doc: str = "") -> tuple[float, float]:
+    r = node.child(key, doc=doc)
+    lo, hi = r.vector("range", 2, doc="[lo, hi]: sampled uniformly (random sampling)")
     if not lo < hi:
         raise InputError(node.file, f"{r.key_path('range')}", f"expected lo < hi, got [{lo:g}, {hi:g}]")
     r.finish()
@@ -128,7 +128,8 @@ def _range(node: Node, key: str) -> tuple[float, float]:
 
 
 def _parameter(node: Node, name: str, random: bool) -> Parameter:
-    key = node.string("key")
+    key = node.string("key", doc="the dotted key path the parameter sets in the base problem (robot.: in its "
+                      "robot file; list elements by index or name), e.g. fluid.current_m_s")
     parts = tuple(p for p in key.split("."))
     if not parts or any(p == "" for p in parts):
         raise node.error(f"expected a dotted key path such as fluid.current_m_s, got {key!r}", "key")
@@ -140,10 +141,12 @@ def _parameter(node: Node, name: str, random: bool) -> Parameter:
     if node.has("speed_m_s") or node.has("bearing_deg"):
         axes = []
         for k in ("speed_m_s", "bearing_deg"):
+            what = "current speeds" if k == "speed_m_s" else "bearings the water comes from (0 from ahead)"
             if random:
-                axes.append(Axis(f"{name}.{k}", None, _range(node, k)))
+                axes.append(Axis(f"{name}.{k}", None, _range(node, k, doc=f"{what}: a range (random sampling)")))
             else:
-                vals = _value_list(node, k)
+                vals = _value_list(node, k, doc=f"{what} (a current vector set from speed and bearing)",
+                                   default_doc="instead of values, with the other")
                 for i, v in enumerate(vals):
                     if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
                         raise InputError(node.file, f"{node.key_path(k)}[{i}]",
@@ -153,7 +156,9 @@ def _parameter(node: Node, name: str, random: bool) -> Parameter:
                 axes.append(Axis(f"{name}.{k}", vals, None))
         form = "speed_bearing"
     else:
-        axes = [Axis(name, None, _range(node, "values")) if random else Axis(name, _value_list(node, "values"), None)]
+        axes = [Axis(name, None, _range(node, "values", doc="a range (random sampling)")) if random else
+                Axis(name, _value_list(node, "values", doc="the values the key takes (grid, zip)",
+                                       default_doc="values or speed_m_s and bearing_deg"), None)]
         form = "value"
     node.finish()
     return Parameter(name, key, scope, path, form, tuple(axes))
@@ -163,14 +168,15 @@ def load_campaign(path: str | Path) -> Campaign:
     """Read and check a campaign file (every key; the cases are checked by :func:`expand`)."""
     path = Path(path)
     node = Node(load_yaml(path), str(path))
-    kind = node.string("kind")
+    kind = node.string("kind", form="campaign", doc="the problem kind")
     if kind != "campaign":
         raise node.error(f"expected kind: campaign, got {kind!r}", "kind")
-    name = node.string("name")
+    name = node.string("name", doc="the campaign's name (a file name)")
     if not name or any(c in name for c in "/\\") or name.startswith("."):
         raise node.error(f"expected a name usable as a file name, got {name!r}", "name")
-    description = node.string("description", "")
-    base_rel = node.string("base")
+    description = node.string("description", "", doc="free text")
+    base_rel = node.string("base", doc="the base problem file (plan, stroke or posture kind), relative to this "
+                           "file")
     base = path.parent / base_rel
     if not base.is_file():
         raise node.error(f"expected a problem file, {base} does not exist", "base")
@@ -185,13 +191,14 @@ def load_campaign(path: str | Path) -> Campaign:
 
     if base_kind not in KINDS:
         raise node.error(f"a base problem of kind {base_kind!r}: campaigns run the kinds {', '.join(KINDS)}", "base")
-    samp = node.raw("sampling", "grid")
+    samp = node.raw("sampling", "grid", form="grid, zip or a mapping", doc="grid: every combination of the "
+                    "parameters' values; zip: the i-th values together; {random: ...}: random samples of ranges")
     samples = seed = None
     if isinstance(samp, dict):
-        sn = node.child("sampling")
-        rn = sn.child("random")
-        samples = rn.integer("samples", min=1, max=MAX_CASES)
-        seed = rn.integer("seed", 0, min=0)
+        sn = node.child("sampling", doc="random sampling")
+        rn = sn.child("random", doc="random samples of the parameters' ranges")
+        samples = rn.integer("samples", min=1, max=MAX_CASES, doc="number of cases")
+        seed = rn.integer("seed", 0, min=0, doc="random seed")
         rn.finish()
         sn.finish()
         sampling = "random"
@@ -200,10 +207,12 @@ def load_campaign(path: str | Path) -> Campaign:
     else:
         raise node.error(f"expected grid, zip or {{random: {{samples: N, seed: S}}}}, got {_describe(samp)}",
                          "sampling")
-    pn = node.child("parameters")
+    pn = node.child("parameters", doc="the parameters, by a name you choose (a column of the results)")
     if not pn.data:
         raise pn.error("expected at least one parameter")
-    params = tuple(_parameter(pn.child(k), str(k), sampling == "random") for k in list(pn.data))
+    params = tuple(_parameter(pn.child(k, name="<parameter name>", doc="one parameter: key, and values or "
+                                        "speed_m_s and bearing_deg"), str(k), sampling == "random")
+                   for k in list(pn.data))
     pn.finish()
     axes = [a for p in params for a in p.axes]
     names = [a.name for a in axes]
@@ -218,7 +227,8 @@ def load_campaign(path: str | Path) -> Campaign:
         if len(set(lens.values())) > 1:
             raise node.error("zip sampling needs lists of one length; got "
                              + ", ".join(f"{k}: {v}" for k, v in lens.items()), "parameters")
-    warm = node.raw("warm_start", None)
+    warm = node.raw("warm_start", None, form="an axis name", doc="continue each case from the previous one along "
+                    "this grid or zip axis (plans only)")
     if warm is not None:
         if base_kind != "plan":
             raise node.error(f"warm-start chaining is available for plan problems (the base is a {base_kind})",
@@ -226,19 +236,21 @@ def load_campaign(path: str | Path) -> Campaign:
         if sampling == "random" or warm not in names:
             raise node.error(f"expected the name of a grid or zip axis ({', '.join(names)}), got {_describe(warm)}",
                              "warm_start")
-    co = node.child("case_outputs", {})
-    plots, retime = co.boolean("plots", False), co.boolean("retime", True)
+    co = node.child("case_outputs", {}, doc="what each case writes")
+    plots = co.boolean("plots", False, doc="each case's figures")
+    retime = co.boolean("retime", True, doc="retime each case's trajectory for the actuators")
     co.finish()
     known = KINDS[base_kind].metrics
-    sn = node.child("summary", {})
-    metrics = sn.raw("metrics", list(KINDS[base_kind].default_metrics))
+    sn = node.child("summary", {}, doc="the campaign's summary")
+    metrics = sn.raw("metrics", list(KINDS[base_kind].default_metrics), form="list of metric names",
+                     default_doc="the base kind's", doc="columns of the summary (the base kind's metrics)")
     if not isinstance(metrics, list) or not metrics:
         raise sn.error(f"expected a list of metrics of {', '.join(known)}, got {_describe(metrics)}", "metrics")
     metrics = tuple(metrics)
     for i, m in enumerate(metrics):
         if m not in known:
             raise InputError(str(path), f"summary.metrics[{i}]", f"expected one of {', '.join(known)}, got {m!r}")
-    pareto = sn.raw("pareto", None)
+    pareto = sn.raw("pareto", None, form="two metric names", doc="draw the Pareto front of these two metrics")
     if pareto is not None:
         if not (isinstance(pareto, list) and len(pareto) == 2 and all(m in known for m in pareto)
                 and pareto[0] != pareto[1]):

@@ -8,10 +8,14 @@ instead of silently falling back to a default.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import difflib
 import math
 import re
-from collections.abc import Iterable, Mapping
+import sys
+from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -155,12 +159,87 @@ def load_yaml(path: str | Path) -> Any:
         loader.dispose()
 
 
-class Node:
-    """A YAML mapping together with the file it came from and its key path."""
+# -- recording: the problem-file reference is what the readers themselves ask for ----------------------------
 
-    def __init__(self, data: Any, file: str | None, path: str = "") -> None:
+@dataclass(frozen=True)
+class Field:
+    """One accessor call seen while :func:`recording`: the ``file`` read, the generalised key ``path`` (list
+    indices as ``[]``, keys a user names as ``<name>``), the value's ``form`` (``number > 0``, ``one of a, b``,
+    ...), its ``default`` as the reader passed it (``required``, ``optional`` or the value), the ``unit`` and the
+    ``doc`` (its meaning) given at the call; ``site`` the call (``module.py:line``, relative to the package), so
+    a test can check that the examples reach every accessor call of the readers."""
+
+    file: str | None
+    path: str
+    form: str
+    default: str
+    unit: str
+    doc: str
+    site: str = ""
+
+
+_PACKAGE = Path(__file__).resolve().parents[1]
+_RECORD: contextvars.ContextVar[list[Field] | None] = contextvars.ContextVar("crabster_plan_schema_record",
+                                                                            default=None)
+
+
+@contextlib.contextmanager
+def recording() -> Iterator[list[Field]]:
+    """Record every accessor call of every :class:`Node` read inside the block (the reference generator runs a
+    kind's own reader over example files with this on, so its keys, forms, defaults and bounds are the ones the
+    reader validates)."""
+    fields: list[Field] = []
+    token = _RECORD.set(fields)
+    try:
+        yield fields
+    finally:
+        _RECORD.reset(token)
+
+
+# Units from a key's suffix (longest first); ``unit=`` at the call overrides.
+_UNITS = (("_kg_m3", "kg/m^3"), ("_kg_m2", "kg m^2"), ("_N_m_A", "N m/A"), ("_N_m", "N m"), ("_m_s2", "m/s^2"),
+          ("_m_s", "m/s"), ("_deg_s", "deg/s"), ("_rad_s", "rad/s"), ("_m3", "m^3"), ("_m2", "m^2"),
+          ("_deg", "deg"), ("_rad", "rad"), ("_kg", "kg"), ("_rpm", "rpm"), ("_ohm", "ohm"), ("_W", "W"),
+          ("_N", "N"), ("_m", "m"), ("_s", "s"))
+
+
+def unit_of(key: str) -> str:
+    """The unit a key's suffix names (``current_m_s`` -> ``m/s``), or ``""``."""
+    return next((u for suffix, u in _UNITS if key.endswith(suffix)), "")
+
+
+def _bounds(min: float | None, max: float | None, positive: bool = False) -> str:
+    """``" > 0"``, ``" >= 1"``, ``" in (0, 1]"``, ``" <= 9"`` or ``""``."""
+    lo = ("(", 0.0) if positive and (min is None or min <= 0) else ("[", min) if min is not None else None
+    if lo is not None and max is not None:
+        return f" in {lo[0]}{lo[1]:g}, {max:g}]"
+    if lo is not None:
+        return " > 0" if lo[0] == "(" else f" >= {lo[1]:g}"
+    return f" <= {max:g}" if max is not None else ""
+
+
+def _shown(value: Any) -> str:
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_shown(v) for v in value) + "]"
+    if isinstance(value, dict) and not value:
+        return "{}"
+    if isinstance(value, str):
+        return repr(value) if value == "" else value
+    return str(value)
+
+
+class Node:
+    """A YAML mapping together with the file it came from and its key path (``pattern``: that path as the
+    reference shows it, list indices as ``[]`` and keys a user names as ``<name>``)."""
+
+    def __init__(self, data: Any, file: str | None, path: str = "", pattern: str | None = None) -> None:
         self.file = file
         self.path = path
+        self.pattern = re.sub(r"\[\d+\]", "[]", path) if pattern is None else pattern
         self.data: dict = {}
         self._used: set[str] = set()
         self._known: set[str] = set()  # keys the parser asked about with has() (optional keys)
@@ -195,12 +274,38 @@ class Node:
                 return str(k), close[0]
         return None
 
+    def _pattern_of(self, key: str) -> str:
+        return f"{self.pattern}.{key}" if self.pattern else key
+
+    def _note(self, key: str, form: str, default: Any, doc: str, unit: str | None, default_doc: str | None,
+              name: str | None = None) -> None:
+        """Record one accessor call while :func:`recording` is on (the accessors call it only then, so reading a
+        file builds no reference text). A key without a default that the reader asked about with :meth:`has`
+        first is optional (read only when given)."""
+        fields = _RECORD.get()
+        if fields is None:
+            return
+        if default_doc is not None:
+            shown = default_doc
+        elif default is _MISSING:
+            shown = "optional" if key in self._known else "required"
+        elif default is None or form == "mapping":
+            shown = "optional"
+        else:
+            shown = _shown(default)
+        label = name or key
+        frame = sys._getframe(2)  # the reader's call of the accessor (_note <- accessor <- reader)
+        caller = Path(frame.f_code.co_filename).resolve()
+        site = f"{caller.relative_to(_PACKAGE) if caller.is_relative_to(_PACKAGE) else caller}:{frame.f_lineno}"
+        fields.append(Field(self.file, self._pattern_of(label), form, shown,
+                            unit_of(label) if unit is None else unit, doc, site))
+
     # -- access --------------------------------------------------------------------------------------
     def has(self, key: str) -> bool:
         self._known.add(key)
         return key in self.data
 
-    def raw(self, key: str, default: Any = _MISSING) -> Any:
+    def _get(self, key: str, default: Any = _MISSING) -> Any:
         self._used.add(key)
         if key not in self.data:
             if default is _MISSING:
@@ -208,49 +313,81 @@ class Node:
             return default
         return self.data[key]
 
-    def child(self, key: str, default: Any = _MISSING) -> Node | None:
-        value = self.raw(key, default)
+    def raw(self, key: str, default: Any = _MISSING, *, doc: str = "", form: str = "any", unit: str | None = None,
+            default_doc: str | None = None, name: str | None = None) -> Any:
+        """The value as parsed (the caller checks it); ``form`` says what it may be, for the reference."""
+        if _RECORD.get() is not None:
+            self._note(key, form, default, doc, unit, default_doc, name)
+        return self._get(key, default)
+
+    def child(self, key: str, default: Any = _MISSING, *, doc: str = "", name: str | None = None,
+              default_doc: str | None = None) -> Node | None:
+        """The mapping under ``key``; ``name`` (e.g. ``<leg name>``) stands for a key the user chooses."""
+        if _RECORD.get() is not None:
+            self._note(key, "mapping", default, doc, "", default_doc, name)
+        value = self._get(key, default)
         if value is None and default is None:
             return None
-        return Node(value, self.file, self.key_path(key))
+        return Node(value, self.file, self.key_path(key), self._pattern_of(name or key))
 
-    def children(self, key: str, min_len: int = 1) -> list[Node]:
-        value = self.raw(key)
+    def children(self, key: str, min_len: int = 1, *, doc: str = "") -> list[Node]:
+        if _RECORD.get() is not None:
+            self._note(key, f"list of >= {min_len} mappings", _MISSING, doc, "", None)
+        value = self._get(key)
         if not isinstance(value, list) or len(value) < min_len:
             raise self.error(f"expected a list of at least {min_len} mapping(s), got {_describe(value)}", key)
-        return [Node(v, self.file, f"{self.key_path(key)}[{i}]") for i, v in enumerate(value)]
+        return [Node(v, self.file, f"{self.key_path(key)}[{i}]", f"{self._pattern_of(key)}[]")
+                for i, v in enumerate(value)]
 
-    def string(self, key: str, default: Any = _MISSING, choices: Iterable[str] | None = None) -> str:
-        value = self.raw(key, default)
+    def string(self, key: str, default: Any = _MISSING, choices: Iterable[str] | None = None, *, doc: str = "",
+               default_doc: str | None = None, name: str | None = None, form: str | None = None) -> str:
+        """A string (among ``choices``); ``form`` describes choices that come from the file (``a leg's name``)."""
+        choices = None if choices is None else list(choices)
+        if _RECORD.get() is not None:
+            self._note(key, form or ("string" if choices is None else "one of " + ", ".join(choices)), default, doc,
+                       "", default_doc, name)
+        value = self._get(key, default)
         if not isinstance(value, str):
             raise self.error(f"expected a string, got {_describe(value)}", key)
-        if choices is not None:
-            choices = list(choices)
-            if value not in choices:
-                hint = _suggest(value, choices)
-                raise self.error(f"expected one of {', '.join(choices)}, got {value!r}{hint}", key)
+        if choices is not None and value not in choices:
+            hint = _suggest(value, choices)
+            raise self.error(f"expected one of {', '.join(choices)}, got {value!r}{hint}", key)
         return value
 
     def number(self, key: str, default: Any = _MISSING, *, min: float | None = None,
-               max: float | None = None, positive: bool = False, why: str = "") -> float:
-        value = self.raw(key, default)
+               max: float | None = None, positive: bool = False, why: str = "", doc: str = "",
+               unit: str | None = None, default_doc: str | None = None, name: str | None = None) -> float:
+        if _RECORD.get() is not None:
+            self._note(key, "number" + _bounds(min, max, positive), default, doc, unit, default_doc, name)
+        value = self._get(key, default)
         return check_number(value, self.file, self.key_path(key), min=min, max=max, positive=positive, why=why)
 
     def integer(self, key: str, default: Any = _MISSING, *, min: int | None = None, max: int | None = None,
-                why: str = "") -> int:
+                why: str = "", doc: str = "", default_doc: str | None = None) -> int:
         """An integer in ``[min, max]``; ``why`` (e.g. the memory a larger value needs) is added to the message."""
-        value = self.raw(key, default)
+        if _RECORD.get() is not None:
+            self._note(key, "integer" + _bounds(min, max), default, doc, "", default_doc)
+        value = self._get(key, default)
         return check_integer(value, self.file, self.key_path(key), min=min, max=max, why=why)
 
-    def boolean(self, key: str, default: Any = _MISSING) -> bool:
-        value = self.raw(key, default)
+    def boolean(self, key: str, default: Any = _MISSING, *, doc: str = "") -> bool:
+        if _RECORD.get() is not None:
+            self._note(key, "boolean", default, doc, "", None)
+        value = self._get(key, default)
         if not isinstance(value, bool):
             raise self.error(f"expected true or false, got {_describe(value)}", key)
         return value
 
     def vector(self, key: str, length: int, default: Any = _MISSING, *, min: float | None = None,
-               positive: bool = False) -> tuple[float, ...]:
-        value = self.raw(key, default)
+               positive: bool = False, doc: str = "", unit: str | None = None, default_doc: str | None = None,
+               per: str | None = None) -> tuple[float, ...]:
+        """A list of ``length`` numbers; ``per`` (e.g. ``joint``) names what there is one of, for the reference,
+        when the length follows from the robot."""
+        if _RECORD.get() is not None:
+            bounds = _bounds(min, None, positive)
+            form = f"list of numbers{bounds}, one per {per}" if per else f"list of {length} numbers{bounds}"
+            self._note(key, form, default, doc, unit, default_doc)
+        value = self._get(key, default)
         path = self.key_path(key)
         if not isinstance(value, list | tuple) or len(value) != length:
             raise InputError(self.file, path, f"expected a list of {length} numbers, got {_describe(value)}")

@@ -195,18 +195,23 @@ def parse_environment(node: Node, robot: Robot) -> tuple[Robot, Environment]:
     """The ``fluid`` block (``density_kg_m3``, ``current_m_s`` world frame; overrides the robot file's) and the
     ``body`` block (attitude ``rpy_deg``, ``gravity_m_s2``) of a problem file: the robot with its fluid
     replaced, and the :class:`Environment` (MODEL.md §1, §6)."""
-    fl = node.child("fluid", None)
+    fl = node.child("fluid", None, doc="the water (overrides the robot file's fluid)")
     profile = CurrentProfile()
     if fl is not None:
-        robot = dataclasses.replace(robot, fluid=Fluid(fl.number("density_kg_m3", robot.fluid.density, positive=True),
-                                                       fl.vector("current_m_s", 3, robot.fluid.current)))
-        profile = parse_profile(fl.child("profile", None))
+        density = fl.number("density_kg_m3", robot.fluid.density, positive=True, doc="water density",
+                            default_doc="the robot file's")
+        current = fl.vector("current_m_s", 3, robot.fluid.current, default_doc="the robot file's",
+                            doc="current, world frame (at the profile's reference height)")
+        robot = dataclasses.replace(robot, fluid=Fluid(density, current))
+        profile = parse_profile(fl.child("profile", None, doc="the current's profile over the seabed "
+                                         "(default uniform)"))
         fl.finish()
     rpy, g = (0.0, 0.0, 0.0), G0
-    body = node.child("body", None)
+    body = node.child("body", None, doc="the body's attitude")
     if body is not None:
-        rpy = body.vector("rpy_deg", 3, rpy)
-        g = body.number("gravity_m_s2", G0, min=0.0)
+        rpy = body.vector("rpy_deg", 3, rpy, doc="roll, pitch, yaw of the body in the world (fixed-axis x-y-z); "
+                          "rotates the current and gravity into the body frame")
+        g = body.number("gravity_m_s2", G0, min=0.0, doc="gravitational acceleration")
         body.finish()
     return robot, dataclasses.replace(Environment.of_robot(robot, rpy, g), profile=profile)
 
@@ -224,15 +229,19 @@ def parse_profile(node: Node | None) -> CurrentProfile:
     (power law), ``roughness_m`` (log law, below the reference height)."""
     if node is None:
         return CurrentProfile()
-    kind = node.string("kind", choices=PROFILE_KINDS)
+    kind = node.string("kind", choices=PROFILE_KINDS, doc="uniform, power law (u ~ z^exponent) or log law "
+                       "(u ~ ln(z/roughness)), scaled to the current at the reference height")
     if kind == "uniform":
         node.finish()
         return CurrentProfile()
-    h_ref = node.number("reference_height_m", 1.0, positive=True)
+    h_ref = node.number("reference_height_m", 1.0, positive=True, doc="height above the seabed where the "
+                        "current is current_m_s")
     exponent, z0 = 1.0 / 7.0, 0.01
     if kind == "power_law":
-        exponent = node.number("exponent", exponent, positive=True, max=1.0)
+        exponent = node.number("exponent", exponent, positive=True, max=1.0, doc="power-law exponent",
+                               default_doc="1/7")
     else:
-        z0 = node.number("roughness_m", z0, positive=True, max=h_ref / 1.5)
+        z0 = node.number("roughness_m", z0, positive=True, max=h_ref / 1.5, doc="log-law roughness length "
+                         "(at most reference_height_m / 1.5)")
     node.finish()
     return CurrentProfile(kind, h_ref, exponent, z0)

@@ -292,19 +292,20 @@ def load_robot(path: str | Path) -> Robot:
 
 
 def _parse_robot(node: Node, path: Path, depth: int) -> Robot:
-    name = node.string("name")
-    source = node.string("source", "")
-    description = node.string("description", "")
-    fluid_node = node.child("fluid", None)
+    name = node.string("name", doc="the robot's name")
+    source = node.string("source", "", doc="where the data come from (free text)")
+    description = node.string("description", "", doc="free text")
+    fluid_node = node.child("fluid", None, doc="the water the robot is in (problems may override it)")
     fluid = Fluid()
     if fluid_node is not None:
-        fluid = Fluid(density=fluid_node.number("density_kg_m3", 1025.0, positive=True),
-                      current=fluid_node.vector("current_m_s", 3, (0.0, 0.0, 0.0)))
+        fluid = Fluid(density=fluid_node.number("density_kg_m3", 1025.0, positive=True, doc="water density"),
+                      current=fluid_node.vector("current_m_s", 3, (0.0, 0.0, 0.0), doc="current, world frame"))
         fluid_node.finish()
-    body_node = node.child("body", None)
+    body_node = node.child("body", None, doc="the body the legs hang from (needed by stance problems and strokes "
+                           "that move the body)")
     body = _parse_body(body_node) if body_node is not None else None
     legs = []
-    for leg_node in node.children("legs"):
+    for leg_node in node.children("legs", doc="the legs, each a serial chain from the body"):
         legs.append(_parse_leg(leg_node, path, depth))
     names = [leg.name for leg in legs]
     for i, n in enumerate(names):
@@ -316,25 +317,30 @@ def _parse_robot(node: Node, path: Path, depth: int) -> Robot:
 
 
 def _parse_body(node: Node) -> Body:
-    size = node.vector("size_m", 3, positive=True)
-    centre = node.vector("centre_of_pressure_m", 3, (0.0, 0.0, 0.0))
-    com = node.vector("centre_of_mass_m", 3, (0.0, 0.0, 0.0))
-    body = Body(mass=node.number("mass_kg", positive=True), com=com,
-                volume=node.number("volume_m3", 0.0, min=0.0),
-                cob=node.vector("centre_of_buoyancy_m", 3, com),
-                size=size, drag_coefficients=node.vector("drag_coefficients", 3, min=0.0),
-                added_mass=node.vector("added_mass_kg", 3, (0.0, 0.0, 0.0), min=0.0),
+    size = node.vector("size_m", 3, positive=True, doc="box lengths along body x, y, z (projected areas of the "
+                       "drag)")
+    centre = node.vector("centre_of_pressure_m", 3, (0.0, 0.0, 0.0), doc="where the body's drag acts, body frame")
+    com = node.vector("centre_of_mass_m", 3, (0.0, 0.0, 0.0), doc="body frame")
+    body = Body(mass=node.number("mass_kg", positive=True, doc="the body's mass (without the legs)"), com=com,
+                volume=node.number("volume_m3", 0.0, min=0.0, doc="displaced volume (buoyancy rho V g)"),
+                cob=node.vector("centre_of_buoyancy_m", 3, com, default_doc="centre_of_mass_m",
+                                doc="body frame"),
+                size=size, drag_coefficients=node.vector("drag_coefficients", 3, min=0.0,
+                                                         doc="drag coefficients along body x, y, z"),
+                added_mass=node.vector("added_mass_kg", 3, (0.0, 0.0, 0.0), min=0.0,
+                                       doc="added mass along body x, y, z (translation)"),
                 centre_of_pressure=centre)
     node.finish()
     return body
 
 
 def _parse_base(node: Node) -> tuple[tuple[float, float, float], tuple[tuple[float, ...], ...]]:
-    base = node.child("base", None)
+    base = node.child("base", None, doc="the leg's base frame on the body")
     if base is None:
         return (0.0, 0.0, 0.0), tuple(map(tuple, np.eye(3)))
-    xyz = base.vector("xyz_m", 3, (0.0, 0.0, 0.0))
-    rpy = base.vector("rpy_deg", 3, (0.0, 0.0, 0.0))
+    xyz = base.vector("xyz_m", 3, (0.0, 0.0, 0.0), doc="origin of the leg base, body frame")
+    rpy = base.vector("rpy_deg", 3, (0.0, 0.0, 0.0), doc="orientation of the leg base (body <- base, "
+                      "fixed-axis roll-pitch-yaw)")
     base.finish()
     R = rpy_matrix(*(a * DEG for a in rpy))
     return xyz, tuple(map(tuple, R))
@@ -344,17 +350,19 @@ def _parse_leg(node: Node, path: Path, depth: int) -> Leg:
     if node.has("file"):
         if depth > 0:
             raise node.error("a leg included from another file cannot include a file itself", "file")
-        ref = path.parent / node.string("file")
+        ref = path.parent / node.string("file", doc="a robot file with one leg to include (relative to this "
+                                        "file); then only name and base may be given here")
         inner = _parse_robot(Node(load_yaml(ref), str(ref)), ref, depth + 1)
         if len(inner.legs) != 1:
             raise node.error(f"{ref} must hold exactly one leg, it holds {len(inner.legs)}", "file")
         xyz, R = _parse_base(node)
-        name = node.string("name", inner.legs[0].name)
+        name = node.string("name", inner.legs[0].name, default_doc="the included leg's name",
+                           doc="the leg's name")
         node.finish()
         return Leg(name=name, joints=inner.legs[0].joints, base_xyz=xyz, base_rotation=R)
-    name = node.string("name")
+    name = node.string("name", doc="the leg's name (unique)")
     xyz, R = _parse_base(node)
-    joints = tuple(_parse_joint(j) for j in node.children("joints"))
+    joints = tuple(_parse_joint(j) for j in node.children("joints", doc="the joints from the base outwards"))
     jn = [j.name for j in joints]
     for i, n in enumerate(jn):
         if n in jn[:i]:
@@ -365,20 +373,24 @@ def _parse_leg(node: Node, path: Path, depth: int) -> Leg:
 
 
 def _parse_joint(node: Node) -> Joint:
-    name = node.string("name")
-    jtype = node.string("type", "revolute", choices=("revolute", "prismatic"))
-    dh = node.child("dh")
+    name = node.string("name", doc="the joint's name (unique in the leg)")
+    jtype = node.string("type", "revolute", choices=("revolute", "prismatic"), doc="joint type")
+    dh = node.child("dh", doc="the joint's Denavit-Hartenberg row, A = Rz(theta + q) Tz(d) Tx(a) Rx(alpha) "
+                    "(docs/model.md §1)")
     if not isinstance(dh.data, dict) or len(dh.data) == 0:
         raise node.error("expected a DH row with theta_deg, d_m, a_m, alpha_deg", "dh")
-    theta = dh.number("theta_deg", 0.0) * DEG
-    d = dh.number("d_m", 0.0)
-    a = dh.number("a_m", 0.0, min=0.0)
-    alpha = dh.number("alpha_deg", 0.0) * DEG
+    theta = dh.number("theta_deg", 0.0, doc="joint-angle offset about z_(j-1)") * DEG
+    d = dh.number("d_m", 0.0, doc="offset along z_(j-1)")
+    a = dh.number("a_m", 0.0, min=0.0, doc="link length along x_j")
+    alpha = dh.number("alpha_deg", 0.0, doc="twist about x_j") * DEG
     dh.finish()
-    link = node.child("link")
-    segments = tuple(_parse_segment(s) for s in link.children("segments", min_len=0))
+    link = node.child("link", doc="the link the joint moves: hydrodynamic segments and rigid-body data")
+    segments = tuple(_parse_segment(s) for s in link.children("segments", min_len=0, doc="straight pieces of "
+                                                                     "the link, each with a cross-section (strip "
+                                                                     "theory)"))
     inertia = None
-    material_density = link.number("material_density_kg_m3", None, positive=True) if link.has(
+    material_density = link.number("material_density_kg_m3", None, positive=True, doc="the segments are solid "
+                                   "of this density (instead of mass_kg)") if link.has(
         "material_density_kg_m3") else None
     if link.has("mass_kg"):
         inertia = _parse_inertia(link)
@@ -387,8 +399,10 @@ def _parse_joint(node: Node) -> Joint:
     if inertia is not None and material_density is not None:
         raise link.error("give either mass_kg (with com_m, inertia_kg_m2) or material_density_kg_m3, not both",
                          "material_density_kg_m3")
-    volume = link.number("volume_m3", None, min=0.0) if link.has("volume_m3") else None
-    cob = link.vector("cob_m", 3) if link.has("cob_m") else None
+    volume = link.number("volume_m3", None, min=0.0, doc="displaced volume (default: the segments' solids)"
+                         ) if link.has("volume_m3") else None
+    cob = link.vector("cob_m", 3, doc="centre of buoyancy, frame j (default: the segments' solids)"
+                      ) if link.has("cob_m") else None
     if inertia is not None and (volume is not None or cob is not None):
         inertia = Inertia(inertia.mass, inertia.com, inertia.inertia, volume, cob)
     elif volume is not None or cob is not None:
@@ -396,8 +410,8 @@ def _parse_joint(node: Node) -> Joint:
         # buoyancy override the segment solids
         inertia = Inertia(0.0, (0.0, 0.0, 0.0), ((0.0,) * 3,) * 3, volume, cob)
     link.finish()
-    limits = _parse_limits(node.child("limits", None), jtype)
-    act_node = node.child("actuator", None)
+    limits = _parse_limits(node.child("limits", None, doc="joint position, speed and torque limits"), jtype)
+    act_node = node.child("actuator", None, doc="the motor and gearbox (torque-speed envelope, power)")
     actuator = _parse_actuator(act_node) if act_node is not None else None
     node.finish()
     return Joint(name=name, type=jtype, theta=theta, d=d, a=a, alpha=alpha, segments=segments,
@@ -405,15 +419,18 @@ def _parse_joint(node: Node) -> Joint:
 
 
 def _parse_inertia(link: Node) -> Inertia:
-    mass = link.number("mass_kg", min=0.0)
-    com = link.vector("com_m", 3, (0.0, 0.0, 0.0))
-    raw = link.raw("inertia_kg_m2", [0.0, 0.0, 0.0])
+    mass = link.number("mass_kg", min=0.0, doc="the link's mass (with com_m, inertia_kg_m2)")
+    com = link.vector("com_m", 3, (0.0, 0.0, 0.0), doc="centre of mass, frame j")
+    # peeked for its form (has(): a near miss is still named), read as a vector below
+    raw = link.data["inertia_kg_m2"] if link.has("inertia_kg_m2") else [0.0, 0.0, 0.0]
     key = link.key_path("inertia_kg_m2")
     if isinstance(raw, list) and len(raw) == 3 and not isinstance(raw[0], list):
-        vals = link.vector("inertia_kg_m2", 3, min=0.0)
+        vals = link.vector("inertia_kg_m2", 3, (0.0, 0.0, 0.0), min=0.0, doc="[Ixx, Iyy, Izz] about the centre "
+                           "of mass, frame j axes")
         I = np.diag(vals)
     elif isinstance(raw, list) and len(raw) == 6:
-        ixx, iyy, izz, ixy, ixz, iyz = link.vector("inertia_kg_m2", 6)
+        ixx, iyy, izz, ixy, ixz, iyz = link.vector("inertia_kg_m2", 6, default_doc="the 3-number form",
+                                                   doc="or the full tensor [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]")
         I = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
     else:
         raise InputError(link.file, key, "expected [Ixx, Iyy, Izz] or [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] in kg m^2 "
@@ -435,11 +452,16 @@ def _parse_limits(node: Node | None, jtype: str) -> Limits:
     ang = jtype == "revolute"
     scale = DEG if ang else 1.0
     unit = "deg" if ang else "m"
-    lower = node.number(f"lower_{unit}", None) if node.has(f"lower_{unit}") else None
-    upper = node.number(f"upper_{unit}", None) if node.has(f"upper_{unit}") else None
-    vel = node.number(f"velocity_{unit}_s", None, positive=True) if node.has(f"velocity_{unit}_s") else None
+    kind = "revolute" if ang else "prismatic"
+    lower = node.number(f"lower_{unit}", None, doc=f"lower position limit ({kind})") if node.has(
+        f"lower_{unit}") else None
+    upper = node.number(f"upper_{unit}", None, doc=f"upper position limit ({kind})") if node.has(
+        f"upper_{unit}") else None
+    vel = node.number(f"velocity_{unit}_s", None, positive=True, doc=f"speed limit ({kind}; the actuator's "
+                      "no-load speed also bounds it)") if node.has(f"velocity_{unit}_s") else None
     tq_key = "torque_N_m" if ang else "force_N"
-    tq = node.number(tq_key, None, positive=True) if node.has(tq_key) else None
+    tq = node.number(tq_key, None, positive=True, doc=f"torque (force) limit ({kind}; the actuator's peak "
+                     "also bounds it)") if node.has(tq_key) else None
     if lower is not None and upper is not None and lower >= upper:
         raise node.error(f"expected lower < upper, got {lower:g} >= {upper:g}", f"upper_{unit}")
     node.finish()
@@ -451,43 +473,55 @@ RPM = 2 * math.pi / 60.0
 
 
 def _parse_actuator(node: Node) -> Actuator:
-    peak = node.number("motor_peak_torque_N_m", positive=True)
-    cont = node.number("motor_continuous_torque_N_m", positive=True)
+    peak = node.number("motor_peak_torque_N_m", positive=True, doc="motor peak torque (before the gearbox)")
+    cont = node.number("motor_continuous_torque_N_m", positive=True, doc="motor continuous (rated) torque")
     if cont > peak:
         raise node.error(f"expected continuous torque <= peak torque ({peak:g}), got {cont:g}",
                          "motor_continuous_torque_N_m")
-    stall = node.number("motor_stall_torque_N_m", peak, positive=True)
+    stall = node.number("motor_stall_torque_N_m", peak, positive=True, default_doc="motor_peak_torque_N_m",
+                        doc="torque at zero speed of the linear torque-speed line")
     if stall < peak:
         raise node.error(f"expected stall torque >= peak torque ({peak:g}), got {stall:g}", "motor_stall_torque_N_m")
-    kt = node.number("torque_constant_N_m_A", None, positive=True) if node.has("torque_constant_N_m_A") else None
-    R = node.number("winding_resistance_ohm", None, positive=True) if node.has("winding_resistance_ohm") else None
-    act = Actuator(gear_ratio=node.number("gear_ratio", positive=True),
-                   efficiency=node.number("efficiency", 1.0, positive=True, max=1.0),
+    kt = node.number("torque_constant_N_m_A", None, positive=True, doc="motor torque constant (with the "
+                     "resistance: copper losses in the electrical power)") if node.has("torque_constant_N_m_A") \
+        else None
+    R = node.number("winding_resistance_ohm", None, positive=True, doc="motor winding resistance"
+                    ) if node.has("winding_resistance_ohm") else None
+    act = Actuator(gear_ratio=node.number("gear_ratio", positive=True, doc="motor turns per joint turn"),
+                   efficiency=node.number("efficiency", 1.0, positive=True, max=1.0, doc="gearbox efficiency"),
                    peak_torque=peak, continuous_torque=cont,
-                   no_load_speed=node.number("motor_no_load_speed_rpm", positive=True) * RPM,
+                   no_load_speed=node.number("motor_no_load_speed_rpm", positive=True,
+                                             doc="motor speed at zero torque") * RPM,
                    stall_torque=stall, torque_constant=kt, resistance=R,
-                   regeneration=node.boolean("regeneration", True))
+                   regeneration=node.boolean("regeneration", True, doc="the drive recovers braking power "
+                                             "(false: negative mechanical power costs nothing back)"))
     node.finish()
     return act
 
 
 def _parse_coefficient(node: Node, default_model: str) -> Coefficient:
-    model = node.string("model", default_model, choices=("constant", "cylinder", "flat_plate", "table"))
+    model = node.string("model", default_model, choices=("constant", "cylinder", "flat_plate", "table"),
+                        default_doc="cylinder (circle), flat_plate", doc="how the coefficient depends on the "
+                        "angle of attack sigma (docs/model.md §2, §4)")
     if model == "constant":
-        c = Coefficient("constant", value=node.number("C", min=0.0))
+        c = Coefficient("constant", value=node.number("C", min=0.0, doc="the coefficient (model: constant)"))
     elif model == "cylinder":
-        c = Coefficient("constant", value=node.number("C", 1.2, min=0.0))
+        c = Coefficient("constant", value=node.number("C", 1.2, min=0.0, doc="the coefficient (model: cylinder)"))
     elif model == "flat_plate":
-        c = Coefficient("flat_plate", value=node.number("C_N", 1.98, min=0.0))
+        c = Coefficient("flat_plate", value=node.number("C_N", 1.98, min=0.0, unit="", doc="normal-force "
+                                                        "coefficient of the flat plate (model: flat_plate)"))
     else:
-        sig = node.raw("sigma_deg")
-        vals = node.raw("C")
+        # peeked for the lengths (has(): a near miss such as sigma_dg is still named), read as vectors below
+        sig = node.data["sigma_deg"] if node.has("sigma_deg") else None
+        vals = node.data["C"] if node.has("C") else None
         if not isinstance(sig, list) or not isinstance(vals, list) or len(sig) != len(vals) or len(sig) < 3:
             raise node.error("expected lists sigma_deg and C of the same length (at least 3)", "C")
         n = len(sig)
-        sigma = node.vector("sigma_deg", n)
-        values = node.vector("C", n)
-        period = node.number("period_deg", 180.0, positive=True)
+        sigma = node.vector("sigma_deg", n, per="table entry", default_doc="required (table)",
+                            doc="angles of attack of the table (model: table)")
+        values = node.vector("C", n, per="table entry", default_doc="required (table)",
+                             doc="coefficients at sigma_deg (model: table)")
+        period = node.number("period_deg", 180.0, positive=True, doc="period of the table in sigma (model: table)")
         ratio = 360.0 / period
         if abs(ratio - round(ratio)) > 1e-9:
             raise node.error(f"expected 360/period to be a whole number, got {period:g}", "period_deg")
@@ -499,23 +533,25 @@ def _parse_coefficient(node: Node, default_model: str) -> Coefficient:
 
 
 def _parse_segment(node: Node) -> Segment:
-    start = node.vector("from_m", 3)
-    end = node.vector("to_m", 3)
+    start = node.vector("from_m", 3, doc="segment start, frame j")
+    end = node.vector("to_m", 3, doc="segment end, frame j")
     length = math.dist(start, end)
     if length <= 1e-9:
         raise node.error(f"expected a segment of positive length, from_m and to_m are {length:g} m apart", "to_m")
     axis = np.subtract(end, start) / length
-    sec = node.child("section")
-    shape = sec.string("shape", choices=("circle", "ellipse", "flat"))
+    sec = node.child("section", doc="the cross-section (docs/model.md §2)")
+    shape = sec.string("shape", choices=("circle", "ellipse", "flat"), doc="cross-section shape")
     if shape == "circle":
-        major = minor = sec.number("diameter_m", positive=True)
+        major = minor = sec.number("diameter_m", positive=True, doc="diameter (circle)")
     else:
-        major = sec.number("major_m", positive=True)
-        minor = sec.number("minor_m", positive=True)
+        major = sec.number("major_m", positive=True, doc="major axis (width) of the section")
+        minor = sec.number("minor_m", positive=True, doc="minor axis (thickness), <= major_m")
         if minor > major:
             raise sec.error(f"expected minor_m <= major_m, got {minor:g} > {major:g}", "minor_m")
-    ref_name = sec.string("major_ref", _default_ref(axis), choices=("x", "y", "z"))
-    sigma0 = sec.number("sigma0_deg", 0.0) * DEG
+    ref_name = sec.string("major_ref", _default_ref(axis), choices=("x", "y", "z"), default_doc="y (z for a "
+                          "segment along y)", doc="frame-j axis the major axis is measured from")
+    sigma0 = sec.number("sigma0_deg", 0.0, doc="angle of the major axis from major_ref about the segment "
+                        "(paper eq. (21))") * DEG
     ref = np.array(AXES[ref_name])
     ref_n = ref - axis * (axis @ ref)
     if np.linalg.norm(ref_n) < 1e-6:
@@ -524,17 +560,19 @@ def _parse_segment(node: Node) -> Segment:
     ref_n /= np.linalg.norm(ref_n)
     # Rodrigues rotation of the reference direction by sigma_0 about the segment axis (eq. (21)).
     m = ref_n * math.cos(sigma0) + np.cross(axis, ref_n) * math.sin(sigma0)
-    ca_ = sec.number("added_mass_coefficient", 1.0, min=0.0)
+    ca_ = sec.number("added_mass_coefficient", 1.0, min=0.0, doc="added-mass coefficient C_a")
     sec.finish()
 
-    drag_node = node.child("drag", None)
+    drag_node = node.child("drag", None, doc="drag coefficient (default: C_D 1.2 for a circle; required "
+                           "otherwise)")
     if drag_node is None:
         if shape != "circle":
             raise node.error("a non-circular section needs a drag model (e.g. model: flat_plate)", "drag")
         drag = Coefficient("constant", value=1.2)
         drag_width = major
     else:
-        drag_width = drag_node.number("d_ref_m", major, positive=True)
+        drag_width = drag_node.number("d_ref_m", major, positive=True, default_doc="the major axis",
+                                      doc="reference width of the coefficient")
         drag = _parse_coefficient(drag_node, "cylinder" if shape == "circle" else "flat_plate")
     lift, lift_width = _optional_coefficient(node, "lift", shape, major, "lift")
     if shape == "circle" and drag.model not in ("constant",):
@@ -551,12 +589,13 @@ def _optional_coefficient(node: Node, key: str, shape: str, major: float, what: 
                           ) -> tuple[Coefficient | None, float]:
     """A section's optional ``lift`` or ``moment`` block: its coefficient (default ``flat_plate``) and reference
     width ``d_ref_m`` (default the major axis); a circular section has neither, by symmetry."""
-    sub = node.child(key, None)
+    sub = node.child(key, None, doc=f"{what} coefficient (non-circular sections)")
     if sub is None:
         return None, major
     if shape == "circle":
         raise sub.error(f"a circular section has no {what} by symmetry; remove {key}")
-    width = sub.number("d_ref_m", major, positive=True)
+    width = sub.number("d_ref_m", major, positive=True, default_doc="the major axis",
+                       doc="reference width of the coefficient")
     return _parse_coefficient(sub, "flat_plate"), width
 
 

@@ -31,17 +31,21 @@ NLP_QUADRATURE = Quadrature("gauss", 3)
 def parse_solver(node: Node) -> tuple[float, Quadrature, dict]:
     """The ``solver`` block of an optimisation problem file: speed smoothing ``eps`` [m/s] (default 0.01), the
     NLP's strip quadrature (default :data:`NLP_QUADRATURE`) and IPOPT options, checked against IPOPT's own list."""
-    sv = node.child("solver", None)
+    sv = node.child("solver", None, doc="NLP options")
     eps, quad, ipopt = 0.01, NLP_QUADRATURE, {}
     if sv is not None:
-        eps = sv.number("smoothing_eps_m_s", eps, positive=True)
-        qn = sv.child("quadrature", None)
+        eps = sv.number("smoothing_eps_m_s", eps, positive=True, doc="speed smoothing of |v| in the NLP's drag "
+                        "(verification uses the exact model)")
+        qn = sv.child("quadrature", None, doc="the NLP's strip quadrature along each segment")
         if qn is not None:
-            quad = Quadrature(qn.string("method", NLP_QUADRATURE.method, choices=QUADRATURES),
+            quad = Quadrature(qn.string("method", NLP_QUADRATURE.method, choices=QUADRATURES,
+                                        doc="quadrature rule along the segment"),
                               qn.integer("n", NLP_QUADRATURE.n, min=1, max=MAX_QUADRATURE_POINTS,
-                                         why="points per segment"))
+                                         why="points per segment", doc="points (or strips) per segment"))
             qn.finish()
-        ipopt = check_ipopt_options(sv.raw("ipopt", {}), sv.file, sv.key_path("ipopt"))
+        ipopt = check_ipopt_options(sv.raw("ipopt", {}, form="mapping of IPOPT options",
+                                           doc="IPOPT options by name (checked against IPOPT's list), e.g. "
+                                           "max_iter, tol"), sv.file, sv.key_path("ipopt"))
         sv.finish()
     return eps, quad, ipopt
 
@@ -54,14 +58,18 @@ def parse_horizon(node: Node, name: str) -> Horizon:
     if node.has(fixed_key) == node.has(name):
         raise node.error(f"expected exactly one of {fixed_key} (fixed) or {name}: {{min_s, max_s}} (free)")
     if node.has(fixed_key):
-        return Horizon(node.number(fixed_key, positive=True, max=MAX_DURATION_S), None, name)
-    b = node.child(name)
+        return Horizon(node.number(fixed_key, positive=True, max=MAX_DURATION_S,
+                                   doc=f"fixed {name}; give {fixed_key} or {name}"), None, name)
+    b = node.child(name, doc=f"free {name}: the solver chooses it within [min_s, max_s]")
     if b.has(fixed_key) == (b.has("min_s") or b.has("max_s")):
         raise b.error(f"expected either {fixed_key} (fixed) or min_s and max_s (free)")
     if b.has(fixed_key):
-        h = Horizon(b.number(fixed_key, positive=True, max=MAX_DURATION_S), None, name)
+        h = Horizon(b.number(fixed_key, positive=True, max=MAX_DURATION_S,
+                             doc=f"fixed {name} (the same as {fixed_key} one level up)"), None, name)
     else:
-        lo, hi = b.number("min_s", positive=True), b.number("max_s", positive=True, max=MAX_DURATION_S)
+        lo = b.number("min_s", positive=True, default_doc="required (free)", doc=f"shortest {name}")
+        hi = b.number("max_s", positive=True, max=MAX_DURATION_S, default_doc="required (free)",
+                      doc=f"longest {name}")
         if lo >= hi:
             raise b.error(f"expected min_s < max_s, got {lo:g} >= {hi:g}", "max_s")
         h = Horizon(None, (lo, hi), name)
@@ -78,15 +86,17 @@ def parse_transcription(node: Node, intervals: int, min_intervals: int, schemes:
     (``joints`` x intervals) is capped before anything is allocated. Returns ``(scheme, degree, intervals,
     key)`` with ``key`` the name of the intervals' source (``transcription.intervals`` or ``--intervals``) for
     later messages."""
-    tr = node.child("transcription", None)
+    tr = node.child("transcription", None, doc="the collocation grid")
     scheme, degree = "hermite_simpson", None
     why = "larger grids need many GB of memory"
     if tr is not None:
-        scheme = tr.string("scheme", scheme, choices=schemes)
+        scheme = tr.string("scheme", scheme, choices=schemes, doc="collocation scheme")
         if tr.has("degree") and scheme != "radau":
             raise tr.error(f"degree applies to the radau scheme only, not {scheme}", "degree")
-        degree = tr.integer("degree", 3, min=1, max=MAX_RADAU_DEGREE) if scheme == "radau" else None
-        intervals = tr.integer("intervals", intervals, min=min_intervals, max=MAX_INTERVALS, why=why)
+        degree = tr.integer("degree", 3, min=1, max=MAX_RADAU_DEGREE,
+                            doc="collocation points per interval (radau only)") if scheme == "radau" else None
+        intervals = tr.integer("intervals", intervals, min=min_intervals, max=MAX_INTERVALS, why=why,
+                               doc="collocation intervals (--intervals overrides)")
         tr.finish()
     key = "transcription.intervals"
     if override is not None:
@@ -110,17 +120,21 @@ class Verify:
 def parse_verify(node: Node, drift: bool) -> Verify:
     """The ``verify`` block (:class:`Verify`); ``drift`` admits the drift keys (plans: ``state_drift_deg``,
     ``drift_horizon_s``)."""
-    vf = node.child("verify", None)
+    vf = node.child("verify", None, doc="tolerances of the verification against the exact model")
     v = Verify()
     if vf is None:
         return v
     kw = {}
     if drift:
-        kw["state_drift_tol"] = vf.number("state_drift_deg", 0.5, positive=True) * DEG
-        kw["drift_horizon"] = vf.number("drift_horizon_s", 0.1, positive=True)
-    kw["limit_tol"] = vf.number("limit_tolerance", v.limit_tol, min=0.0)
+        kw["state_drift_tol"] = vf.number("state_drift_deg", 0.5, positive=True, doc="largest drift of the "
+                                          "simulated joint angles from the plan over a restart window") * DEG
+        kw["drift_horizon"] = vf.number("drift_horizon_s", 0.1, positive=True,
+                                        doc="restart window of the forward simulation")
+    kw["limit_tol"] = vf.number("limit_tolerance", v.limit_tol, min=0.0,
+                                doc="relative slack on the limits on the fine grid")
     kw["samples_per_interval"] = vf.integer("samples_per_interval", v.samples_per_interval, min=1,
-                                            max=MAX_SAMPLES_PER_INTERVAL)
+                                            max=MAX_SAMPLES_PER_INTERVAL,
+                                            doc="fine-grid samples per collocation interval")
     vf.finish()
     return Verify(**kw)
 
@@ -141,18 +155,20 @@ class Seabed:
 def parse_seabed(constraints: Node | None, points: bool = False, near_bed: bool = False) -> Seabed | None:
     """The ``seabed`` block of a ``constraints`` node (None without one); ``points`` admits ``points: all|foot``,
     ``near_bed`` the ``near_bed_speed: {band_m, max_normal_speed_m_s}`` block."""
-    sb = constraints.child("seabed", None) if constraints is not None else None
+    sb = constraints.child("seabed", None, doc="a seabed plane the leg stays above") if constraints is not None \
+        else None
     if sb is None:
         return None
-    z = sb.number("z_m")
-    clearance = sb.number("clearance_m", 0.0, min=0.0)
-    pts = sb.string("points", "all", choices=("all", "foot")) if points else "all"
+    z = sb.number("z_m", doc="height of the seabed plane, body frame (negative: below the body)")
+    clearance = sb.number("clearance_m", 0.0, min=0.0, doc="least height of the checked leg points above it")
+    pts = sb.string("points", "all", choices=("all", "foot"),
+                    doc="checked points: all segment ends, or the foot only") if points else "all"
     band = vmax = None
     if near_bed:
-        ns = sb.child("near_bed_speed", None)
+        ns = sb.child("near_bed_speed", None, doc="bound the speed towards the bed of leg points near it")
         if ns is not None:
-            band = ns.number("band_m", positive=True)
-            vmax = ns.number("max_normal_speed_m_s", positive=True)
+            band = ns.number("band_m", positive=True, doc="height above the bed where the bound applies")
+            vmax = ns.number("max_normal_speed_m_s", positive=True, doc="largest speed normal to the bed")
             ns.finish()
     sb.finish()
     return Seabed(z, clearance, pts, band, vmax)
@@ -188,24 +204,29 @@ def parse_bounds(node: Node, legs: tuple[Leg, ...], overrides: bool, speed_margi
     ``actuator_limits`` (false drops them) and the tighter ``velocity_deg_s``, ``torque_N_m`` per joint (degrees
     for revolute joints, metres for prismatic ones)."""
     out = {leg.name: leg_limits(leg) for leg in legs}
-    bn = node.child("bounds", None)
+    bn = node.child("bounds", None, doc="the joint, speed and torque bounds over the robot file's limits")
     if bn is None:
         return out
-    tm = bn.number("torque_margin", 1.0, positive=True, max=1.0)
-    sm = bn.number("speed_margin", 1.0, positive=True, max=1.0) if speed_margin else 1.0
+    tm = bn.number("torque_margin", 1.0, positive=True, max=1.0, doc="fraction of the torque limits the NLP "
+                   "enforces at its points (verification uses the full limits)")
+    sm = bn.number("speed_margin", 1.0, positive=True, max=1.0, doc="fraction of the speed limits the NLP "
+                   "enforces") if speed_margin else 1.0
     for leg in legs:
         b = out[leg.name]
         lower, upper, vel, tq, n = b.lower, b.upper, b.velocity, b.torque, leg.dof
         if overrides:
-            if not bn.boolean("joint_limits", True):
+            if not bn.boolean("joint_limits", True, doc="enforce the robot file's joint position limits"):
                 lower, upper = np.full(n, -np.inf), np.full(n, np.inf)
-            if not bn.boolean("actuator_limits", True):
+            if not bn.boolean("actuator_limits", True, doc="enforce the robot file's speed and torque limits"):
                 vel, tq = np.full(n, np.inf), np.full(n, np.inf)
             if bn.has("velocity_deg_s"):
                 sc = np.array([DEG if j.type == "revolute" else 1.0 for j in leg.joints])
-                vel = np.minimum(vel, np.array(bn.vector("velocity_deg_s", n, positive=True)) * sc)
+                vel = np.minimum(vel, np.array(bn.vector("velocity_deg_s", n, positive=True, per="joint",
+                                                         unit="deg/s (m/s: prismatic)",
+                                                         doc="tighter joint speed bounds")) * sc)
             if bn.has("torque_N_m"):
-                tq = np.minimum(tq, np.array(bn.vector("torque_N_m", n, positive=True)))
+                tq = np.minimum(tq, np.array(bn.vector("torque_N_m", n, positive=True, per="joint",
+                                                       unit="N m (N: prismatic)", doc="tighter torque bounds")))
         out[leg.name] = JointBounds(lower, upper, vel, tq, tm, sm)
     bn.finish()
     return out

@@ -2,7 +2,8 @@
 
 A problem names a robot file and a leg, may override the fluid, sets the body attitude (hence the gravity
 direction in the body frame), and describes the task, bounds, path constraints, objective, transcription,
-solver options, verification tolerances and outputs. See ``problems/rear_leg_swing.yaml`` for every key.
+solver options, verification tolerances and outputs. Every key: ``docs/problem-files.md`` (``crabster-plan schema
+plan``, generated from this reader's ``doc=`` texts).
 """
 
 from __future__ import annotations
@@ -99,7 +100,7 @@ class PlanProblem:
         return self.duration is None
 
 
-def _joint_vector(node: Node, key: str, n: int, scale, **kw) -> np.ndarray:
+def _joint_vector(node: Node, key: str, n: int, scale, **kw) -> np.ndarray:  # kw: Node.vector's
     return np.array(node.vector(key, n, **kw)) * scale
 
 
@@ -110,14 +111,18 @@ def _waypoint(node: Node, leg: Leg, via: bool = False) -> Waypoint:
         raise node.error("expected exactly one of q_deg (joint angles) or foot_m (foot position, body frame)")
     # q_deg: degrees for revolute joints, metres for prismatic ones
     scale = np.array([DEG if j.type == "revolute" else 1.0 for j in leg.joints])
-    q = tuple(_joint_vector(node, "q_deg", n, scale)) if has_q else None
-    foot = node.vector("foot_m", 3) if has_foot else None
+    q = tuple(_joint_vector(node, "q_deg", n, scale, per="joint", unit="deg (m: prismatic)",
+                            doc="joint positions; give q_deg or foot_m")) if has_q else None
+    foot = node.vector("foot_m", 3, doc="foot position, body frame (solved for a posture within the limits); "
+                       "give q_deg or foot_m") if has_foot else None
     time = frac = None
     if via:
         if node.has("time_s") == node.has("time_fraction"):
             raise node.error("a via point needs exactly one of time_s or time_fraction")
-        time = node.number("time_s", positive=True) if node.has("time_s") else None
-        frac = node.number("time_fraction", min=0.0, max=1.0) if node.has("time_fraction") else None
+        time = node.number("time_s", positive=True, doc="time of the via point (fixed duration); a knot time: a "
+                           "multiple of duration/intervals") if node.has("time_s") else None
+        frac = node.number("time_fraction", min=0.0, max=1.0, doc="time of the via point as a fraction of the "
+                           "duration (fixed or free); a multiple of 1/intervals") if node.has("time_fraction") else None
     node.finish()
     return Waypoint(q=q, foot=foot, time=time, time_fraction=frac)
 
@@ -129,16 +134,17 @@ def load_problem(path: str | Path, intervals: int | None = None) -> PlanProblem:
     node = Node(load_yaml(path), str(path))
     raw_text = path.read_bytes()
     if node.has("kind"):
-        kind = node.raw("kind")
+        kind = node.data["kind"]
         command = "stroke" if kind == "stroke" else "postures"
         raise node.error(f"expected a planning problem (no kind key), got kind: {kind}; run it with crabster-plan "
                          f"{command}", "kind")
-    name = node.string("name")
-    node.string("description", "")
-    robot_rel = node.string("robot")
+    name = node.string("name", doc="the problem's name (output file names and titles)")
+    node.string("description", "", doc="free text")
+    robot_rel = node.string("robot", doc="robot file, relative to this file (see robot)")
     robot_path = path.parent / robot_rel
     robot = load_robot(robot_path)
-    leg_name = node.string("leg", None) if node.has("leg") else None
+    leg_name = node.string("leg", None, doc="the leg to plan (a name in the robot file); optional with one leg"
+                           ) if node.has("leg") else None
     if leg_name is None and len(robot.legs) > 1:
         raise node.error(f"the robot has several legs ({', '.join(lg.name for lg in robot.legs)}); name one",
                          "leg")
@@ -150,11 +156,12 @@ def load_problem(path: str | Path, intervals: int | None = None) -> PlanProblem:
 
     robot, environment = parse_environment(node, robot)
 
-    task = node.child("task")
-    start = _waypoint(task.child("start"), leg)
-    goal = _waypoint(task.child("goal"), leg)
-    rest = task.boolean("rest_to_rest", True)
-    via = tuple(_waypoint(v, leg, via=True) for v in task.children("via", min_len=0)) if task.has("via") else ()
+    task = node.child("task", doc="the motion: start, goal, via points, duration")
+    start = _waypoint(task.child("start", doc="start posture (at rest)"), leg)
+    goal = _waypoint(task.child("goal", doc="goal posture"), leg)
+    rest = task.boolean("rest_to_rest", True, doc="start and end at rest (zero joint speeds)")
+    via = tuple(_waypoint(v, leg, via=True) for v in task.children(
+        "via", min_len=0, doc="postures to pass through at given times")) if task.has("via") else ()
     horizon = parse_horizon(task, "duration")
     duration, bounds = horizon.fixed, horizon.bounds
     for i, v in enumerate(via):
@@ -176,7 +183,7 @@ def load_problem(path: str | Path, intervals: int | None = None) -> PlanProblem:
             raise InputError(str(path), where, f"joint {leg.joints[k].name} at {w.q[k] / DEG:g} deg is outside "
                              f"its limits [{lower[k] / DEG:g}, {upper[k] / DEG:g}] deg")
 
-    cn = node.child("constraints", None)
+    cn = node.child("constraints", None, doc="path constraints")
     seabed = parse_seabed(cn, points=True)
     seabed_z, clearance, points = (seabed.z, seabed.clearance, seabed.points) if seabed else (None, 0.0, "all")
     require_seabed(node, environment, seabed_z, "constraints.seabed.z_m")
@@ -184,10 +191,15 @@ def load_problem(path: str | Path, intervals: int | None = None) -> PlanProblem:
         cn.finish()
 
     terms = []
-    for t in node.children("objective"):
-        terms.append(ObjectiveTerm(t.string("term", choices=OBJECTIVE_TERMS),
+    for t in node.children("objective", doc="the cost: a weighted sum of terms"):
+        terms.append(ObjectiveTerm(t.string("term", choices=OBJECTIVE_TERMS,
+                                            doc="integrated over the motion: drag_energy qd.D (work of the "
+                                            "water torques, J), effort |tau|^2, electrical_energy the motors' "
+                                            "electrical power (J), acceleration |qdd/a_s|^2 (a regularization); "
+                                            "time: the duration (free duration only)"),
                                    t.number("weight", 1.0, min=0.0, max=MAX_WEIGHT,
-                                            why="weights are relative: scale the other terms down instead")))
+                                            why="weights are relative: scale the other terms down instead",
+                                            doc="relative weight of the term")))
         t.finish()
     if any(t.name == "time" for t in terms) and duration is not None:
         raise node.error("a time objective needs a free duration (task.duration: {min_s, max_s})", "objective")
@@ -211,10 +223,11 @@ def load_problem(path: str | Path, intervals: int | None = None) -> PlanProblem:
 
     vf = parse_verify(node, drift=True)
     drift, horizon, ltol, spi = vf.state_drift_tol, vf.drift_horizon, vf.limit_tol, vf.samples_per_interval
-    out = node.child("output", None)
+    out = node.child("output", None, doc="exported trajectory files")
     dt = None
     if out is not None:
-        dt = out.number("dt_s", None, positive=True) if out.has("dt_s") else None
+        dt = out.number("dt_s", None, positive=True, doc="resample the export every dt_s (default: the "
+                        "collocation points)") if out.has("dt_s") else None
         out.finish()
     node.finish()
     return PlanProblem(file=str(path), file_sha256=hashlib.sha256(raw_text).hexdigest(), name=name, robot=robot,

@@ -28,15 +28,16 @@ def problem_header(path: str | Path, kind: str, default_kind: str | None = None
     path = Path(path)
     node = Node(load_yaml(path), str(path))
     if default_kind is None:
-        node.string("kind", choices=(kind,))
+        node.string("kind", choices=(kind,), doc="the problem kind")
     else:
-        node.string("kind", default_kind, choices=(kind,))
-    return path, node, node.string("name"), node.string("description", ""), problem_robot(node, path)
+        node.string("kind", default_kind, choices=(kind,), doc="the problem kind")
+    name = node.string("name", doc="the study's name (titles)")
+    return path, node, name, node.string("description", "", doc="free text"), problem_robot(node, path)
 
 
 def problem_robot(node: Node, path: Path) -> Robot:
     """The robot file named by ``robot`` (relative to the problem file ``path``), loaded and validated."""
-    robot_path = path.parent / node.string("robot")
+    robot_path = path.parent / node.string("robot", doc="robot file, relative to this file")
     if not robot_path.is_file():
         raise node.error(f"robot file not found: {robot_path} (paths are relative to the problem file)", "robot")
     return load_robot(robot_path)
@@ -46,7 +47,8 @@ def problem_leg(node: Node, robot: Robot) -> str:
     """The leg named by ``leg``; optional when the robot has one leg."""
     legs = tuple(lg.name for lg in robot.legs)
     if node.has("leg"):
-        return node.string("leg", choices=legs)
+        return node.string("leg", choices=legs, form="a leg of the robot file", doc="the leg studied; optional "
+                           "with one leg")
     if len(legs) == 1:
         return legs[0]
     raise node.error(f"the robot has several legs ({', '.join(legs)}); name one", "leg")
@@ -61,9 +63,10 @@ def leg_model(robot: Robot, leg: str, quadrature: Quadrature) -> LegModel:
     return _LEG_MODELS[key]
 
 
-def numbers(node: Node, key: str, min_value: float | None = None) -> tuple[float, ...]:
-    """A non-empty list of numbers under ``key``, each validated (``min_value`` optional)."""
-    raw = node.raw(key)
+def numbers(node: Node, key: str, min_value: float | None = None, doc: str = "") -> tuple[float, ...]:
+    """A non-empty list of numbers under ``key``, each validated (``min_value`` optional); ``doc`` its meaning
+    for the problem-file reference."""
+    raw = node.raw(key, form="list of numbers" + ("" if min_value is None else f" >= {min_value:g}"), doc=doc)
     if not isinstance(raw, list) or not raw:
         raise node.error("expected a non-empty list of numbers", key)
     return tuple(check_number(v, node.file, f"{node.key_path(key)}[{i}]", min=min_value) for i, v in enumerate(raw))

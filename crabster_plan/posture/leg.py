@@ -50,7 +50,7 @@ import numpy as np
 from crabster_plan.io.atomic import write_text_atomic
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.jobs import run_jobs
-from crabster_plan.io.schema import Node
+from crabster_plan.io.schema import Node, check_number
 from crabster_plan.model.constants import DEG, GRAVITY
 from crabster_plan.model.environment import bearing_from
 from crabster_plan.model.hydrodynamics import QUADRATURES, RECOMMENDED, Quadrature
@@ -133,23 +133,23 @@ class LegPostureProblem:
 
 
 def _angles(node: Node, key: str, joints: tuple[str, ...], base: tuple[float, ...] | None = None,
-            scale: float = DEG) -> tuple[float, ...]:
+            scale: float = DEG, doc: str = "") -> tuple[float, ...]:
     """``{joint: value}`` -> one value per joint times ``scale`` (degrees to radians by default); joints not
-    named keep ``base`` (or 0)."""
+    named keep ``base`` (or 0). ``doc``: the block's meaning, for the problem-file reference."""
     q = list(base) if base is not None else [0.0] * len(joints)
     if not node.has(key):
         return tuple(q)
-    sub = node.child(key)
+    sub = node.child(key, doc=doc)
     for jn in list(sub.data):
         if jn not in joints:
             raise sub.error(f"no joint {jn!r} in this leg; the joints are {', '.join(joints)}", str(jn))
-        q[joints.index(jn)] = sub.number(jn) * scale
+        q[joints.index(jn)] = sub.number(jn, name="<joint name>", unit="deg", doc="the joint's angle") * scale
     sub.finish()
     return tuple(q)
 
 
 def _name(node: Node, taken: list[str]) -> str:
-    name = node.string("name")
+    name = node.string("name", doc="its name (output files; letters, digits, _ or -; unique)")
     if not NAME.match(name):
         raise node.error("expected letters, digits, '_' or '-'", "name")
     if name in taken:
@@ -162,12 +162,13 @@ def _velocity_refs(node: Node, key: str, velocities: dict[str, VelocityCase], ma
     if many:
         if not node.has(key):
             return tuple(velocities)
-        raw = node.raw(key)
+        raw = node.raw(key, form="list of velocity case names", default_doc="all cases",
+                       doc="the velocity cases (drag_torque)")
         if not isinstance(raw, list) or not raw:
             raise node.error("expected a non-empty list of velocity names", key)
         names = raw
     else:
-        names = [node.string(key)]
+        names = [node.string(key, form="a velocity case's name", doc="the velocity case (drag_torque)")]
     for i, v in enumerate(names):
         if v not in velocities:
             where = f"{key}[{i}]" if many else key
@@ -183,13 +184,15 @@ def load_problem(path: str | Path) -> LegPostureProblem:
     joints = leg_obj.joint_names
     quadrature = RECOMMENDED
     if node.has("model"):
-        mn = node.child("model")
+        mn = node.child("model", doc="the fluid model's numerics")
         if mn.has("quadrature"):
-            qn = mn.child("quadrature")
-            quadrature = Quadrature(qn.string("method", choices=QUADRATURES), qn.integer("n", 10, min=1))
+            qn = mn.child("quadrature", doc="strip quadrature (default exact, 10)")
+            quadrature = Quadrature(qn.string("method", choices=QUADRATURES, doc="quadrature along each segment"),
+                                    qn.integer("n", 10, min=1, doc="points (strips) per segment"))
             qn.finish()
         mn.finish()
-    nominal = _angles(node, "nominal_deg", joints)
+    nominal = _angles(node, "nominal_deg", joints, doc="the nominal standing posture (joints not named: 0) the "
+                      "savings are measured against")
     model = leg_model(robot, leg, quadrature)
     lo, hi = leg_obj.position_limits()
     for i, (a, lb, ub) in enumerate(zip(nominal, lo, hi, strict=True)):
@@ -198,68 +201,76 @@ def load_problem(path: str | Path) -> LegPostureProblem:
                              f"nominal_deg.{joints[i]}")
     foot = None
     if node.has("foot"):
-        fn = node.child("foot")
-        kind = fn.string("kind", "equal", choices=("equal", "min"))
-        raw = fn.raw("height")
-        height = float(ps.foot_height(model, np.array(nominal))[0]) if raw == "nominal" else fn.number("height")
+        fn = node.child("foot", doc="the foot-height constraint of searches and current sweeps (default none)")
+        kind = fn.string("kind", "equal", choices=("equal", "min"), doc="foot height equal to, or at least, height")
+        raw = fn.raw("height", form="nominal or a number", unit="m", doc="foot height, body frame z; nominal: the "
+                     "nominal posture's")
+        height = float(ps.foot_height(model, np.array(nominal))[0]) if raw == "nominal" else \
+            check_number(raw, fn.file, fn.key_path("height"))
         fn.finish()
         foot = ps.FootConstraint(height, kind)
 
     velocities: dict[str, VelocityCase] = {}
     taken: list[str] = []
     if node.has("velocity_cases"):
-        vc = node.child("velocity_cases")
-        if vc.boolean("unit_each", False):
+        vc = node.child("velocity_cases", doc="generated velocity cases")
+        if vc.boolean("unit_each", False, doc="unit velocity of each joint in turn (cases unit_<joint>)"):
             for i, j in enumerate(joints):
                 qd = [0.0] * len(joints)
                 qd[i] = 1.0
                 velocities[f"unit_{j}"] = VelocityCase(f"unit_{j}", f"unit velocity of {j}", tuple(qd))
                 taken.append(f"unit_{j}")
         vc.finish()
-    for vn in node.children("velocities", min_len=0) if node.has("velocities") else []:
+    for vn in node.children("velocities", min_len=0, doc="joint-velocity cases") if node.has("velocities") else []:
         case = read_velocity_case(vn, leg_obj, taken)
         velocities[case.name] = case
 
     flow = tuple(robot.fluid.current)
     searches, sweeps, currents = [], [], []
     names: list[str] = []
-    for sn in node.children("searches", min_len=0) if node.has("searches") else []:
+    for sn in node.children("searches", min_len=0, doc="searches for the best posture (multi-start IPOPT)"
+                            ) if node.has("searches") else []:
         sname = _name(sn, names)
-        quantity = sn.string("quantity", choices=ps.QUANTITIES)
+        quantity = sn.string("quantity", choices=ps.QUANTITIES, doc="the quantity minimised")
         vels = _velocity_refs(sn, "velocities", velocities, True) if quantity in VELOCITY_QUANTITIES else ()
         if quantity in VELOCITY_QUANTITIES and not vels:
             raise sn.error("drag_torque needs velocity cases (velocities or velocity_cases)", "velocities")
-        seeds = sn.child("seeds", None)
+        seeds = sn.child("seeds", None, doc="the starting points of the search")
         samples, best, rand = 4096, 4, 4
         if seeds is not None:
-            samples = seeds.integer("samples", samples, min=0)
-            best = seeds.integer("best", best, min=0)
-            rand = seeds.integer("random", rand, min=0)
+            samples = seeds.integer("samples", samples, min=0, doc="postures sampled to pick the best starts from")
+            best = seeds.integer("best", best, min=0, doc="starts from the best samples")
+            rand = seeds.integer("random", rand, min=0, doc="starts from random postures")
             seeds.finish()
-        fixed = _angles(sn, "fixed_deg", joints, tuple([math.nan] * len(joints)))
-        use_foot = sn.boolean("foot", True)
-        sflow = sn.vector("flow_m_s", 3, flow)
+        fixed = _angles(sn, "fixed_deg", joints, tuple([math.nan] * len(joints)), doc="joints held at an angle")
+        use_foot = sn.boolean("foot", True, doc="apply the problem's foot constraint")
+        sflow = sn.vector("flow_m_s", 3, flow, default_doc="the robot file's current",
+                          doc="water velocity relative to the body, body frame")
         sn.finish()
         if best + rand == 0:
             raise sn.error("expected at least one seed besides the nominal posture (best or random > 0)", "seeds")
         searches.append(Search(sname, quantity, vels, samples, best, rand, use_foot and foot is not None,
                                tuple((joints[i], v) for i, v in enumerate(fixed) if not math.isnan(v)), sflow))
-    for mn in node.children("sweeps", min_len=0) if node.has("sweeps") else []:
+    for mn in node.children("sweeps", min_len=0, doc="curves (1 axis) and heat maps (2 axes)"
+                            ) if node.has("sweeps") else []:
         mname = _name(mn, names)
-        quantity = mn.string("quantity", choices=ps.QUANTITIES)
+        quantity = mn.string("quantity", choices=ps.QUANTITIES, doc="the quantity swept")
         vel = _velocity_refs(mn, "velocity", velocities, False) if quantity in VELOCITY_QUANTITIES else None
         axes = read_axes(mn, joints)
-        posture = _angles(mn, "posture_deg", joints, nominal)
-        mflow = mn.vector("flow_m_s", 3, flow)
+        posture = _angles(mn, "posture_deg", joints, nominal, doc="the joints not swept (default: nominal)")
+        mflow = mn.vector("flow_m_s", 3, flow, default_doc="the robot file's current",
+                          doc="water velocity relative to the body, body frame")
         mn.finish()
         cases = (velocities[vel],) if vel is not None else ()
         sweeps.append(Sweep(mname, axes, posture, quantity, cases, flow=mflow))
-    for cn in node.children("currents", min_len=0) if node.has("currents") else []:
+    for cn in node.children("currents", min_len=0, doc="best postures over current speeds and bearings"
+                            ) if node.has("currents") else []:
         cname = _name(cn, names)
-        quantity = cn.string("quantity", choices=FLOW_QUANTITIES)
-        speeds = numbers(cn, "speeds_m_s", 0.0)
-        dirs = numbers(cn, "from_deg")
-        use_foot = cn.boolean("foot", True)
+        quantity = cn.string("quantity", choices=FLOW_QUANTITIES, doc="the quantity minimised")
+        speeds = numbers(cn, "speeds_m_s", 0.0, doc="current speeds")
+        dirs = numbers(cn, "from_deg", doc="bearings the water comes from, body x-y plane: 0 from ahead, 90 from "
+                       "the left")
+        use_foot = cn.boolean("foot", True, doc="apply the problem's foot constraint")
         cn.finish()
         currents.append(Currents(cname, quantity, speeds, dirs, use_foot and foot is not None))
     node.finish()

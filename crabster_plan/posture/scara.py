@@ -137,8 +137,8 @@ class PostureProblem:
         raise KeyError(name)
 
 
-def _name_list(node: Node, key: str, choices: tuple[str, ...], what: str) -> tuple[str, ...]:
-    raw = node.raw(key)
+def _name_list(node: Node, key: str, choices: tuple[str, ...], what: str, doc: str = "") -> tuple[str, ...]:
+    raw = node.raw(key, form=f"list of {what} names", doc=doc)
     if not isinstance(raw, list) or not raw:
         raise node.error(f"expected a non-empty list of {what} names", key)
     for i, v in enumerate(raw):
@@ -152,8 +152,8 @@ def _name_list(node: Node, key: str, choices: tuple[str, ...], what: str) -> tup
 
 
 def _parse_quadrature(node: Node) -> Quadrature:
-    method = node.string("method", choices=QUADRATURES)
-    n = node.integer("n", 10, min=1)
+    method = node.string("method", choices=QUADRATURES, doc="quadrature along each segment")
+    n = node.integer("n", 10, min=1, doc="points (strips) per segment")
     node.finish()
     return Quadrature(method, n)
 
@@ -169,31 +169,35 @@ def load_problem(path: str | Path) -> PostureProblem:
     leg = problem_leg(node, robot)
     leg_obj = robot.leg(leg)
     joints = leg_obj.joint_names
-    quantity = node.string("quantity", "tau_fluid", choices=QUANTITIES)
-    flow = node.vector("flow_m_s", 3, tuple(robot.fluid.current))
+    quantity = node.string("quantity", "tau_fluid", choices=QUANTITIES, doc="the swept quantity: the water's "
+                           "torque on the joints (total, drag or lift part) or D = -tau_fluid")
+    flow = node.vector("flow_m_s", 3, tuple(robot.fluid.current), default_doc="the robot file's current",
+                       doc="water velocity relative to the body, body frame")
 
     quadrature, eps, compare = RECOMMENDED, 0.0, ()
-    model = node.child("model", None)
+    model = node.child("model", None, doc="the fluid model's numerics")
     if model is not None:
         if model.has("quadrature"):
-            quadrature = _parse_quadrature(model.child("quadrature"))
-        eps = model.number("eps_m_s", 0.0, min=0.0)
+            quadrature = _parse_quadrature(model.child("quadrature", doc="strip quadrature (default exact, 10)"))
+        eps = model.number("eps_m_s", 0.0, min=0.0, doc="speed smoothing (0: the exact |v|)")
         if model.has("compare_quadratures"):
-            compare = tuple(_parse_quadrature(q) for q in model.children("compare_quadratures"))
+            compare = tuple(_parse_quadrature(q) for q in model.children(
+                "compare_quadratures", doc="other quadratures to re-check the paper's features with"))
         model.finish()
 
     velocities: dict[str, VelocityCase] = {}
     taken: list[str] = []
-    for vn in node.children("velocities"):
+    for vn in node.children("velocities", doc="joint-velocity cases"):
         case = read_velocity_case(vn, leg_obj, taken)
         velocities[case.name] = case
 
     sweeps: list[Sweep] = []
-    for sn in node.children("sweeps"):
+    for sn in node.children("sweeps", doc="the sweeps (1 axis) and maps (2 axes)"):
         sweeps.append(_parse_sweep(sn, leg_obj, quantity, velocities, [s.name for s in sweeps]))
 
     claims = tuple(_parse_claim(cn, {s.name: s for s in sweeps}, joints)
-                   for cn in (node.children("paper", min_len=0) if node.has("paper") else []))
+                   for cn in (node.children("paper", min_len=0, doc="the paper's statements to check")
+                              if node.has("paper") else []))
     node.finish()
     return PostureProblem(name=name, description=description, file=str(path), robot=robot, leg=leg,
                           joint_names=joints, quantity=quantity, flow=flow, quadrature=quadrature, eps=eps,
@@ -202,38 +206,40 @@ def load_problem(path: str | Path) -> PostureProblem:
 
 def _parse_sweep(sn: Node, leg, quantity: str, velocities: dict[str, VelocityCase], taken: list[str]) -> Sweep:
     joints = leg.joint_names
-    name = sn.string("name")
+    name = sn.string("name", doc="the sweep's name (output files; letters, digits, _ or -)")
     if not NAME.match(name):
         raise sn.error("expected letters, digits, '_' or '-' (it names the output files)", "name")
     if name in taken or name == "summary":
         raise sn.error(f"sweep names must be unique and not 'summary', got {name!r}", "name")
-    title = sn.string("title", name)
+    title = sn.string("title", name, default_doc="the name", doc="figure title")
     revolute = tuple(j.name for j in leg.joints if j.type == "revolute")
     axes = read_axes(sn, joints, allowed=revolute)
     swept = {ax.index for ax in axes}
-    pn = sn.child("posture_deg") if sn.has("posture_deg") else Node({}, sn.file, sn.key_path("posture_deg"))
+    pn = sn.child("posture_deg", doc="the angle of every joint not swept, by joint name"
+                  ) if sn.has("posture_deg") else Node({}, sn.file, sn.key_path("posture_deg"))
     posture = [0.0] * len(joints)
     for jname in list(pn.data):
         i = joint_ref(pn, str(jname), jname, joints)
         if i in swept:
             raise pn.error(f"{jname} is swept by axes; remove it here", str(jname))
-        posture[i] = pn.number(jname) * DEG
+        posture[i] = pn.number(jname, name="<joint name>", unit="deg", doc="the joint's angle") * DEG
     missing = [joints[i] for i in range(len(joints)) if i not in swept and joints[i] not in pn.data]
     if missing:
         raise sn.error(f"expected an angle for every joint that is not swept; missing {', '.join(missing)}",
                        "posture_deg")
     pn.finish()
-    cases = tuple(velocities[v] for v in _name_list(sn, "velocities", tuple(velocities), "velocity"))
+    cases = tuple(velocities[v] for v in _name_list(sn, "velocities", tuple(velocities), "velocity",
+                                                     doc="the velocity cases evaluated"))
     plot = None
     save_npz = False
     if len(axes) == 2:
-        plot = _parse_map_plot(sn.child("plot", None), cases, joints)
-        save_npz = sn.boolean("save_npz", False)
+        plot = _parse_map_plot(sn.child("plot", None, doc="the map's figure (2 axes only)"), cases, joints)
+        save_npz = sn.boolean("save_npz", False, doc="also write the map as .npz (2 axes only)")
     else:
         for key in ("plot", "save_npz"):
             if sn.has(key):
                 raise sn.error("applies to 2-D maps only (two axes); a 1-D sweep always writes its CSV", key)
-    repeats = sn.integer("timing_repeats", 0, min=0)
+    repeats = sn.integer("timing_repeats", 0, min=0, doc="extra timed calls of the batch (timing figures)")
     sweep = Sweep(name, axes, tuple(posture), quantity, cases, title=title, plot=plot, save_npz=save_npz,
                   timing_repeats=repeats)
     if sweep.states > MAX_STATES:
@@ -247,30 +253,36 @@ def _parse_map_plot(pn: Node | None, cases: tuple[VelocityCase, ...], joints: tu
     names = tuple(c.name for c in cases)
     if pn is None:
         return MapPlot(names[0], joints[:2])
-    velocity = pn.string("velocity", names[0], choices=names)
-    sel = _name_list(pn, "joints", joints, "joint") if pn.has("joints") else joints[:2]
-    zero_of = pn.string("zero_of", choices=joints) if pn.has("zero_of") else None
+    velocity = pn.string("velocity", names[0], choices=names, form="a velocity case's name",
+                         default_doc="the sweep's first", doc="the velocity case drawn")
+    sel = _name_list(pn, "joints", joints, "joint", doc="the joints drawn (default the first two)"
+                     ) if pn.has("joints") else joints[:2]
+    zero_of = pn.string("zero_of", choices=joints, form="a joint name", doc="draw the zero line of this "
+                        "joint's torque") if pn.has("zero_of") else None
     pn.finish()
     return MapPlot(velocity, sel, zero_of)
 
 
 def _parse_claim(cn: Node, sweeps: dict[str, Sweep], joints: tuple[str, ...]) -> Claim:
-    statement = cn.string("statement")
-    sname = cn.string("sweep", choices=tuple(sweeps))
+    statement = cn.string("statement", doc="the paper's words")
+    sname = cn.string("sweep", choices=tuple(sweeps), form="a 1-D sweep's name", doc="the sweep checked")
     sweep = sweeps[sname]
     if len(sweep.axes) != 1:
         raise cn.error(f"sweep {sname!r} is a 2-D map; paper statements are checked on 1-D sweeps", "sweep")
-    velocity = cn.string("velocity", choices=tuple(c.name for c in sweep.cases))
-    feature = cn.string("feature", choices=FEATURES)
-    sel = _name_list(cn, "joints", joints, "joint")
-    note = " ".join(cn.string("note", "").split())
+    velocity = cn.string("velocity", choices=tuple(c.name for c in sweep.cases), form="a velocity case's name",
+                         doc="the velocity case checked")
+    feature = cn.string("feature", choices=FEATURES, doc="sign_change, min_abs, max_abs: an angle; constant: "
+                        "the torque does not depend on the angle")
+    sel = _name_list(cn, "joints", joints, "joint", doc="the joints whose torque is checked")
+    note = " ".join(cn.string("note", "", doc="free text for the summary").split())
     if feature == "constant":
-        value = cn.number("value") if cn.has("value") else None
-        tol = cn.number("tolerance", 1e-9, positive=True)
+        value = cn.number("value", doc="the constant's value (constant; default: any)") if cn.has("value") \
+            else None
+        tol = cn.number("tolerance", 1e-9, positive=True, doc="tolerance on the constant (constant)")
         cn.finish()
         return Claim(statement, sname, velocity, feature, sel, value=value, tolerance=tol, note=note)
-    at = cn.number("at_deg")
-    tol_deg = cn.number("tolerance_deg", positive=True)
+    at = cn.number("at_deg", doc="the paper's angle of the feature")
+    tol_deg = cn.number("tolerance_deg", positive=True, doc="tolerance on that angle")
     cn.finish()
     return Claim(statement, sname, velocity, feature, sel, at_deg=at, tolerance_deg=tol_deg, note=note)
 

@@ -133,60 +133,74 @@ def load_problem(path: str | Path) -> StanceProblem:
         raise node.error(f"a stance needs at least 3 legs, {robot.file} has {len(robot.legs)}", "robot")
     height, reach = 1.0, 1.05
     if node.has("nominal"):
-        nn = node.child("nominal")
-        height = nn.number("height_m", height, positive=True)
-        reach = nn.number("reach_m", reach, positive=True)
+        nn = node.child("nominal", doc="the nominal stance")
+        height = nn.number("height_m", height, positive=True, doc="body height above the seabed")
+        reach = nn.number("reach_m", reach, positive=True, doc="horizontal distance of the feet from the hips")
         nn.finish()
-    cond = StanceConditions(friction=node.number("friction", 0.5, positive=True),
-                            torque_margin=node.number("torque_margin", 1.0, positive=True),
-                            min_normal_force=node.number("min_normal_force_N", 10.0, min=0.0))
+    cond = StanceConditions(friction=node.number("friction", 0.5, positive=True, doc="friction coefficient "
+                                                 "foot-seabed"),
+                            torque_margin=node.number("torque_margin", 1.0, positive=True, doc="admissible "
+                                                      "holding ratio |tau| / torque limit"),
+                            min_normal_force=node.number("min_normal_force_N", 10.0, min=0.0,
+                                                         doc="least normal force per foot (optimiser)"))
     hb, ab, clear = (0.6, 1.6), (15.0, 15.0), 0.1
     if node.has("bounds"):
-        bn = node.child("bounds")
-        hb = bn.vector("height_m", 2, hb, positive=True)
+        bn = node.child("bounds", doc="bounds of the stance optimiser")
+        hb = bn.vector("height_m", 2, hb, positive=True, doc="[lower, upper] body height above the seabed")
         if hb[1] <= hb[0]:
             raise bn.error(f"expected [lower, upper] with lower < upper, got {list(hb)}", "height_m")
-        ab = (bn.number("roll_deg", ab[0], min=0.0, max=45.0), bn.number("pitch_deg", ab[1], min=0.0, max=45.0))
-        clear = bn.number("body_clearance_m", clear, min=0.0)
+        ab = (bn.number("roll_deg", ab[0], min=0.0, max=45.0, doc="largest body roll"),
+              bn.number("pitch_deg", ab[1], min=0.0, max=45.0, doc="largest body pitch"))
+        clear = bn.number("body_clearance_m", clear, min=0.0, doc="least height of the body above the seabed")
         bn.finish()
     if not hb[0] <= height <= hb[1]:
         raise node.error(f"expected the nominal height within bounds.height_m {list(hb)}, got {height}",
                          "nominal.height_m")
     cases, names = [], []
-    for cn in node.children("cases", min_len=0) if node.has("cases") else []:
-        cname = cn.string("name")
+    for cn in node.children("cases", min_len=0, doc="single currents, each optimised") if node.has("cases") else []:
+        cname = cn.string("name", doc="the case's name (unique)")
         if cname in names:
             raise cn.error(f"case names must be unique, {cname!r} appears twice", "name")
         names.append(cname)
-        cases.append(Case(cname, cn.number("speed_m_s", min=0.0), cn.number("from_deg"),
-                          cn.string("objective", "tipover_margin", choices=OBJECTIVES)))
+        cases.append(Case(cname, cn.number("speed_m_s", min=0.0, doc="current speed"),
+                          cn.number("from_deg", doc="bearing the water comes from, body x-y plane: 0 from ahead, "
+                                    "90 from the left"),
+                          cn.string("objective", "tipover_margin", choices=OBJECTIVES, doc="what the stance "
+                                    "optimiser improves")))
         cn.finish()
     sweep = None
     if node.has("sweep"):
-        sn = node.child("sweep")
-        sweep = SweepSpec(sn.string("objective", choices=OBJECTIVES), numbers(sn, "speeds_m_s", 0.0),
-                          numbers(sn, "from_deg"))
+        sn = node.child("sweep", doc="the best stance over a grid of current speeds and bearings")
+        sweep = SweepSpec(sn.string("objective", choices=OBJECTIVES, doc="what the stance optimiser improves"),
+                          numbers(sn, "speeds_m_s", 0.0, doc="current speeds"),
+                          numbers(sn, "from_deg", doc="bearings the water comes from"))
         sn.finish()
     endurance = None
     if node.has("endurance"):
-        en = node.child("endurance")
-        endurance = EnduranceSpec(numbers(en, "from_deg"), en.number("max_speed_m_s", 3.0, positive=True),
-                                  en.number("tolerance_m_s", 0.01, positive=True))
+        en = node.child("endurance", doc="the strongest current the nominal and the best stance endure, by "
+                        "bisection")
+        endurance = EnduranceSpec(numbers(en, "from_deg", doc="bearings the water comes from"),
+                                  en.number("max_speed_m_s", 3.0, positive=True, doc="highest speed tried"),
+                                  en.number("tolerance_m_s", 0.01, positive=True, doc="bisection tolerance"))
         en.finish()
     grids = []
-    for gn in node.children("grids", min_len=0) if node.has("grids") else []:
-        gname = gn.string("name")
+    for gn in node.children("grids", min_len=0, doc="maps of a quantity over stance parameters "
+                            f"({', '.join(GRID_PARAMETERS)}) in one current") if node.has("grids") else []:
+        gname = gn.string("name", doc="the grid's name (unique)")
         if gname in names or gname in [g.name for g in grids]:
             raise gn.error(f"names must be unique, {gname!r} appears twice", "name")
         axes = read_axes(gn, GRID_PARAMETERS, key="parameter", suffix="", scale=1.0)
-        current = (gn.number("speed_m_s", min=0.0), gn.number("from_deg"))
-        grids.append(Sweep(gname, axes, (height, reach, 0.0, 0.0), gn.string("quantity", choices=OBJECTIVES),
+        current = (gn.number("speed_m_s", min=0.0, doc="current speed"),
+                   gn.number("from_deg", doc="bearing the water comes from"))
+        grids.append(Sweep(gname, axes, (height, reach, 0.0, 0.0), gn.string("quantity", choices=OBJECTIVES,
+                                                                              doc="the quantity mapped"),
                            (current,)))
         gn.finish()
     profile = CurrentProfile()
-    fl = node.child("fluid", None)
+    fl = node.child("fluid", None, doc="the water (the currents are the cases')")
     if fl is not None:
-        profile = parse_profile(fl.child("profile", None))
+        profile = parse_profile(fl.child("profile", None, doc="the current's profile over the seabed (default "
+                                         "uniform)"))
         fl.finish()
     node.finish()
     if not cases and sweep is None and endurance is None and not grids:

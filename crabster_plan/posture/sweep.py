@@ -78,8 +78,8 @@ def read_axes(node: Node, names: tuple[str, ...], *, key: str = "joint", suffix:
     axes: list[Axis] = []
     allowed = names if allowed is None else allowed
     lo_key, hi_key, step_key = f"from{suffix}", f"to{suffix}", f"step{suffix}"
-    for an in node.children("axes"):
-        name = an.raw(key)
+    for an in node.children("axes", doc="one axis (a sweep) or two (a map)"):
+        name = an.raw(key, form="string", doc=f"the {key} swept")
         if not isinstance(name, str):
             raise an.error(f"expected a name, got {name!r}", key)
         if name not in names:
@@ -89,8 +89,8 @@ def read_axes(node: Node, names: tuple[str, ...], *, key: str = "joint", suffix:
             raise an.error(f"{name} cannot be swept (prismatic joints are not supported yet)", key)
         if any(ax.name == name for ax in axes):
             raise an.error(f"{name} is swept twice", key)
-        lo, hi = an.number(lo_key), an.number(hi_key)
-        step = an.number(step_key, positive=True)
+        lo, hi = an.number(lo_key, doc="first grid value"), an.number(hi_key, doc="last grid value")
+        step = an.number(step_key, positive=True, doc="grid step (divides the range)")
         if hi <= lo:
             raise an.error(f"expected {hi_key} > {lo_key}, got {hi:g} <= {lo:g}", hi_key)
         ratio = (hi - lo) / step
@@ -127,19 +127,19 @@ def read_velocity_case(vn: Node, leg, taken: list[str]) -> VelocityCase:
     0): the one reader of velocity cases. The name (letters, digits, '_' or '-') must not be in ``taken`` (it is
     appended); revolute joints only; at least one non-zero velocity."""
     joints = leg.joint_names
-    name = vn.string("name")
+    name = vn.string("name", doc="the case's name (letters, digits, _ or -; unique)")
     if not NAME.match(name):
         raise vn.error("expected letters, digits, '_' or '-'", "name")
     if name in taken:
         raise vn.error(f"velocity names must be unique, {name!r} appears twice", "name")
-    label = vn.string("label", name)
-    qn = vn.child("qd_rad_s")
+    label = vn.string("label", name, default_doc="the name", doc="label in figures")
+    qn = vn.child("qd_rad_s", doc="joint velocities by joint name (joints not named: 0)")
     qd = [0.0] * len(joints)
     for jname in list(qn.data):
         i = joint_ref(qn, str(jname), jname, joints)
         if leg.joints[i].type != "revolute":
             raise qn.error("prismatic joints are not supported by posture sweeps yet", str(jname))
-        qd[i] = qn.number(jname)
+        qd[i] = qn.number(jname, name="<joint name>", unit="rad/s", doc="the joint's velocity")
     qn.finish()
     if not any(qd):
         raise vn.error("expected at least one non-zero joint velocity", "qd_rad_s")

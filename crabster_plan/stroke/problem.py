@@ -2,8 +2,8 @@
 
 A stroke problem names a robot file and the legs that paddle, the period (fixed or free within bounds), how the
 body moves, the objective, the sediment-safety constraints, the transcription and the solver. Every periodic
-quantity is periodic in ``q``, ``qd`` and ``qdd`` (a C2 periodic motion). See ``problems/stroke_rear_leg.yaml``
-for every key.
+quantity is periodic in ``q``, ``qd`` and ``qdd`` (a C2 periodic motion). Every key: ``docs/problem-files.md``
+(``crabster-plan schema stroke``).
 
 **Phase coupling.** A leg either has its own trajectory (a *reference* leg) or ``follows`` another one::
 
@@ -146,10 +146,10 @@ def load_stroke_problem(path: str | Path, intervals: int | None = None) -> Strok
     if not node.has("kind") and node.has("task"):
         raise node.error("expected a stroke problem (kind: stroke); this is a planning problem (task), run it with "
                          "crabster-plan solve", "kind")
-    node.string("kind", "stroke", choices=("stroke",))
-    name = node.string("name")
-    node.string("description", "")
-    robot = load_robot(path.parent / node.string("robot"))
+    node.string("kind", "stroke", choices=("stroke",), doc="the problem kind")
+    name = node.string("name", doc="the problem's name (output folder and titles)")
+    node.string("description", "", doc="free text")
+    robot = load_robot(path.parent / node.string("robot", doc="robot file, relative to this file"))
 
     robot, environment = parse_environment(node, robot)
 
@@ -167,50 +167,59 @@ def load_stroke_problem(path: str | Path, intervals: int | None = None) -> Strok
     horizon = parse_horizon(node, "period")
     period, bounds = horizon.fixed, horizon.bounds
 
-    mo = node.child("motion")
-    motion = mo.string("kind", choices=MOTIONS)
+    mo = node.child("motion", doc="how the body moves")
+    motion = mo.string("kind", choices=MOTIONS, doc="still: the body holds still; prescribed: it swims steadily "
+                       "along the thrust direction; surge: its speed along body x is a periodic state driven by "
+                       "the legs (needs the robot's body block)")
     speed = 0.0
     if motion == "prescribed":
-        speed = mo.number("speed_m_s", min=0.0)
+        speed = mo.number("speed_m_s", min=0.0, doc="the body's swimming speed (prescribed)")
     elif motion == "surge":
-        speed = mo.number("initial_speed_m_s", 0.2, min=0.0)
+        speed = mo.number("initial_speed_m_s", 0.2, min=0.0, doc="initial guess of the surge speed (surge)")
         if robot.body is None:
             raise mo.error(f"body surge needs the robot's body block (mass, drag, added mass) in {robot.file}",
                            "kind")
     mo.finish()
 
-    ob = node.child("objective")
-    objective = ob.string("kind", choices=OBJECTIVES)
-    d = np.array(ob.vector("direction", 3, (1.0, 0.0, 0.0)))
+    ob = node.child("objective", doc="what the stroke optimises")
+    objective = ob.string("kind", choices=OBJECTIVES, doc="max_thrust: the mean force along direction; "
+                          "cost_of_transport: the least electrical energy per distance; match_force: the mean "
+                          "force equal to force_N with the least electrical power")
+    d = np.array(ob.vector("direction", 3, (1.0, 0.0, 0.0), doc="thrust direction d, body frame (normalised)"))
     if np.linalg.norm(d) < 1e-9:
         raise ob.error("expected a non-zero direction", "direction")
     d = d / np.linalg.norm(d)
     if motion == "surge" and not np.allclose(d, (1.0, 0.0, 0.0)):
         raise ob.error("with body surge the thrust direction is the body's x axis, [1, 0, 0]", "direction")
-    budget = ob.number("power_budget_W", positive=True) if ob.has("power_budget_W") else None
+    budget = ob.number("power_budget_W", positive=True, doc="bound on the mean electrical power"
+                       ) if ob.has("power_budget_W") else None
     req = mean_speed = target = None
     components = (0, 1, 2)
     if objective == "cost_of_transport":
         if motion == "surge":
-            mean_speed = ob.number("mean_speed_m_s", positive=True)
+            mean_speed = ob.number("mean_speed_m_s", positive=True, doc="mean surge speed to reach "
+                                   "(cost_of_transport with surge)")
         elif motion == "prescribed":
             if speed <= 0:
                 raise mo.error("cost_of_transport needs a positive swimming speed", "speed_m_s")
             if ob.has("required_thrust_N"):
-                req = ob.number("required_thrust_N", positive=True)
+                req = ob.number("required_thrust_N", positive=True, doc="mean thrust the legs must give "
+                                "(cost_of_transport, prescribed; default: the body's drag at the speed)")
             elif robot.body is None:
                 raise ob.error("expected required_thrust_N (the robot has no body block to take the drag from)",
                                "required_thrust_N")
         else:
             raise ob.error("cost_of_transport needs the body to move (motion: prescribed or surge)", "kind")
     elif objective == "match_force":
-        comps = ob.raw("components", ["x", "y", "z"])
+        comps = ob.raw("components", ["x", "y", "z"], form="list of x, y, z", doc="the force components to match "
+                       "(match_force)")
         if (not isinstance(comps, list) or not comps or any(c not in ("x", "y", "z") for c in comps)
                 or len(set(comps)) != len(comps)):
             raise ob.error("expected a list of distinct axes among x, y, z", "components")
         components = tuple("xyz".index(c) for c in comps)
         if ob.has("force_N"):
-            target = ob.vector("force_N", 3)
+            target = ob.vector("force_N", 3, doc="mean force to match, body frame (match_force; default: the "
+                               "body's drag and weight in water)")
         elif robot.body is None:
             raise ob.error("expected force_N (no body block to derive drag and weight in water from)", "force_N")
     elif objective == "max_thrust" and ob.has("mean_speed_m_s"):
@@ -224,13 +233,14 @@ def load_stroke_problem(path: str | Path, intervals: int | None = None) -> Strok
 
     seabed_z, clearance, band, vmax = None, 0.0, None, None
     body_clearance = None
-    cn = node.child("constraints", None)
+    cn = node.child("constraints", None, doc="path constraints")
     if cn is not None:
-        bc = cn.child("body", None)
+        bc = cn.child("body", None, doc="keep the legs out of the body's box")
         if bc is not None:
             if robot.body is None:
                 raise bc.error(f"{robot.file} has no body block (size_m, ...) to keep the legs out of", "clearance_m")
-            body_clearance = bc.number("clearance_m", 0.0, min=0.0)
+            body_clearance = bc.number("clearance_m", 0.0, min=0.0, doc="least distance of the leg points from "
+                                       "the body's box")
             bc.finish()
         seabed = parse_seabed(cn, near_bed=True)
         if seabed is not None:
@@ -243,10 +253,11 @@ def load_stroke_problem(path: str | Path, intervals: int | None = None) -> Strok
     guess = _guess(node, legs)
     vf = parse_verify(node, drift=False)
     ltol, spi = vf.limit_tol, vf.samples_per_interval
-    rt = node.child("retime", None)
+    rt = node.child("retime", None, doc="retiming of the stroke for the actuators (TOPP-RA)")
     grid = 600
     if rt is not None:
-        grid = rt.integer("gridpoints", grid, min=10, max=MAX_GRIDPOINTS, why="TOPP-RA's time grows with it")
+        grid = rt.integer("gridpoints", grid, min=10, max=MAX_GRIDPOINTS, why="TOPP-RA's time grows with it",
+                          doc="TOPP-RA grid points")
         rt.finish()
     node.finish()
     return StrokeProblem(
@@ -263,8 +274,8 @@ def load_stroke_problem(path: str | Path, intervals: int | None = None) -> Strok
 
 def _legs(node: Node, robot: Robot) -> tuple[StrokeLeg, ...]:
     out: list[StrokeLeg] = []
-    entries = node.children("legs")
-    names = [e.string("name") for e in entries]
+    entries = node.children("legs", doc="the legs that paddle")
+    names = [e.string("name", doc="a leg of the robot file") for e in entries]
     for i, e in enumerate(entries):
         try:
             leg = robot.leg(names[i])
@@ -274,14 +285,17 @@ def _legs(node: Node, robot: Robot) -> tuple[StrokeLeg, ...]:
             raise e.error(f"leg {names[i]!r} is listed twice", "name")
         follows, phase, signs = None, 0.0, None
         if e.has("follows"):
-            follows = e.string("follows", choices=[n for n in names if n != names[i]])
-            phase = e.number("phase", 0.0, min=0.0)
+            follows = e.string("follows", choices=[n for n in names if n != names[i]], form="another listed leg",
+                               doc="the reference leg this one copies: q = diag(signs) q_ref(t + phase T)")
+            phase = e.number("phase", 0.0, min=0.0, doc="phase shift, a fraction of the period in [0, 1) and a "
+                             "multiple of 1/intervals")
             if phase >= 1.0:
                 raise e.error(f"expected a fraction of the period in [0, 1), got {phase:g}", "phase")
             ref = robot.leg(follows)
             if ref.dof != leg.dof:
                 raise e.error(f"leg {follows!r} has {ref.dof} joints, this one {leg.dof}", "follows")
-            signs = e.vector("signs", leg.dof, (1.0,) * leg.dof)
+            signs = e.vector("signs", leg.dof, (1.0,) * leg.dof, per="joint", default_doc="all 1",
+                             doc="1 or -1 per joint (-1: the joint turns the other way)")
             if any(s not in (-1.0, 1.0) for s in signs):
                 raise e.error("expected each sign to be 1 or -1", "signs")
         elif e.has("phase") or e.has("signs"):
@@ -299,7 +313,7 @@ def _guess(node: Node, legs: tuple[StrokeLeg, ...]) -> Guess:
     """``guess: {<leg>: {centre_deg, amplitude_deg, phase_deg}}`` for reference legs; default: the joint range
     centres, 20 deg amplitude on the first joint, none on the others."""
     centre, amp, phase = {}, {}, {}
-    gn = node.child("guess", None)
+    gn = node.child("guess", None, doc="the initial guess, per reference leg")
     for sl in legs:
         if sl.follows is not None:
             continue
@@ -312,10 +326,13 @@ def _guess(node: Node, legs: tuple[StrokeLeg, ...]) -> Guess:
         a[0] = 20 * DEG
         p = np.zeros(n)
         if gn is not None and gn.has(leg.name):
-            g = gn.child(leg.name)
-            c = np.array(g.vector("centre_deg", n, tuple(c / sc))) * sc
-            a = np.array(g.vector("amplitude_deg", n, tuple(a / sc), min=0.0)) * sc
-            p = np.array(g.vector("phase_deg", n, tuple(p))) * DEG
+            g = gn.child(leg.name, name="<leg name>", doc="a sinusoid per joint: centre + amplitude sin(2 pi t/T "
+                         "+ phase)")
+            c = np.array(g.vector("centre_deg", n, tuple(c / sc), per="joint", default_doc="the joint range "
+                                  "centres", doc="centre of the sinusoid")) * sc
+            a = np.array(g.vector("amplitude_deg", n, tuple(a / sc), min=0.0, per="joint", default_doc="20 deg "
+                                  "on the first joint, 0 on the others", doc="amplitude")) * sc
+            p = np.array(g.vector("phase_deg", n, tuple(p), per="joint", default_doc="all 0", doc="phase")) * DEG
             g.finish()
         centre[leg.name], amp[leg.name], phase[leg.name] = c, a, p
     if gn is not None:
