@@ -88,6 +88,11 @@ def test_the_reference_takes_forms_bounds_and_defaults_from_the_validators():
     assert parse_transcription(node, intervals=50, min_intervals=2)[2] == 50
     with pytest.raises(InputError, match=r"from 2 to 1000"):
         parse_transcription(Node({"transcription": {"intervals": MAX_INTERVALS + 1}}, "x.yaml"), 50, 2)
+    robot = {r.path: r for r in reference_rows("robot")}
+    assert robot["legs[].joints[].link.com_m"].default == "[0, 0, 0]"
+    from crabster_plan.model.robot import _parse_inertia
+    point = _parse_inertia(Node({"mass_kg": 2.0}, "x.yaml", "link"))  # the documented defaults: a point mass
+    assert point.mass == 2.0 and point.com == (0.0, 0.0, 0.0) and not any(map(any, point.inertia))
 
 
 def test_recording_generalises_list_indices_and_user_named_keys():
