@@ -12,7 +12,7 @@ from pathlib import Path
 from crabster_plan.io.atomic import write_text_atomic
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.reference import Row, merge, render_markdown, render_text
-from crabster_plan.io.schema import recording
+from crabster_plan.io.schema import Field, recording
 
 ROOT = Path(__file__).resolve().parents[2]  # the repository: the examples are its problems/ and docs/examples/
 
@@ -91,15 +91,21 @@ def example_files(kind: str) -> list[Path]:
     return files
 
 
-def reference_rows(kind: str) -> list[Row]:
-    """The reference of one kind: its reader run over every example file with recording on, merged."""
+def kind_fields(kind: str) -> list[Field]:
+    """What one kind's reader asks of its example files, run with recording on (the files it reads for
+    another kind, a problem's robot file, left out)."""
     spec = KINDS[kind]
-    fields = []
+    fields: list[Field] = []
     for path in example_files(kind):
         with recording() as seen:
             spec.reader(str(path))
         fields += [f for f in seen if not spec.own_files_only or f.file == str(path)]
-    return merge(fields)
+    return fields
+
+
+def reference_rows(kind: str) -> list[Row]:
+    """The reference of one kind: the rows of :func:`kind_fields`."""
+    return merge(kind_fields(kind))
 
 
 HEADER = """# Problem files

@@ -9,7 +9,7 @@ import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
-from crabster_plan.io.schema import Field
+from crabster_plan.io.schema import ASKED, Field
 
 
 @dataclass(frozen=True)
@@ -34,6 +34,8 @@ def merge(fields: Iterable[Field]) -> list[Row]:
     right after the block that holds it (so keys only one example reaches still sit with their siblings)."""
     rows: dict[tuple[str, str, str, str], list[str]] = {}
     for f in fields:
+        if f.form == ASKED:
+            continue
         docs = rows.setdefault((f.path, f.form, f.unit, f.default), [])
         if f.doc and f.doc not in docs:
             docs.append(f.doc)

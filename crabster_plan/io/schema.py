@@ -178,6 +178,7 @@ class Field:
     site: str = ""
 
 
+ASKED = "(asked)"  # the form of a has() question: not a row of the reference, only evidence of an optional key
 _PACKAGE = Path(__file__).resolve().parents[1]
 _RECORD: contextvars.ContextVar[list[Field] | None] = contextvars.ContextVar("crabster_plan_schema_record",
                                                                             default=None)
@@ -301,8 +302,13 @@ class Node:
                             unit_of(label) if unit is None else unit, doc, site))
 
     # -- access --------------------------------------------------------------------------------------
-    def has(self, key: str) -> bool:
+    def has(self, key: str, *, name: str | None = None) -> bool:
+        """Whether ``key`` is given (the reader then knows it: a near miss of it is named). While recording, the
+        question is recorded too (form :data:`ASKED`), so a test can find optional keys no example gives."""
         self._known.add(key)
+        fields = _RECORD.get()
+        if fields is not None:
+            fields.append(Field(self.file, self._pattern_of(name or key), ASKED, "", "", ""))
         return key in self.data
 
     def _get(self, key: str, default: Any = _MISSING) -> Any:

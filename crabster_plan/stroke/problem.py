@@ -325,7 +325,7 @@ def _guess(node: Node, legs: tuple[StrokeLeg, ...]) -> Guess:
         a = np.zeros(n)
         a[0] = 20 * DEG
         p = np.zeros(n)
-        if gn is not None and gn.has(leg.name):
+        if gn is not None and gn.has(leg.name, name="<leg name>"):
             g = gn.child(leg.name, name="<leg name>", doc="a sinusoid per joint: centre + amplitude sin(2 pi t/T "
                          "+ phase)")
             c = np.array(g.vector("centre_deg", n, tuple(c / sc), per="joint", default_doc="the joint range "

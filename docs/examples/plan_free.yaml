@@ -1,5 +1,6 @@
 # A planning problem with a free duration: the solver chooses it within [min_s, max_s], a time objective
-# term, a via point placed by a fraction of the duration, and a log-law current profile.
+# term, a via point placed by a fraction of the duration, a start given as a foot position (body frame) and
+# a log-law current profile.
 # Reference: docs/problem-files.md (`crabster-plan schema plan`).
 name: plan_free_example
 robot: ../../problems/robots/cr6000_rear_leg.yaml
@@ -7,7 +8,7 @@ fluid:
   current_m_s: [0.2, 0.0, 0.0]
   profile: {kind: log_law, reference_height_m: 1.0, roughness_m: 0.01}
 task:
-  start: {q_deg: [-40, 20, -40, 0]}
+  start: {foot_m: [0.53, -0.45, -0.57]}
   via:
     - {q_deg: [0, 25, -45, 0], time_fraction: 0.5}
   goal: {q_deg: [40, 20, -40, 0]}

@@ -12,7 +12,7 @@ fluid:
 body: {rpy_deg: [0, 0, 0], gravity_m_s2: 9.81}
 legs:
   - name: rear
-period: {period_s: 3.0}
+period_s: 3.0
 motion: {kind: prescribed, speed_m_s: 0.2}
 objective:
   kind: cost_of_transport

@@ -10,10 +10,10 @@ from pathlib import Path
 
 import pytest
 
-from crabster_plan.commands.schema import KINDS, ROOT, example_files, markdown, reference_rows
+from crabster_plan.commands.schema import KINDS, ROOT, example_files, kind_fields, markdown, reference_rows
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.reference import merge
-from crabster_plan.io.schema import MAX_INTERVALS, MAX_RADAU_DEGREE, Node, recording
+from crabster_plan.io.schema import ASKED, MAX_INTERVALS, MAX_RADAU_DEGREE, Node, recording
 
 PACKAGE = ROOT / "crabster_plan"
 ACCESSORS = {"string", "number", "integer", "boolean", "vector", "child", "children", "raw"}
@@ -22,15 +22,7 @@ ACCESSORS = {"string", "number", "integer", "boolean", "vector", "child", "child
 @pytest.fixture(scope="module")
 def recorded():
     """Every kind's reader run over its examples with recording on: kind -> fields."""
-    out = {}
-    for kind, spec in KINDS.items():
-        fields = []
-        for path in example_files(kind):
-            with recording() as seen:
-                spec.reader(str(path))
-            fields += seen
-        out[kind] = fields
-    return out
+    return {kind: kind_fields(kind) for kind in KINDS}
 
 
 def _accessor_calls() -> list[tuple[str, int, int, str]]:
@@ -49,7 +41,7 @@ def _accessor_calls() -> list[tuple[str, int, int, str]]:
 
 
 def test_every_key_a_reader_accepts_has_a_meaning(recorded):
-    missing = sorted({(k, f.path, f.site) for k, fs in recorded.items() for f in fs if not f.doc})
+    missing = sorted({(k, f.path, f.site) for k, fs in recorded.items() for f in fs if not f.doc and f.form != ASKED})
     assert not missing, f"accessor calls without doc= (add a short meaning at the call): {missing}"
 
 
@@ -62,6 +54,23 @@ def test_the_examples_reach_every_accessor_call_of_the_readers(recorded):
     unreached = [c for c in calls if not any(f"{c[0]}:{line}" in seen for line in range(c[1], c[2] + 1))]
     assert not unreached, ("accessor calls no example reaches; add the key to an example under docs/examples/: "
                            f"{unreached}")
+
+
+# has() questions about keys that are never valid in a kind: they only give a better message
+NEVER_VALID = {"plan": {"kind", "task.via[].foot_m"}, "stroke": {"task", "transcription.degree"}}
+
+
+def test_every_kind_s_examples_give_every_optional_key_its_reader_asks_about(recorded):
+    """An optional key is read only when given: each kind's examples must give every key its reader asks
+    about with has() (a shared block's key that one kind's examples never reach would be missing from that
+    kind's reference even though another kind's examples reach the call)."""
+    gaps = {}
+    for kind, fields in recorded.items():
+        read = {f.path for f in fields if f.form != ASKED}
+        asked = {f.path for f in fields if f.form == ASKED and f.path not in NEVER_VALID.get(kind, set())}
+        if asked - read:
+            gaps[kind] = sorted(asked - read)
+    assert not gaps, f"optional keys no example of the kind gives (add them under docs/examples/): {gaps}"
 
 
 def test_docs_problem_files_is_the_generators_output():
