@@ -24,34 +24,54 @@ class Row:
     doc: str
 
 
-def _parent(path: str) -> str:
-    head = path.rsplit(".", 1)[0] if "." in path else ""
-    return re.sub(r"\[\]$", "", head)
-
-
 def merge(fields: Iterable[Field]) -> list[Row]:
-    """One row per (key path, form, unit, default), in the order the reader first asked for them, each key
-    right after the block that holds it (so keys only one example reaches still sit with their siblings)."""
-    rows: dict[tuple[str, str, str, str], list[str]] = {}
+    """One row per (key path, form, unit, default), in the order the readers ask for them: a row first seen
+    in a later example is placed right after the row its reader asked for just before it (so ``leg``, given
+    only by one example, sits after ``robot`` where the reader reads it, not at the end)."""
+    order: list[tuple[str, str, str, str]] = []
+    docs: dict[tuple[str, str, str, str], list[str]] = {}
+    prev = None
     for f in fields:
         if f.form == ASKED:
             continue
-        docs = rows.setdefault((f.path, f.form, f.unit, f.default), [])
-        if f.doc and f.doc not in docs:
-            docs.append(f.doc)
+        key = (f.path, f.form, f.unit, f.default)
+        if key not in docs:
+            docs[key] = []
+            at = len(order)
+            if prev is not None:
+                at = order.index(prev) + 1
+                if _within(f.path, prev[0]):  # a new key of the block just opened: after the block's known keys
+                    while at < len(order) and _within(order[at][0], prev[0]):
+                        at += 1
+            order.insert(at, key)
+        if f.doc and f.doc not in docs[key]:
+            docs[key].append(f.doc)
+        prev = key
+    # each key then right after the block that holds it (a reader that reads another file in the middle of a
+    # block, a robot's included leg, interleaves that file's keys)
     first: dict[str, int] = {}
-    for i, (path, *_) in enumerate(rows):
-        first.setdefault(path, i)
+    for i, key in enumerate(order):
+        first.setdefault(key[0], i)
 
-    def order(item) -> tuple:
-        path = item[0][0]
-        chain = [path]
+    def chain(item: tuple[int, tuple[str, str, str, str]]) -> tuple[int, ...]:
+        i, (path, *_) = item
+        paths = [path]
         while (path := _parent(path)):
-            chain.append(path)
-        return tuple(first.get(p, first[chain[0]]) for p in reversed(chain)) + (item[1],)
+            paths.append(path)
+        return (*(first.get(p, first[paths[0]]) for p in reversed(paths)), i)
 
-    ranked = sorted(((key, i) for i, key in enumerate(rows)), key=order)
-    return [Row(k[0], k[1], k[2], k[3], " ".join(rows[k])) for k, _ in ranked]
+    return [Row(*key, " ".join(docs[key])) for _, key in sorted(enumerate(order), key=chain)]
+
+
+def _within(path: str, block: str) -> bool:
+    """Whether ``path`` is a key inside the block ``block`` (``a.b[].c`` is inside ``a.b``)."""
+    return path.startswith((f"{block}.", f"{block}[]."))
+
+
+def _parent(path: str) -> str:
+    """``a.b[].c`` -> ``a.b``; ``a`` -> ``""``."""
+    head = path.rsplit(".", 1)[0] if "." in path else ""
+    return re.sub(r"\[\]$", "", head)
 
 
 def render_text(rows: Sequence[Row]) -> str:

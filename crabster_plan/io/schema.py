@@ -362,9 +362,11 @@ class Node:
 
     def number(self, key: str, default: Any = _MISSING, *, min: float | None = None,
                max: float | None = None, positive: bool = False, why: str = "", doc: str = "",
-               unit: str | None = None, default_doc: str | None = None, name: str | None = None) -> float:
+               unit: str | None = None, default_doc: str | None = None, name: str | None = None,
+               form: str | None = None) -> float:
+        """A finite number within the bounds; ``form`` states bounds that follow from other keys."""
         if _RECORD.get() is not None:
-            self._note(key, "number" + _bounds(min, max, positive), default, doc, unit, default_doc, name)
+            self._note(key, form or "number" + _bounds(min, max, positive), default, doc, unit, default_doc, name)
         value = self._get(key, default)
         return check_number(value, self.file, self.key_path(key), min=min, max=max, positive=positive, why=why)
 

@@ -241,7 +241,7 @@ def parse_profile(node: Node | None) -> CurrentProfile:
         exponent = node.number("exponent", exponent, positive=True, max=1.0, doc="power-law exponent",
                                default_doc="1/7")
     else:
-        z0 = node.number("roughness_m", z0, positive=True, max=h_ref / 1.5, doc="log-law roughness length "
-                         "(at most reference_height_m / 1.5)")
+        z0 = node.number("roughness_m", z0, positive=True, max=h_ref / 1.5, form="number in (0, "
+                         "reference_height_m / 1.5]", doc="log-law roughness length")
     node.finish()
     return CurrentProfile(kind, h_ref, exponent, z0)

@@ -141,3 +141,24 @@ def test_schema_command_prints_every_kind():
                          text=True, cwd=ROOT)
     assert bad.returncode == 2 and "unknown kind 'plann'" in bad.stderr
     assert Path(ROOT / "docs" / "problem-files.md").is_file()
+
+
+def test_merge_places_a_key_one_example_gives_where_its_reader_reads_it():
+    """Two files of one reader: the second gives an optional key (``leg``) and a new key of a block
+    (``task.via``); each lands where the reader reads it, not at the end, and children stay under their block."""
+    def read(data):
+        node = Node(data, "f.yaml")
+        node.string("robot", doc="r")
+        if node.has("leg"):
+            node.string("leg", doc="l")
+        task = node.child("task", doc="t")
+        task.number("duration_s", doc="d")
+        if task.has("via"):
+            task.children("via", doc="v")[0].number("time_s", doc="vt")
+        node.number("tail", 0.0, doc="x")
+
+    with recording() as fields:
+        read({"robot": "a", "task": {"duration_s": 1.0}})
+        read({"robot": "a", "leg": "rear", "task": {"duration_s": 1.0, "via": [{"time_s": 0.5}]}})
+    assert [r.path for r in merge(fields)] == ["robot", "leg", "task", "task.duration_s", "task.via",
+                                              "task.via[].time_s", "tail"]
