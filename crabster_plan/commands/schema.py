@@ -75,8 +75,13 @@ KINDS: dict[str, Kind] = {
                      "`crabster-plan campaign`",
                      "kind: campaign, a parameter study over a base problem of another kind"),
     "robot": Kind(_robot, ("problems/robots/*.yaml", "docs/examples/robot*.yaml"), "the `robot` key of every problem",
-                  "a robot file: body, legs, joints (DH rows), links' segments and sections, limits, actuators",
+                  "a robot file: body, legs, joints (DH rows or origin and axis), links' segments and sections, "
+                  "limits, actuators",
                   own_files_only=False),
+    "urdf": Kind(_robot, ("docs/examples/urdf*.urdf",), "`load_robot(\"FILE.urdf\")` and every `robot: FILE.urdf`",
+                 "the hydrodynamic sidecar FILE.hydro.yaml of a URDF (section \"URDF\" of README): links and joints "
+                 "keyed by their URDF names, with the blocks of a robot file",
+                 own_files_only=False),
 }
 
 

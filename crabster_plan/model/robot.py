@@ -537,19 +537,21 @@ def _parse_joint(node: Node, link: Node | None = None, given: dict | None = None
     inertia = None if given is None else given["rigid"]
     if given is not None:
         for key in ("mass_kg", "com_m", "inertia_kg_m2", "material_density_kg_m3"):
-            if link.has(key):
+            if key in link.data:  # refused, so not asked (has() would list it among the keys a sidecar takes)
                 raise link.error("the URDF's <inertial> gives the link's mass, centre of mass and inertia; "
                                  f"remove {key}", key)
-    material_density = link.number("material_density_kg_m3", None, positive=True, doc="the segments are solid "
-                                   "of this density (instead of mass_kg)") if link.has(
-        "material_density_kg_m3") else None
-    if link.has("mass_kg"):
-        inertia = _parse_inertia(link)
-    elif link.has("com_m") or link.has("inertia_kg_m2"):
-        raise link.error("com_m and inertia_kg_m2 need mass_kg", "mass_kg")
-    if inertia is not None and material_density is not None:
-        raise link.error("give either mass_kg (with com_m, inertia_kg_m2) or material_density_kg_m3, not both",
-                         "material_density_kg_m3")
+    material_density = None
+    if given is None:  # a sidecar's link takes its rigid-body data from the URDF's <inertial>
+        material_density = link.number("material_density_kg_m3", None, positive=True, doc="the segments are "
+                                       "solid of this density (instead of mass_kg)") if link.has(
+            "material_density_kg_m3") else None
+        if link.has("mass_kg"):
+            inertia = _parse_inertia(link)
+        elif link.has("com_m") or link.has("inertia_kg_m2"):
+            raise link.error("com_m and inertia_kg_m2 need mass_kg", "mass_kg")
+        if inertia is not None and material_density is not None:
+            raise link.error("give either mass_kg (with com_m, inertia_kg_m2) or material_density_kg_m3, not both",
+                             "material_density_kg_m3")
     volume = link.number("volume_m3", None, min=0.0, doc="displaced volume (default: the segments' solids)"
                          ) if link.has("volume_m3") else None
     cob = link.vector("cob_m", 3, doc="centre of buoyancy, frame j (default: the segments' solids)"

@@ -427,11 +427,12 @@ def load_urdf(path: str | Path, sidecar: str | Path | None = None) -> Robot:
     # legs: named in the sidecar, or one per leaf link below a moving joint
     if node.has("legs"):
         tips = []
-        for ln in node.children("legs"):
-            tip = ln.string("tip_link")
+        for ln in node.children("legs", doc="the legs, each by the link it ends at (default: one per leaf link "
+                                                  "below a moving joint, named after it)"):
+            tip = ln.string("tip_link", doc="the URDF link the leg ends at (its foot is that link's origin)")
             if tip not in links:
                 raise ln.error(f"the URDF {path.name} has no link {tip!r}", "tip_link")
-            tips.append((ln.string("name", tip), tip))
+            tips.append((ln.string("name", tip, default_doc="tip_link", doc="the leg's name"), tip))
             ln.finish()
     else:
         tips = [(name, name) for name in links if not children[name] and name != root
@@ -439,8 +440,9 @@ def load_urdf(path: str | Path, sidecar: str | Path | None = None) -> Robot:
     if not tips:
         raise InputError(ufile, None, "no leg: no chain from the root link to a leaf passes a moving joint")
 
-    links_node = node.child("links", {})
-    joints_node = node.child("joints", {})
+    links_node = node.child("links", {}, doc="the hydrodynamic parts of links, by URDF link name")
+    joints_node = node.child("joints", {}, doc="what a URDF does not say of joints (actuators), by URDF joint "
+                             "name")
     for key, block, known in (("links", links_node, links), ("joints", joints_node, joints)):
         for name in block.data:
             if name not in known:
@@ -498,13 +500,16 @@ def load_urdf(path: str | Path, sidecar: str | Path | None = None) -> Robot:
             raise InputError(str(side), joints_node.key_path(str(name)), f"joint {name!r} is not a moving joint "
                              "of a leg")
     root_data = _inertial_data(ufile, links[root])
-    body_node = node.child("body", None)
+    body_node = node.child("body", None, doc="the body (the root link): drag, added mass, buoyancy; its mass and "
+                           "centre of mass default to the root link's <inertial>")
     body = None
     if body_node is not None:
         body = _parse_body(body_node, None if root_data is None else root_data.mass,
                            None if root_data is None else root_data.com)
-    robot = Robot(name=node.string("name", urdf.name), legs=tuple(legs), fluid=_parse_fluid(node),
-                  source=node.string("source", ""), description=node.string("description", ""), file=ufile,
+    name = node.string("name", urdf.name, default_doc="the URDF's robot name", doc="the robot's name")
+    robot = Robot(name=name, legs=tuple(legs), fluid=_parse_fluid(node),
+                  source=node.string("source", "", doc="where the data come from (free text)"),
+                  description=node.string("description", "", doc="free text"), file=ufile,
                   body=body)
     node.finish()
     return robot
@@ -561,19 +566,23 @@ def _joint_from_urdf(jt, offset: np.ndarray, frame_link: str, path_part: list, c
                 todo.append(c.child)
     rigid = _merged([_moved(d, T) for name, T in to_frame.items()
                      if (d := _inertial_data(ufile, links[name])) is not None])
-    link_block = links_node.child(frame_link, {"segments": []})  # no block: a link without segments
+    link_block = links_node.child(frame_link, {"segments": []}, name="<link name>",
+                                  # no block: a link without segments
+                                  doc="a link's segments and buoyancy (volume_m3, cob_m), in its URDF frame")
     extra = []
     for name, T in to_frame.items():
-        if name != frame_link and links_node.has(name):
-            other = links_node.child(name)
+        if name != frame_link and links_node.has(name, name="<link name>"):
+            other = links_node.child(name, name="<link name>",
+                                     doc="a link's segments and buoyancy (volume_m3, cob_m), in its URDF frame")
             for key in other.data:
                 if key != "segments":
                     raise other.error(f"link {name!r} is fixed to {frame_link!r}, the model's link frame of joint "
                                       f"{jt.name!r}: give only its segments here ({key} belongs to {frame_link!r}, "
                                       "mass data to the URDF's <inertial>)", str(key))
-            extra += [_moved_segment(_parse_segment(s), T) for s in other.children("segments", min_len=0)]
+            extra += [_moved_segment(_parse_segment(s), T) for s in other.children(
+                "segments", min_len=0, doc="straight pieces of the link, each with a cross-section (strip theory)")]
             other.finish()
-    jnode = joints_node.child(jt.name, {})
+    jnode = joints_node.child(jt.name, {}, name="<joint name>", doc="a moving joint's actuator")
     frame = (0.0, 0.0, 0.0, 0.0, tuple(map(tuple, _origin_of(jt))), tuple(float(x) for x in k))
     joint = _parse_joint(jnode, link_block, {"name": jt.name, "type": jtype, "frame": frame,
                                              "link_offset": None if np.array_equal(offset, np.eye(4))

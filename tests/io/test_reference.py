@@ -124,10 +124,12 @@ def test_recording_generalises_list_indices_and_user_named_keys():
 
 def test_every_example_file_is_valid_for_its_kind():
     from crabster_plan.campaign.spec import expand, load_campaign
+    from crabster_plan.model.urdf import sidecar_path
 
     examples = sorted((ROOT / "docs" / "examples").glob("*.yaml"))
     assert len(examples) >= 8
     used = {p for kind in KINDS for p in example_files(kind)}
+    used |= {sidecar_path(p) for p in used if p.suffix == ".urdf"}  # a URDF example is read with its sidecar
     assert set(examples) <= used, "an example under docs/examples/ matches no kind's examples"
     for path in (ROOT / "docs" / "examples").glob("campaign*.yaml"):
         assert expand(load_campaign(path))
