@@ -1,5 +1,7 @@
 # A CR6000 rear leg swinging forward between two postures in a fixed time, drag-optimally.
-# Every key of a planning problem is shown here; see README "Problem files".
+# The common keys of a planning problem; every key (type, unit, default, meaning) is in docs/problem-files.md
+# (`crabster-plan schema plan`, README "Problem files"); docs/examples/plan_*.yaml use the others (via, foot_m,
+# a free duration, limit overrides, radau's degree, the NLP's quadrature).
 name: rear_leg_swing
 description: "Rear-leg swing from a back to a forward posture in 2 s, minimum energy taken by the water"
 robot: robots/cr6000_rear_leg.yaml
