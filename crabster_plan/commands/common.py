@@ -85,22 +85,26 @@ def read_states(path: str, n: int) -> tuple[np.ndarray, np.ndarray]:
 def check_output_dir(out: str, option: str = "-o") -> Path:
     """Refuse, before any work, an output folder that names an existing file or a place that cannot be written
     (the nearest existing ancestor is tried with a temporary folder, removed at once)."""
-
     p = Path(out)
-    key = f"{option} {out}"
     if p.exists() and not p.is_dir():
-        raise InputError(None, key, "expected an output folder, got an existing file")
-    probe = p
+        raise InputError(None, f"{option} {out}", "expected an output folder, got an existing file")
+    _check_writable(p, f"{option} {out}", "folder", lambda d: tempfile.TemporaryDirectory(
+        prefix=".crabster-plan-check-", dir=d).cleanup())
+    return p
+
+
+def _check_writable(start: Path, key: str, what: str, probe_in) -> None:
+    """The nearest existing ancestor of ``start`` is a folder where ``probe_in(folder)`` can write."""
+    probe = start
     while not probe.exists() and not probe.is_symlink() and probe != probe.parent:
         probe = probe.parent
     if not probe.is_dir():
-        raise InputError(None, key, f"expected an output folder, but {probe} is a file (cannot make a folder in it)")
+        raise InputError(None, key, f"expected an output {what}, but {probe} is a file (cannot make a folder in it)")
     try:
-        tempfile.TemporaryDirectory(prefix=".crabster-plan-check-", dir=probe).cleanup()
+        probe_in(probe)
     except OSError as exc:
         raise InputError(None, key, f"expected a writable output place, cannot write into {probe} "
                          f"({exc.strerror})") from None
-    return p
 
 
 def workers_of(args) -> int:
@@ -156,19 +160,9 @@ def find_problem_file(folder: Path, meta: dict, meta_path: Path, given: str | No
 def check_output_file(out: str, option: str = "-o") -> Path:
     """Refuse, before any work, an output file that names an existing folder or a place that cannot be written
     (the nearest existing ancestor is tried with a temporary file, removed at once)."""
-
     p = Path(out)
-    key = f"{option} {out}"
     if p.is_dir():
-        raise InputError(None, key, "expected an output file, got an existing folder")
-    probe = p.parent
-    while not probe.exists() and not probe.is_symlink() and probe != probe.parent:
-        probe = probe.parent
-    if not probe.is_dir():
-        raise InputError(None, key, f"expected an output file, but {probe} is a file (cannot make a folder in it)")
-    try:
-        tempfile.TemporaryFile(prefix=".crabster-plan-check-", dir=probe).close()
-    except OSError as exc:
-        raise InputError(None, key, f"expected a writable output place, cannot write into {probe} "
-                         f"({exc.strerror})") from None
+        raise InputError(None, f"{option} {out}", "expected an output file, got an existing folder")
+    _check_writable(p.parent, f"{option} {out}", "file", lambda d: tempfile.TemporaryFile(
+        prefix=".crabster-plan-check-", dir=d).close())
     return p

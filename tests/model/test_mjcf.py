@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from helpers import mujoco, needs_mujoco, rel_err
 
 from crabster_plan import LegModel, load_robot
 from crabster_plan.cli import main
@@ -34,16 +35,6 @@ G_TILT = 9.80665 * np.array([0.3, -0.25, -0.92]) / np.linalg.norm([0.3, -0.25, -
 ZERO3 = np.zeros(3)
 N_STATES = 20
 
-try:
-    import mujoco
-except ImportError:  # pragma: no cover - MuJoCo is a test extra
-    mujoco = None
-needs_mujoco = pytest.mark.skipif(mujoco is None, reason="mujoco is not installed")
-
-
-def rel_err(a, b) -> float:
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
 
 
 @pytest.fixture(scope="module")

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from helpers import mujoco, needs_mujoco, rel_err
 
 from crabster_plan.cli import main
 from crabster_plan.io.errors import InputError
@@ -38,16 +39,6 @@ ROBOTS = ROOT / "problems" / "robots"
 SHIPPED = sorted(ROBOTS.glob("*.yaml"))
 G0 = np.array([0.0, 0.0, -9.81])
 
-try:
-    import mujoco
-except ImportError:  # pragma: no cover - MuJoCo is a test extra
-    mujoco = None
-needs_mujoco = pytest.mark.skipif(mujoco is None, reason="mujoco is not installed")
-
-
-def rel_err(a, b) -> float:
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
 
 
 def model_terms(model: LegModel, q, qd, qdd, flow, gravity=G0) -> dict[str, np.ndarray]:
