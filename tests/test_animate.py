@@ -6,9 +6,11 @@ from __future__ import annotations
 import dataclasses
 import json
 import shutil
+import sys
 from pathlib import Path
 
 import casadi as ca
+import matplotlib
 import numpy as np
 import pytest
 from PIL import Image
@@ -170,18 +172,24 @@ def test_bad_output_names(tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d.gif"]
 
 
-@pytest.mark.skipif(ffmpeg_available(), reason="ffmpeg is installed: .mp4 is written")
-def test_mp4_without_an_encoder(tmp_path, capsys):
+def test_mp4_without_an_encoder(tmp_path, capsys, monkeypatch):
+    # a machine without an encoder: no ffmpeg on the PATH and no imageio-ffmpeg
+    monkeypatch.setitem(matplotlib.rcParams, "animation.ffmpeg_path", "no-such-ffmpeg")
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)
+    assert not ffmpeg_available()
     assert _animate(REAR, tmp_path / "x.mp4") == 2
     line = _one_error(capsys)
     assert "-o" in line and "no MP4 encoder is installed" in line and ".gif" in line
     assert not any(tmp_path.iterdir())
 
 
-@pytest.mark.skipif(not ffmpeg_available(), reason="no ffmpeg binary")
+@pytest.mark.skipif(not ffmpeg_available(), reason="no ffmpeg binary (pip install imageio-ffmpeg)")
 def test_mp4_with_ffmpeg(tmp_path):
-    assert _animate(REAR, tmp_path / "x.mp4", "--frames", "4") == 0
-    assert (tmp_path / "x.mp4").stat().st_size > 1000
+    assert _animate(REAR, tmp_path / "x.mp4", "--frames", "4", "--fps", "5") == 0
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    frames, seconds = imageio_ffmpeg.count_frames_and_secs(str(tmp_path / "x.mp4"))
+    assert frames == 4 and seconds == pytest.approx(0.8, abs=0.05)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.mp4"]  # nothing left aside
 
 
 def test_changed_problem_is_refused(tmp_path, capsys):

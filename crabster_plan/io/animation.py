@@ -53,9 +53,26 @@ ARROW_FRACTION = 0.3  # the longest force arrow, as a fraction of the scene's la
 _BOX_EDGES = ((0, 1), (1, 3), (3, 2), (2, 0), (4, 5), (5, 7), (7, 6), (6, 4), (0, 4), (1, 5), (2, 6), (3, 7))
 
 
+def ffmpeg_binary() -> str | None:
+    """The ffmpeg that encodes MP4: matplotlib's ``animation.ffmpeg_path`` where it is on the PATH, else the
+    binary the ``imageio-ffmpeg`` package ships (``pip install imageio-ffmpeg``: an encoder without a system
+    install; a test extra, so the MP4 path is tested), else None."""
+    found = shutil.which(matplotlib.rcParams["animation.ffmpeg_path"])
+    if found is not None:
+        return found
+    try:
+        import imageio_ffmpeg  # optional: only where no system ffmpeg is found
+    except ImportError:
+        return None
+    try:
+        return imageio_ffmpeg.get_ffmpeg_exe()
+    except RuntimeError:  # the package without a binary for this platform
+        return None
+
+
 def ffmpeg_available() -> bool:
-    """Whether matplotlib finds an ffmpeg binary (``animation.ffmpeg_path``) to encode MP4."""
-    return shutil.which(matplotlib.rcParams["animation.ffmpeg_path"]) is not None
+    """Whether an MP4 encoder is found (:func:`ffmpeg_binary`)."""
+    return ffmpeg_binary() is not None
 
 
 def nice_ceil(x: float) -> float:
@@ -267,6 +284,7 @@ def write_animation(frames: Frames, path: str | Path, fps: float = 10.0,
         if suffix == ".gif":
             writer = SharedPaletteGif(fps=fps)
         else:
+            matplotlib.rcParams["animation.ffmpeg_path"] = ffmpeg_binary() or "ffmpeg"
             writer = animation.FFMpegWriter(fps=fps, codec="h264", extra_args=["-pix_fmt", "yuv420p"],
                                             metadata={"title": frames.title})
         with writer.saving(fig, str(tmp), DPI):
