@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import multiprocessing
 import os
 import signal
 from collections.abc import Callable, Iterator, Sequence
@@ -33,10 +34,11 @@ def _quiet_worker() -> None:
 
 @contextlib.contextmanager
 def dask_client(workers: int | None = None, scheduler: str | None = None,
-                worker_env: dict | None = WORKER_ENV) -> Iterator:
+                worker_env: dict | None = WORKER_ENV, start_method: str = "spawn") -> Iterator:
     """A ``distributed.Client``: on the cluster at ``scheduler`` (``tcp://HOST:PORT``), or on a ``LocalCluster``
     of ``workers`` single-threaded processes (default: one per core) that is closed on the way out (also on
-    Ctrl-C or an error, so no worker outlives the command)."""
+    Ctrl-C or an error, so no worker outlives the command). ``start_method`` starts the local workers
+    (``multiprocessing``'s: ``spawn``, or ``fork`` where the system has it, see :func:`run_jobs`)."""
     import dask
     from distributed import Client, LocalCluster
 
@@ -52,7 +54,12 @@ def dask_client(workers: int | None = None, scheduler: str | None = None,
                      "distributed.worker.memory.pause": False, "distributed.worker.memory.terminate": False,
                      "distributed.worker.memory.monitor-interval": "5s",
                      "distributed.admin.system-monitor.interval": "5s",
-                     "distributed.admin.system-monitor.gil.enabled": False})
+                     "distributed.admin.system-monitor.gil.enabled": False,
+                     # a job goes to a worker when it is free, not queued behind a running one: the callers submit
+                     # the longest first, and at the default 1.1 a second long job could wait on a busy worker
+                     # while the other worker runs out of work
+                     "distributed.scheduler.worker-saturation": 1.0,
+                     "distributed.worker.multiprocessing-method": start_method})
     if scheduler is not None:
         try:
             client = Client(scheduler, timeout="5s")
@@ -80,9 +87,15 @@ def dask_client(workers: int | None = None, scheduler: str | None = None,
 
 
 def run_jobs(fn: Callable, jobs: Sequence[tuple], workers: int = 1,
-             done: Callable[[int, int, object], None] | None = None) -> list:
+             done: Callable[[int, int, object], None] | None = None, fork: bool = False) -> list:
     """``[fn(*job) for job in jobs]``, on a Dask ``LocalCluster`` of ``workers`` processes when ``workers > 1``
     and there is more than one job.
+
+    ``fork``: the workers are forked from this process (where the system can), so they start with its imports
+    (numpy, CasADi, the package: about 0.6 s a worker, and the cluster was up in 0.8 s instead of 3 s on this
+    machine under load) instead of importing them again. Only for a caller that has started no threads of its
+    own (a forked child has only the thread that forked it: a thread pool the caller made would never run the
+    child's tasks).
 
     ``fn`` must be a module-level function and the jobs picklable (each worker loads the compiled functions from
     the disk cache). ``done(k, i, value)`` is called in this process after each job finishes: ``k`` counts the
@@ -98,7 +111,8 @@ def run_jobs(fn: Callable, jobs: Sequence[tuple], workers: int = 1,
         return values
     from distributed import as_completed
 
-    with dask_client(min(workers, len(jobs)), worker_env=STUDY_ENV) as client:
+    method = "fork" if fork and "fork" in multiprocessing.get_all_start_methods() else "spawn"
+    with dask_client(min(workers, len(jobs)), worker_env=STUDY_ENV, start_method=method) as client:
         futures = [client.submit(fn, *job, pure=False, key=f"job-{i}-{os.getpid()}") for i, job in enumerate(jobs)]
         index = {f.key: i for i, f in enumerate(futures)}
         try:

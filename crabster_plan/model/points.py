@@ -73,8 +73,14 @@ def distinct_point_columns(model: LegModel, which: str = "all") -> list[int]:
 
 
 def foot_position(model: LegModel) -> ca.Function:
-    q = ca.SX.sym("q", model.n)
-    return ca.Function("foot", [q], [leg_points_body(model, q, "foot")[:, 0]], ["q"], ["foot"])
+    """``foot(q) -> foot [m, body frame]``, built once per model: every inverse-kinematics solve evaluates it, and
+    building its graph took longer than the solve (a stance grid asks for over a thousand postures)."""
+
+    def build() -> ca.Function:
+        q = ca.SX.sym("q", model.n)
+        return ca.Function("foot", [q], [leg_points_body(model, q, "foot")[:, 0]], ["q"], ["foot"])
+
+    return _cached(model, "_foot_position", build)
 
 
 # ----------------------------------------------------------------------------------------------------------

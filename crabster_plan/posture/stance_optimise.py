@@ -151,9 +151,24 @@ class StanceNLP:
         x = ca.vertcat(q, rp, h, fsc, t)
         g = ca.vertcat(*[blocks[k] for k in self.names])
         self.nx, self.ng = x.shape[0], g.shape[0]
-        self.solver = ca.nlpsol(f"stance_{objective}_{model.tag}", "ipopt", {"x": x, "p": p, "f": obj, "g": g}, IPOPT)
+        self._nlp = {"x": x, "p": p, "f": obj, "g": g}
+        self.solver = ca.nlpsol(f"stance_{objective}_{model.tag}", "ipopt", self._nlp, IPOPT)
+        self._solvers = {IPOPT["ipopt.max_iter"]: self.solver}
         self.raw = ca.Function("raw", [x, p], [raw])
         self.n, self.L = n, L
+
+    def solver_for(self, max_iter: int | None = None) -> ca.Function:
+        """The IPOPT solver with at most ``max_iter`` iterations (None: :data:`IPOPT`'s). Another limit gets a solver
+        of its own (IPOPT's options are fixed when it is built) that takes the first one's derivative functions
+        instead of deriving them again (the Hessian is most of the build: 0.04 s instead of 0.7 s): the same
+        functions, so a run that converges within both limits gives the same bits."""
+        max_iter = IPOPT["ipopt.max_iter"] if max_iter is None else int(max_iter)
+        if max_iter not in self._solvers:
+            first = self.solver
+            opts = {**IPOPT, "ipopt.max_iter": max_iter, "grad_f": first.get_function("nlp_grad_f"),
+                    "jac_g": first.get_function("nlp_jac_g"), "hess_lag": first.get_function("nlp_hess_l")}
+            self._solvers[max_iter] = ca.nlpsol(f"{first.name()}_{max_iter}", "ipopt", self._nlp, opts)
+        return self._solvers[max_iter]
 
     def pack(self, stance: Stance, forces: np.ndarray, t: float = 0.0) -> np.ndarray:
         x = np.concatenate([stance.q, [stance.roll, stance.pitch, stance.height], forces.T.ravel() / self.fs])
@@ -194,11 +209,12 @@ class StanceNLP:
         u = c.max_friction_usage if c.max_friction_usage is not None else 1.0
         return np.concatenate([np.asarray(c.current, float), [c.friction, scale, c.eps, u * u]])
 
-    def solve(self, x0, p, bounds) -> tuple[np.ndarray, dict]:
+    def solve(self, x0, p, bounds, max_iter: int | None = None) -> tuple[np.ndarray, dict]:
         lbx, ubx, lbg, ubg = bounds
         t0 = time.perf_counter()
-        r = self.solver(x0=np.clip(x0, lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        st = self.solver.stats()
+        solver = self.solver_for(max_iter)
+        r = solver(x0=np.clip(x0, lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        st = solver.stats()
         g = np.asarray(r["g"]).ravel()
         viol = float(np.max(np.concatenate([[0.0], lbg - g, g - ubg])))
         return np.asarray(r["x"]).ravel(), {"status": st["return_status"], "success": bool(st["success"]),
@@ -270,7 +286,7 @@ def check_stance(model: StanceModel, report: StanceReport, c: StanceConditions, 
 def optimise_stance(model: StanceModel, conditions: StanceConditions | None = None,
                     objective: str = "drag_force", *, seeds=None, height_bounds=(0.6, 1.6),
                     attitude_bounds_deg=(15.0, 15.0), body_clearance: float = 0.1, leg_clearance: float = 0.0,
-                    dedup_tol: float = 1e-3) -> StanceOptimisation:
+                    dedup_tol: float = 1e-3, max_iter: int | None = None) -> StanceOptimisation:
     """Local optima of ``objective`` over stances and foot forces in ``conditions``, IPOPT from each seed.
 
     ``seeds``: stances (:class:`~crabster_plan.posture.stance.Stance`) or packed NLP vectors (warm starts); default
@@ -279,6 +295,7 @@ def optimise_stance(model: StanceModel, conditions: StanceConditions | None = No
     [m] above the seabed. Every run is re-evaluated with the exact model and kept in ``runs``; the runs that
     converged and satisfy the constraints (:func:`check_stance`, 1e-6) are grouped into optima, stances within
     ``dedup_tol`` (max-abs over joints [rad], attitude [rad] and height [m]) of a better one being the same.
+    ``max_iter``: IPOPT's iteration limit per run (None: :data:`IPOPT`'s 300).
     """
     t_start = time.perf_counter()
     nlp = stance_nlp(model, objective)
@@ -294,9 +311,10 @@ def optimise_stance(model: StanceModel, conditions: StanceConditions | None = No
     bounds = nlp.bounds(c, height_bounds, attitude_bounds_deg, body_clearance, leg_clearance)
     runs, good = [], []
     for k, x0 in enumerate(xs):
-        x, info = nlp.solve(x0, p, bounds)
+        x, info = nlp.solve(x0, p, bounds, max_iter)
         st, f = nlp.unpack(x)
-        rep = evaluate_stance(model, st, c)
+        # the projection needs the feet and the reaction only, not a foot-force distribution (an IPOPT solve)
+        rep = evaluate_stance(model, st, c, forces=False)
         rep = evaluate_stance(model, st, c, foot_forces=_exact_forces(model, rep, f))
         bad = check_stance(model, rep, c)
         val = rep.objective(objective)
@@ -382,6 +400,14 @@ def stance_current_sweep(model: StanceModel, speeds, directions_deg, nominal: St
 # --------------------------------------------------------------------------------------------------------
 # the strongest current a stance endures
 # --------------------------------------------------------------------------------------------------------
+# IPOPT's iteration limit for a bisection step's runs. A step only asks whether a feasible stance exists; past the
+# limit a run counts as failed. Every run of the shipped stance study that converged took at most 45 iterations
+# (warm-started endurance steps 17-40, sweeps 16-45, cases 19-37), while the failing runs near the limit went on
+# to the 300 of the other solves without converging (or were found infeasible after up to 208): with 300 they
+# were over half of the endurance study's time, and at 100 its speeds and stances are the same bits
+ENDURANCE_MAX_ITER = 100
+
+
 @dataclass
 class Endurance:
     """The strongest current from one direction that the robot stands in (``direction_deg``: the heading the
@@ -456,13 +482,14 @@ def binding_constraints(model: StanceModel, report: StanceReport, c: StanceCondi
 
 def endurance(model: StanceModel, direction_deg: float, nominal: Stance, *, conditions: StanceConditions | None = None,
               max_speed: float = 3.0, tolerance: float = 0.01, objective: str = "friction_usage",
-              **options) -> Endurance:
+              max_iter: int = ENDURANCE_MAX_ITER, **options) -> Endurance:
     """The strongest current flowing towards ``direction_deg`` that the nominal stance and the best stance
     endure (:class:`Endurance`). The optimised side solves ``objective`` (default: the least friction usage,
     which keeps the stance away from sliding) at each bisection speed, warm-started from the last feasible
     stance (and, until the first bisection step succeeds, from the nominal stance too: past that step the
-    nominal seed only repeated the failing runs near the limit, 300 iterations each, and the shipped study's
-    speeds came out the same without it); ``options`` go to :func:`optimise_stance`."""
+    nominal seed only repeated the failing runs near the limit, and the shipped study's speeds came out the
+    same without it), each run given up after ``max_iter`` IPOPT iterations (:data:`ENDURANCE_MAX_ITER`);
+    ``options`` go to :func:`optimise_stance`."""
     t0 = time.perf_counter()
     base = StanceConditions() if conditions is None else conditions
 
@@ -490,7 +517,7 @@ def endurance(model: StanceModel, direction_deg: float, nominal: Stance, *, cond
 
     def attempt(v: float):
         nonlocal solves
-        res = optimise_stance(model, cond(v), objective, seeds=seeds or [nominal], **options)
+        res = optimise_stance(model, cond(v), objective, seeds=seeds or [nominal], max_iter=max_iter, **options)
         solves += len(res.runs)
         return res.optima[0] if res.optima else None, res
 
@@ -521,6 +548,6 @@ def endurance(model: StanceModel, direction_deg: float, nominal: Stance, *, cond
                      slack, first, solves, time.perf_counter() - t0)
 
 
-__all__ = ["OBJECTIVES", "Endurance", "StanceNLP", "StanceOptimum", "StanceOptimisation", "SweepRow",
-           "binding_constraints", "check_stance", "default_seeds", "endurance", "optimise_stance", "stance_slack",
-           "stance_current_sweep", "stance_nlp"]
+__all__ = ["ENDURANCE_MAX_ITER", "OBJECTIVES", "Endurance", "StanceNLP", "StanceOptimum", "StanceOptimisation",
+           "SweepRow", "binding_constraints", "check_stance", "default_seeds", "endurance", "optimise_stance",
+           "stance_slack", "stance_current_sweep", "stance_nlp"]

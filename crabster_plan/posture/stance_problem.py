@@ -219,25 +219,48 @@ def describe(problem: StanceProblem) -> str:
 def solve_grid(problem: StanceProblem, spec: Sweep, model: StanceModel, nominal: Stance) -> SweepResult:
     """Evaluate ``spec.quantity`` at every grid stance (inverse kinematics from the nominal posture, exact model).
     ``value`` has the grid's shape (NaN where the feet cannot reach the seabed: counted in ``unreachable``)."""
-    t0 = time.perf_counter()
-    speed, from_deg = spec.cases[0]
-    c = replace(problem.conditions, current=tuple(current_from(speed, from_deg)))
-    forces = spec.quantity == "holding_ratio"
-    points = spec.points()  # rows: GRID_PARAMETERS
-    out = np.full(points.shape[1], math.nan)
-    unreachable = 0
-    for k, (height, reach, roll_deg, pitch_deg) in enumerate(points.T):
-        try:
-            st = nominal_stance(model, float(height), float(reach), float(roll_deg) * DEG, float(pitch_deg) * DEG,
-                                q_ref=nominal.q)
-        except InputError:  # a foot cannot reach the seabed there: not a stance
-            unreachable += 1
-            continue
-        out[k] = evaluate_stance(model, st, c, forces=forces).objective(spec.quantity)
-    nom = evaluate_stance(model, nominal, c, forces=forces).objective(spec.quantity)
-    return SweepResult(spec.names, spec.grids, out.reshape(spec.shape), time.perf_counter() - t0, sweep=spec,
-                       base=np.asarray(spec.base, float), index=tuple(ax.index for ax in spec.axes),
-                       nominal_value=nom, unreachable=unreachable)
+    return solve_grids(problem, [spec], model, nominal)[0]
+
+
+def solve_grids(problem: StanceProblem, specs: list[Sweep], model: StanceModel, nominal: Stance
+                ) -> list[SweepResult]:
+    """:func:`solve_grid` of each of ``specs``, the stance of a grid point found once for all the grids that have
+    it (the inverse kinematics is most of a grid's time: the shipped study maps two quantities over one grid) and
+    each stance evaluated once per current and kind of report. ``seconds``: the inverse kinematics a grid asked
+    for first plus its evaluations."""
+    stances: dict[tuple, Stance | None] = {}
+    reports: dict[tuple, object] = {}
+    out = []
+    for spec in specs:
+        t0 = time.perf_counter()
+        speed, from_deg = spec.cases[0]
+        c = replace(problem.conditions, current=tuple(current_from(speed, from_deg)))
+        forces = spec.quantity == "holding_ratio"
+        points = spec.points()  # rows: GRID_PARAMETERS
+        values = np.full(points.shape[1], math.nan)
+        unreachable = 0
+        for k, point in enumerate(points.T):
+            key = tuple(float(v) for v in point)
+            if key not in stances:
+                height, reach, roll_deg, pitch_deg = key
+                try:
+                    stances[key] = nominal_stance(model, height, reach, roll_deg * DEG, pitch_deg * DEG,
+                                                  q_ref=nominal.q)
+                except InputError:  # a foot cannot reach the seabed there: not a stance
+                    stances[key] = None
+            st = stances[key]
+            if st is None:
+                unreachable += 1
+                continue
+            rkey = (key, c, forces)
+            if rkey not in reports:
+                reports[rkey] = evaluate_stance(model, st, c, forces=forces)
+            values[k] = reports[rkey].objective(spec.quantity)
+        nom = evaluate_stance(model, nominal, c, forces=forces).objective(spec.quantity)
+        out.append(SweepResult(spec.names, spec.grids, values.reshape(spec.shape), time.perf_counter() - t0,
+                               sweep=spec, base=np.asarray(spec.base, float), index=tuple(ax.index for ax in spec.axes),
+                               nominal_value=nom, unreachable=unreachable))
+    return out
 
 
 def grid_table(result: SweepResult) -> str:
@@ -480,7 +503,8 @@ def stance_job(problem: StanceProblem, kind: str, key: float, model: StanceModel
                nominal: Stance | None = None):
     """One independent part of a study, runnable in any process: a bearing of the sweep (its speeds in order,
     each warm-started from the previous) or of the endurance study (``kind`` "sweep", "endurance", ``key`` the
-    bearing from_deg [deg]), or one case or grid (``kind`` "case", "grid", ``key`` its index)."""
+    bearing from_deg [deg]), one case (``kind`` "case", ``key`` its index), or grids that have the same stances
+    (``kind`` "grid", ``key`` a tuple of their indices; a list of :class:`SweepResult`, :func:`solve_grids`)."""
     model = stance_model(problem.robot, problem.profile) if model is None else model
     nominal = nominal_stance(model, problem.height, problem.reach) if nominal is None else nominal
     if kind == "case":
@@ -489,13 +513,21 @@ def stance_job(problem: StanceProblem, kind: str, key: float, model: StanceModel
         return CaseResult(case, c, evaluate_stance(model, nominal, c),
                           optimise_stance(model, c, case.objective, **_options(problem)))
     if kind == "grid":
-        return solve_grid(problem, problem.grids[int(key)], model, nominal)
+        return solve_grids(problem, [problem.grids[int(k)] for k in key], model, nominal)
     if kind == "sweep":
         return stance_current_sweep(model, problem.sweep.speeds, [key + 180.0], nominal,
                                     problem.sweep.objective, conditions=problem.conditions, **_options(problem))
     e = problem.endurance
     return endurance(model, key + 180.0, nominal, conditions=problem.conditions, max_speed=e.max_speed,
                      tolerance=e.tolerance, **_options(problem))
+
+
+def _grid_groups(grids) -> list[tuple[int, ...]]:
+    """The grids' indices, those with the same stances (the same points) together, in the file's order."""
+    groups: dict[bytes, list[int]] = {}
+    for k, spec in enumerate(grids):
+        groups.setdefault(spec.points().tobytes(), []).append(k)
+    return [tuple(g) for g in groups.values()]
 
 
 def _draw_figures(figures: list[tuple[Path, str, tuple]]) -> None:
@@ -519,25 +551,30 @@ def run(problem_path: str | Path, output_dir: str | Path, workers: int = 1, prog
     t0 = time.perf_counter()
     model = stance_model(problem.robot, problem.profile)
     nominal_stance(model, problem.height, problem.reach)  # unreachable: an input error before any work starts
-    # every part is independent: the longest first (the endurance bisections), so that the processes finish
-    # together
+    # every part is independent: the longest first (the endurance bisections, then the grids, whose inverse
+    # kinematics is a second per hundred stances), so that the processes finish together
     jobs = [("endurance", d) for d in (problem.endurance.from_deg if problem.endurance else ())]
+    jobs += [("grid", g) for g in _grid_groups(problem.grids)]
     jobs += [("sweep", d) for d in (problem.sweep.from_deg if problem.sweep else ())]
-    jobs += [("grid", k) for k in range(len(problem.grids))] + [("case", k) for k in range(len(problem.cases))]
+    jobs += [("case", k) for k in range(len(problem.cases))]
     total = len(jobs)
 
     def label(kind: str, d) -> str:
-        if kind in ("case", "grid"):
-            return f"{kind} {(problem.cases if kind == 'case' else problem.grids)[d].name}"
+        if kind == "case":
+            return f"case {problem.cases[d].name}"
+        if kind == "grid":
+            return f"grid{'s' if len(d) > 1 else ''} {', '.join(problem.grids[k].name for k in d)}"
         return f"{kind} from {d:g}°"
 
     phase(f"postures: {total} parts of the stance study in {min(workers, total)} process(es)", progress)
     with ProgressBar(total, "postures", "part", progress) as bar:
+        # forked workers: this process has only read the problem and built the model (no threads of ours)
         values = run_jobs(stance_job, [(problem, *job) for job in jobs], workers,
-                          lambda _k, i, _value: bar.update(label(*jobs[i])))
+                          lambda _k, i, _value: bar.update(label(*jobs[i])), fork=True)
     done = dict(zip(jobs, values, strict=True))
     results = [done[("case", k)] for k in range(len(problem.cases))]
-    grids = [done[("grid", k)] for k in range(len(problem.grids))]
+    by_grid = {k: r for kind, key in jobs if kind == "grid" for k, r in zip(key, done[kind, key], strict=True)}
+    grids = [by_grid[k] for k in range(len(problem.grids))]
     rows = []
     if problem.sweep is not None:  # speed-major, bearings in the file's order, whatever ran first
         by_bearing = {d: done[("sweep", d)] for d in problem.sweep.from_deg}

@@ -343,3 +343,24 @@ def test_a_failed_optimisation_is_reported(model, nominal):
     assert not run["success"] and run["status"] != "Solve_Succeeded" and run["violated"]
     with pytest.raises(RuntimeError, match=run["status"]):
         _ = res.best
+
+
+def test_a_lower_iteration_limit_gives_the_same_bits_and_gives_up_sooner(model, nominal):
+    """The endurance's solver (ENDURANCE_MAX_ITER, built from the first solver's derivative functions): a run that
+    converges within both limits gives the same bits as the default solver; one that does not stops at the
+    limit. The bisection's verdicts, and so its speeds, are then those of the 300-iteration solver wherever every
+    converging run takes fewer iterations than the limit."""
+    from crabster_plan.posture.stance_optimise import ENDURANCE_MAX_ITER, IPOPT
+
+    opts = {"height_bounds": (0.6, 1.4)}
+    ok = StanceConditions(current=tuple(current_from(0.3, 90.0)))
+    a = optimise_stance(model, ok, "friction_usage", seeds=[nominal], **opts)
+    b = optimise_stance(model, ok, "friction_usage", seeds=[nominal], max_iter=ENDURANCE_MAX_ITER, **opts)
+    assert a.runs[0]["success"] and a.runs[0]["iterations"] < ENDURANCE_MAX_ITER
+    assert np.array_equal(a.runs[0]["x"], b.runs[0]["x"]) and b.best.value == a.best.value
+    # 1.5 m/s from ahead: no stance stands (test_a_failed_optimisation_is_reported)
+    bad = StanceConditions(current=tuple(current_from(1.5, 0.0)))
+    full = optimise_stance(model, bad, "friction_usage", seeds=[nominal], **opts).runs[0]
+    short = optimise_stance(model, bad, "friction_usage", seeds=[nominal], max_iter=20, **opts).runs[0]
+    assert not full["success"] and not short["success"]
+    assert short["iterations"] <= 20 < full["iterations"] <= IPOPT["ipopt.max_iter"]

@@ -205,3 +205,26 @@ sweep: {objective""")
     assert g.unreachable == int(np.isnan(g.value).sum())
     table = sp.grid_table(g).splitlines()
     assert table[0] == "height_m,friction_usage" and table[2].startswith("1,")
+
+
+def test_grids_with_the_same_stances_share_them_and_give_the_same_values(tmp_path):
+    """Two quantities over one grid are one job (their stances found once): the values are bit for bit those of
+    each grid solved on its own; a grid over other points is a job of its own."""
+    text = SMALL.replace("sweep: {objective", """grids:
+  - {name: a, speed_m_s: 0.5, from_deg: 90, quantity: friction_usage,
+     axes: [{parameter: height_m, from: 0.9, to: 1.1, step: 0.1}, {parameter: reach_m, from: 1.0, to: 1.1, step: 0.1}]}
+  - {name: b, speed_m_s: 0.5, from_deg: 90, quantity: tipover_margin,
+     axes: [{parameter: height_m, from: 0.9, to: 1.1, step: 0.1}, {parameter: reach_m, from: 1.0, to: 1.1, step: 0.1}]}
+  - {name: c, speed_m_s: 0.3, from_deg: 0, quantity: friction_usage,
+     axes: [{parameter: pitch_deg, from: -5, to: 5, step: 5}]}
+sweep: {objective""")
+    problem = sp.load_problem(_write(tmp_path, text))
+    assert sp._grid_groups(problem.grids) == [(0, 1), (2,)]
+    model = sp.StanceModel(problem.robot)
+    nominal = sp.nominal_stance(model, problem.height, problem.reach)
+    together = sp.solve_grids(problem, list(problem.grids), model, nominal)
+    for spec, g in zip(problem.grids, together, strict=True):
+        alone = sp.solve_grid(problem, spec, model, nominal)
+        assert g.sweep is spec and g.value.shape == spec.shape
+        assert np.array_equal(g.value, alone.value) and g.nominal_value == alone.nominal_value
+    assert np.isfinite(together[0].value).all() and not np.array_equal(together[0].value, together[1].value)
