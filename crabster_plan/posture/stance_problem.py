@@ -28,8 +28,9 @@ Problem file (every key validated, unknown keys rejected with a near-miss hint):
                          step}}: the quantity over a grid of standing stances (no optimisation), ``parameter`` one
                          of height_m, reach_m, roll_deg, pitch_deg of the nominal stance (the others as ``nominal``)
 
-``--workers N`` runs the sweep's bearings (each warm-started along its speeds) and the endurance bearings in
-N processes.
+``--workers N`` runs the study's independent parts in N processes forked from the command's (so they start with
+its imports and model): the endurance bearings, the grids (those over the same stances as one part), the sweep's
+bearings (each warm-started along its speeds) and the cases, the longest first. The numbers do not depend on N.
 
 ``from_deg`` is the bearing the current comes FROM in the body's horizontal plane: 0 = from ahead (the water
 flows towards -x), 90 = from the left (+y), 180 = from behind. Objectives:
