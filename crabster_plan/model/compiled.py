@@ -37,9 +37,33 @@ from crabster_plan.io.errors import InputError
 # -ffp-contract=off: no fused multiply-adds, which gcc forms only when optimising and only on targets that
 # have them (aarch64, or an -march with FMA): every optimisation level then rounds exactly like the CasADi
 # virtual machine, so the -O0 and -O1 builds of one function and CRABSTER_PLAN_NO_COMPILE=1 give the same
-# bits (checked on the stroke and planner libraries; tests/test_repeatability.py)
-CFLAGS = ("-O2", "-fPIC", "-shared", "-fno-math-errno", "-ffp-contract=off")
+# bits (checked on the stroke and planner libraries; tests/test_repeatability.py).
+# -fno-semantic-interposition: CasADi's C defines its helpers (casadi_sq, casadi_fmax, ...) as global functions;
+# in a -fPIC library gcc must then assume another library may replace them, so it neither inlines them nor calls
+# them directly: each ``x^2`` of the model was a call through the PLT (200 in the rear leg's exact fluid torque,
+# whose batched evaluation took 1.8-2.0 µs a state on one core here instead of 1.33-1.42 µs with the flag). The
+# flag changes no arithmetic (the same bits; tests/model/test_compiled.py); -O3 gained nothing more.
+CFLAGS = ("-O2", "-fPIC", "-shared", "-fno-math-errno", "-ffp-contract=off", "-fno-semantic-interposition")
 _loaded: dict[str, str] = {}  # cache key -> loaded library path
+
+
+def shared(f: ca.Function) -> ca.Function:
+    """``f`` after common-subexpression elimination (``ca.cse``; same name, inputs and outputs), for the
+    functions that are compiled and evaluated in batches. An SX graph keeps each copy of an operation that the
+    model builds in several places (the simulation's right-hand side computed the fluid torque twice, for the
+    forward dynamics and for the drag power; the rotations and twists every strip uses), and the C generated
+    from it evaluates each copy: shared, the rear leg's exact fluid torque takes 4,732 instructions instead of
+    5,323, its dynamics' terms 8,027 instead of 9,299, the right-hand side 8,369 instead of 17,395.
+
+    ``ca.cse`` also lets CasADi's constructors simplify what merging exposes (``x - (y + x)`` becomes ``-y``
+    when the two ``x`` were copies), which changes bits wherever such terms cancel: in derivative graphs and in
+    the inverse dynamics (a few outputs, <= 7e-16 relative), not in the fluid torque, the dynamics' terms, the
+    added-flow loads or the simulation's right-hand side (their outputs are bit-identical,
+    tests/model/test_compiled.py): only those are shared (:data:`~crabster_plan.model.leg_model.SHARED`), and
+    the NLPs build on the functions as they are, so that the solves keep their bits. The compiled library and
+    CasADi's virtual machine (``CRABSTER_PLAN_NO_COMPILE=1``) both evaluate the shared graph."""
+    ins = f.sx_in()
+    return ca.Function(f.name(), ins, ca.cse(f.call(ins)), f.name_in(), f.name_out())
 
 
 def cache_dir() -> Path:

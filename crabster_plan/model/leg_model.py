@@ -13,7 +13,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from crabster_plan.model.compiled import Batched, cached_by_source, compile_by_source, prefetch, source_key
+from crabster_plan.model.compiled import Batched, cached_by_source, compile_by_source, prefetch, shared, source_key
 from crabster_plan.model.constants import GRAVITY
 from crabster_plan.model.environment import CurrentProfile, WaterColumn
 from crabster_plan.model.robot import Leg, Robot
@@ -26,6 +26,11 @@ from .kinematics import forward_kinematics
 FLUID_OUTPUTS = ("tau_drag", "tau_lift", "tau_fluid", "D", "force_body", "moment_body")
 TERM_OUTPUTS = ("tau", "inertial", "coriolis", "D", "G", "tau_drag", "tau_lift", "added_flow")
 POWER_OUTPUTS = ("actuator", "water", "kinetic_rate", "potential_rate", "added_flow")
+# compiled from their graphs after common-subexpression elimination (:func:`~crabster_plan.model.compiled.shared`),
+# which leaves their outputs bit-identical (tests/model/test_compiled.py). Not inverse_dynamics: its one RNEA pass
+# with both qd and qdd has terms such as ``qd (qd c) - (qdd s + qd (qd c))`` that cancel exactly once merged,
+# which moves a few outputs in the last bit (<= 7e-16 relative)
+SHARED = ("fluid_torque", "dynamics_terms", "added_flow")
 
 
 class LegModel:
@@ -245,16 +250,21 @@ class LegModel:
         """The native, disk-cached version of the function ``name`` (e.g. ``"fluid_torque"``); a warm cache
         loads it without building its graph."""
         if name not in self._compiled:
-            self._compiled[name] = compile_by_source(self.source_key(name), lambda: getattr(self, name),
+            self._compiled[name] = compile_by_source(self.source_key(name), lambda: self._to_compile(name),
                                                      f"{name} of {self.tag}")
         return self._compiled[name]
+
+    def _to_compile(self, name: str) -> ca.Function:
+        """The graph the library of ``name`` is generated from (:data:`SHARED`)."""
+        f = getattr(self, name)
+        return shared(f) if name in SHARED else f
 
     def prefetch(self, *names: str) -> None:
         """Start compiling the functions ``names`` on a spare core now (:func:`~crabster_plan.model.compiled.
         prefetch`): a command that will need them after its solve gets them compiled during it."""
         for name in names:
             if name not in self._compiled and not cached_by_source(self.source_key(name)):
-                prefetch([getattr(self, name)], f"{name} of {self.tag}")
+                prefetch([self._to_compile(name)], f"{name} of {self.tag}")
 
     def batched(self, name: str) -> Batched:
         """Batched evaluation of the compiled function ``name``: inputs with one column per state."""

@@ -16,7 +16,7 @@ import numpy as np
 
 from crabster_plan.io.atomic import raise_if_interrupt
 from crabster_plan.io.errors import SimulationError
-from crabster_plan.model.compiled import cached_by_source, compile_by_source, prefetch
+from crabster_plan.model.compiled import cached_by_source, compile_by_source, prefetch, shared
 from crabster_plan.model.constants import GRAVITY
 from crabster_plan.model.leg_model import LegModel
 
@@ -74,7 +74,7 @@ def prefetch_dynamics(model: LegModel, eps: float = 0.0) -> None:
     """Start compiling the compiled right-hand side of the ``rk4`` simulation now, on a spare core
     (:func:`~crabster_plan.model.compiled.prefetch`), unless the cache has it."""
     if not cached_by_source(_ode_key(model, eps)):
-        prefetch([ode_function(model, eps)], f"the dynamics of {model.tag}")
+        prefetch([shared(ode_function(model, eps))], f"the dynamics of {model.tag}")
 
 
 def _integrator(model: LegModel, method: str, rtol: float, atol: float, eps: float,
@@ -88,7 +88,8 @@ def _integrator(model: LegModel, method: str, rtol: float, atol: float, eps: flo
     if plugin == "rk":
         # the explicit scheme only evaluates the right-hand side: compiled, the verification's re-simulations
         # run natively instead of in CasADi's virtual machine (the same bits, see compiled.CFLAGS)
-        rhs = compile_by_source(_ode_key(model, eps), lambda: ode_function(model, eps),
+        # shared: the forward dynamics and the drag power's fluid torque computed once (half the instructions)
+        rhs = compile_by_source(_ode_key(model, eps), lambda: shared(ode_function(model, eps)),
                                 f"the dynamics of {model.tag}")
     else:
         rhs = ode_function(model, eps)

@@ -291,3 +291,57 @@ def test_the_thread_count_comes_from_the_environment_or_is_refused_in_one_line(m
             thread_count()
     monkeypatch.delenv("CRABSTER_PLAN_THREADS")
     assert thread_count() == min(2, os.cpu_count() or 1)
+
+
+# ---- common-subexpression elimination of the compiled model functions -----------------------------------------
+def _states(f: ca.Function, n: int, seed: int) -> list[np.ndarray]:
+    """``n`` random columns per input of ``f``: joint states within +-2 rad (rad/s, rad/s^2), flows and gravity
+    within +-2 m/s (m/s^2), and the speed smoothing eps: 0 (the exact model) for half of them."""
+    rng = np.random.default_rng(seed)
+    args = [rng.uniform(-2, 2, (f.size1_in(i), n)) for i in range(f.n_in())]
+    for i in range(f.n_in()):
+        if f.name_in(i) == "eps":
+            args[i][:, : n // 2] = 0.0
+    return args
+
+
+@pytest.mark.parametrize("robot_file, quadrature", [("cr6000_rear_leg", ("exact", 10)),
+                                                     ("cr6000_forward_leg", ("gauss", 3)),
+                                                     ("scara_paper", ("exact", 10))])
+def test_shared_model_functions_are_smaller_and_give_the_same_bits(robot_file, quadrature):
+    """What :func:`~crabster_plan.model.compiled.shared` compiles must give every output bit of the graph the
+    NLPs and the virtual machine use (evaluated here in the VM, both, over states at rest and in a current):
+    the functions of ``leg_model.SHARED`` and the simulation's right-hand side. And it must pay: fewer
+    instructions."""
+    from crabster_plan.model.hydrodynamics import Quadrature
+    from crabster_plan.model.leg_model import SHARED, LegModel
+    from crabster_plan.model.robot import load_robot
+    from crabster_plan.motion.simulate import ode_function
+
+    root = Path(__file__).resolve().parents[2]
+    model = LegModel(load_robot(root / "problems" / "robots" / f"{robot_file}.yaml"), None, Quadrature(*quadrature))
+    fs = [getattr(model, name) for name in SHARED] + [ode_function(model)]
+    for k, f in enumerate(fs):
+        g = cm.shared(f)
+        assert g.n_instructions() < f.n_instructions(), f.name()
+        args = _states(f, 2000, k)
+        for a, b in zip(f.map(2000).call(args), g.map(2000).call(args), strict=True):
+            a, b = np.asarray(a), np.asarray(b)
+            assert np.all(np.isfinite(a)) and np.array_equal(a, b), f.name()
+
+
+def test_a_leg_models_compiled_fluid_torque_is_the_shared_graph(cache):
+    """``LegModel.compiled`` builds the library of a shared function from the shared graph (half the simulation's
+    work, 11 % of the fluid torque's), and its numbers are the plain graph's to the bit."""
+    from crabster_plan.model.hydrodynamics import Quadrature
+    from crabster_plan.model.leg_model import LegModel
+    from crabster_plan.model.robot import load_robot
+
+    root = Path(__file__).resolve().parents[2]
+    model = LegModel(load_robot(root / "problems" / "robots" / "scara_paper.yaml"), None, Quadrature("gauss", 3))
+    assert model._to_compile("fluid_torque").n_instructions() < model.fluid_torque.n_instructions()
+    args = _states(model.fluid_torque, 500, 7)
+    native = model.batched("fluid_torque")(*args)
+    plain = model.fluid_torque.map(500).call(args)
+    for a, b in zip(native, plain, strict=True):
+        assert np.array_equal(a, np.asarray(b))
