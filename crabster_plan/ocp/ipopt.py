@@ -19,10 +19,36 @@ from crabster_plan.io.errors import InputError
 from crabster_plan.io.schema import _describe, _suggest
 
 
+@functools.cache
+def single_thread_blas() -> bool:
+    """Run the OpenBLAS bundled with CasADi (MUMPS's BLAS) on one thread, unless ``OPENBLAS_NUM_THREADS`` says
+    otherwise; whether it was set. MUMPS factorises the KKT systems of these NLPs in small dense fronts, where
+    BLAS threads gain nothing on two cores and spin against the NLP's own derivative threads and any other work:
+    the four-leg stroke's solve took 11.3-19.6 s here with the default threads (1.8-7.4 s of it in the kernel),
+    11.2-14.7 s (1.2-1.3 s) on one; the same iterates to the last bit (the BLAS splits its work by output blocks,
+    not along sums). Only that library is set: numpy's BLAS and the environment of child processes are left as
+    they are."""
+    if "OPENBLAS_NUM_THREADS" in os.environ:
+        return False
+    import ctypes
+    from pathlib import Path
+
+    lib = Path(ca.__file__).resolve().parent / "libcasadi-tp-openblas.so.0"
+    if not lib.exists():  # another CasADi build (conda, source): its BLAS is its own business
+        return False
+    try:
+        ctypes.CDLL(str(lib)).openblas_set_num_threads(1)
+    except (OSError, AttributeError):
+        return False
+    return True
+
+
 def ipopt_options(user: dict, label: str, nx: int, ng: int, verbose: bool, progress: bool
                   ) -> tuple[dict, ca.Callback | None]:
     """IPOPT options of the collocation NLPs (tolerance 1e-8, adaptive barrier, the problem file's options on
-    top) and, for a quiet run with progress, the live-line iteration callback (keep it alive while solving)."""
+    top) and, for a quiet run with progress, the live-line iteration callback (keep it alive while solving).
+    Sets MUMPS's BLAS to one thread (:func:`single_thread_blas`)."""
+    single_thread_blas()
     opts = {"print_time": False, "ipopt.print_level": 5 if verbose else 0, "ipopt.sb": "yes",
             "ipopt.tol": 1e-8, "ipopt.max_iter": 1000, "ipopt.mu_strategy": "adaptive"}
     for k, v in user.items():

@@ -135,3 +135,25 @@ def test_the_progress_line_writes_to_the_stderr_of_the_moment(monkeypatch):
     for _ in range(25):
         assert cb.eval([0.0, 1.5]) == [0]
     assert buf.getvalue() == "swing: IPOPT iteration   25, objective 1.5\n"
+
+
+def test_a_solve_runs_mumpss_blas_on_one_thread_with_the_same_optimum(monkeypatch):
+    """After a solve, the OpenBLAS bundled with CasADi (MUMPS's) runs one thread (``ocp.ipopt.single_thread_blas``),
+    and the optimum is still the closed form's."""
+    import ctypes
+
+    from crabster_plan.ocp import ipopt
+
+    lib = Path(ca.__file__).resolve().parent / "libcasadi-tp-openblas.so.0"
+    if not lib.exists():
+        pytest.skip("this CasADi has no bundled OpenBLAS")
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    ipopt.single_thread_blas.cache_clear()
+    blas = ctypes.CDLL(str(lib))
+    blas.openblas_set_num_threads(2)
+    nlp, var, scheme, x0, lbx, ubx = _mass_nlp()
+    solved = nlp.solve(x0, lbx, ubx, {}, "unit mass", progress=False)
+    assert blas.openblas_get_num_threads() == 1
+    assert solved.success, solved.status
+    t = scheme.times(8, 1.0)
+    np.testing.assert_allclose(var.unpack(solved.x)[0], 3 * t**2 - 2 * t**3, atol=1e-8)
