@@ -181,7 +181,11 @@ def compile_library_by_source(skey: str, build: Callable[[], list[ca.Function]],
     rows = _reference_rows(skey) if os.environ.get("CRABSTER_PLAN_NO_COMPILE") != "1" else None
     if rows:
         paths = [_upgraded(up) or _cached(key) for _name, key, up in rows]
-        if all(paths):
+        # a library still without its upgrade (and none building) is loaded through the graph once more, so that
+        # compile_library starts the upgrade from its generated C
+        stale = upgrade is not None and os.environ.get("CRABSTER_PLAN_NO_UPGRADE") != "1" and any(
+            up != "-" and not _upgraded(up) and not _building(cache_dir() / f"{up}.building") for _n, _k, up in rows)
+        if all(paths) and not stale:
             return [ca.external(name, path) for (name, _key, _up), path in zip(rows, paths, strict=True)]
     fs = build()
     out = compile_library(fs, optimize, upgrade, label)
@@ -269,7 +273,8 @@ def compile_library(fs: list[ca.Function], optimize: str = "-O2", upgrade: str |
     up_flags = (upgrade, *CFLAGS[1:]) if upgrade is not None else None
     units = _units(fs)
     libs: dict[int, str] = {}  # unit -> library path
-    missing = []
+    missing, stale = [], []
+    upgrading = up_flags is not None and os.environ.get("CRABSTER_PLAN_NO_UPGRADE") != "1"
     for u, unit in enumerate(units):
         if up_flags is not None and (up_lib := _upgraded(_unit_key(unit, up_flags))):
             libs[u] = up_lib
@@ -277,8 +282,21 @@ def compile_library(fs: list[ca.Function], optimize: str = "-O2", upgrade: str |
         path = _cached(_unit_key(unit, flags))
         if path is not None:
             libs[u] = path
+            # built without its upgrade (a run with CRABSTER_PLAN_NO_UPGRADE=1, e.g. the tests, or a build that was
+            # killed): the upgrade is started now, else this library would stay at -O0 for good
+            if upgrading and not _building(cache_dir() / f"{_unit_key(unit, up_flags)}.building"):
+                stale.append(u)
         else:
             missing.append(u)
+    if stale and _compiler() is not None:
+        tmp = tempfile.mkdtemp(dir=_ready_cache_dir())
+        try:
+            for u in stale:
+                _generate(units[u], tmp, f"{_unit_key(units[u], flags)}.c")
+            _spawn_upgrade([(Path(tmp) / f"{_unit_key(units[u], flags)}.c", _unit_key(units[u], up_flags))
+                            for u in stale], up_flags)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
     if missing:
         if _compiler() is None:
             warnings.warn("no C compiler found; using CasADi's virtual machine (slower)", stacklevel=2)
@@ -300,7 +318,7 @@ def compile_library(fs: list[ca.Function], optimize: str = "-O2", upgrade: str |
                 return list(fs)
             for u in missing:
                 _loaded[keys[u]] = libs[u] = built[u]
-            if up_flags is not None and os.environ.get("CRABSTER_PLAN_NO_UPGRADE") != "1":
+            if upgrading:
                 _spawn_upgrade([(Path(tmp) / f"{keys[u]}.c", _unit_key(units[u], up_flags)) for u in order],
                                up_flags)
         finally:

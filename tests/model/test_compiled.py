@@ -115,6 +115,32 @@ def test_upgrade_is_built_from_the_same_c_and_gives_the_same_bits(cache, monkeyp
     assert np.asarray(h(x)).tobytes() == np.asarray(g(x)).tobytes() == np.asarray(f(x)).tobytes()
 
 
+def test_a_library_built_without_its_upgrade_gets_it_on_a_later_run(cache, monkeypatch):
+    """A run with upgrades off (the tests, CRABSTER_PLAN_NO_UPGRADE=1) leaves an -O0 library alone in the cache;
+    the next run with upgrades on starts the -O1 build (else the library would stay at -O0 for good), and the
+    run after loads it: the same bits."""
+    f = small_function("left_at_O0", 6.0)
+    monkeypatch.setenv("CRABSTER_PLAN_NO_UPGRADE", "1")
+    (g,) = cm.compile_library([f], optimize="-O0", upgrade="-O1")
+    up_key = f"{f.name()}_{cm._key([f], ('-O1', *cm.CFLAGS[1:]))}"
+    assert not (cache / f"{up_key}.so").exists() and not (cache / f"{up_key}.building").exists()
+    monkeypatch.delenv("CRABSTER_PLAN_NO_UPGRADE")
+    cm._loaded.clear()
+    cm.compile_library([f], optimize="-O0", upgrade="-O1")  # loads the -O0 build, starts the upgrade
+    deadline = time.monotonic() + 60
+    while not (cache / f"{up_key}.so").exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    while (cache / f"{up_key}.building").exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert (cache / f"{up_key}.so").exists()
+    cm._loaded.clear()
+    generated = calls_of(monkeypatch, "_generate")
+    (h,) = cm.compile_library([f], optimize="-O0", upgrade="-O1")  # the -O1 build, nothing generated again
+    assert generated == []
+    x = np.linspace(-2.0, 3.0, 3)
+    assert np.asarray(h(x)).tobytes() == np.asarray(g(x)).tobytes() == np.asarray(f(x)).tobytes()
+
+
 def test_concurrent_compiles_of_one_library_run_one_gcc(cache, monkeypatch):
     """Two compiles of the same function at once (two commands, two test workers) wait for each other's lock: the
     second finds the library the first built."""
