@@ -36,7 +36,7 @@ _PUBLIC = {
     "QUADRATURES": "crabster_plan.model.hydrodynamics", "RECOMMENDED": "crabster_plan.model.hydrodynamics",
     "Quadrature": "crabster_plan.model.hydrodynamics",
     "FLUID_OUTPUTS": "crabster_plan.model.leg_model", "LegModel": "crabster_plan.model.leg_model",
-    "Robot": "crabster_plan.model.robot", "load_robot": "crabster_plan.model.robot",
+    "Robot": "crabster_plan.model.robot", "load_robot": "crabster_plan.model.robot_file",
     "Trajectory": "crabster_plan.motion.trajectory",
     "export": "crabster_plan.plan.export",
     "PlanProblem": "crabster_plan.plan.problem", "load_problem": "crabster_plan.plan.problem",

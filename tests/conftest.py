@@ -1,7 +1,7 @@
 """Shared fixtures for the physics tests of the hydrodynamic-torque model (MODEL.md §1-5).
 
 - ``robot_from_dict``: write a robot description (a plain dict in the YAML schema of ``problems/robots``) to
-  a temporary file and load it with :func:`crabster_plan.model.robot.load_robot`, so special geometries go
+  a temporary file and load it with :func:`crabster_plan.model.robot_file.load_robot`, so special geometries go
   through the same parser as the shipped robots.
 - ``model_cache``: one :class:`~crabster_plan.LegModel` per (robot file, leg, quadrature) for the whole
   session, so each CasADi function is built and compiled once even when several test modules use it.

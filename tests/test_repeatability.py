@@ -23,7 +23,7 @@ import pytest
 
 from crabster_plan.model.environment import current_from
 from crabster_plan.model.leg_model import LegModel
-from crabster_plan.model.robot import load_robot
+from crabster_plan.model.robot_file import load_robot
 from crabster_plan.plan.problem import load_problem
 from crabster_plan.plan.transcription import Transcription
 from crabster_plan.posture import search as ps

@@ -128,7 +128,8 @@ from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.mjcf import to_mjcf
 from crabster_plan.model.points import leg_points_body
 from crabster_plan.model.reference import fluid_torque_strips, fluid_torque_strips_batched
-from crabster_plan.model.robot import Leg, load_robot
+from crabster_plan.model.robot import Leg
+from crabster_plan.model.robot_file import load_robot
 from crabster_plan.motion.trajectory import quintic_guess
 from crabster_plan.plan.problem import load_problem
 from crabster_plan.plan.transcription import REGULARIZATION, Transcription

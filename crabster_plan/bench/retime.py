@@ -76,7 +76,7 @@ from crabster_plan.model.compiled import Batched, version_info
 from crabster_plan.model.constants import GRAVITY
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.leg_model import LegModel
-from crabster_plan.model.robot import load_robot
+from crabster_plan.model.robot_file import load_robot
 from crabster_plan.motion.trajectory import quintic_guess
 from crabster_plan.plan.problem import load_problem
 

@@ -27,7 +27,7 @@ from crabster_plan.model.hydrodynamics import QUADRATURES, Quadrature
 from crabster_plan.model.leg_model import FLUID_OUTPUTS, POWER_OUTPUTS, TERM_OUTPUTS, LegModel
 from crabster_plan.model.mjcf import export_mjcf
 from crabster_plan.model.points import leg_points_body, mid_range, point_labels, solve_foot_ik
-from crabster_plan.model.robot import load_robot
+from crabster_plan.model.robot_file import load_robot
 from crabster_plan.model.urdf import export_urdf, sidecar_path
 
 

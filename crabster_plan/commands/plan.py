@@ -28,7 +28,7 @@ from crabster_plan.model.constants import DEG, GRAVITY
 from crabster_plan.model.environment import Environment
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.leg_model import LegModel
-from crabster_plan.model.robot import load_robot
+from crabster_plan.model.robot_file import load_robot
 from crabster_plan.motion.export import export_formats
 from crabster_plan.motion.trajectory import Trajectory
 from crabster_plan.plan.export import load_warm_start

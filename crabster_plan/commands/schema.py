@@ -52,7 +52,7 @@ def _campaign(path):
 
 
 def _robot(path):
-    from crabster_plan.model.robot import load_robot
+    from crabster_plan.model.robot_file import load_robot
     return load_robot(path)
 
 

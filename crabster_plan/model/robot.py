@@ -381,15 +381,10 @@ def matrix_rpy(R) -> tuple[float, float, float]:
     return math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0])
 
 
-def load_robot(path: str | Path) -> Robot:
-    """Read and validate a robot file, or a URDF (``.urdf``) with its hydrodynamic sidecar
-    (:func:`crabster_plan.model.urdf.load_urdf`). Raises :class:`InputError` naming file, key path and
-    expectation."""
+def load_robot_yaml(path: str | Path) -> Robot:
+    """Read and validate a robot file (YAML). Raises :class:`InputError` naming file, key path and expectation.
+    :func:`crabster_plan.model.robot_file.load_robot` reads either form (this or a URDF with its sidecar)."""
     path = Path(path)
-    if path.suffix.lower() == ".urdf":
-        from crabster_plan.model.urdf import load_urdf  # noqa: PLC0415 (it imports yourdfpy, trimesh)
-
-        return load_urdf(path)
     node = Node(load_yaml(path), str(path))
     return _parse_robot(node, path, depth=0)
 

@@ -19,7 +19,7 @@ requires ``effort`` and ``velocity`` on every revolute or prismatic joint: a joi
 limit gets :data:`UNLIMITED` (1e30), which the reader reads back as no limit (as it reads 0, a common
 placeholder); a revolute joint without position limits is ``continuous``.
 
-**Reading** (:func:`load_urdf`, through :func:`crabster_plan.model.robot.load_robot` on a ``.urdf`` path, with
+**Reading** (:func:`load_urdf`, through :func:`crabster_plan.model.robot_file.load_robot` on a ``.urdf`` path, with
 the sidecar :func:`sidecar_path` next to it). The URDF is parsed with yourdfpy. The root link is the body; a leg
 is the chain from it to a leaf link (or to the ``tip_link`` the sidecar's ``legs`` names). Fixed joints before
 the leg's first moving joint make the leg's base pose; each moving joint i becomes a general joint

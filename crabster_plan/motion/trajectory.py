@@ -84,3 +84,9 @@ def quintic_rest_to_rest(q0: np.ndarray, q1: np.ndarray, duration: float, sample
     t = np.linspace(0.0, duration, samples)
     q, qd, qdd = quintic_guess([(0.0, np.asarray(q0, float)), (duration, np.asarray(q1, float))], t)
     return Trajectory(t, q, qd, qdd, names)
+
+
+def period_mean(t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Mean over one period of samples ``y`` (... x K) on the uniform periodic grid ``t`` [s]: the trapezoidal
+    rule (exact for a trigonometric polynomial of degree below K - 1 sampled over the period)."""
+    return np.trapezoid(y, t, axis=-1) / (t[-1] - t[0])

@@ -15,7 +15,8 @@ from crabster_plan.io.errors import InputError
 from crabster_plan.io.schema import Node, check_number, load_yaml
 from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.leg_model import LegModel
-from crabster_plan.model.robot import Robot, load_robot
+from crabster_plan.model.robot import Robot
+from crabster_plan.model.robot_file import load_robot
 
 _LEG_MODELS: dict[tuple, LegModel] = {}
 

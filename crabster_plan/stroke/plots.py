@@ -12,7 +12,7 @@ import numpy as np
 
 from crabster_plan.io.figures import JOINT_COLOURS, plot_stick_strip, plt, save_figure
 from crabster_plan.model.points import feathering_joints, leg_points_body
-from crabster_plan.stroke.run import period_mean
+from crabster_plan.motion.trajectory import period_mean
 from crabster_plan.stroke.transcription import base_pose
 
 

@@ -38,7 +38,8 @@ from crabster_plan.io.schema import (
 from crabster_plan.model.constants import DEG
 from crabster_plan.model.environment import Environment, WaterColumn, parse_environment, require_seabed
 from crabster_plan.model.hydrodynamics import Quadrature
-from crabster_plan.model.robot import Leg, Robot, load_robot
+from crabster_plan.model.robot import Leg, Robot
+from crabster_plan.model.robot_file import load_robot
 from crabster_plan.ocp.blocks import (
     parse_bounds,
     parse_horizon,

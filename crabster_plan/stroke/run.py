@@ -69,7 +69,7 @@ from crabster_plan.motion.export import (
 )
 from crabster_plan.motion.frames import leg_frames, scene
 from crabster_plan.motion.ros import JointTrajectoryMessage, controller_joint_names, joined, topic_of
-from crabster_plan.motion.trajectory import Trajectory
+from crabster_plan.motion.trajectory import Trajectory, period_mean
 from crabster_plan.ocp.collocation import make_scheme
 from crabster_plan.stroke.problem import StrokeProblem, load_stroke_problem
 from crabster_plan.stroke.transcription import (
@@ -186,11 +186,6 @@ class StrokeEvaluation:
     def cost_of_transport(self) -> float:
         """[J/m] electrical energy per metre travelled (inf when not swimming)."""
         return self.mean_power / self.mean_speed if self.mean_speed > 1e-9 else math.inf
-
-
-def period_mean(t: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Mean over one period of samples ``y`` (... x K) on the uniform periodic grid ``t``: the trapezoidal rule."""
-    return np.trapezoid(y, t, axis=-1) / (t[-1] - t[0])
 
 
 class ExactModels:

@@ -13,7 +13,7 @@ from crabster_plan.model.body import BodyModel
 from crabster_plan.model.constants import GRAVITY
 from crabster_plan.model.kinematics import forward_kinematics
 from crabster_plan.model.leg_model import LegModel
-from crabster_plan.model.robot import load_robot
+from crabster_plan.model.robot_file import load_robot
 
 ROBOTS = Path(__file__).resolve().parents[2] / "problems" / "robots"
 

@@ -220,7 +220,7 @@ def test_a_reference_to_a_deleted_library_builds_again(cache):
 def test_a_leg_models_source_key_is_its_description():
     from crabster_plan.model.hydrodynamics import RECOMMENDED, Quadrature
     from crabster_plan.model.leg_model import LegModel
-    from crabster_plan.model.robot import load_robot
+    from crabster_plan.model.robot_file import load_robot
 
     rear = load_robot("problems/robots/cr6000_rear_leg.yaml")
     again = load_robot("problems/robots/cr6000_rear_leg.yaml")
@@ -341,7 +341,7 @@ def test_shared_model_functions_are_smaller_and_give_the_same_bits(robot_file, q
     instructions."""
     from crabster_plan.model.hydrodynamics import Quadrature
     from crabster_plan.model.leg_model import SHARED, LegModel
-    from crabster_plan.model.robot import load_robot
+    from crabster_plan.model.robot_file import load_robot
     from crabster_plan.motion.simulate import ode_function
 
     root = Path(__file__).resolve().parents[2]
@@ -361,7 +361,7 @@ def test_a_leg_models_compiled_fluid_torque_is_the_shared_graph(cache):
     work, 11 % of the fluid torque's), and its numbers are the plain graph's to the bit."""
     from crabster_plan.model.hydrodynamics import Quadrature
     from crabster_plan.model.leg_model import LegModel
-    from crabster_plan.model.robot import load_robot
+    from crabster_plan.model.robot_file import load_robot
 
     root = Path(__file__).resolve().parents[2]
     model = LegModel(load_robot(root / "problems" / "robots" / "scara_paper.yaml"), None, Quadrature("gauss", 3))

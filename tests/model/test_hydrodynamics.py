@@ -874,7 +874,7 @@ def test_vectorised_numpy_baseline_is_the_strip_loop(robot):
     """The benchmark's vectorised numpy baseline (states and strips in array operations) computes what the
     per-state strip loop does, in still water and in a current, for every state of a batch."""
     from crabster_plan.model.reference import fluid_torque_strips_batched
-    from crabster_plan.model.robot import load_robot
+    from crabster_plan.model.robot_file import load_robot
 
     r = load_robot(ROBOTS / robot)
     leg, rho = r.leg(), r.fluid.density

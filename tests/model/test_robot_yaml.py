@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 from crabster_plan.io.errors import InputError
-from crabster_plan.model.robot import load_robot
+from crabster_plan.model.robot_file import load_robot
 
 ROOT = Path(__file__).resolve().parents[2]
 ROBOTS = ROOT / "problems" / "robots"

@@ -31,7 +31,7 @@ from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.inertia import link_inertia
 from crabster_plan.model.kinematics import forward_kinematics
 from crabster_plan.model.leg_model import LegModel
-from crabster_plan.model.robot import load_robot
+from crabster_plan.model.robot_file import load_robot
 from crabster_plan.model.urdf import export_urdf, sidecar_path, to_urdf
 
 ROOT = Path(__file__).resolve().parents[2]

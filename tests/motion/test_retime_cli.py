@@ -24,7 +24,7 @@ import pytest
 import yaml
 
 from crabster_plan.cli import main
-from crabster_plan.model.robot import load_robot
+from crabster_plan.model.robot_file import load_robot
 
 ROOT = Path(__file__).resolve().parents[2]
 REAR = str(ROOT / "problems" / "robots" / "cr6000_rear_leg.yaml")

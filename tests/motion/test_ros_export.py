@@ -22,7 +22,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 from crabster_plan.cli import main
-from crabster_plan.model.robot import load_robot
+from crabster_plan.model.robot_file import load_robot
 from crabster_plan.model.urdf import to_urdf
 from crabster_plan.motion.export import message_of, write_trajectory
 from crabster_plan.motion.ros import (

@@ -11,7 +11,7 @@ import pytest
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.schema import Node
 from crabster_plan.model.constants import DEG
-from crabster_plan.model.robot import load_robot
+from crabster_plan.model.robot_file import load_robot
 from crabster_plan.ocp.blocks import (
     leg_limits,
     parse_bounds,

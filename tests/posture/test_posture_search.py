@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from crabster_plan.model.leg_model import LegModel
-from crabster_plan.model.robot import load_robot
+from crabster_plan.model.robot_file import load_robot
 from crabster_plan.posture import search as ps
 
 ROBOTS = Path(__file__).resolve().parents[2] / "problems" / "robots"

@@ -21,7 +21,7 @@ import yaml
 from crabster_plan.cli import main
 from crabster_plan.io.errors import InputError
 from crabster_plan.model.reference import fluid_torque_strips
-from crabster_plan.model.robot import load_robot
+from crabster_plan.model.robot_file import load_robot
 from crabster_plan.posture.scara import (
     check_claims,
     curve_features,

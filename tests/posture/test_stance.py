@@ -19,7 +19,8 @@ from crabster_plan.model.constants import DEG, G0
 from crabster_plan.model.environment import current_from, current_vector
 from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.points import foot_position
-from crabster_plan.model.robot import load_robot, rpy_matrix
+from crabster_plan.model.robot import rpy_matrix
+from crabster_plan.model.robot_file import load_robot
 from crabster_plan.posture.stance import (
     AT_REST,
     Stance,

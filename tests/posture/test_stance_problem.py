@@ -153,7 +153,7 @@ def test_endurance_bisection_brackets_the_limit():
     from dataclasses import replace
 
     from crabster_plan.model.environment import current_vector
-    from crabster_plan.model.robot import load_robot
+    from crabster_plan.model.robot_file import load_robot
     from crabster_plan.posture.stance import StanceConditions, StanceModel, nominal_stance
     from crabster_plan.posture.stance_optimise import endurance, optimise_stance
 
