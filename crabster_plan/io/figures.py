@@ -191,7 +191,13 @@ def retimed_limits_figure(result, names: Sequence[str], title: str = ""):
     t, tau, qd = c["t"], c["tau"], c["qd"]
     lim = result.limits
     n = len(names)
-    fig, axes = plt.subplots(n, 2, figsize=(11, 1.9 * n + 1.2), sharex=True, squeeze=False, layout="constrained")
+    height = 1.9 * n + 1.2
+    fig, axes = plt.subplots(n, 2, figsize=(11, height), sharex=True, squeeze=False)
+    # fixed margins (inches), not the constrained layout: it took 0.45 s of this figure's 0.97 s on the rear
+    # swing, on the solve's critical path (drawn after the retiming); room on the right of each column for the
+    # limit labels, two lines of title on top
+    fig.subplots_adjust(left=0.8 / 11, right=1 - 1.35 / 11, top=1 - 0.75 / height, bottom=0.5 / height,
+                        wspace=0.5, hspace=0.12)
     jumps_all = []
     for i, nm in enumerate(names):
         a0, a1 = axes[i, 0], axes[i, 1]
