@@ -8,7 +8,6 @@ unless ``--problem``). The task computes the frames with the model (``plan.run.a
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -19,6 +18,7 @@ from crabster_plan.io.atomic import phase
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.frames import Frames
 from crabster_plan.io.progress import ProgressBar
+from crabster_plan.io.schema import read_record
 from crabster_plan.motion.trajectory import Trajectory
 from crabster_plan.plan.export import load_warm_start
 from crabster_plan.plan.problem import load_problem
@@ -67,7 +67,7 @@ def folder_frames(folder: str, problem_file: str | None, fps: int, count: int | 
     path = Path(folder)
     if (path / "solution.json").is_file():
         meta_path = path / "solution.json"
-        problem = load_problem(find_problem_file(path, _record(meta_path), meta_path, problem_file))
+        problem = load_problem(find_problem_file(path, read_record(meta_path), meta_path, problem_file))
         knots = load_warm_start(path)
         traj = Trajectory(knots["t"], knots["q"], knots["qd"], knots["qdd"], problem.leg.joint_names)
         if traj.q.shape[0] != problem.leg.dof:
@@ -79,7 +79,7 @@ def folder_frames(folder: str, problem_file: str | None, fps: int, count: int | 
         return plan_frames(problem, traj, k)
     if (path / "stroke.json").is_file():
         meta_path = path / "stroke.json"
-        problem = load_stroke_problem(find_problem_file(path, _record(meta_path), meta_path, problem_file))
+        problem = load_stroke_problem(find_problem_file(path, read_record(meta_path), meta_path, problem_file))
         period = stroke_period_of(path)
         if not (math.isfinite(period) and period > 0):
             raise InputError(str(meta_path), "period_s", f"expected a positive period, got {period}")
@@ -93,13 +93,3 @@ def folder_frames(folder: str, problem_file: str | None, fps: int, count: int | 
     hint = f"; it holds the stroke folders {', '.join(inner)}: animate one of them" if inner else ""
     what = "is not a folder" if not path.is_dir() else "has no solution.json or stroke.json"
     raise InputError(folder, None, f"expected an output folder of crabster-plan solve or stroke; it {what}{hint}")
-
-
-def _record(path: Path) -> dict:
-    try:
-        meta = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        raise InputError(str(path), None, f"expected the record crabster-plan writes ({exc})") from None
-    if not isinstance(meta, dict):
-        raise InputError(str(path), None, "expected the record crabster-plan writes (a JSON object)")
-    return meta

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import shutil
@@ -23,7 +22,7 @@ from crabster_plan.commands.common import (
 )
 from crabster_plan.io.atomic import OutputFolder
 from crabster_plan.io.errors import InputError, VerificationError
-from crabster_plan.io.schema import MAX_GRIDPOINTS, _suggest
+from crabster_plan.io.schema import MAX_GRIDPOINTS, _suggest, read_record
 from crabster_plan.model.constants import DEG, GRAVITY
 from crabster_plan.model.environment import Environment
 from crabster_plan.model.hydrodynamics import RECOMMENDED
@@ -209,16 +208,11 @@ def cmd_plot(args) -> int:
     subfolders = sorted(p for p in folder.iterdir() if (p / "stroke.json").is_file()) if folder.is_dir() else []
     kind = ("solve" if (folder / "solution.json").exists() else "stroke" if (folder / "stroke.json").exists()
             else "strokes" if subfolders else "solve")
-    meta_path = folder / ("stroke.json" if kind == "stroke" else "solution.json")
+    record = "solution.json" if kind == "solve" else "stroke.json"
     metas = {}
     for sub in ([folder] if kind != "strokes" else subfolders):
-        path = sub / meta_path.name if kind != "strokes" else sub / "stroke.json"
-        try:
-            meta = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError) as exc:
-            raise InputError(str(path), None, "expected the solution.json of a crabster-plan solve or the stroke.json "
-                             f"of a crabster-plan stroke ({exc})") from None
-        metas[sub] = (path, meta if isinstance(meta, dict) else {})
+        metas[sub] = (sub / record, read_record(sub / record, "the solution.json of a crabster-plan solve or the "
+                                                "stroke.json of a crabster-plan stroke"))
     if kind == "strokes" and args.problem:
         raise InputError(None, "--problem", "expected no --problem for a folder of several strokes (each subfolder "
                          "names its own)")

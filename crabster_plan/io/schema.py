@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import contextvars
 import difflib
+import json
 import math
 import re
 import sys
@@ -130,6 +131,19 @@ def read_text(path: str | Path, what: str = "file", max_bytes: int = 256 << 20) 
     if "\x00" in text:
         raise InputError(str(path), None, f"expected a text {what}, got NUL bytes (a binary file?)")
     return text
+
+
+def read_record(path: str | Path, what: str = "the record crabster-plan writes") -> dict:
+    """The JSON object a run recorded in its output folder (``solution.json``, ``stroke.json``, ...); a missing,
+    unreadable or malformed one is an :class:`InputError` naming the file and ``what`` was expected."""
+    text = read_text(path, "JSON record")
+    try:
+        data = json.loads(text)
+    except ValueError as exc:
+        raise InputError(str(path), None, f"expected {what} ({exc})") from None
+    if not isinstance(data, dict):
+        raise InputError(str(path), None, f"expected {what} (a JSON object)")
+    return data
 
 
 def load_yaml(path: str | Path) -> Any:

@@ -36,7 +36,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 import sys
 from collections.abc import Sequence
@@ -51,6 +50,7 @@ from crabster_plan.io.atomic import OutputFolder, phase, write_text_atomic
 from crabster_plan.io.drawing import Drawing, import_early
 from crabster_plan.io.errors import CrabsterError, InputError, RetimeError, SolveError, VerificationError
 from crabster_plan.io.frames import ANIMATION_FILES, Frames
+from crabster_plan.io.schema import read_record
 from crabster_plan.model.actuators import electrical_power
 from crabster_plan.model.body import BodyModel, box_depth
 from crabster_plan.model.compiled import version_info
@@ -140,9 +140,10 @@ def load_stroke_motion(folder: str | Path, problem: StrokeProblem, times: np.nda
 def stroke_period_of(folder: str | Path) -> float:
     """[s] the period a stroke output folder's ``stroke.json`` records."""
     path = Path(folder) / "stroke.json"
+    record = read_record(path, "the stroke.json of crabster-plan stroke")
     try:
-        period = float(json.loads(path.read_text(encoding="utf-8"))["period_s"])
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+        period = float(record["period_s"])
+    except (ValueError, KeyError, TypeError) as exc:
         raise InputError(str(path), "period_s", f"expected the stroke.json of crabster-plan stroke ({exc})") from None
     return period
 
@@ -793,8 +794,8 @@ def load_stroke_solution(problem: StrokeProblem, folder: Path) -> StrokeSolution
     ``stroke.json``'s solver block), for redrawing its figures."""
     npz = next((folder / f"{s}.npz" for s in ("stroke", "stroke_UNVERIFIED") if (folder / f"{s}.npz").exists()),
                folder / "stroke.npz")
+    meta = read_record(folder / "stroke.json", f"the stroke.json of a crabster-plan stroke run of {problem.name}")
     try:
-        meta = json.loads((folder / "stroke.json").read_text(encoding="utf-8"))
         solver = meta["solver"]
         with np.load(npz) as z:
             q, qd, qdd = ({sl.name: z[f"{key}.{sl.name}"] for sl in problem.legs}
@@ -819,7 +820,7 @@ def redraw_stroke(problem: StrokeProblem, folder: Path, out_dir: Path) -> list[P
     ex = ExactModels(problem)
     phase(f"{problem.name}: evaluating with the exact model")
     ev = evaluate(problem, motion_of_solution(sol), ex)
-    meta = json.loads((folder / "stroke.json").read_text(encoding="utf-8"))
+    meta = read_record(folder / "stroke.json")
     base = evaluate(problem, baseline_stroke(problem, sol), ex) if "baseline" in meta else None
     phase(f"{problem.name}: plotting")
     paths = []
