@@ -314,6 +314,20 @@ def solve_foot_ik(model: LegModel, target, q_ref, lower: np.ndarray, upper: np.n
                   unlimited=w, joints_outside=tuple(model.leg.joints[k].name for k in outside), **common)
 
 
+def nominal_foot(leg, height: float, reach: float, R: np.ndarray | None = None) -> np.ndarray:
+    """[m, body frame] the nominal foot place of a standing robot: ``reach`` from the hip, horizontally along the
+    hip's outward axis (the leg base x axis, levelled), on the seabed ``height`` below the body origin, for a body
+    at attitude ``R`` (world <- body; default level)."""
+    R = np.eye(3) if R is None else np.asarray(R, float)
+    base = np.array(leg.base_xyz, float)
+    out = np.array(leg.base_rotation, float)[:, 0]
+    out = out - out[2] * np.array([0.0, 0.0, 1.0])
+    out /= np.linalg.norm(out)
+    target_world = R @ base + reach * out
+    target_world[2] = -height
+    return R.T @ target_world
+
+
 def inverse_kinematics(model: LegModel, target, q_ref: np.ndarray, lower: np.ndarray, upper: np.ndarray,
                        where: str) -> np.ndarray:
     """Posture [rad] closest to ``q_ref`` that puts the foot at ``target`` [m, body frame], within ``[lower,

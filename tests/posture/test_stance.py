@@ -21,18 +21,16 @@ from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.points import foot_position
 from crabster_plan.model.robot import rpy_matrix
 from crabster_plan.model.robot_file import load_robot
+from crabster_plan.model.support import convex_hull, edge_distances, polygon_margin
 from crabster_plan.posture.stance import (
     AT_REST,
     Stance,
     StanceConditions,
     StanceModel,
-    convex_hull,
-    edge_distances,
     evaluate_stance,
     mirror_stance,
     mirror_vector,
     nominal_stance,
-    polygon_margin,
     reaction_numbers,
 )
 from crabster_plan.posture.stance_optimise import OBJECTIVES, optimise_stance, stance_current_sweep

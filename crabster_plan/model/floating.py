@@ -1,0 +1,104 @@
+"""The body as a floating base: pose, rates and the Newton-Euler terms of a walking robot (MODEL.md §1, §6).
+
+The body's pose in the world is ``[x, y, z, roll, pitch, yaw]``: the body origin's position [m] and the
+fixed-axis x-y-z angles [rad] with ``R = Rz(yaw) Ry(pitch) Rx(roll)`` (world <- body,
+:func:`~crabster_plan.model.robot.rpy_matrix`). Its angular velocity is ``omega = E(rpy) rpy_rate`` (world
+frame) and its angular acceleration ``E rpy_acc + dE/dt rpy_rate``.
+
+The whole robot's momentum balance about the body origin, body frame::
+
+    sum_i m_i a_i + M_A a_o            = F_ext
+    sum_i m_i c_i x a_i + I_c alpha + omega x I_c omega = M_ext
+
+with ``a_o`` the body origin's acceleration, ``M_A`` the body's translational added mass (``body.added_mass``,
+body axes), the body's rotational inertia ``I_c`` about its centre of mass (a uniform box of ``body.mass`` and
+``body.size``: the robot file gives no inertia tensor) and the sum over point masses:
+the body's mass at its centre of mass and every leg link's mass at its centre of mass, each accelerating at
+``a_i = a_o + alpha x c_i + omega x (omega x c_i) + 2 omega x dc_i + ddc_i`` (``c_i`` its position from the body
+origin, ``dc_i``, ``ddc_i`` its velocity and acceleration relative to the body). Stated simplifications: the
+links' rotational inertia about their own centres of mass and the water entrained by the legs (their added
+mass) enter the joint torques (the leg's inverse dynamics) but not this balance, and the leg's inverse
+dynamics treats the body frame as inertial (the body accelerates at ~1e-3 g in a gait).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from crabster_plan.model.kinematics import forward_kinematics
+from crabster_plan.model.leg_model import LegModel
+from crabster_plan.model.robot import Body
+
+
+def rotation(rpy):
+    """``Rz(yaw) Ry(pitch) Rx(roll)`` of a CasADi 3-vector [rad] (world <- body)."""
+    r, p, y = rpy[0], rpy[1], rpy[2]
+    cr, sr, cp, sp, cy, sy = ca.cos(r), ca.sin(r), ca.cos(p), ca.sin(p), ca.cos(y), ca.sin(y)
+    return ca.vertcat(ca.horzcat(cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr),
+                      ca.horzcat(sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr),
+                      ca.horzcat(-sp, cp * sr, cp * cr))
+
+
+def rate_matrix(rpy):
+    """``E`` with ``omega_world = E rpy_rate`` for fixed-axis x-y-z angles: the yaw axis z, the pitch axis
+    ``Rz e_y``, the roll axis ``Rz Ry e_x``."""
+    p, y = rpy[1], rpy[2]
+    return ca.horzcat(ca.vertcat(ca.cos(y) * ca.cos(p), ca.sin(y) * ca.cos(p), -ca.sin(p)),
+                      ca.vertcat(-ca.sin(y), ca.cos(y), 0), ca.vertcat(0, 0, 1))
+
+
+def body_motion(pose, rate, acc) -> dict:
+    """The body's motion from its pose (6), rates (6) and accelerations (6): ``R``, and in the body frame the
+    origin's velocity ``v`` [m/s] and acceleration ``a`` [m/s^2], ``omega`` [rad/s], ``alpha`` [rad/s^2]."""
+    rpy, drpy, ddrpy = pose[3:6], rate[3:6], acc[3:6]
+    R = rotation(rpy)
+    E = rate_matrix(rpy)
+    omega_w = ca.mtimes(E, drpy)
+    alpha_w = ca.mtimes(E, ddrpy) + ca.jtimes(omega_w, rpy, drpy)
+    return {"R": R, "v": ca.mtimes(R.T, rate[0:3]), "a": ca.mtimes(R.T, acc[0:3]),
+            "omega": ca.mtimes(R.T, omega_w), "alpha": ca.mtimes(R.T, alpha_w)}
+
+
+def point_accelerations(c, dc, ddc, motion: dict):
+    """Acceleration [m/s^2, body frame] of a point at ``c`` (relative velocity ``dc``, acceleration ``ddc``)
+    of the moving body frame."""
+    w, al = motion["omega"], motion["alpha"]
+    return motion["a"] + ca.cross(al, c) + ca.cross(w, ca.cross(w, c)) + 2 * ca.cross(w, dc) + ddc
+
+
+def leg_momentum_rate(model: LegModel, q, qd, qdd, motion: dict):
+    """``(sum m_j a_j, sum m_j c_j x a_j)`` [N, N m; body frame, about the body origin] of the leg's links as
+    point masses at their centres of mass (module docstring)."""
+    fr = forward_kinematics(model.leg, q)
+    Rb = ca.DM(np.array(model.leg.base_rotation))
+    pb = ca.DM(np.array(model.leg.base_xyz))
+    F, M = ca.SX.zeros(3), ca.SX.zeros(3)
+    for j, li in enumerate(model.inertias, start=1):
+        c = pb + ca.mtimes(Rb, fr.o[j] + ca.mtimes(fr.R[j], ca.DM(li.com)))
+        dc = ca.jtimes(c, q, qd)
+        ddc = ca.jtimes(dc, q, qd) + ca.jtimes(c, q, qdd)
+        a = point_accelerations(c, dc, ddc, motion)
+        F = F + li.mass * a
+        M = M + li.mass * ca.cross(c, a)
+    return F, M
+
+
+def box_inertia(body: Body) -> np.ndarray:
+    """[kg m^2] the body's rotational inertia about its centre of mass: a uniform box of ``mass`` and
+    ``size``."""
+    a, b, c = body.size
+    return body.mass / 12.0 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b])
+
+
+def body_momentum_rate(body: Body, motion: dict):
+    """``(F, M)`` [N, N m; body frame, about the body origin]: the body's own mass at its centre of mass, its
+    translational added mass and its rotational inertia about its centre of mass
+    (:func:`box_inertia`)."""
+    c = ca.DM(body.com)
+    a_c = point_accelerations(c, ca.DM.zeros(3), ca.DM.zeros(3), motion)
+    I = ca.DM(box_inertia(body))
+    w = motion["omega"]
+    F = body.mass * a_c + ca.mtimes(ca.DM(np.diag(body.added_mass)), motion["a"])
+    M = body.mass * ca.cross(c, a_c) + ca.mtimes(I, motion["alpha"]) + ca.cross(w, ca.mtimes(I, w))
+    return F, M
