@@ -48,14 +48,22 @@ def rate_matrix(rpy):
                       ca.vertcat(-ca.sin(y), ca.cos(y), 0), ca.vertcat(0, 0, 1))
 
 
+def _angular_rates() -> ca.Function:
+    """``(rpy, rpy_rate, rpy_acc) -> omega, alpha`` [rad/s, rad/s^2; world]: ``omega = E rpy_rate``, ``alpha =
+    E rpy_acc + dE/dt rpy_rate`` (differentiated on symbols, so that it applies to any expression)."""
+    r, dr, ddr = ca.SX.sym("rpy", 3), ca.SX.sym("rpy_rate", 3), ca.SX.sym("rpy_acc", 3)
+    E = rate_matrix(r)
+    omega = ca.mtimes(E, dr)
+    alpha = ca.mtimes(E, ddr) + ca.jtimes(omega, r, dr)
+    return ca.Function("angular_rates", [r, dr, ddr], [omega, alpha])
+
+
 def body_motion(pose, rate, acc) -> dict:
     """The body's motion from its pose (6), rates (6) and accelerations (6): ``R``, and in the body frame the
     origin's velocity ``v`` [m/s] and acceleration ``a`` [m/s^2], ``omega`` [rad/s], ``alpha`` [rad/s^2]."""
     rpy, drpy, ddrpy = pose[3:6], rate[3:6], acc[3:6]
     R = rotation(rpy)
-    E = rate_matrix(rpy)
-    omega_w = ca.mtimes(E, drpy)
-    alpha_w = ca.mtimes(E, ddrpy) + ca.jtimes(omega_w, rpy, drpy)
+    omega_w, alpha_w = _angular_rates()(rpy, drpy, ddrpy)
     return {"R": R, "v": ca.mtimes(R.T, rate[0:3]), "a": ca.mtimes(R.T, acc[0:3]),
             "omega": ca.mtimes(R.T, omega_w), "alpha": ca.mtimes(R.T, alpha_w)}
 

@@ -113,6 +113,103 @@ class PointStage:
         return self.fn.n_out() > 2
 
 
+@dataclass(frozen=True)
+class Part:
+    """One term of a :class:`CompositeStage`: the stage ``stage`` evaluated on the entries ``w_index`` (strictly
+    increasing) of a point's variables with its own numeric parameters ``par``."""
+
+    stage: PointStage
+    w_index: tuple[int, ...]
+    par: tuple[float, ...]
+
+
+class CompositeStage:
+    """A per-point stage that is a sum of parts, each on a subset of the point's variables (a robot's legs and
+    its body): ``y = [y_1; ...; y_S]``, ``l = sum_s l_s``, ``c = [c_1; ...; c_S]``, so that the Hessian is
+    ``sum_s E_s H_s E_s^T`` (``E_s`` the selection of part s's variables).
+
+    Parts built on one :class:`PointStage` (legs of one leg file, their base poses in ``par``) share its compiled
+    library: a six-legged robot compiles two leg stages instead of one Hessian of all six legs, which for the
+    CR6000 is a quarter of the code (gcc's time grows faster than the code). It offers what
+    :class:`CollocationNLP` uses of a :class:`PointStage` (``nw``, ``ny``, ``nc``, ``fn``, ``compiled``,
+    ``grad``, ``jac_y``, ``jac_c``, ``hess``), as MX functions of ``(w, par)`` whose ``par`` is the parts'
+    parameters concatenated (:attr:`par`)."""
+
+    def __init__(self, nw: int, parts: list[Part], name: str = "composite") -> None:
+        self.parts = parts
+        self.nw = nw
+        means = {p.stage.has_means for p in parts}
+        if len(means) != 1:
+            raise ValueError("either every part of a composite stage has integrands c or none has")
+        self._means = means.pop()
+        for p in parts:
+            idx = np.asarray(p.w_index)
+            if idx.size != p.stage.nw or np.any(np.diff(idx) <= 0) or idx.min() < 0 or idx.max() >= nw:
+                raise ValueError(f"part {p.stage.fn.name()}: w_index must be {p.stage.nw} increasing entries of "
+                                 f"0..{nw - 1}")
+        self.ny = sum(p.stage.ny for p in parts)
+        self.nc = sum(p.stage.nc for p in parts)
+        self.par = np.concatenate([np.asarray(p.par, float) for p in parts])
+        self.name = name
+        self.fn = self._stage("fn")
+        self.compiled = self._stage("compiled")
+        self.grad, self.jac_y, self.jac_c, self.hess = self._derivatives()
+
+    @property
+    def has_means(self) -> bool:
+        return self._means
+
+    def _split(self, w, par):
+        """Per part: its variables, its parameters, and the selection ``E_s`` (nw x nw_s)."""
+        out, o = [], 0
+        for p in self.parts:
+            n = len(p.par)
+            E = ca.DM(ca.Sparsity.triplet(self.nw, len(p.w_index), list(p.w_index), list(range(len(p.w_index)))),
+                      1.0)
+            out.append((w[list(p.w_index)], par[o:o + n], E))
+            o += n
+        return out
+
+    def _stage(self, which: str) -> ca.Function:
+        w, par = ca.MX.sym("w", self.nw), ca.MX.sym("par", self.par.size)
+        ys, ls, cs = [], [], []
+        for p, (ws, ps, _E) in zip(self.parts, self._split(w, par), strict=True):
+            out = getattr(p.stage, which)(ws, ps)
+            ys.append(out[0])
+            ls.append(out[1])
+            if self._means:
+                cs.append(out[2])
+        outs = [ca.vertcat(*ys), sum(ls[1:], ls[0])] + ([ca.vertcat(*cs)] if self._means else [])
+        names = ["y", "l", "c"][:len(outs)]
+        return ca.Function(f"{self.name}_{which}", [w, par], outs, ["w", "par"], names)
+
+    def _derivatives(self):
+        w, par = ca.MX.sym("w", self.nw), ca.MX.sym("par", self.par.size)
+        mu, cl = ca.MX.sym("mu", self.ny), ca.MX.sym("cl")
+        nu = ca.MX.sym("nu", self.nc)
+        grad, jy, jc, hess = ca.MX(self.nw, 1), [], [], ca.MX(self.nw, self.nw)
+        oy = oc = 0
+        for p, (ws, ps, E) in zip(self.parts, self._split(w, par), strict=True):
+            st = p.stage
+            grad = grad + ca.mtimes(E, st.grad(ws, ps))
+            jy.append(ca.mtimes(st.jac_y(ws, ps), E.T))
+            if self._means:
+                jc.append(ca.mtimes(st.jac_c(ws, ps), E.T))
+                Hs = st.hess(ws, ps, mu[oy:oy + st.ny], cl, nu[oc:oc + st.nc])
+            else:
+                Hs = st.hess(ws, ps, mu[oy:oy + st.ny], cl)
+            hess = hess + ca.mtimes(ca.mtimes(E, Hs), E.T)
+            oy, oc = oy + st.ny, oc + st.nc
+        fg = ca.Function(f"{self.name}_grad", [w, par], [grad], ["w", "par"], ["grad_l"])
+        fj = ca.Function(f"{self.name}_jy", [w, par], [ca.vertcat(*jy)], ["w", "par"], ["jac_y"])
+        fc = ca.Function(f"{self.name}_jc", [w, par], [ca.vertcat(*jc)], ["w", "par"], ["jac_c"]) \
+            if self._means else None
+        hin = [w, par, mu, cl] + ([nu] if self._means else [])
+        fh = ca.Function(f"{self.name}_hess", hin, [hess], ["w", "par", "mu", "c"] + (["nu"] if self._means else []),
+                         ["hess"])
+        return fg, fj, fc, fh
+
+
 # ---- horizon and variables ----------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Horizon:
