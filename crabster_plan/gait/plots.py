@@ -17,6 +17,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
+from matplotlib.collections import LineCollection
 
 from crabster_plan.gait.evaluation import GaitEvaluation
 from crabster_plan.gait.schedule import leg_places
@@ -31,6 +32,7 @@ LEG_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "
 STANCE_COLOUR = "0.25"
 SEABED_COLOUR = "saddlebrown"
 BASELINE = {"ls": "--", "lw": 1.0, "alpha": 0.8}
+USAGE_AXIS = 2.2  # the friction usage axis stops here
 
 
 def _margins(fig, left=0.9, right=0.25, top=0.75, bottom=0.55, **space) -> None:
@@ -155,7 +157,12 @@ def foot_forces_figure(ev: GaitEvaluation, baseline: GaitEvaluation | None = Non
     axes[0].set_ylabel("normal force f_z [N]")
     axes[1].set_ylabel("friction usage |f_xy| / (mu f_z)")
     top = float(np.nanmax(usage, initial=0.0))
-    axes[1].set_ylim(0, max(1.1, 1.1 * top))
+    # a foot touching down or lifting off carries almost no normal force, so its usage may spike: the axis stops
+    # at twice the limit, and the legend gives every foot's peak
+    axes[1].set_ylim(0, min(max(1.1, 1.1 * top), USAGE_AXIS))
+    if top > USAGE_AXIS:
+        axes[1].set_title(f"peaks above {USAGE_AXIS:g} off the axis (the legend gives each foot's peak)", fontsize=8,
+                          loc="left")
     axes[1].set_xlabel("time in the cycle [s]")
     axes[1].set_xlim(ev.t[0], ev.t[-1])
     axes[0].set_title("the seabed's force on each stance foot (swing: no line); left legs solid, right dashed",
@@ -298,15 +305,20 @@ def postures_figure(ev: GaitEvaluation, frames: Frames, title: str = ""):
     for c in range(count):
         top, side = axes[0, c], axes[1, c]
         p = frames.body_position[c]
-        for a, b in _EDGES:
-            top.plot(box[c, [a, b], 0], box[c, [a, b], 1], color="0.55", lw=0.8)
-            side.plot(box[c, [a, b], 0], box[c, [a, b], 2], color="0.55", lw=0.8)
-        for li, nm in enumerate(names):
-            col = colour.get(nm, "k")
-            for ax, (u, v) in ((top, (0, 1)), (side, (0, 2))):
+        for ax, (u, v) in ((top, (0, 1)), (side, (0, 2))):
+            # one collection per kind of line: a figure of eight instants holds some 900 lines otherwise
+            ax.add_collection(LineCollection([box[c, [a, b]][:, [u, v]] for a, b in _EDGES], colors="0.55",
+                                             linewidths=0.8))
+            sticks, colours, chain_lines = [], [], []
+            for li, nm in enumerate(names):
                 for s in segs[li][c]:
-                    ax.plot(s[:, u], s[:, v], color=col, lw=2.2, solid_capstyle="round")
-                ax.plot(chains[li][c, :, u], chains[li][c, :, v], color="0.15", lw=0.5)
+                    sticks.append(s[:, [u, v]])
+                    colours.append(colour.get(nm, "k"))
+                chain_lines.append(chains[li][c][:, [u, v]])
+            ax.add_collection(LineCollection(sticks, colors=colours, linewidths=2.2, capstyle="round"))
+            ax.add_collection(LineCollection(chain_lines, colors="0.15", linewidths=0.5))
+        for nm in names:
+            col = colour.get(nm, "k")
             k = ev.legs.index(nm)
             foot = ev.feet[:, k, idx[c]]
             on = bool(ev.stance[k, idx[c]])

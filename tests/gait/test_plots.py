@@ -15,7 +15,7 @@ from synthetic_gait import ROOT, synthetic_gait
 from crabster_plan.gait import plots
 from crabster_plan.gait.frames import posture_frames
 from crabster_plan.gait.schedule import leg_places, pattern_phases
-from crabster_plan.io.figures import DPI, plt
+from crabster_plan.io.figures import DPI, plt, save_figure
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -33,25 +33,26 @@ def baseline(gait):
     return dataclasses.replace(ev, electrical_power=1.2 * ev.electrical_power, tipover_margin=ev.tipover_margin - 0.1)
 
 
-def _size(fig) -> tuple[int, int]:
-    w, h = fig.get_size_inches() * DPI
-    plt.close(fig)
-    return int(w + 1e-6), int(h + 1e-6)  # Agg truncates the canvas to whole pixels
-
-
-def test_every_figure_is_a_png_of_its_size(gait, baseline, tmp_path):
+def test_every_figure_is_a_png_of_its_size(gait, baseline, tmp_path, monkeypatch):
+    """Each file a PNG of the size its figure was made with (fixed margins: saved as made, never cropped)."""
     robot, models, ev, fr = gait
+    made = {}
+
+    def save(fig, path):  # the real atomic save, after noting the figure's size in pixels
+        w, h = fig.get_size_inches() * DPI
+        made[path.stem] = (int(w + 1e-6), int(h + 1e-6))  # Agg truncates the canvas to whole pixels
+        return save_figure(fig, path)
+
+    monkeypatch.setattr(plots, "save_figure", save)
     names = {m.leg.name: m.leg.joint_names for m in models}
     paths = plots.gait_figures(tmp_path, ev, baseline, title="cr6000 tripod", postures=fr, joint_names=names)
     assert [p.name for p in paths] == [f"{nm}.png" for nm in plots.GAIT_FIGURES]
-    expected = {"gait_diagram": plots.gait_diagram_figure(ev), "foot_forces": plots.foot_forces_figure(ev, baseline),
-                "body_pose": plots.body_pose_figure(ev, baseline), "torques": plots.torques_figure(ev, baseline),
-                "postures": plots.postures_figure(ev, fr), "tipover": plots.tipover_figure(ev, baseline)}
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(p.name for p in paths)  # no temporary left
     for p in paths:
         assert p.read_bytes()[:8] == PNG and p.stat().st_size > 20_000
         with Image.open(p) as im:
-            assert im.size == _size(expected[p.stem])  # fixed margins: saved as made, never cropped
-    assert not list(tmp_path.glob(".*"))  # nothing left of the atomic writes
+            assert im.size == made[p.stem]
+    assert made["torques"][0] > 1000 and made["postures"][0] > 1500  # six legs, eight instants: wide figures
 
 
 def test_postures_need_the_sticks_and_unknown_names_fail(gait, tmp_path):
@@ -103,3 +104,19 @@ def test_plots_compute_no_physics():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT,
                          env={"PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg", "PATH": ""})
     assert out.stdout.strip() == "[]"
+
+
+def test_a_touchdown_spike_in_friction_usage_keeps_the_axis_readable(gait):
+    """A foot loaded with almost nothing at touchdown may show a huge usage: the axis stops at USAGE_AXIS and
+    the foot's legend entry still gives the peak."""
+    ev = gait[2]
+    usage = ev.friction_usage.copy()
+    i = int(np.flatnonzero(ev.stance[:, 0])[0])
+    usage[i, 0] = 50.0
+    fig = plots.foot_forces_figure(dataclasses.replace(ev, friction_usage=usage))
+    ax = fig.axes[1]
+    assert ax.get_ylim()[1] == pytest.approx(plots.USAGE_AXIS)
+    labels = ax.get_legend_handles_labels()[1]
+    assert f"{ev.legs[i]} (peak 50.00)" in labels
+    assert "off the axis" in ax.get_title(loc="left")
+    plt.close(fig)
