@@ -144,14 +144,15 @@ def build_parser() -> argparse.ArgumentParser:
     _format_arg(rt)
     rt.set_defaults(run="crabster_plan.commands.plan:cmd_retime")
 
-    va = sub.add_parser("validate", help="check problem files (planning, or kind: postures) and summarise them")
+    va = sub.add_parser("validate", help="check problem files of any kind (planning, stroke, gait, postures) and "
+                        "summarise them")
     va.add_argument("problems", nargs="+", help="problem YAML files")
     va.set_defaults(run="crabster_plan.commands.validate:cmd_validate")
 
     sc = sub.add_parser("schema", help="the problem-file reference: every key of a kind with its type, unit, "
                         "default and meaning, generated from the readers that validate the files")
     sc.add_argument("kinds", nargs="*", help="kinds to print (default: all): plan, stroke, postures, leg_postures, "
-                    "stance, campaign, robot")
+                    "stance, gait, campaign, robot")
     sc.add_argument("--markdown", metavar="FILE", help="write the Markdown reference (docs/problem-files.md) to FILE "
                     "(- for standard output) instead")
     sc.set_defaults(run="crabster_plan.commands.schema:cmd_schema")

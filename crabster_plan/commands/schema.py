@@ -39,6 +39,11 @@ def _stroke(path):
     return load_stroke_problem(path)
 
 
+def _gait(path):
+    from crabster_plan.gait.problem import load_gait_problem
+    return load_gait_problem(path)
+
+
 def _posture(kind):
     def read(path):
         from crabster_plan.commands.postures import posture_module
@@ -63,6 +68,8 @@ KINDS: dict[str, Kind] = {
                  "a point-to-point leg motion (no kind key): the optimal-control problem of one leg"),
     "stroke": Kind(_stroke, ("problems/stroke*.yaml", "docs/examples/stroke*.yaml"), "`crabster-plan stroke`",
                    "kind: stroke, a periodic swimming stroke of one or more legs"),
+    "gait": Kind(_gait, ("problems/gaits/*.yaml", "docs/examples/gait*.yaml"), "`crabster-plan gait`",
+                 "kind: gait, a periodic walking gait of the whole robot on the seabed in a current"),
     "postures": Kind(_posture("postures"), ("problems/scara_paper.yaml", "docs/examples/postures*.yaml"), _POSTURES,
                      "kind: postures (the default kind of a posture file), sweeps of a SCARA arm's fluid torques "
                      "over postures and flows"),

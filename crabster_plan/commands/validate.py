@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 
 from crabster_plan.commands.postures import POSTURE_KINDS, posture_module
+from crabster_plan.gait.problem import describe_gait, load_gait_problem
 from crabster_plan.io.errors import CrabsterError
 from crabster_plan.io.schema import load_yaml
 from crabster_plan.plan.problem import describe, load_problem
@@ -22,8 +23,9 @@ def cmd_validate(args) -> int:
                 pp = postures.load_problem(path)
                 print(f"{path}: ok: posture study {pp.name} ({len(pp.sweeps)} sweeps)")
             elif kind == "stroke":
-
                 print(describe_stroke(load_stroke_problem(path)))
+            elif kind == "gait":
+                print(describe_gait(load_gait_problem(path)))
             elif kind in POSTURE_KINDS:
                 print(f"{path}: ok: {posture_module(kind).describe(posture_module(kind).load_problem(path))}")
             else:

@@ -93,3 +93,22 @@ def check_grid(phases: list[LegPhase], intervals: int, tol: float = 1e-9) -> lis
             if abs(k - round(k)) > tol:
                 bad.append((i, which))
     return bad
+
+
+def grid_step(phases: list[LegPhase], limit: int) -> int | None:
+    """The fewest equal intervals (at most ``limit``) that put every touchdown and lift-off on an interval
+    boundary, or None; the counts that do are exactly its multiples (if ``s N1`` and ``s N2`` are whole, so is
+    ``s gcd(N1, N2)``)."""
+    return next((n for n in range(1, limit + 1) if not check_grid(phases, n)), None)
+
+
+def least_support(phases: list[LegPhase]) -> tuple[int, float]:
+    """``(fewest feet on the seabed, a cycle fraction where that happens)``, exact: the stance set changes only
+    at the touchdowns and lift-offs and is closed at both ends, so its fewest feet are found at the midpoints
+    between consecutive switches."""
+    switches = sorted({0.0, *(p.phase % 1.0 for p in phases), *((p.phase + p.duty) % 1.0 for p in phases)})
+    ends = np.array([*switches, switches[0] + 1.0])
+    mid = 0.5 * (ends[:-1] + ends[1:]) % 1.0
+    count = stance_table(phases, mid).sum(axis=0)
+    k = int(np.argmin(count))
+    return int(count[k]), float(mid[k])

@@ -6,8 +6,9 @@ fixed-axis roll-pitch-yaw ``rpy_deg``); every vector that enters the body-frame 
 ``gravity = R^T (0, 0, -g)`` [m/s^2]. A body that moves with velocity ``U`` (body frame) sees
 ``flow - U`` (:meth:`Environment.relative_flow`).
 
-Every problem kind reads its ``fluid`` and ``body`` blocks through :func:`parse_environment` and passes the
-:class:`Environment` down; nothing else rotates a current or gravity.
+Every problem kind reads its ``fluid`` and ``body`` blocks through :func:`parse_environment` (a gait, whose
+``body`` block is the body's motion and whose current is named by a bearing, its ``fluid`` block through
+:func:`parse_fluid`) and passes the :class:`Environment` down; nothing else rotates a current or gravity.
 
 A current in the horizontal plane is named by a heading or a bearing (degrees, from +x towards +y, the world
 frame of a level body): :func:`current_vector` flows TOWARDS a heading, :func:`current_from` comes FROM a
@@ -195,17 +196,7 @@ def parse_environment(node: Node, robot: Robot) -> tuple[Robot, Environment]:
     """The ``fluid`` block (``density_kg_m3``, ``current_m_s`` world frame; overrides the robot file's) and the
     ``body`` block (attitude ``rpy_deg``, ``gravity_m_s2``) of a problem file: the robot with its fluid
     replaced, and the :class:`Environment` (MODEL.md §1, §6)."""
-    fl = node.child("fluid", None, doc="the water (overrides the robot file's fluid)")
-    profile = CurrentProfile()
-    if fl is not None:
-        density = fl.number("density_kg_m3", robot.fluid.density, positive=True, doc="water density",
-                            default_doc="the robot file's")
-        current = fl.vector("current_m_s", 3, robot.fluid.current, default_doc="the robot file's",
-                            doc="current, world frame (at the profile's reference height)")
-        robot = dataclasses.replace(robot, fluid=Fluid(density, current))
-        profile = parse_profile(fl.child("profile", None, doc="the current's profile over the seabed "
-                                         "(default uniform)"))
-        fl.finish()
+    robot, profile = parse_fluid(node, robot)
     rpy, g = (0.0, 0.0, 0.0), G0
     body = node.child("body", None, doc="the body's attitude")
     if body is not None:
@@ -214,6 +205,26 @@ def parse_environment(node: Node, robot: Robot) -> tuple[Robot, Environment]:
         g = body.number("gravity_m_s2", G0, min=0.0, doc="gravitational acceleration")
         body.finish()
     return robot, dataclasses.replace(Environment.of_robot(robot, rpy, g), profile=profile)
+
+
+def parse_fluid(node: Node, robot: Robot, current: bool = True) -> tuple[Robot, CurrentProfile]:
+    """The ``fluid`` block of a problem file: ``density_kg_m3``, with ``current`` the world-frame
+    ``current_m_s`` (both over the robot file's fluid), and the ``profile`` (:func:`parse_profile`). Returns the
+    robot with its fluid replaced and the profile. Kinds that name their current otherwise (a gait's ``current:
+    {speed_m_s, from_deg}``) read it without ``current``, so that a current cannot be given twice."""
+    fl = node.child("fluid", None, doc="the water (overrides the robot file's fluid)")
+    if fl is None:
+        return robot, CurrentProfile()
+    density = fl.number("density_kg_m3", robot.fluid.density, positive=True, doc="water density",
+                        default_doc="the robot file's")
+    vc = robot.fluid.current
+    if current:
+        vc = fl.vector("current_m_s", 3, vc, default_doc="the robot file's",
+                       doc="current, world frame (at the profile's reference height)")
+    robot = dataclasses.replace(robot, fluid=Fluid(density, vc))
+    profile = parse_profile(fl.child("profile", None, doc="the current's profile over the seabed (default uniform)"))
+    fl.finish()
+    return robot, profile
 
 
 def require_seabed(node: Node, environment: Environment, seabed_z: float | None, key: str) -> None:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from crabster_plan.io.schema import Node
 from crabster_plan.model.robot import Robot, load_robot_yaml
 
 
@@ -17,3 +18,12 @@ def load_robot(path: str | Path) -> Robot:
 
         return load_urdf(path)
     return load_robot_yaml(path)
+
+
+def problem_robot(node: Node, path: Path, doc: str = "robot file, relative to this file") -> Robot:
+    """The robot file named by a problem's ``robot`` key (relative to the problem file ``path``), loaded and
+    validated; a missing one is an error naming the key."""
+    robot_path = path.parent / node.string("robot", doc=doc)
+    if not robot_path.is_file():
+        raise node.error(f"robot file not found: {robot_path} (paths are relative to the problem file)", "robot")
+    return load_robot(robot_path)

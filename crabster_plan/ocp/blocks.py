@@ -18,7 +18,7 @@ from crabster_plan.io.schema import (
 )
 from crabster_plan.model.constants import DEG
 from crabster_plan.model.hydrodynamics import QUADRATURES, Quadrature
-from crabster_plan.model.robot import Leg
+from crabster_plan.model.robot import Leg, Robot
 from crabster_plan.ocp.collocation import SCHEMES
 from crabster_plan.ocp.ipopt import check_ipopt_options
 from crabster_plan.ocp.nlp import Horizon
@@ -78,11 +78,12 @@ def parse_horizon(node: Node, name: str) -> Horizon:
 
 
 def parse_transcription(node: Node, intervals: int, min_intervals: int, schemes: tuple[str, ...] = tuple(SCHEMES),
-                        override: int | None = None, joints: int = 0, what: str = "leg"
-                        ) -> tuple[str, int | None, int, str]:
+                        override: int | None = None, joints: int = 0, what: str = "leg",
+                        intervals_doc: str | None = None) -> tuple[str, int | None, int, str]:
     """The ``transcription`` block: ``scheme`` (default hermite_simpson, among ``schemes``), ``degree`` (radau
     only, default 3) and ``intervals`` (default ``intervals``, at least ``min_intervals``). ``override`` (the
-    command line's ``--intervals``) replaces the file's intervals through the same checks; the NLP's size
+    command line's ``--intervals``) replaces the file's intervals through the same checks (``intervals_doc``
+    states a default that depends on other keys, for the reference); the NLP's size
     (``joints`` x intervals) is capped before anything is allocated. Returns ``(scheme, degree, intervals,
     key)`` with ``key`` the name of the intervals' source (``transcription.intervals`` or ``--intervals``) for
     later messages."""
@@ -96,7 +97,7 @@ def parse_transcription(node: Node, intervals: int, min_intervals: int, schemes:
         degree = tr.integer("degree", 3, min=1, max=MAX_RADAU_DEGREE,
                             doc="collocation points per interval (radau only)") if scheme == "radau" else None
         intervals = tr.integer("intervals", intervals, min=min_intervals, max=MAX_INTERVALS, why=why,
-                               doc="collocation intervals (--intervals overrides)")
+                               doc="collocation intervals (--intervals overrides)", default_doc=intervals_doc)
         tr.finish()
     key = "transcription.intervals"
     if override is not None:
@@ -163,15 +164,36 @@ def parse_seabed(constraints: Node | None, points: bool = False, near_bed: bool 
     clearance = sb.number("clearance_m", 0.0, min=0.0, doc="least height of the checked leg points above it")
     pts = sb.string("points", "all", choices=("all", "foot"),
                     doc="checked points: all segment ends, or the foot only") if points else "all"
-    band = vmax = None
-    if near_bed:
-        ns = sb.child("near_bed_speed", None, doc="bound the speed towards the bed of leg points near it")
-        if ns is not None:
-            band = ns.number("band_m", positive=True, doc="height above the bed where the bound applies")
-            vmax = ns.number("max_normal_speed_m_s", positive=True, doc="largest speed normal to the bed")
-            ns.finish()
+    band, vmax = parse_near_bed(sb) if near_bed else (None, None)
     sb.finish()
     return Seabed(z, clearance, pts, band, vmax)
+
+
+def parse_near_bed(node: Node) -> tuple[float | None, float | None]:
+    """The ``near_bed_speed: {band_m, max_normal_speed_m_s}`` block of ``node`` (a stroke's seabed, a gait's
+    swing): ``(band [m], largest normal speed [m/s])`` of the leg points within ``band`` above the bed, or
+    ``(None, None)`` without one."""
+    ns = node.child("near_bed_speed", None, doc="bound the speed towards the bed of leg points near it")
+    if ns is None:
+        return None, None
+    band = ns.number("band_m", positive=True, doc="height above the bed where the bound applies")
+    vmax = ns.number("max_normal_speed_m_s", positive=True, doc="largest speed normal to the bed")
+    ns.finish()
+    return band, vmax
+
+
+def parse_body_clearance(constraints: Node | None, robot: Robot) -> float | None:
+    """The ``body: {clearance_m}`` block of a ``constraints`` node: the least distance [m] of the leg points
+    (from the second link on) from the body's box, or None without one; the robot needs a ``body`` block."""
+    bc = constraints.child("body", None, doc="keep the legs out of the body's box") if constraints is not None \
+        else None
+    if bc is None:
+        return None
+    if robot.body is None:
+        raise bc.error(f"{robot.file} has no body block (size_m, ...) to keep the legs out of", "clearance_m")
+    clearance = bc.number("clearance_m", 0.0, min=0.0, doc="least distance of the leg points from the body's box")
+    bc.finish()
+    return clearance
 
 
 @dataclass(frozen=True)

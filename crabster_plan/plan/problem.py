@@ -136,7 +136,7 @@ def load_problem(path: str | Path, intervals: int | None = None) -> PlanProblem:
     raw_text = path.read_bytes()
     if node.has("kind"):
         kind = node.data["kind"]
-        command = "stroke" if kind == "stroke" else "postures"
+        command = kind if kind in ("stroke", "gait") else "postures"
         raise node.error(f"expected a planning problem (no kind key), got kind: {kind}; run it with crabster-plan "
                          f"{command}", "kind")
     name = node.string("name", doc="the problem's name (output file names and titles)")

@@ -16,7 +16,7 @@ from crabster_plan.io.schema import Node, check_number, load_yaml
 from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.robot import Robot
-from crabster_plan.model.robot_file import load_robot
+from crabster_plan.model.robot_file import problem_robot
 
 _LEG_MODELS: dict[tuple, LegModel] = {}
 
@@ -34,14 +34,6 @@ def problem_header(path: str | Path, kind: str, default_kind: str | None = None
         node.string("kind", default_kind, choices=(kind,), doc="the problem kind")
     name = node.string("name", doc="the study's name (titles)")
     return path, node, name, node.string("description", "", doc="free text"), problem_robot(node, path)
-
-
-def problem_robot(node: Node, path: Path) -> Robot:
-    """The robot file named by ``robot`` (relative to the problem file ``path``), loaded and validated."""
-    robot_path = path.parent / node.string("robot", doc="robot file, relative to this file")
-    if not robot_path.is_file():
-        raise node.error(f"robot file not found: {robot_path} (paths are relative to the problem file)", "robot")
-    return load_robot(robot_path)
 
 
 def problem_leg(node: Node, robot: Robot) -> str:

@@ -41,6 +41,7 @@ from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.robot import Leg, Robot
 from crabster_plan.model.robot_file import load_robot
 from crabster_plan.ocp.blocks import (
+    parse_body_clearance,
     parse_bounds,
     parse_horizon,
     parse_seabed,
@@ -233,16 +234,9 @@ def load_stroke_problem(path: str | Path, intervals: int | None = None) -> Strok
     margin, speed_margin = jb[legs[0].name].torque_margin, jb[legs[0].name].speed_margin
 
     seabed_z, clearance, band, vmax = None, 0.0, None, None
-    body_clearance = None
     cn = node.child("constraints", None, doc="path constraints")
+    body_clearance = parse_body_clearance(cn, robot)
     if cn is not None:
-        bc = cn.child("body", None, doc="keep the legs out of the body's box")
-        if bc is not None:
-            if robot.body is None:
-                raise bc.error(f"{robot.file} has no body block (size_m, ...) to keep the legs out of", "clearance_m")
-            body_clearance = bc.number("clearance_m", 0.0, min=0.0, doc="least distance of the leg points from "
-                                       "the body's box")
-            bc.finish()
         seabed = parse_seabed(cn, near_bed=True)
         if seabed is not None:
             seabed_z, clearance, band, vmax = seabed.z, seabed.clearance, seabed.band, seabed.max_normal_speed

@@ -57,7 +57,8 @@ def test_the_examples_reach_every_accessor_call_of_the_readers(recorded):
 
 
 # has() questions about keys that are never valid in a kind: they only give a better message
-NEVER_VALID = {"plan": {"kind", "task.via[].foot_m"}, "stroke": {"task", "transcription.degree"}}
+NEVER_VALID = {"plan": {"kind", "task.via[].foot_m"}, "stroke": {"task", "transcription.degree"},
+               "gait": {"transcription.degree"}}
 
 
 def test_every_kind_s_examples_give_every_optional_key_its_reader_asks_about(recorded):

@@ -1,0 +1,30 @@
+# The CR6000 walking forward at 0.1 m/s (a 6 s cycle, 0.6 m stride) on a flat seabed in a 0.3 m/s current from
+# ahead, on an alternating tripod (three feet down at every instant, duty 1/2): the gait with the least
+# electrical energy per metre, against the textbook tripod at the same speed and period, and the strongest
+# head current each walks in. Run:
+#   crabster-plan gait problems/gaits/tripod_head_current.yaml -o results/gaits/tripod_head_current
+kind: gait
+name: tripod_head_current
+description: >
+  The CR6000 (six legs) walking forward at 0.1 m/s, 6 s cycle, tripod pattern, in a 0.3 m/s current
+  from ahead: least cost of transport (with a little effort) against the textbook tripod.
+robot: ../robots/cr6000.yaml
+gait: {pattern: tripod}
+period_s: 6.0
+motion: {speed_m_s: 0.1, heading_deg: 0}
+current: {speed_m_s: 0.3, from_deg: 0}
+body: {height_bounds_m: [0.6, 1.4], max_tilt_deg: 10, max_yaw_deg: 10}
+nominal: {height_m: 1.0, reach_m: 1.05}
+seabed: {friction: 0.5, min_normal_force_N: 20}
+constraints:
+  # the swing feet lift 0.15 m and touch down slowly, not to stir up the sediment
+  swing: {clearance_m: 0.15, near_bed_speed: {band_m: 0.1, max_normal_speed_m_s: 0.1}}
+  leg_clearance_m: 0.02
+  body: {clearance_m: 0.05}
+  foot_distance_m: 0.3
+bounds: {torque_margin: 0.9}
+objective: {cost_of_transport: 1.0, effort: 0.1}
+baseline: true
+# the strongest current from ahead that the baseline and the optimised gait walk in (bisection)
+endurance: {max_speed_m_s: 1.5, tolerance_m_s: 0.02}
+transcription: {scheme: hermite_simpson, intervals: 40}
