@@ -1,4 +1,4 @@
-"""Every shipped problem file, planning or posture study, validates through the command line."""
+"""Every shipped problem file, planning, stroke, gait or posture study, validates through the command line."""
 
 from pathlib import Path
 
@@ -10,6 +10,7 @@ ROOT = Path(__file__).resolve().parent.parent
 def test_every_shipped_problem_validates(capsys):
     files = sorted(str(p) for p in (ROOT / "problems").glob("*.yaml"))
     files += sorted(str(p) for p in (ROOT / "problems" / "postures").glob("*.yaml"))
+    files += sorted(str(p) for p in (ROOT / "problems" / "gaits").glob("*.yaml"))
     assert len(files) >= 5
     assert main(["validate", *files]) == 0
     out = capsys.readouterr().out.splitlines()
@@ -17,3 +18,4 @@ def test_every_shipped_problem_validates(capsys):
     assert all(": ok: " in line for line in out)
     assert any("posture study scara_paper" in line for line in out)
     assert any("leg posture benchmark cr6000_rear_leg (rear_left, 4 joints)" in line for line in out)
+    assert sum("6 walking legs" in line for line in out) == 4  # the shipped gaits

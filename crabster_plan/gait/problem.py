@@ -25,7 +25,7 @@ import numpy as np
 
 from crabster_plan.gait.schedule import PATTERNS, LegPhase, check_grid, grid_step, least_support, pattern_phases
 from crabster_plan.io.errors import InputError
-from crabster_plan.io.schema import MAX_INTERVALS, MAX_WEIGHT, Node, _suggest, check_number, load_yaml
+from crabster_plan.io.schema import MAX_INTERVALS, MAX_WEIGHT, Node, _describe, _suggest, check_number, load_yaml
 from crabster_plan.model.constants import DEG, G0
 from crabster_plan.model.environment import IDENTITY, Environment, bearing_from, current_from, parse_fluid
 from crabster_plan.model.hydrodynamics import Quadrature
@@ -137,7 +137,7 @@ def load_gait_problem(path: str | Path, intervals: int | None = None) -> GaitPro
                          "mass", "robot")
     legs = _walking_legs(node, robot)
 
-    pattern, phases = _schedule(node, legs)
+    pattern, phases = _schedule(node, robot, legs)
     step = grid_step(phases, MAX_INTERVALS)
     if step is None:
         raise node.error(f"expected touchdowns and lift-offs (phase and phase + duty) at multiples of 1/N of the "
@@ -259,7 +259,7 @@ def _walking_legs(node: Node, robot: Robot) -> tuple[Leg, ...]:
     given = node.raw("legs", names, form="list of the robot's leg names", default_doc="all the robot's legs",
                      doc="the legs that walk (at least 3)")
     if not isinstance(given, list):
-        raise node.error(f"expected a list of leg names, got {type(given).__name__}", "legs")
+        raise node.error(f"expected a list of leg names, got {_describe(given)}", "legs")
     for i, g in enumerate(given):
         if not isinstance(g, str) or g not in names:
             hint = _suggest(g, names) if isinstance(g, str) else ""
@@ -273,7 +273,7 @@ def _walking_legs(node: Node, robot: Robot) -> tuple[Leg, ...]:
     return tuple(leg for leg in robot.legs if leg.name in given)
 
 
-def _schedule(node: Node, legs: tuple[Leg, ...]) -> tuple[str | None, tuple[LegPhase, ...]]:
+def _schedule(node: Node, robot: Robot, legs: tuple[Leg, ...]) -> tuple[str | None, tuple[LegPhase, ...]]:
     """The ``gait`` block: a named ``pattern`` or per leg ``{duty, phase}`` (``legs``); checked to keep at least
     :data:`MIN_SUPPORT` feet on the seabed at every instant."""
     gn = node.child("gait", doc="the contact schedule: a named pattern or per leg a duty factor and a phase")
@@ -287,6 +287,11 @@ def _schedule(node: Node, legs: tuple[Leg, ...]) -> tuple[str | None, tuple[LegP
         phases = tuple(pattern_phases(pattern, [leg.base_xyz[:2] for leg in legs]))
     else:
         pl = gn.child("legs", doc="per walking leg its duty factor and phase (every walking leg, no other)")
+        walking = [leg.name for leg in legs]
+        idle = [k for k in pl.data if k not in walking and k in [leg.name for leg in robot.legs]]
+        if idle:
+            raise pl.error(f"leg {idle[0]!r} does not walk (the walking legs, key legs, are {', '.join(walking)})",
+                           idle[0])
         out = []
         for leg in legs:
             ln = pl.child(leg.name, name="<leg name>", doc="one walking leg's share of the cycle")

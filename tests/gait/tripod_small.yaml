@@ -1,0 +1,15 @@
+# A small gait for fast tests: the CR6000's tripod at 0.1 m/s into a 0.3 m/s head current on 12 intervals
+# (the shipped problems/gaits/tripod_head_current.yaml with a coarse grid, no endurance study, no baseline).
+kind: gait
+name: tripod_small
+robot: ../../problems/robots/cr6000.yaml
+gait: {pattern: tripod}
+period_s: 6.0
+motion: {speed_m_s: 0.1}
+current: {speed_m_s: 0.3, from_deg: 0}
+seabed: {friction: 0.5, min_normal_force_N: 20}
+constraints:
+  swing: {clearance_m: 0.15}
+objective: {cost_of_transport: 1.0, effort: 0.1}
+baseline: false
+transcription: {scheme: hermite_simpson, intervals: 12}
