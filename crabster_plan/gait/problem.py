@@ -10,6 +10,32 @@ Frames: the world frame has its origin on the seabed plane under the body's init
 the body's x axis at zero yaw; ``heading`` is the direction of travel in the world's x-y plane (0 = the body's
 forward direction, 90 = to its left: crabs walk sideways). The current comes FROM ``from_deg`` (0 = from ahead,
 the water flows towards -x; 90 = from the left), as in stance problems.
+
+Problem file (every key validated, unknown keys rejected with a near-miss hint; defaults in the reference)::
+
+    kind, name, description  gait, strings (description optional)
+    robot          a robot file with a ``body`` block, relative to this file
+    legs           the walking legs by name (default all; at least 3)
+    gait           {pattern: tripod | ripple | wave} or {legs: {<leg>: {duty, phase}}} for every walking leg,
+                   duty in (0, 1) and phase in [0, 1) as numbers or fractions ``p/q``
+    period_s       fixed period [s], or period: {min_s, max_s} free (as strokes)
+    motion         {speed_m_s or stride_m, heading_deg}
+    current        {speed_m_s, from_deg} (default still water)
+    fluid          {density_kg_m3, profile} (the current's profile over the seabed; no current_m_s here)
+    body           {height_bounds_m: [lo, hi], max_tilt_deg, max_yaw_deg}
+    nominal        {height_m, reach_m}: the nominal stance (initial guess, baseline)
+    seabed         {friction, min_normal_force_N}
+    constraints    {swing: {clearance_m, near_bed_speed: {band_m, max_normal_speed_m_s}}, leg_clearance_m,
+                   body: {clearance_m}, foot_distance_m}
+    bounds         {torque_margin, speed_margin}
+    objective      {<term>: weight} over :data:`OBJECTIVE_TERMS` (default cost_of_transport 1)
+    baseline       true | false;  endurance: {max_speed_m_s, tolerance_m_s} (optional)
+    transcription, solver, verify   as the other kinds (no radau)
+
+Every touchdown and lift-off must fall on an interval boundary: the valid interval counts are the multiples of
+:func:`~crabster_plan.gait.schedule.grid_step` (tripod 2; ripple and wave on six legs 6), and the default is the
+least of them from :data:`DEFAULT_INTERVALS` on (40 for the tripod, 42 for ripple and wave). At every instant at
+least :data:`MIN_SUPPORT` feet are on the seabed (checked exactly, :func:`~crabster_plan.gait.schedule.least_support`).
 """
 
 from __future__ import annotations
