@@ -16,7 +16,10 @@ import numpy as np
 import pytest
 import yaml
 
-from crabster_plan.model.environment import Environment
+from crabster_plan.io.errors import InputError
+from crabster_plan.io.schema import Node
+from crabster_plan.model.environment import CurrentProfile, Environment, parse_fluid
+from crabster_plan.model.robot_file import load_robot
 from crabster_plan.plan.problem import load_problem
 from crabster_plan.plan.run import run_solve
 from crabster_plan.plan.transcription import Transcription
@@ -123,3 +126,16 @@ def test_retime_inside_solve_holds_the_problems_tightened_limits(tmp_path):
     # the reported ratios are against the tightened limits, not the actuators' (hip speed limit ~1.6 rad/s)
     assert meta["retime"]["worst_speed_ratio"] == pytest.approx(np.max(np.abs(qd)) / math.radians(vmax_deg),
                                                                 rel=2e-2)
+
+
+def test_the_fluid_block_without_a_current_vector():
+    """A gait names its current by a bearing: its fluid block takes density and profile only."""
+    robot = load_robot(Path(__file__).resolve().parents[2] / "problems" / "robots" / "cr6000.yaml")
+    out, profile = parse_fluid(Node({"fluid": {"density_kg_m3": 1000.0, "profile": {"kind": "power_law"}}},
+                                    "g.yaml"), robot, current=False)
+    assert out.fluid.density == 1000.0 and out.fluid.current == robot.fluid.current and profile.kind == "power_law"
+    assert parse_fluid(Node({}, "g.yaml"), robot, current=False) == (robot, CurrentProfile())
+    with pytest.raises(InputError, match=r"fluid\.current_m_s: unknown key"):
+        parse_fluid(Node({"fluid": {"current_m_s": [0.3, 0, 0]}}, "g.yaml"), robot, current=False)
+    both, _ = parse_fluid(Node({"fluid": {"current_m_s": [0.3, 0, 0]}}, "p.yaml"), robot)
+    assert both.fluid.current == (0.3, 0.0, 0.0)

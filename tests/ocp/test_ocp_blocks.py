@@ -1,4 +1,4 @@
-"""The YAML blocks plans and strokes share (crabster_plan.ocp.blocks): one reader each, one spelling."""
+"""The YAML blocks plans, strokes and gaits share (crabster_plan.ocp.blocks): one reader each, one spelling."""
 
 from __future__ import annotations
 
@@ -14,8 +14,10 @@ from crabster_plan.model.constants import DEG
 from crabster_plan.model.robot_file import load_robot
 from crabster_plan.ocp.blocks import (
     leg_limits,
+    parse_body_clearance,
     parse_bounds,
     parse_horizon,
+    parse_near_bed,
     parse_seabed,
     parse_transcription,
     parse_verify,
@@ -84,3 +86,18 @@ def test_bounds_start_from_the_leg_limits_with_inf_for_none():
     with pytest.raises(InputError):  # strokes take margins only
         parse_bounds(Node({"bounds": {"torque_N_m": [1.0] * leg.dof}}, "p.yaml"), (leg,), overrides=False,
                      speed_margin=True)
+
+
+def test_the_near_bed_and_body_clearance_blocks_are_read_alike_wherever_they_sit():
+    swing = Node({"near_bed_speed": {"band_m": 0.1, "max_normal_speed_m_s": 0.05}}, "g.yaml", "constraints.swing")
+    assert parse_near_bed(swing) == (0.1, 0.05)
+    assert parse_near_bed(Node({}, "g.yaml", "constraints.swing")) == (None, None)
+    with pytest.raises(InputError, match=r"constraints\.swing\.near_bed_speed\.band_m: expected a number > 0"):
+        parse_near_bed(Node({"near_bed_speed": {"band_m": 0.0, "max_normal_speed_m_s": 0.1}}, "g.yaml",
+                            "constraints.swing"))
+    whole, rear = load_robot(ROBOTS / "cr6000.yaml"), load_robot(ROBOTS / "cr6000_rear_leg.yaml")
+    cn = Node({"body": {"clearance_m": 0.05}}, "g.yaml", "constraints")
+    assert parse_body_clearance(cn, whole) == 0.05
+    assert parse_body_clearance(None, whole) is None and parse_body_clearance(Node({}, "g.yaml"), whole) is None
+    with pytest.raises(InputError, match=r"g\.yaml: constraints\.body\.clearance_m: .*has no body block"):
+        parse_body_clearance(Node({"body": {"clearance_m": 0.05}}, "g.yaml", "constraints"), rear)
