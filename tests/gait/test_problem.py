@@ -242,3 +242,16 @@ def test_the_small_test_gait_is_the_shipped_tripod_on_a_coarse_grid():
     for name in ("phases", "period", "speed", "heading", "friction", "min_normal_force", "clearance", "objective"):
         assert getattr(small, name) == getattr(shipped, name), name
     assert small.environment == shipped.environment
+
+
+def test_a_subset_of_legs_walks_in_the_robot_files_order(tmp_path):
+    path = write(tmp_path, base(legs=["rear_left", "middle_left", "forward_right", "forward_left"],
+                                gait={"pattern": "wave"}, transcription={"intervals": 12}))
+    p = load_gait_problem(path)
+    assert p.leg_names == ["forward_left", "forward_right", "middle_left", "rear_left"]
+    assert [leg.dof for leg in p.legs] == [6, 6, 4, 4] and set(p.q_bounds) == set(p.leg_names)
+    # wave on four legs: duty 3/4, one leg in swing at a time, rear to front on the left, then the right
+    by_leg = dict(zip(p.leg_names, p.phases, strict=True))
+    assert all(ph.duty == pytest.approx(0.75) for ph in p.phases)
+    assert [by_leg[n].phase for n in ("rear_left", "middle_left", "forward_left", "forward_right")] == \
+        pytest.approx([0.0, 0.25, 0.5, 0.75])
