@@ -48,6 +48,21 @@ def _stroke_parser(sub) -> None:
     st.set_defaults(run="crabster_plan.commands.stroke:cmd_stroke")
 
 
+def _gait_parser(sub) -> None:
+    ga = sub.add_parser("gait", help="walking gaits in a current: periodic whole-robot collocation with contacts, "
+                        "verified with the exact model, compared with the textbook tripod")
+    ga.add_argument("problem", help="gait problem YAML file (kind: gait)")
+    ga.add_argument("-o", "--output", required=True, help="output folder")
+    ga.add_argument("--intervals", type=int, help="override the number of collocation intervals")
+    ga.add_argument("--no-plots", action="store_true", help="skip the PNG figures and the animation")
+    ga.add_argument("--no-baseline", action="store_true", help="do not evaluate the textbook tripod")
+    ga.add_argument("--no-endurance", action="store_true", help="skip the strongest-current study (bisection)")
+    ga.add_argument("--verbose", action="store_true", help="IPOPT's own output")
+    _format_arg(ga)
+    ga.add_argument("--quiet", action="store_true", help="no progress lines")
+    ga.set_defaults(run="crabster_plan.commands.gait:cmd_gait")
+
+
 def _leg_args(p: argparse.ArgumentParser) -> None:
     """The arguments that pick a leg and its joints' units (torque, dynamics, fk, ik)."""
     p.add_argument("robot", help="robot YAML file")
@@ -182,6 +197,7 @@ def build_parser() -> argparse.ArgumentParser:
     po.set_defaults(run="crabster_plan.commands.postures:cmd_postures")
 
     _stroke_parser(sub)
+    _gait_parser(sub)
 
     an = sub.add_parser("animate", help="a 3-D stick animation (GIF, or MP4 where ffmpeg is installed) of a solve "
                         "or stroke output folder: legs, body, seabed, current and the legs' fluid forces")
@@ -207,9 +223,10 @@ def build_parser() -> argparse.ArgumentParser:
     ca.set_defaults(run="crabster_plan.commands.campaign:cmd_campaign")
 
     b = sub.add_parser("bench", help="speed benchmarks, written to results/")
-    b.add_argument("what", choices=["torque", "solve", "retime", "stroke", "cli", "campaign"],
+    b.add_argument("what", choices=["torque", "solve", "retime", "stroke", "cli", "campaign", "gait"],
                    help="which benchmark (cli: README's commands as whole processes, warm and from an empty cache; "
-                   "campaign: cases per minute on 1 and 2 Dask workers)")
+                   "campaign: cases per minute on 1 and 2 Dask workers; gait: the six-leg tripod's solve, cold build "
+                   "and scaling)")
     b.add_argument("-o", "--output", default="results", help="output folder (default results/)")
     b.add_argument("--repeats", type=int, default=7, help="timed runs per case (median reported)")
     b.add_argument("--quick", action="store_true", help="smaller batches, for a smoke run")

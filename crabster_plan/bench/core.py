@@ -208,14 +208,16 @@ class BaselineCase:
 
 def run_bench(what: str, output_dir: Path, repeats: int = 7, quick: bool = False) -> Path:
     """Run the benchmark ``what`` (``"torque"``, ``"solve"``, ``"retime"``, ``"stroke"``, ``"cli"``,
-    ``"campaign"``), write its
+    ``"campaign"``, ``"gait"``), write its
     markdown to ``output_dir`` and return the path."""
 
     from crabster_plan.bench.campaign import bench_campaign  # Dask and the campaign layer only where they run
+    from crabster_plan.bench.gait import bench_gait
 
     benches: dict[str, Callable[[Path, Settings], Path]] = {"torque": bench_torque, "solve": bench_solve,
                                                              "retime": bench_retime, "stroke": bench_stroke,
-                                                             "cli": bench_cli, "campaign": bench_campaign}
+                                                             "cli": bench_cli, "campaign": bench_campaign,
+                                                             "gait": bench_gait}
     if what not in benches:
         raise ValueError(f"unknown benchmark {what!r}; expected one of {', '.join(benches)}")
     return benches[what](Path(output_dir), Settings.make(repeats, quick))

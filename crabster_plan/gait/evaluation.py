@@ -24,8 +24,8 @@ class GaitEvaluation:
       each foot (zero in swing), ``stance`` (L, K) booleans;
     - ``friction_usage`` (L, K) ``|f_xy| / (mu f_z)`` of the stance feet (0 in swing), ``normal_force`` (L, K);
     - ``tipover_margin`` (K,) [m] signed distance of the centre of pressure from the support polygon's edges
-      (positive inside), ``clearance`` (L, K) [m] the lowest leg point's height above the seabed other than a
-      stance foot; ``foot_height`` (L, K) [m];
+      (positive inside), ``clearance`` (L, K) [m] the lowest leg point's height above the seabed other than the
+      foot; ``foot_height`` (L, K) [m];
     - ``body_residual`` (6, K) [N, N m] the body's Newton-Euler residual (zero for a dynamically consistent
       gait); ``electrical_power`` (K,) [W]; ``drag_power`` (K,) [W] the power the water takes from the legs
       and the body;

@@ -112,3 +112,16 @@ def least_support(phases: list[LegPhase]) -> tuple[int, float]:
     count = stance_table(phases, mid).sum(axis=0)
     k = int(np.argmin(count))
     return int(count[k]), float(mid[k])
+
+
+def normal_force_floor(phase: LegPhase, s, intervals: int) -> np.ndarray:
+    """The least normal force of a stance foot at cycle fractions ``s``, as a fraction of ``f_min``: 0 at its
+    touchdown and lift-off, rising linearly to 1 over the first and last of the ``intervals`` equal intervals of
+    its stance, 1 in between (0 in swing). A foot's force is continuous: it cannot carry ``f_min`` the instant it
+    lands, nor the instant before it lifts; with a duty factor of 1/2 (the tripod) the handover instant then has
+    no support, which the body's dynamics must ride through."""
+    s = np.asarray(s, float)
+    u = np.mod(s - phase.phase + 1e-12, 1.0) - 1e-12
+    on = phase.in_stance(s)
+    d = np.minimum(u, phase.duty - u) * intervals  # intervals from the nearer switch
+    return np.where(on, np.clip(d, 0.0, 1.0), 0.0)

@@ -9,10 +9,11 @@ layout, the linear and point rows, bounds and guess; no NLP code of its own), MO
 - **the stage** is a :class:`~crabster_plan.ocp.nlp.CompositeStage` of one part per leg and one for the body,
   so that legs of one leg file share one compiled library (base pose in the part's parameters):
 
-  * leg part: the joint torques ``tau = ID(q, qd, qdd, flow, g) - J^T R_l^T R^T f`` (the leg's full inverse
-    dynamics in the flow relative to the moving body, eq. (1)), the foot position ``p = r + R (p_l + R_l
-    foot(q))`` (a definition row), the leg's wrench on the body ``W = fluid + weight + contact - the links'
-    momentum rate`` (a definition row, :func:`~crabster_plan.model.floating.leg_momentum_rate`), the friction
+  * leg part: the joint torques ``tau = ID(q, qd, qdd, flow, g; base motion) - J^T R_l^T R^T f`` (the leg's
+    full inverse dynamics on the accelerating, turning body in the flow relative to it, eq. (1),
+    :attr:`~crabster_plan.model.leg_model.LegModel.moving_base_dynamics`), the foot position ``p = r + R (p_l +
+    R_l foot(q))`` (a definition row), the leg's wrench on the body ``W = fluid + weight + contact - the leg's
+    momentum rate`` (a definition row, from the same Newton-Euler pass), the friction
     cone ``f_x^2 + f_y^2 <= mu^2 f_z^2``, the foot's vertical speed near the bed, the heights of the leg's
     other points above the seabed and their gaps to the body's box;
   * body part: the Newton-Euler residual ``momentum rate - (body drag + body weight + sum_l W_l) = 0``
@@ -20,7 +21,9 @@ layout, the linear and point rows, bounds and guess; no NLP code of its own), MO
     the distances between neighbouring feet;
 
 - **contact schedule** (:mod:`crabster_plan.gait.schedule`) by bounds and rows per point: a swing foot's force
-  is zero, a stance foot's ``f_z >= f_min``; a stance foot sits on its foothold ``p = (h, 0)``, the foothold is
+  is zero, a stance foot's ``f_z >= f_min`` but over the first and last interval of its stance, where the floor
+  ramps from zero at the switch (:func:`~crabster_plan.gait.schedule.normal_force_floor`); a stance foot sits
+  on its foothold ``p = (h, 0)``, the foothold is
   constant but for one jump of a stride at touchdown; a swing foot is above the seabed, by ``clearance`` in the
   middle third of the swing;
 - **periodicity**: everything at ``t = T`` equals ``t = 0`` but the body's and the footholds' advance of one
@@ -43,11 +46,11 @@ import casadi as ca
 import numpy as np
 
 from crabster_plan.gait.problem import GaitProblem
-from crabster_plan.gait.schedule import stance_table, touchdown_index
+from crabster_plan.gait.schedule import normal_force_floor, stance_table, touchdown_index
 from crabster_plan.io.errors import InputError
 from crabster_plan.model.actuators import actuator_arrays, electrical_power
 from crabster_plan.model.body import BodyModel, body_gap
-from crabster_plan.model.floating import body_momentum_rate, body_motion, leg_momentum_rate
+from crabster_plan.model.floating import body_momentum_rate, body_motion
 from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import distinct_point_columns, leg_points_body
@@ -64,12 +67,19 @@ from crabster_plan.ocp.nlp import (
     Rows,
     Solved,
     Variables,
+    add_midstep_limits,
     chain_defects,
 )
 from crabster_plan.ocp.objectives import P_REF
 
 NB = 18  # body variables per point: pose, rate, acceleration
+NA = 24  # the body-frame quantities the legs read, as variables: R (9), flow (3), gravity (3), a, omega, alpha (9)
+NBA = NB + NA
+LEG_BODY_INDEX = (*range(0, 3), *range(6, 9), *range(NB, NBA))  # what a leg part reads of the body block
 COT_REF = 1000.0  # [J/m] scale of the cost-of-transport term (P_REF at 0.1 m/s)
+# weight of <|qdd / a_s|^2> and of the body's <|acc / acc_s|^2>: as the strokes' (stroke.transcription), it stops
+# joints the objective barely sees from chattering, and motions that exploit the quadrature between the points
+REGULARIZATION = 1e-3
 
 
 def canonical_leg(leg: Leg) -> Leg:
@@ -104,7 +114,7 @@ class Layout:
 
 
 def layout(problem: GaitProblem) -> Layout:
-    off, dofs, o = {}, {}, NB
+    off, dofs, o = {}, {}, NBA
     for leg in problem.legs:
         off[leg.name], dofs[leg.name] = o, leg.dof
         o += leg_block(leg.dof)["size"].stop
@@ -122,8 +132,10 @@ def weight_in_water(robot: Robot) -> float:
 
 # ---- the parts of the stage ----------------------------------------------------------------------------------
 LEG_PAR = ("R", 9), ("p", 3), ("current", 3), ("gravity", 3), ("eps", 1), ("mu", 1), ("band", 1), ("vmax", 1), \
-    ("f_s", 1), ("W_s", 1), ("pose_s", 18), ("w_cot", 1), ("w_drag", 1), ("w_friction", 1), ("w_effort", 1)
-BODY_PAR = ("current", 3), ("gravity", 3), ("eps", 1), ("W_s", 1), ("pose_s", 18), ("w_drag", 1), ("d_min", 1)
+    ("f_s", 1), ("W_s", 1), ("pose_s", 18), ("aux_s", NA), ("w_cot", 1), ("w_drag", 1), ("w_friction", 1), \
+    ("w_effort", 1)
+BODY_PAR = ("current", 3), ("gravity", 3), ("eps", 1), ("W_s", 1), ("pose_s", 18), ("aux_s", NA), ("w_drag", 1), \
+    ("d_min", 1)
 
 
 class _Slots:
@@ -153,6 +165,31 @@ def _body_vars(w, s):
     return x[0:6], x[6:12], x[12:18]
 
 
+def body_frame_quantities(pose, rate, acc, current, gravity):
+    """The 24 body-frame quantities the leg parts read (:data:`NA`): ``R`` (world <- body, column-major), the flow
+    relative to the body ``R^T (current - v)`` [m/s], gravity ``R^T g`` [m/s^2], the body origin's acceleration,
+    angular velocity and angular acceleration (:func:`~crabster_plan.model.floating.body_motion`). The body part
+    defines them (its rows ``aux = these``), so that the legs' functions see them as plain inputs and their
+    Hessians stay free of the attitude's trigonometry."""
+    mo = body_motion(pose, rate, acc)
+    R = mo["R"]
+    return ca.vertcat(ca.vec(R), ca.mtimes(R.T, current - rate[0:3]), ca.mtimes(R.T, gravity), mo["a"],
+                      mo["omega"], mo["alpha"])
+
+
+def aux_scales(pose_s: np.ndarray, flow_s: float) -> np.ndarray:
+    """Scales of the 24 body-frame variables: 1 for R, ``flow_s`` [m/s], g, and the pose's acceleration and rate
+    scales."""
+    return np.concatenate([np.ones(9), np.full(3, flow_s), np.full(3, 9.80665), np.full(3, pose_s[12]),
+                           np.full(3, pose_s[9]), np.full(3, pose_s[15])])
+
+
+def _aux_vars(aux, s):
+    x = aux * s
+    return {"R": ca.reshape(x[0:9], 3, 3), "flow": x[9:12], "gravity": x[12:15], "a": x[15:18], "omega": x[18:21],
+            "alpha": x[21:24]}
+
+
 @dataclass(frozen=True)
 class LegRows:
     """Rows of a leg part's ``y``: slices by name."""
@@ -175,19 +212,24 @@ class LegRows:
 def leg_part_function(robot: Robot, leg: Leg, quadrature: Quadrature, body_clearance: float | None,
                       scales: dict, exact: bool = False) -> tuple[ca.Function, LegRows]:
     """The leg part ``(w_l, par) -> y, l, c`` (module docstring) on the leg file's canonical leg, in scaled
-    variables ``w_l = [body (18); q; qd; qdd; f; p; W]`` with the leg's scales ``scales`` (q_s, v_s, a_s, tau_ref:
+    variables ``w_l = [body position (3), velocity (3), body-frame quantities (24); q; qd; qdd; f; p; W]``
+    (:data:`LEG_BODY_INDEX`, :func:`body_frame_quantities`) with the leg's scales ``scales`` (q_s, v_s, a_s, tau_ref:
     (n,) each, numeric: legs of one file share them) and the parameters :data:`LEG_PAR`. ``c = [P_el, P_water,
-    P_actuator]`` [W]. ``exact`` builds it with the exact speed (eps from the parameters, then 0) for evaluation.
+    P_actuator]`` [W]. ``exact`` builds it for evaluation: the exact positive part of the joint power (eps comes
+    from the parameters: 0 there).
     """
     n = leg.dof
     model = LegModel(robot, canonical_leg(leg), quadrature)
     S = _Slots(LEG_PAR)
     blk = leg_block(n)
-    nwl = NB + blk["W"].stop
+    nb = len(LEG_BODY_INDEX)
+    nwl = nb + blk["W"].stop
     w, par = ca.SX.sym("w", nwl), ca.SX.sym("par", S.size)
-    pose, rate, acc = _body_vars(w, S.get(par, "pose_s"))
+    ps = S.get(par, "pose_s")
+    position, velocity = w[0:3] * ps[0:3], w[3:6] * ps[6:9]
+    mo = _aux_vars(w[6:nb], S.get(par, "aux_s"))
     qs, vs, as_, tref = (ca.DM(np.asarray(scales[k], float)) for k in ("q_s", "v_s", "a_s", "tau_ref"))
-    lw = w[NB:]
+    lw = w[nb:]
     q, qd, qdd = lw[blk["q"]] * qs, lw[blk["qd"]] * vs, lw[blk["qdd"]] * as_
     f_s, W_s = S.get(par, "f_s"), S.get(par, "W_s")
     f = lw[blk["f"]] * f_s
@@ -196,26 +238,22 @@ def leg_part_function(robot: Robot, leg: Leg, quadrature: Quadrature, body_clear
     Rl = ca.reshape(S.get(par, "R"), 3, 3)
     pl = S.get(par, "p")
     eps = S.get(par, "eps")
-    mo = body_motion(pose, rate, acc)
     R = mo["R"]
-    flow_b = ca.mtimes(R.T, S.get(par, "current") - rate[0:3])  # water relative to the body (MODEL.md §1)
-    g_b = ca.mtimes(R.T, S.get(par, "gravity"))
-    flow_l, g_l = ca.mtimes(Rl.T, flow_b), ca.mtimes(Rl.T, g_b)
+    flow_l, g_l = ca.mtimes(Rl.T, mo["flow"]), ca.mtimes(Rl.T, mo["gravity"])
     f_b = ca.mtimes(R.T, f)
     f_l = ca.mtimes(Rl.T, f_b)
     foot_l = leg_points_body(model, q, "foot")[:, 0]
     J = ca.jacobian(foot_l, q)
-    tau = model.inverse_dynamics(q, qd, qdd, flow_l, g_l, eps) - ca.mtimes(J.T, f_l)
+    # the leg base's motion: a point fixed in the body at p_l (the canonical leg's body frame is its base frame)
+    a_pl = mo["a"] + ca.cross(mo["alpha"], pl) + ca.cross(mo["omega"], ca.cross(mo["omega"], pl))
+    tau, Fi, Mi = model.moving_base_dynamics(q, qd, qdd, flow_l, g_l, eps, ca.mtimes(Rl.T, a_pl),
+                                             ca.mtimes(Rl.T, mo["omega"]), ca.mtimes(Rl.T, mo["alpha"]))
+    tau = tau - ca.mtimes(J.T, f_l)
     foot_b = pl + ca.mtimes(Rl, foot_l)
-    foot_w = pose[0:3] + ca.mtimes(R, foot_b)
-    # the leg's wrench on the body, body frame, about the body origin
+    foot_w = position + ca.mtimes(R, foot_b)
+    # the leg's wrench on the body, body frame, about the body origin: its external loads less its momentum rate
     fl = model.fluid_torque(q, qd, flow_l, eps)
     ww = model.weight_wrench(q, g_l)
-    # the leg base's motion: a point fixed in the body at p_l, in the leg base frame
-    a_pl = mo["a"] + ca.cross(mo["alpha"], pl) + ca.cross(mo["omega"], ca.cross(mo["omega"], pl))
-    mo_l = {"a": ca.mtimes(Rl.T, a_pl), "omega": ca.mtimes(Rl.T, mo["omega"]),
-            "alpha": ca.mtimes(Rl.T, mo["alpha"])}
-    Fi, Mi = leg_momentum_rate(model, q, qd, qdd, mo_l)
     F_l = fl[4] + ww[0] - Fi + f_l
     M_l = fl[5] + ww[1] - Mi + ca.cross(foot_l, f_l)
     F_b = ca.mtimes(Rl, F_l)
@@ -224,7 +262,7 @@ def leg_part_function(robot: Robot, leg: Leg, quadrature: Quadrature, body_clear
     mu = S.get(par, "mu")
     friction = (f[0] ** 2 + f[1] ** 2 - mu ** 2 * f[2] ** 2) / f_s ** 2
     # the foot's vertical speed [m/s, world] and the smooth step of the near-bed band (as strokes)
-    foot_rate = rate[0:3] + ca.mtimes(R, ca.cross(mo["omega"], foot_b) + ca.mtimes(Rl, ca.mtimes(J, qd)))
+    foot_rate = velocity + ca.mtimes(R, ca.cross(mo["omega"], foot_b) + ca.mtimes(Rl, ca.mtimes(J, qd)))
     band, vmax = S.get(par, "band"), S.get(par, "vmax")
     step = 0.5 * (1 - ca.tanh((foot_w[2] - band) / (0.1 * band)))
     near_bed = foot_rate[2] ** 2 * step / vmax ** 2
@@ -232,7 +270,7 @@ def leg_part_function(robot: Robot, leg: Leg, quadrature: Quadrature, body_clear
     pts_l = leg_points_body(model, q, "all")
     foot_cols = _foot_columns(model)
     keep = [c for c in pts_cols if c not in foot_cols]
-    pts_w = ca.repmat(pose[0:3], 1, len(keep)) + ca.mtimes(R, ca.repmat(pl, 1, len(keep))
+    pts_w = ca.repmat(position, 1, len(keep)) + ca.mtimes(R, ca.repmat(pl, 1, len(keep))
                                                            + ca.mtimes(Rl, pts_l[:, keep]))
     heights = pts_w[2, :].T
     gaps = ca.SX(0, 1)
@@ -248,12 +286,13 @@ def leg_part_function(robot: Robot, leg: Leg, quadrature: Quadrature, body_clear
                             for sg in (1.0, -1.0)]) if env else ca.SX(0, 1)
     y = ca.vertcat(tau_ratio, foot_w - p_var, wrench_row, friction, near_bed, heights, gaps, envelope)
     rows = LegRows(n, heights.shape[0], gaps.shape[0], env)
-    P_el = electrical_power(leg, tau, qd)
+    P_el = electrical_power(leg, tau, qd, smoothing_W=0.0 if exact else None)
     P_water = -ca.dot(fl[2], qd)  # what drag and lift take from the leg's motion (>= 0 in still water)
     P_act = ca.dot(tau, qd)
     l = (S.get(par, "w_cot") * P_el + S.get(par, "w_drag") * P_water / P_REF
          + S.get(par, "w_effort") * ca.sumsqr(tau_ratio)
-         + S.get(par, "w_friction") * (f[0] ** 2 + f[1] ** 2) / (mu * f_s) ** 2)
+         + S.get(par, "w_friction") * (f[0] ** 2 + f[1] ** 2) / (mu * f_s) ** 2
+         + REGULARIZATION * ca.sumsqr(lw[blk["qdd"]]))
     c = ca.vertcat(P_el, P_water, P_act)
     y, l, c = ca.cse([y, l, c])
     tag = model.tag.replace("_canonical", "")
@@ -289,35 +328,47 @@ def _body_point_indices(leg: Leg) -> list[int]:
 
 
 def body_part_function(robot: Robot, n_legs: int, pairs: list[tuple[int, int]]) -> ca.Function:
-    """The body part ``(w_b, par) -> y, l, c``: ``w_b = [body (18); per leg: p (3), W (6)]`` scaled, ``y =
-    [Newton-Euler residual (6) / W_s; (|p_i - p_j|^2 - d^2) / d^2 per neighbouring pair]``, ``l`` the body's drag
+    """The body part ``(w_b, par) -> y, l, c``: ``w_b = [body (18); body frame (24); per leg: p (3), W (6)]``
+    scaled, ``y = [Newton-Euler residual (6) / W_s; the body-frame variables' definitions (24,
+    :func:`body_frame_quantities`); (|p_i - p_j|^2 - d^2) / d^2 per neighbouring pair]``, ``l`` the body's drag
     power term, ``c = [P_body]`` [W] the power the water takes from the body's motion through it."""
     S = _Slots(BODY_PAR)
-    w, par = ca.SX.sym("w", NB + 9 * n_legs), ca.SX.sym("par", S.size)
+    w, par = ca.SX.sym("w", NBA + 9 * n_legs), ca.SX.sym("par", S.size)
     pose, rate, acc = _body_vars(w, S.get(par, "pose_s"))
     W_s = S.get(par, "W_s")
-    mo = body_motion(pose, rate, acc)
-    R = mo["R"]
+    aux_s = S.get(par, "aux_s")
+    aux = body_frame_quantities(pose, rate, acc, S.get(par, "current"), S.get(par, "gravity"))
+    aux_rows = w[NB:NBA] - aux / aux_s
+    mo = _aux_vars(w[NB:NBA], aux_s)  # the body's own loads on the same variables as the legs'
     bm = BodyModel(robot)
-    flow_b = ca.mtimes(R.T, S.get(par, "current") - rate[0:3])
-    g_b = ca.mtimes(R.T, S.get(par, "gravity"))
+    flow_b, g_b = mo["flow"], mo["gravity"]
     Fh, Mh = bm.hydro(flow_b, S.get(par, "eps"))
     Fw, Mw = bm.weight(g_b)
     Fi, Mi = body_momentum_rate(robot.body, mo)
     F, M = Fh + Fw - Fi, Mh + Mw - Mi
     feet = []
     for i in range(n_legs):
-        o = NB + 9 * i
+        o = NBA + 9 * i
         feet.append(w[o:o + 3])
         Wl = w[o + 3:o + 9] * W_s
         F, M = F + Wl[0:3], M + Wl[3:6]
     d2 = S.get(par, "d_min") ** 2
     dist = [(ca.sumsqr(feet[i] - feet[j]) - d2) / d2 for i, j in pairs]
-    y = ca.vertcat(F / W_s, M / W_s, *dist)
+    y = ca.vertcat(F / W_s, M / W_s, aux_rows, *dist)
     P_body = ca.dot(Fh, flow_b)
-    l = S.get(par, "w_drag") * P_body / P_REF
+    l = S.get(par, "w_drag") * P_body / P_REF + REGULARIZATION * ca.sumsqr(w[12:18])
     return ca.Function(f"gait_body_{_tag(robot)}_{n_legs}legs_{len(pairs)}pairs", [w, par], [y, l, ca.vertcat(P_body)],
                        ["w", "par"], ["y", "l", "c"])
+
+
+def body_aux(problem: GaitProblem, body: np.ndarray) -> np.ndarray:
+    """(24, K) :func:`body_frame_quantities` of the body states ``body`` (18, K) in the problem's current."""
+    x = ca.SX.sym("x", NB)
+    env = problem.environment
+    fn = ca.Function("body_aux", [x], [body_frame_quantities(x[0:6], x[6:12], x[12:18],
+                                                             ca.DM(env.current_world), ca.DM([0.0, 0.0, -env.g]))])
+    body = np.asarray(body, float)
+    return np.asarray(fn.map(body.shape[1])(body))
 
 
 def _tag(robot: Robot) -> str:
@@ -389,6 +440,7 @@ class GaitTranscription:
         self.T0 = self.horizon.T0
         self.s = self.scheme.times(self.N, 1.0)  # cycle fraction of every point
         self.stance = stance_table(list(p.phases), self.s)
+        self.force_floor = np.array([normal_force_floor(ph, self.s, self.N) for ph in p.phases])
         self.pairs = neighbour_pairs(p.legs) if p.foot_distance is not None else []
         self._scales()
         self._parts()
@@ -405,6 +457,8 @@ class GaitTranscription:
         stride0 = p.stride if p.stride is not None else p.speed * self.T0
         ps = np.array([max(stride0, 0.1)] * 2 + [0.2, 0.05, 0.05, 0.05])
         self.pose_s = np.concatenate([ps, ps * om, ps * om * om])
+        speed0 = stride0 / self.T0
+        self.aux_s = aux_scales(self.pose_s, float(np.linalg.norm(p.environment.current_world)) + speed0 + 0.1)
         self.q_s, self.v_s, self.a_s, self.tau_ref = {}, {}, {}, {}
         for leg in p.legs:
             n = leg.dof
@@ -420,7 +474,7 @@ class GaitTranscription:
         speed = p.speed if p.speed is not None else p.stride / self.T0
         return {"current": p.environment.current_world, "gravity": (0.0, 0.0, -p.environment.g), "eps": p.eps,
                 "mu": p.friction, "band": p.near_bed_band or 1.0, "vmax": p.near_bed_speed or 1.0,
-                "f_s": self.f_s, "W_s": self.W_s, "pose_s": self.pose_s,
+                "f_s": self.f_s, "W_s": self.W_s, "pose_s": self.pose_s, "aux_s": self.aux_s,
                 "w_cot": ob.get("cost_of_transport", 0.0) / (speed * COT_REF),
                 "w_drag": ob.get("drag_power", 0.0), "w_friction": ob.get("friction", 0.0),
                 "w_effort": ob.get("effort", 0.0), "d_min": p.foot_distance or 1.0}
@@ -440,11 +494,11 @@ class GaitTranscription:
             if key not in stages:
                 fn, rows = leg_part_function(p.robot, leg, p.quadrature, p.body_clearance, self.leg_scales(leg))
                 stages[key] = (PointStage(fn, f"the gait NLP's {leg.name.split('_')[0]} leg part for "
-                                               f"{p.robot.name} (once)"), rows)
+                                               f"{p.robot.name}"), rows)
             st, rows = stages[key]
             o = lay.offsets[leg.name]
             blk = leg_block(leg.dof)
-            idx = list(range(NB)) + list(range(o, o + blk["W"].stop))
+            idx = list(LEG_BODY_INDEX) + list(range(o, o + blk["W"].stop))
             Rl, pl = np.array(leg.base_rotation, float), np.array(leg.base_xyz, float)
             par = _Slots(LEG_PAR).pack({**common, "R": Rl.ravel(order="F"), "p": pl})
             parts.append(Part(st, tuple(idx), tuple(par)))
@@ -452,7 +506,7 @@ class GaitTranscription:
             self.row_offsets[leg.name] = oy
             oy += rows.slices()["size"].stop
         bfn = body_part_function(p.robot, len(p.legs), self.pairs)
-        bidx = list(range(NB))
+        bidx = list(range(NBA))
         for leg in p.legs:
             bidx += list(range(lay.leg(leg.name, "p").start, lay.leg(leg.name, "W").stop))
         bpar = _Slots(BODY_PAR).pack(common)
@@ -474,7 +528,7 @@ class GaitTranscription:
                      atol=1e-4)
             rows.add(f"foot position {leg.name}", rng["foot"], every, 0.0, 0.0)
             rows.add(f"leg wrench {leg.name}", rng["wrench"], every, 0.0, 0.0)
-            stance_pts = [k for k in range(P - 1) if self.stance[i, k]]
+            stance_pts = [k for k in range(P - 1) if self.stance[i, k] and self.force_floor[i, k] > 0]
             swing_pts = [k for k in range(P - 1) if not self.stance[i, k]]
             rows.add(f"friction cone {leg.name}", rng["friction"], stance_pts, -BIG, 0.0,
                      binding=f"friction ({leg.name})")
@@ -491,8 +545,10 @@ class GaitTranscription:
                          binding=f"torque-speed envelope ({leg.name})", atol=1e-4)
         ob = self.row_offsets["body"]
         rows.add("body dynamics", list(range(ob, ob + 6)), every, 0.0, 0.0)
+        rows.add("body frame", list(range(ob + 6, ob + 6 + NA)), every, 0.0, 0.0)
         if self.pairs:
-            rows.add("foot distance", list(range(ob + 6, ob + 6 + len(self.pairs))), every, 0.0, BIG,
+            d0 = ob + 6 + NA
+            rows.add("foot distance", list(range(d0, d0 + len(self.pairs))), every, 0.0, BIG,
                      binding="foot distance")
         return rows
 
@@ -520,9 +576,11 @@ class GaitTranscription:
             A = W[lay.leg(leg.name, "qdd"), :] * ca.repmat(as_, 1, P)
             lin.add(f"defect q {leg.name}", chain_defects(Q, V, qs, self.scheme, N, h))
             lin.add(f"defect qd {leg.name}", chain_defects(V, A, vs, self.scheme, N, h))
+            add_midstep_limits(lin, leg.name, Q, V, A, *p.q_bounds[leg.name],
+                               p.velocity_bounds[leg.name] * p.speed_margin, self.v_s[leg.name], self.scheme, N, T)
             o = lay.offsets[leg.name]
             lin.add(f"periodicity {leg.name}", W[o:o + 3 * n, P - 1] - W[o:o + 3 * n, 0])
-            if self.stance[i, 0]:
+            if self.stance[i, 0] and self.force_floor[i, 0] > 0:
                 fsl = lay.leg(leg.name, "f")
                 lin.add(f"periodicity f {leg.name}", W[fsl, P - 1] - W[fsl, 0])
             # the foothold: held, but for one stride's jump at touchdown
@@ -564,16 +622,20 @@ class GaitTranscription:
             lo[sv] = np.where(np.isfinite(vb), -vb / self.v_s[leg.name], -BIG)[:, None]
             hi[sv] = -lo[sv]
             s_sw = self._swing_fraction(i)
+            floor = self.force_floor[i]
             for k in range(P - 1):
                 f0 = sf.start
                 if self.stance[i, k]:
-                    lo[f0 + 2, k] = p.min_normal_force / self.f_s
+                    if floor[k] > 0:
+                        lo[f0 + 2, k] = floor[k] * p.min_normal_force / self.f_s
+                    else:  # touchdown or lift-off: the force is continuous, zero at the switch
+                        lo[sf, k] = hi[sf, k] = 0.0
                     lo[spf.start + 2, k] = hi[spf.start + 2, k] = 0.0  # on the seabed plane z = 0
                 else:
                     lo[sf, k] = hi[sf, k] = 0.0
                     apex = 1 / 3 <= s_sw[k] <= 2 / 3
                     lo[spf.start + 2, k] = p.clearance if apex else 0.0
-            if not self.stance[i, 0]:
+            if not (self.stance[i, 0] and floor[0] > 0):
                 lo[sf, P - 1] = hi[sf, P - 1] = 0.0
             del n
         self.lbx, self.ubx = self.var.box(lo, hi)
@@ -593,6 +655,7 @@ class GaitTranscription:
         X = np.zeros((lay.nw, P))
         X[0:6], X[6:12], X[12:18] = (np.asarray(v) / self.pose_s[a:a + 6, None]
                                      for v, a in ((pose, 0), (rate, 6), (acc, 12)))
+        X[NB:NBA] = self.aux_of(np.vstack([pose, rate, acc])) / self.aux_s[:, None]
         for i, leg in enumerate(p.legs):
             X[lay.leg(leg.name, "q")] = q[leg.name] / self.q_s[leg.name][:, None]
             X[lay.leg(leg.name, "qd")] = qd[leg.name] / self.v_s[leg.name][:, None]
@@ -619,6 +682,10 @@ class GaitTranscription:
             X[lay.leg(leg.name, "W")] += Y[o:o + 6]  # row = computed / W_s - W: zero W gives computed / W_s
         zT = (period / self.T0) if (period is not None and self.var.free) else 1.0
         return np.clip(self.var.pack(X, zT), self.lbx, self.ubx)
+
+    def aux_of(self, body: np.ndarray) -> np.ndarray:
+        """(24, K) the body-frame quantities (:func:`body_frame_quantities`) of body states (18, K)."""
+        return body_aux(self.problem, body)
 
     def _stride_of(self, period: float | None) -> float:
         p = self.problem

@@ -85,15 +85,44 @@ def added_mass_flow(leg: Leg, rho: float, fr: Frames, q, qd, u_base, excess=None
     return ca.gradient(L1, q) - ca.jtimes(b, q, qd) - ca.gradient(L2, q)
 
 
-def rnea_inertial(leg: Leg, inertias: list[LinkInertia], fr: Frames, qd, qdd):
+def rnea_inertial(leg: Leg, inertias: list[LinkInertia], fr: Frames, qd, qdd, base=None):
     """``M(q) qdd + C(q, qd) qd`` [N m] by recursive Newton-Euler with general 6x6 spatial inertias.
 
     Velocities and accelerations are propagated in the leg base frame (which does not move), link wrenches
-    are formed in each link's frame and mapped back by :func:`.kinematics.wrenches_to_torques`.
+    are formed in each link's frame and mapped back by :func:`.kinematics.wrenches_to_torques`. ``base``: the
+    base frame's motion (:func:`rnea_wrenches`).
+    """
+    forces, moments = rnea_wrenches(leg, inertias, fr, qd, qdd, base)
+    return wrenches_to_torques(leg, fr, forces, moments)
+
+
+def base_wrench(fr: Frames, forces, moments):
+    """The total of link wrenches (leg base frame, each about its link's origin) about the base origin:
+    ``(sum F_j, sum M_j + o_j x F_j)``; of :func:`rnea_wrenches` it is the rate of the leg's momentum (links and
+    the water they entrain), the wrench the base must supply beyond the leg's external loads."""
+    F, M = ca.SX.zeros(3), ca.SX.zeros(3)
+    for j, (Fj, Mj) in enumerate(zip(forces, moments, strict=True)):
+        F = F + Fj
+        M = M + Mj + ca.cross(fr.o[j], Fj)
+    return F, M
+
+
+def rnea_wrenches(leg: Leg, inertias: list[LinkInertia], fr: Frames, qd, qdd, base=None):
+    """The links' inertial wrenches (leg base frame, each about its link frame's origin; index 0 the base's,
+    zero) of the forward Newton-Euler pass: ``F_j = dp/dt + w x p``, ``M_j = dL/dt + w x L + v x p``.
+
+    ``base = (a0, w0, al0)``: the base frame's linear acceleration [m/s^2], angular velocity [rad/s] and angular
+    acceleration [rad/s^2], in the base frame (a walking robot's body); None: at rest. The base's translational
+    velocity is left out on purpose: the water moves past the base at the relative flow, which the
+    hydrodynamics and :func:`added_mass_flow` take, and a uniform velocity changes no inertial load (Galilean
+    invariance). Accelerations are relative to the water (steady), so the entrained water's share ``S_A`` of a
+    base acceleration is included.
     """
     n = leg.dof
     z3 = ca.SX.zeros(3)
     w, al, v, a = z3, z3, z3, z3  # base: at rest
+    if base is not None:
+        a, w, al = base
     forces, moments = [z3], [z3]
     for j in range(1, n + 1):
         z = fr.axes[j - 1]
@@ -125,7 +154,7 @@ def rnea_inertial(leg: Leg, inertias: list[LinkInertia], fr: Frames, qd, qdd):
         Mb = dh[3:] + ca.cross(wb, L) + ca.cross(vb, p)
         forces.append(ca.mtimes(fr.R[j], Fb))
         moments.append(ca.mtimes(fr.R[j], Mb))
-    return wrenches_to_torques(leg, fr, forces, moments)
+    return forces, moments
 
 
 def link_jacobians(leg: Leg, fr: Frames) -> list:

@@ -5,20 +5,21 @@ fixed-axis x-y-z angles [rad] with ``R = Rz(yaw) Ry(pitch) Rx(roll)`` (world <- 
 :func:`~crabster_plan.model.robot.rpy_matrix`). Its angular velocity is ``omega = E(rpy) rpy_rate`` (world
 frame) and its angular acceleration ``E rpy_acc + dE/dt rpy_rate``.
 
-The whole robot's momentum balance about the body origin, body frame::
+The body's own momentum balance about its origin, body frame::
 
-    sum_i m_i a_i + M_A a_o            = F_ext
-    sum_i m_i c_i x a_i + I_c alpha + omega x I_c omega = M_ext
+    m (a_o + alpha x c + omega x (omega x c)) + M_A a_o               = F_body + sum_l W_l
+    m c x (a_o + ...) + I_c alpha + omega x I_c omega                  = M_body + sum_l M_l
 
-with ``a_o`` the body origin's acceleration, ``M_A`` the body's translational added mass (``body.added_mass``,
-body axes), the body's rotational inertia ``I_c`` about its centre of mass (a uniform box of ``body.mass`` and
-``body.size``: the robot file gives no inertia tensor) and the sum over point masses:
-the body's mass at its centre of mass and every leg link's mass at its centre of mass, each accelerating at
-``a_i = a_o + alpha x c_i + omega x (omega x c_i) + 2 omega x dc_i + ddc_i`` (``c_i`` its position from the body
-origin, ``dc_i``, ``ddc_i`` its velocity and acceleration relative to the body). Stated simplifications: the
-links' rotational inertia about their own centres of mass and the water entrained by the legs (their added
-mass) enter the joint torques (the leg's inverse dynamics) but not this balance, and the leg's inverse
-dynamics treats the body frame as inertial (the body accelerates at ~1e-3 g in a gait).
+with ``a_o`` the body origin's acceleration, ``c`` its centre of mass, ``M_A`` its translational added mass
+(``body.added_mass``, body axes), ``I_c`` its rotational inertia about the centre of mass (a uniform box of
+``body.mass`` and ``body.size``: the robot file gives no inertia tensor; the box's rotational added mass is
+not modelled), ``F_body, M_body`` its drag, weight and buoyancy and ``W_l`` the wrench each leg exerts on it:
+the leg's external loads (fluid, weight, the seabed's force on the foot) less the rate of its momentum, from
+the leg's Newton-Euler pass on the moving base
+(:attr:`~crabster_plan.model.leg_model.LegModel.moving_base_dynamics`). Stated simplifications: the flow each
+strip sees is the current relative to the body's translation (the body's rotation rate is not added to it), and
+the relative-flow added-mass loads of the legs (Munk, gyroscopic) enter their joint torques but not the body's
+balance.
 """
 
 from __future__ import annotations
@@ -26,8 +27,6 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from crabster_plan.model.kinematics import forward_kinematics
-from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.robot import Body
 
 
@@ -73,23 +72,6 @@ def point_accelerations(c, dc, ddc, motion: dict):
     of the moving body frame."""
     w, al = motion["omega"], motion["alpha"]
     return motion["a"] + ca.cross(al, c) + ca.cross(w, ca.cross(w, c)) + 2 * ca.cross(w, dc) + ddc
-
-
-def leg_momentum_rate(model: LegModel, q, qd, qdd, motion: dict):
-    """``(sum m_j a_j, sum m_j c_j x a_j)`` [N, N m; body frame, about the body origin] of the leg's links as
-    point masses at their centres of mass (module docstring)."""
-    fr = forward_kinematics(model.leg, q)
-    Rb = ca.DM(np.array(model.leg.base_rotation))
-    pb = ca.DM(np.array(model.leg.base_xyz))
-    F, M = ca.SX.zeros(3), ca.SX.zeros(3)
-    for j, li in enumerate(model.inertias, start=1):
-        c = pb + ca.mtimes(Rb, fr.o[j] + ca.mtimes(fr.R[j], ca.DM(li.com)))
-        dc = ca.jtimes(c, q, qd)
-        ddc = ca.jtimes(dc, q, qd) + ca.jtimes(c, q, qdd)
-        a = point_accelerations(c, dc, ddc, motion)
-        F = F + li.mass * a
-        M = M + li.mass * ca.cross(c, a)
-    return F, M
 
 
 def box_inertia(body: Body) -> np.ndarray:

@@ -21,7 +21,7 @@ from crabster_plan.model.robot import Leg, Robot
 from . import dynamics as dyn
 from .hydrodynamics import RECOMMENDED, Quadrature, base_excess, leg_hydrodynamics
 from .inertia import LinkInertia, link_inertia
-from .kinematics import forward_kinematics
+from .kinematics import forward_kinematics, wrenches_to_torques
 
 FLUID_OUTPUTS = ("tau_drag", "tau_lift", "tau_fluid", "D", "force_body", "moment_body")
 TERM_OUTPUTS = ("tau", "inertial", "coriolis", "D", "G", "tau_drag", "tau_lift", "added_flow")
@@ -139,6 +139,35 @@ class LegModel:
         return ca.Function(f"inverse_dynamics_{self.tag}{suffix}", [q, qd, qdd, flow, g, eps, *extra],
                            [tau - hyd.tau_fluid + G],
                            ["q", "qd", "qdd", "flow", "gravity", "eps", *(["water"] if extra else [])], ["tau"])
+
+    @cached_property
+    def moving_base_dynamics(self) -> ca.Function:
+        """``moving_base_dynamics(q, qd, qdd, flow, gravity, eps, body_acc, body_omega, body_alpha) -> tau,
+        momentum_force, momentum_moment``: eq. (1) on a body that accelerates and turns (a walking robot's), body
+        frame like ``flow`` and ``gravity``: ``body_acc`` [m/s^2] the body origin's acceleration, ``body_omega``
+        [rad/s] and ``body_alpha`` [rad/s^2] its angular velocity and acceleration enter the Newton-Euler pass as
+        the leg base's motion (:func:`.dynamics.rnea_wrenches`); ``tau`` [N m] the joint torques, and the rate of
+        the leg's momentum (links and entrained water) [N, N m about the body origin], which the body supplies
+        beyond the leg's external loads (:func:`.dynamics.base_wrench`). At rest (zero body motion) ``tau`` is
+        :attr:`inverse_dynamics`."""
+        q, qd, qdd, flow, g, eps = self._sym()
+        a, w, al = ca.SX.sym("body_acc", 3), ca.SX.sym("body_omega", 3), ca.SX.sym("body_alpha", 3)
+        Rb = ca.DM(np.array(self.leg.base_rotation))
+        pb = ca.DM(np.array(self.leg.base_xyz))
+        a_base = a + ca.cross(al, pb) + ca.cross(w, ca.cross(w, pb))  # the leg base, a point of the body
+        base = (ca.mtimes(Rb.T, a_base), ca.mtimes(Rb.T, w), ca.mtimes(Rb.T, al))
+        fr = forward_kinematics(self.leg, q)
+        forces, moments = dyn.rnea_wrenches(self.leg, self.inertias, fr, qd, qdd, base)
+        tau = wrenches_to_torques(self.leg, fr, forces, moments) + self._added_flow(fr, q, qd, flow)
+        hyd = leg_hydrodynamics(self.leg, self.rho, q, qd, flow, eps, self.quadrature, frames=fr, water=self.water)
+        G = dyn.gravity_buoyancy(self.leg, self.inertias, fr, self.rho, dyn.base_gravity(self.leg, g))
+        F, M = dyn.base_wrench(fr, forces, moments)
+        F_b = ca.mtimes(Rb, F)
+        M_b = ca.mtimes(Rb, M) + ca.cross(pb, F_b)
+        return ca.Function(f"moving_base_dynamics_{self.tag}", [q, qd, qdd, flow, g, eps, a, w, al],
+                           [tau - hyd.tau_fluid + G, F_b, M_b],
+                           ["q", "qd", "qdd", "flow", "gravity", "eps", "body_acc", "body_omega", "body_alpha"],
+                           ["tau", "momentum_force", "momentum_moment"])
 
     @cached_property
     def dynamics_terms(self) -> ca.Function:

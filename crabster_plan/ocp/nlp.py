@@ -575,6 +575,26 @@ def midstep_rate(Qr, Vr, Ar, scheme: Scheme, N: int, T):
             + dt / 32 * (Ar[:, 1:] - Ar[:, :-1]))
 
 
+def add_midstep_limits(rows: Rows, name: str, Qp, Vp, Ap, lower: np.ndarray, upper: np.ndarray,
+                       velocity: np.ndarray, v_s: np.ndarray, scheme: Scheme, N: int, T) -> None:
+    """Joint speed and position limits between the points, on the exported quintic interpolant's mid-step rate
+    (scaled by ``v_s``) and value (:func:`midstep_rate`, :func:`midstep_value`): ``Qp, Vp, Ap`` physical (n x P),
+    ``velocity`` the speed bounds (n,), ``lower, upper`` the position limits (±inf: none), labels ``speed between
+    points <name>`` and ``joint limits between points <name>``."""
+    P = Qp.shape[1]
+    rws = [i for i in range(len(velocity)) if np.isfinite(velocity[i])]
+    if rws:
+        vmid = midstep_rate(Qp[rws, :], Vp[rws, :], Ap[rws, :], scheme, N, T)
+        bound = np.repeat((velocity[rws] / v_s[rws])[:, None], P - 1, axis=1).ravel(order="F")
+        rows.add(f"speed between points {name}", vmid / ca.repmat(ca.DM(v_s[rws]), 1, P - 1), -bound, bound)
+    rws = [i for i in range(len(lower)) if np.isfinite(lower[i]) or np.isfinite(upper[i])]
+    if rws:
+        qmid = midstep_value(Qp[rws, :], Vp[rws, :], Ap[rws, :], scheme, N, T)
+        lo = np.repeat(np.where(np.isfinite(lower[rws]), lower[rws], -BIG)[:, None], P - 1, axis=1)
+        hi = np.repeat(np.where(np.isfinite(upper[rws]), upper[rws], BIG)[:, None], P - 1, axis=1)
+        rows.add(f"joint limits between points {name}", qmid, lo.ravel(order="F"), hi.ravel(order="F"))
+
+
 def midstep_value(Qr, Vr, Ar, scheme: Scheme, N: int, T):
     """The quintic interpolant at the middle of each step,
     ``(q0 + q1)/2 + 5 dt/32 (qd0 - qd1) + dt^2/64 (qdd0 + qdd1)`` (rows x P-1)."""

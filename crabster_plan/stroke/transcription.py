@@ -70,9 +70,8 @@ from crabster_plan.ocp.nlp import (
     Rows,
     Solved,
     Variables,
+    add_midstep_limits,
     chain_defects,
-    midstep_rate,
-    midstep_value,
 )
 from crabster_plan.ocp.objectives import F_REF, P_REF
 from crabster_plan.stroke.problem import StrokeProblem
@@ -462,23 +461,10 @@ class StrokeTranscription:
                 Qp, Vp, Ap = (M * ca.repmat(s, 1, P) for M, s in ((Q, qs), (V, vs), (A, as_)))
                 lin.add(f"defect_q {sl.name}", chain_defects(Qp, Vp, qs, self.scheme, N, h))
                 lin.add(f"defect_qd {sl.name}", chain_defects(Vp, Ap, vs, self.scheme, N, h))
-                # speed bounds between the points too, on the exported quintic interpolant's mid-step rate
+                # speed and joint limits between the points too, on the exported quintic interpolant at mid-step
                 # (followers are sign-mapped shifts: the same speeds)
-                vb = p.velocity_bounds[sl.name] * p.speed_margin
-                rows = [i for i in range(n) if np.isfinite(vb[i])]
-                if rows:
-                    vmid = midstep_rate(Qp[rows, :], Vp[rows, :], Ap[rows, :], self.scheme, N, T)
-                    bound = np.repeat((vb[rows] / self.v_s[sl.name][rows])[:, None], P - 1, axis=1).ravel(order="F")
-                    lin.add(f"speed between points {sl.name}",
-                            vmid / ca.repmat(ca.DM(self.v_s[sl.name][rows]), 1, P - 1), -bound, bound)
-                # joint limits between the points: the interpolant at mid-step
-                lq, uq = p.q_bounds[sl.name]
-                rows = [i for i in range(n) if np.isfinite(lq[i]) or np.isfinite(uq[i])]
-                if rows:
-                    qmid = midstep_value(Qp[rows, :], Vp[rows, :], Ap[rows, :], self.scheme, N, T)
-                    lo = np.repeat(np.where(np.isfinite(lq[rows]), lq[rows], -BIG)[:, None], P - 1, axis=1)
-                    hi = np.repeat(np.where(np.isfinite(uq[rows]), uq[rows], BIG)[:, None], P - 1, axis=1)
-                    lin.add(f"joint limits between points {sl.name}", qmid, lo.ravel(order="F"), hi.ravel(order="F"))
+                add_midstep_limits(lin, sl.name, Qp, Vp, Ap, *p.q_bounds[sl.name],
+                                   p.velocity_bounds[sl.name] * p.speed_margin, self.v_s[sl.name], self.scheme, N, T)
             else:
                 ro = lay.offsets[sl.follows]
                 shift = round(sl.phase * N) * self.scheme.m

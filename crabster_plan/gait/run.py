@@ -1,0 +1,433 @@
+"""``crabster-plan gait PROBLEM.yaml -o DIR``: solve, verify, compare with the textbook tripod, find the strongest
+head current, export and draw one walking gait (the only module of the gait task that draws).
+
+Output folder (one run, written aside and moved into place):
+
+- ``gait.csv`` / ``gait.npz`` / ``gait.ros2.yaml`` / ``gait.mcap`` (``--format``): every joint of every leg
+  over one cycle on the fine grid, ``gait_UNVERIFIED.*`` when the gait fails verification;
+- ``body.csv``: time, body pose, rates, the Newton-Euler residual; ``legs/<leg>.csv``: time, joints, speeds,
+  accelerations, torques, the foot's force [N, world] and contact state;
+- ``gait.json``: the problem, the verification and its figures, the exact model's cost of transport, peaks and
+  margins, the baseline's, the endurance study, the solver's statistics;
+- the figures of :mod:`crabster_plan.gait.plots` and ``animation.gif`` (one cycle).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from crabster_plan.gait.baseline import GaitMotion, textbook_motion
+from crabster_plan.gait.evaluate import ExactGait
+from crabster_plan.gait.evaluation import GaitEvaluation
+from crabster_plan.gait.problem import GaitProblem, load_gait_problem
+from crabster_plan.gait.schedule import normal_force_floor, pattern_phases
+from crabster_plan.gait.transcription import GaitSolution, GaitTranscription, weight_in_water
+from crabster_plan.gait.verify import GaitVerification, verify_gait
+from crabster_plan.io.atomic import OutputFolder, phase, write_text_atomic
+from crabster_plan.io.drawing import Drawing
+from crabster_plan.io.errors import SolveError, VerificationError
+from crabster_plan.io.frames import ANIMATION_FILES
+from crabster_plan.model.compiled import version_info
+from crabster_plan.model.environment import current_from
+from crabster_plan.model.leg_model import LegModel
+from crabster_plan.motion.export import DEFAULT_FORMATS, trajectory_files, unverified_file, write_trajectory
+from crabster_plan.motion.ros import JointTrajectoryMessage, topic_of
+from crabster_plan.motion.trajectory import Trajectory
+
+GAIT_MARKERS = ("gait.json", *trajectory_files("gait"))
+GAIT_FILES = (*GAIT_MARKERS, "body.csv", "*.png", *ANIMATION_FILES)
+
+
+# ---- from the collocation points to a fine grid ---------------------------------------------------------------
+def sample_solution(sol: GaitSolution, samples_per_interval: int) -> tuple[GaitMotion, np.ndarray]:
+    """The solution's interpolant on a uniform grid, and the foot forces there (3, L, K) [N, world]: quintic
+    Hermite in the body's pose and the joints (the exported interpolant), the forces linear between the points,
+    the contact state of the schedule."""
+    p = sol.problem
+    K = p.intervals * samples_per_interval + 1
+    t = np.linspace(0.0, sol.period, K)
+    bt = Trajectory(sol.t, sol.pose, sol.pose_rate, sol.pose_acc, tuple(f"b{i}" for i in range(6)))
+    body = np.vstack(bt.sample(t))
+    q, qd, qdd = {}, {}, {}
+    for leg in p.legs:
+        tr = Trajectory(sol.t, sol.q[leg.name], sol.qd[leg.name], sol.qdd[leg.name], leg.joint_names)
+        q[leg.name], qd[leg.name], qdd[leg.name] = tr.sample(t)
+    stance = np.array([ph.in_stance(t / sol.period) for ph in p.phases])
+    feet = np.zeros((3, len(p.legs), K))
+    return GaitMotion(t, body, q, qd, qdd, feet, stance, sol.stride), _forces_on(sol, t, stance)
+
+
+def force_floor(problem: GaitProblem, s: np.ndarray) -> np.ndarray:
+    """(L, K) the stance feet's least normal force as a fraction of ``f_min`` at cycle fractions ``s``."""
+    return np.array([normal_force_floor(ph, s, problem.intervals) for ph in problem.phases])
+
+
+def _forces_on(sol: GaitSolution, t: np.ndarray, stance: np.ndarray) -> np.ndarray:
+    f = np.zeros((3, sol.forces.shape[1], t.size))
+    for i in range(sol.forces.shape[1]):
+        for c in range(3):
+            f[c, i] = np.interp(t, sol.t, sol.forces[c, i])
+    return np.where(stance[None], f, 0.0)
+
+
+# ---- the pieces of a run ----------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class GaitRun:
+    problem: GaitProblem
+    solution: GaitSolution
+    evaluation: GaitEvaluation
+    verification: GaitVerification
+    baseline: GaitEvaluation | None
+    endurance: dict | None
+    fastest: dict | None = None
+
+
+def baseline_phases(problem: GaitProblem):
+    """The textbook tripod's schedule on the problem's legs (the baseline is a tripod whatever the problem's
+    pattern: the gait people would program first)."""
+    return pattern_phases("tripod", [leg.base_xyz[:2] for leg in problem.legs])
+
+
+def evaluate_textbook(problem: GaitProblem, ex: ExactGait, phases, period: float, stride: float,
+                      samples: int) -> GaitEvaluation:
+    """The textbook gait with ``phases`` through the exact model on ``samples`` points of a cycle."""
+    t = np.linspace(0.0, period, samples)
+    mo = textbook_motion(problem, list(phases), t, period, stride)
+    f = ex.balance_forces(mo.body, mo.q, mo.qd, mo.qdd, mo.stance)
+    return ex.evaluate(t, mo.body, mo.q, mo.qd, mo.qdd, f, mo.stance, stride)
+
+
+def initial_guess(tr: GaitTranscription, ex: ExactGait) -> np.ndarray:
+    """The textbook gait with the problem's own schedule at the transcription's points."""
+    p = tr.problem
+    T = tr.T0
+    stride = p.stride if p.stride is not None else p.speed * T
+    t = tr.scheme.times(tr.N, T)
+    mo = textbook_motion(p, list(p.phases), t, T, stride)
+    f = ex.balance_forces(mo.body, mo.q, mo.qd, mo.qdd, mo.stance)
+    f[2] = np.where(mo.stance, np.maximum(f[2], p.min_normal_force), 0.0)
+    feet = ex.evaluate(t, mo.body, mo.q, mo.qd, mo.qdd, f, mo.stance, stride).feet
+    return tr.pack_guess(mo.body[0:6], mo.body[6:12], mo.body[12:18], mo.q, mo.qd, mo.qdd, f, feet, T)
+
+
+def solution_guess(tr: GaitTranscription, sol: GaitSolution) -> np.ndarray:
+    """A previous solution of the same grid as the initial point (the endurance bisection's warm start)."""
+    return tr.pack_guess(sol.pose, sol.pose_rate, sol.pose_acc, sol.q, sol.qd, sol.qdd, sol.forces, sol.feet,
+                         sol.period)
+
+
+def solve_gait(problem: GaitProblem, ex: ExactGait, warm: GaitSolution | None = None, verbose: bool = False,
+               progress: bool = True) -> tuple[GaitSolution, GaitEvaluation, GaitVerification]:
+    """Build, solve (from the textbook gait or ``warm``), evaluate and verify one gait problem. Raises
+    :class:`~crabster_plan.io.errors.SolveError` when IPOPT fails."""
+    tr = GaitTranscription(problem)
+    x0 = initial_guess(tr, ex) if warm is None else solution_guess(tr, warm)
+    sol = tr.solve(x0, verbose=verbose, progress=progress)
+    mo, f = sample_solution(sol, problem.samples_per_interval)
+    # the collocation's forces hold the body at the points; between them the interpolated motion needs their
+    # least correction (the forces jump at the contact switches, the motion is smooth), inside the cones where
+    # one exists
+    fb = ex.admissible_forces(mo.body, mo.q, mo.qd, mo.qdd, mo.stance, f, force_floor(problem, mo.t / sol.period))
+    ev = ex.evaluate(mo.t, mo.body, mo.q, mo.qd, mo.qdd, fb, mo.stance, sol.stride)
+    correction = float(np.max(np.linalg.norm(fb - f, axis=0)))
+    return sol, ev, verify_gait(problem, ev, weight_in_water(problem.robot), force_correction=correction,
+                                force_floor=force_floor(problem, mo.t / sol.period))
+
+
+def with_head_current(problem: GaitProblem, speed: float) -> GaitProblem:
+    """The problem in a current of ``speed`` [m/s] from ahead of the heading."""
+    bearing = math.degrees(problem.heading)
+    env = replace(problem.environment, current_world=tuple(float(v) for v in current_from(speed, bearing)))
+    return replace(problem, environment=env)
+
+
+def _holds(ev: GaitEvaluation, problem: GaitProblem) -> tuple[bool, str]:
+    """A gait walks in its current when no foot slides, no joint saturates and it does not tip over."""
+    use = float(np.max(np.where(ev.stance, ev.friction_usage, 0.0)))
+    tq = max(float(np.max(v)) for v in ev.torque_ratio.values())
+    env = max(float(np.max(v)) for v in ev.envelope_ratio.values())
+    if use > 1.0:
+        return False, f"a foot slides (friction usage {use:.2f})"
+    if tq > 1.0 or env > 1.0:
+        return False, f"a joint saturates (torque {tq:.2f}, envelope {env:.2f} of the limits)"
+    if np.min(ev.normal_force[ev.stance]) <= 0:
+        return False, "a stance foot lifts off"
+    if np.min(ev.tipover_margin) < 0:
+        return False, "it tips over"
+    return True, ""
+
+
+def endurance(problem: GaitProblem, ex_of, sol: GaitSolution, samples: int, progress: bool = True) -> dict:
+    """The strongest current from ahead [m/s] that the textbook tripod and the optimised gait walk in, by
+    bisection up to ``problem.endurance``'s speed and tolerance; the optimised gait is re-solved at each trial
+    current from the nearest solution that held (the baseline is only re-evaluated)."""
+    vmax, tol = problem.endurance
+    out = {}
+
+    def bisect(holds, label: str) -> tuple[float, str]:
+        lo, hi, why = 0.0, vmax, f"holds up to the study's {vmax:g} m/s"
+        ok, msg = holds(vmax)
+        if ok:
+            return vmax, why
+        why = msg
+        while hi - lo > tol:
+            mid = 0.5 * (lo + hi)
+            ok, msg = holds(mid)
+            if progress:
+                print(f"  endurance ({label}): {mid:.3f} m/s {'walks' if ok else 'fails: ' + msg}", file=sys.stderr,
+                      flush=True)
+            if ok:
+                lo = mid
+            else:
+                hi, why = mid, msg
+        return lo, why
+
+    period, stride = sol.period, sol.stride
+
+    def base_holds(v: float):
+        pv = with_head_current(problem, v)
+        return _holds(evaluate_textbook(pv, ex_of(pv), baseline_phases(pv), period, stride, samples), pv)
+
+    warm = {"sol": sol}
+
+    def opt_holds(v: float):
+        pv = with_head_current(problem, v)
+        try:
+            s, ev, ver = solve_gait(pv, ex_of(pv), warm=warm["sol"], progress=False)
+        except SolveError as exc:
+            return False, f"no gait found ({str(exc).split(': ', 1)[-1][:120]})"
+        if not ver.passed:
+            return False, "; ".join(ver.reasons)
+        warm["sol"] = s
+        return True, ""
+
+    out["baseline_m_s"], out["baseline_limit"] = bisect(base_holds, "textbook tripod")
+    out["optimised_m_s"], out["optimised_limit"] = bisect(opt_holds, "optimised")
+    out["tolerance_m_s"] = tol
+    return out
+
+
+def scaled_cycle(problem: GaitProblem, ex: ExactGait, ev: GaitEvaluation, k: float) -> GaitEvaluation:
+    """The same cycle run ``k`` times faster (period ``T / k``, speed ``k v``: one path of the body and all
+    joints with a common time scaling, so the stance feet stay on their places), with the foot forces that
+    balance it nearest to those of ``ev`` (its loads change: drag, inertia), through the exact model."""
+    t = ev.t / k
+    body = np.vstack([ev.pose, ev.pose_rate * k, ev.pose_acc * k * k])
+    qd = {n: v * k for n, v in ev.qd.items()}
+    qdd = {n: v * k * k for n, v in ev.qdd.items()}
+    f = ex.balance_forces(body, ev.q, qd, qdd, ev.stance, near=ev.forces)
+    return ex.evaluate(t, body, ev.q, qd, qdd, f, ev.stance, ev.stride)
+
+
+def fastest_cycle(problem: GaitProblem, ex: ExactGait, ev: GaitEvaluation, k_max: float = 4.0,
+                  tol: float = 0.01) -> dict:
+    """The largest time scaling ``k <= k_max`` (bisection to ``tol``) at which the cycle still walks (no foot
+    slides or lifts, no joint beyond its torque, speed or torque-speed limits, no tip-over): how much faster the
+    actuators and the seabed let this gait's path be walked. TOPP-RA is not used here: a gait's contact forces
+    are not a function of the path's speed alone (they are distributed among the stance feet), so every trial
+    scaling is re-balanced and checked with the exact model instead."""
+
+    def holds(k: float) -> tuple[bool, str]:
+        evk = scaled_cycle(problem, ex, ev, k)
+        ok, why = _holds(evk, problem)
+        if ok:
+            sp = max(float(np.max(np.abs(evk.qd[leg.name]) / problem.velocity_bounds[leg.name][:, None]))
+                     for leg in problem.legs)
+            if sp > 1.0:
+                return False, f"a joint reaches its speed limit ({sp:.2f})"
+        return ok, why
+
+    lo, hi, why = 1.0, k_max, f"still walks at {k_max:g} x"
+    ok, msg = holds(1.0)
+    if not ok:
+        return {"scale": float("nan"), "limit": f"the cycle itself does not walk: {msg}"}
+    ok, msg = holds(k_max)
+    if ok:
+        lo = k_max
+    else:
+        why = msg
+        while hi - lo > tol:
+            mid = 0.5 * (lo + hi)
+            ok, msg = holds(mid)
+            if ok:
+                lo = mid
+            else:
+                hi, why = mid, msg
+    T = ev.period
+    return {"scale": lo, "period_s": T / lo, "speed_m_s": ev.stride * lo / T, "limit": why}
+
+
+# ---- export ---------------------------------------------------------------------------------------------------------
+def _csv(header: list[str], rows: np.ndarray) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    for r in rows.T:
+        w.writerow([f"{v:.10g}" for v in r])
+    return buf.getvalue()
+
+
+def summary(ev: GaitEvaluation) -> dict:
+    """The key figures of an evaluated cycle (JSON-ready)."""
+    return {"cost_of_transport_J_m": ev.cost_of_transport, "mean_electrical_power_W": ev.mean(ev.electrical_power),
+            "mean_drag_power_W": ev.mean(ev.drag_power), "speed_m_s": ev.speed, "stride_m": ev.stride,
+            "period_s": ev.period,
+            "peak_torque_ratio": max(float(np.max(v)) for v in ev.torque_ratio.values()),
+            "peak_envelope_ratio": max(float(np.max(v)) for v in ev.envelope_ratio.values()),
+            "peak_friction_usage": float(np.max(np.where(ev.stance, ev.friction_usage, 0.0))),
+            "min_tipover_margin_m": float(np.min(ev.tipover_margin)),
+            "peak_normal_force_N": float(np.max(ev.normal_force)),
+            "mean_body_height_m": ev.mean(ev.pose[2])}
+
+
+def export_gait(problem: GaitProblem, sol: GaitSolution, ev: GaitEvaluation, ver: GaitVerification, out: Path,
+                base: GaitEvaluation | None, endur: dict | None, formats: Sequence[str],
+                fastest: dict | None = None) -> None:
+    p = problem
+    names = [jn for leg in p.legs for jn in p.robot.joint_ids(leg.name)]
+    Q = np.vstack([ev.q[leg.name] for leg in p.legs])
+    V = np.vstack([ev.qd[leg.name] for leg in p.legs])
+    A = np.vstack([ev.qdd[leg.name] for leg in p.legs])
+    TAU = np.vstack([ev.tau[leg.name] for leg in p.legs])
+    header = ["t"] + [f"{kind}.{n}" for kind in ("q", "qd", "qdd", "tau") for n in names]
+    table = _csv(header, np.vstack([ev.t, Q, V, A, TAU]))
+    arrays = {"t": ev.t, "pose": ev.pose, "pose_rate": ev.pose_rate, "pose_acc": ev.pose_acc, "feet": ev.feet,
+              "forces": ev.forces, "stance": ev.stance, "body_residual": ev.body_residual, "joint_names": names,
+              "q": Q, "qd": V, "qdd": A, "tau": TAU, "knot_t": sol.t, "knot_pose": sol.pose,
+              "knot_pose_rate": sol.pose_rate, "knot_pose_acc": sol.pose_acc, "knot_forces": sol.forces}
+    for leg in p.legs:
+        arrays.update({f"knot_q.{leg.name}": sol.q[leg.name], f"knot_qd.{leg.name}": sol.qd[leg.name],
+                       f"knot_qdd.{leg.name}": sol.qdd[leg.name]})
+    meta = {"problem": p.name, "problem_file": p.file, "problem_sha256": p.file_sha256, "robot": p.robot.name,
+            "legs": p.leg_names, "pattern": p.pattern,
+            "phases": {leg.name: {"duty": ph.duty, "phase": ph.phase} for leg, ph in zip(p.legs, p.phases,
+                                                                                          strict=True)},
+            "current_m_s": list(map(float, p.environment.current_world)), "verified": ver.passed,
+            "verification": {"reasons": list(ver.reasons), **ver.figures}, "period_s": sol.period,
+            "stride_m": sol.stride, "exact": summary(ev), "versions": version_info(),
+            "solver": {"status": sol.status, "iterations": sol.iterations, "objective": sol.objective,
+                       "solve_time_s": sol.solve_time, "build_time_s": sol.build_time, "scheme": sol.scheme.name,
+                       "intervals": p.intervals, "nlp_quadrature": p.quadrature.label, "smoothing_eps_m_s": p.eps,
+                       "nlp_mean_power_W": sol.mean_power, "max_defect": sol.max_defect}}
+    if base is not None:
+        meta["baseline"] = summary(base)
+        s_opt, s_base = summary(ev), summary(base)
+        meta["saving"] = {k: 1 - s_opt[k] / s_base[k] for k in ("cost_of_transport_J_m", "peak_torque_ratio")}
+    if endur is not None:
+        meta["endurance"] = endur
+    if fastest is not None:
+        meta["fastest_cycle"] = fastest
+    msg = JointTrajectoryMessage(ev.t, tuple(names), Q, V, A, TAU)
+    write_trajectory(out, "gait", ver.passed, formats, table=table, arrays=arrays, message=msg,
+                     topic=topic_of(p.robot.name), metadata={"problem": p.name, "trajectory": "gait, one cycle"},
+                     json_file=("gait.json", meta))
+    write_text_atomic(out / "body.csv", _csv(
+        ["t", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad", "vx_m_s", "vy_m_s", "vz_m_s", "droll_rad_s",
+         "dpitch_rad_s", "dyaw_rad_s", "residual_Fx_N", "residual_Fy_N", "residual_Fz_N", "residual_Mx_N_m",
+         "residual_My_N_m", "residual_Mz_N_m"], np.vstack([ev.t, ev.pose, ev.pose_rate, ev.body_residual])))
+    for i, leg in enumerate(p.legs):
+        jn = leg.joint_names
+        head = ["t", *(f"{k}.{n}" for k in ("q", "qd", "qdd", "tau") for n in jn),
+                "f_x_N", "f_y_N", "f_z_N", "foot_x_m", "foot_y_m", "foot_z_m", "stance"]
+        write_text_atomic(out / "legs" / f"{leg.name}.csv", _csv(head, np.vstack([
+            ev.t, ev.q[leg.name], ev.qd[leg.name], ev.qdd[leg.name], ev.tau[leg.name], ev.forces[:, i],
+            ev.feet[:, i], ev.stance[i].astype(float)])))
+
+
+def _draw(out: Path, problem: GaitProblem, ev: GaitEvaluation, base: GaitEvaluation | None, which: str) -> None:
+    from crabster_plan.gait.frames import gait_frames, posture_frames
+    from crabster_plan.gait.plots import GAIT_FIGURES, gait_figures
+
+    legs = {leg.name: LegModel(problem.robot, leg) for leg in problem.legs}
+    if which == "animation":
+        from crabster_plan.io.animation import write_animation
+        write_animation(gait_frames(problem.robot, legs, ev, frames=min(60, ev.t.size - 1),
+                                    title=problem.name), out / "animation.gif", fps=10.0)
+        return
+    names = {leg.name: leg.joint_names for leg in problem.legs}
+    post = posture_frames(problem.robot, legs, ev, title=problem.name) if which == "postures" else None
+    only = ("postures",) if which == "postures" else tuple(nm for nm in GAIT_FIGURES if nm != "postures")
+    gait_figures(out, ev, base, title=problem.name, postures=post, joint_names=names, only=only)
+
+
+def report_text(run: GaitRun) -> str:
+    s = summary(run.evaluation)
+    lines = [f"{run.problem.name}: {'verified' if run.verification.passed else 'NOT verified'}; cost of transport "
+             f"{s['cost_of_transport_J_m']:.4g} J/m ({s['mean_electrical_power_W']:.4g} W at {s['speed_m_s']:.3g} "
+             f"m/s), peak torque {s['peak_torque_ratio']:.3f} of the limits, friction usage "
+             f"{s['peak_friction_usage']:.3f}, tip-over margin {s['min_tipover_margin_m']:.3f} m; IPOPT "
+             f"{run.solution.iterations} iterations, {run.solution.solve_time:.1f} s"]
+    if run.baseline is not None:
+        b = summary(run.baseline)
+        lines.append(f"  textbook tripod: {b['cost_of_transport_J_m']:.4g} J/m, peak torque "
+                     f"{b['peak_torque_ratio']:.3f}, friction usage {b['peak_friction_usage']:.3f}")
+    if run.fastest is not None and math.isfinite(run.fastest.get("scale", float("nan"))):
+        f = run.fastest
+        lines.append(f"  the same path walks up to {f['scale']:.2f} x faster ({f['speed_m_s']:.3g} m/s, period "
+                     f"{f['period_s']:.2f} s) before {f['limit']}")
+    if run.endurance is not None:
+        e = run.endurance
+        lines.append(f"  strongest head current: textbook {e['baseline_m_s']:.3f} m/s ({e['baseline_limit']}), "
+                     f"optimised {e['optimised_m_s']:.3f} m/s ({e['optimised_limit']})")
+    return "\n".join(lines)
+
+
+def run_gait(problem_path: str, out_dir: str | None, plots: bool = True, baseline: bool = True,
+             endurance_study: bool = True, verbose: bool = False, progress: bool = True,
+             intervals: int | None = None, shown_dir: str | None = None,
+             formats: Sequence[str] = DEFAULT_FORMATS) -> GaitRun:
+    """Solve, verify, compare, export and draw one gait problem (module docstring). Raises
+    :class:`~crabster_plan.io.errors.SolveError`, or :class:`~crabster_plan.io.errors.VerificationError` after
+    writing the UNVERIFIED export."""
+    problem = load_gait_problem(problem_path, intervals=intervals)
+    folder = None if out_dir is None else OutputFolder(out_dir, files=GAIT_FILES, folders=("legs",),
+                                                       markers=GAIT_MARKERS, command="gait")
+    shown = shown_dir or out_dir
+    cache: dict = {}
+
+    def ex_of(p: GaitProblem) -> ExactGait:
+        key = tuple(p.environment.current_world)
+        if key not in cache:
+            cache[key] = ExactGait(p)
+        return cache[key]
+
+    ex = ex_of(problem)
+    phase(f"{problem.name}: building the NLP and the textbook guess, solving ({problem.intervals} intervals)",
+          progress)
+    sol, ev, ver = solve_gait(problem, ex, verbose=verbose, progress=progress)
+    samples = ev.t.size
+    base = None
+    if baseline and problem.baseline:
+        phase(f"{problem.name}: evaluating the textbook tripod", progress)
+        base = evaluate_textbook(problem, ex, baseline_phases(problem), sol.period, sol.stride, samples)
+    phase(f"{problem.name}: the fastest walk of this cycle's path (common time scaling)", progress)
+    fastest = fastest_cycle(problem, ex, ev)
+    endur = None
+    if endurance_study and problem.endurance is not None:
+        phase(f"{problem.name}: the strongest head current (bisection)", progress)
+        endur = endurance(problem, ex_of, sol, samples, progress)
+    run = GaitRun(problem, sol, ev, ver, base, endur, fastest)
+    if folder is not None:
+        with folder as out, Drawing() as draw:
+            if plots:
+                phase(f"{problem.name}: plotting", progress)
+                for which in ("curves", "postures", "animation"):
+                    draw.submit(f"the gait's {which}", _draw, out, problem, ev, base, which)
+            phase(f"{problem.name}: exporting", progress)
+            export_gait(problem, sol, ev, ver, out, base, endur, formats, fastest)
+    if progress:
+        print(report_text(run) + (f"\n  wrote {shown}/" if out_dir else ""))
+    if not ver.passed:
+        shown_file = Path(shown) / unverified_file("gait", formats, "gait.json") if out_dir else None
+        raise VerificationError(f"{problem.file}: the gait fails verification: {'; '.join(ver.reasons)}"
+                                + (f"; exported as {shown_file}" if shown_file else ""))
+    return run
+
