@@ -107,6 +107,8 @@ class ExactGait:
                 A = np.vstack([R.T, _skew(p_b) @ R.T])  # body-frame force and moment of a world foot force
                 cols.append(A)
                 idx.append(i)
+            if not idx:  # no foot in contact: the body rides on its dynamics
+                continue
             A = np.hstack(cols)
             f0 = np.concatenate([near[:, i, k] for i in idx])
             sol = f0 + np.linalg.lstsq(A, -r0[:, k] - A @ f0, rcond=None)[0]
@@ -123,6 +125,7 @@ class ExactGait:
         (:meth:`balance_forces`) is returned for that sample, so that the verification reports what breaks."""
         p = self.problem
         L, K = len(p.legs), body.shape[1]
+        stance = stance & (floor > 0)  # a foot at its touchdown or lift-off instant carries nothing
         ls = self.balance_forces(body, q, qd, qdd, stance, near=near)
         zero = np.zeros((3, L, K))
         legs0 = self.legs_at(body, q, qd, qdd, zero)
@@ -130,6 +133,8 @@ class ExactGait:
         out = ls.copy()
         for k in range(K):
             idx = [i for i in range(L) if stance[i, k]]
+            if not idx:
+                continue
             f_ls = np.concatenate([ls[:, i, k] for i in idx])
             fmin = np.array([floor[i, k] * p.min_normal_force for i in idx])
             if _admissible(f_ls, p.friction, fmin):
@@ -176,11 +181,19 @@ class ExactGait:
         fz = forces[2]
         with np.errstate(divide="ignore", invalid="ignore"):
             usage = np.where(stance & (fz > 0), np.hypot(forces[0], forces[1]) / (p.friction * fz), 0.0)
-            usage = np.where(stance & (fz <= 0), np.inf, usage)
-        margin = np.full(K, -np.inf)
+            # a foot with no normal force slides as soon as it carries any tangential force; unloaded it does not
+            usage = np.where(stance & (fz <= 0) & (np.hypot(forces[0], forces[1]) > 0), np.inf, usage)
+        # NaN where the feet carry nothing (the force ramps of a tripod's handover: the body rides on its dynamics)
+        margin = np.full(K, np.nan)
         for k in range(K):
-            on = stance[:, k]
-            if on.sum() >= 3 and fz[on, k].sum() > 0:
+            on = stance[:, k] & (fz[:, k] > 1e-9 * max(abs(self.weight), 1.0))
+            if on.sum() < 3 and on.any():
+                pts = feet[0:2, on, k]
+                cop = (pts * fz[on, k]).sum(axis=1) / fz[on, k].sum()
+                # fewer than three loaded feet: a segment or a point, the centre of pressure on its boundary at best
+                margin[k] = -float(np.min(np.linalg.norm(pts - cop[:, None], axis=0))) if on.sum() == 1 else \
+                    -_segment_distance(pts[:, 0], pts[:, 1], cop)
+            elif on.sum() >= 3:
                 pts = feet[0:2, on, k]
                 cop = (pts * fz[on, k]).sum(axis=1) / fz[on, k].sum()
                 margin[k] = polygon_margin(convex_hull(pts), cop)
@@ -215,6 +228,11 @@ _QUIET = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt
 def _admissible(f: np.ndarray, mu: float, f_min: np.ndarray, tol: float = 1e-9) -> bool:
     F = f.reshape(-1, 3)
     return bool(np.all(F[:, 2] >= f_min * (1 - tol)) and np.all(np.hypot(F[:, 0], F[:, 1]) <= mu * F[:, 2] * (1 + tol)))
+
+
+def _segment_distance(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> float:
+    t = np.clip(np.dot(c - a, b - a) / max(np.dot(b - a, b - a), 1e-300), 0.0, 1.0)
+    return float(np.linalg.norm(c - (a + t * (b - a))))
 
 
 def _rotation(rpy) -> np.ndarray:

@@ -23,9 +23,9 @@ class GaitEvaluation:
     - ``feet`` (3, L, K) [m, world] the foot positions, ``forces`` (3, L, K) [N, world] the seabed's force on
       each foot (zero in swing), ``stance`` (L, K) booleans;
     - ``friction_usage`` (L, K) ``|f_xy| / (mu f_z)`` of the stance feet (0 in swing), ``normal_force`` (L, K);
-    - ``tipover_margin`` (K,) [m] signed distance of the centre of pressure from the support polygon's edges
-      (positive inside), ``clearance`` (L, K) [m] the lowest leg point's height above the seabed other than the
-      foot; ``foot_height`` (L, K) [m];
+    - ``tipover_margin`` (K,) [m] signed distance of the centre of pressure from the polygon of the loaded feet
+      (positive inside; NaN where no foot carries load), ``clearance`` (L, K) [m] the lowest leg point's height
+      above the seabed other than the foot; ``foot_height`` (L, K) [m];
     - ``body_residual`` (6, K) [N, N m] the body's Newton-Euler residual (zero for a dynamically consistent
       gait); ``electrical_power`` (K,) [W]; ``drag_power`` (K,) [W] the power the water takes from the legs
       and the body;

@@ -353,15 +353,15 @@ def tipover_figure(ev: GaitEvaluation, baseline: GaitEvaluation | None = None, t
     all legs bold; the baseline's dashed. Returns the figure (not saved)."""
     fig, axes = plt.subplots(2, 1, figsize=(10, 6.6), sharex=True)
     _margins(fig, left=0.9, right=2.6, top=0.75, bottom=0.6, hspace=0.15)
-    k = int(np.argmin(ev.tipover_margin))
+    k = int(np.nanargmin(ev.tipover_margin))
     axes[0].plot(ev.t, ev.tipover_margin, color="k", lw=1.6, label=f"least {ev.tipover_margin[k]:.3g} m "
                  f"at {ev.t[k]:.2f} s")
     if baseline is not None:
         axes[0].plot(baseline.t, baseline.tipover_margin, color="k", label=f"baseline (least "
-                     f"{baseline.tipover_margin.min():.3g} m)", **BASELINE)
+                     f"{np.nanmin(baseline.tipover_margin):.3g} m)", **BASELINE)
     axes[0].axhline(0.0, color="r", ls="--", lw=1.2, label="0: the robot tips")
     axes[0].set_ylabel("tip-over margin [m]")
-    axes[0].set_ylim(bottom=min(-0.05, float(ev.tipover_margin.min()) - 0.05))
+    axes[0].set_ylim(bottom=min(-0.05, float(np.nanmin(ev.tipover_margin)) - 0.05))
     styles = _styles(ev)
     for i in leg_order(ev):
         axes[1].plot(ev.t, ev.clearance[i], label=f"{ev.legs[i]} (least {ev.clearance[i].min():.3g} m)",

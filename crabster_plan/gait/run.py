@@ -160,7 +160,7 @@ def _holds(ev: GaitEvaluation, problem: GaitProblem) -> tuple[bool, str]:
         return False, f"a joint saturates (torque {tq:.2f}, envelope {env:.2f} of the limits)"
     if np.min(ev.normal_force[ev.stance]) <= 0:
         return False, "a stance foot lifts off"
-    if np.min(ev.tipover_margin) < 0:
+    if np.nanmin(ev.tipover_margin) < 0:
         return False, "it tips over"
     return True, ""
 
@@ -283,7 +283,7 @@ def summary(ev: GaitEvaluation) -> dict:
             "peak_torque_ratio": max(float(np.max(v)) for v in ev.torque_ratio.values()),
             "peak_envelope_ratio": max(float(np.max(v)) for v in ev.envelope_ratio.values()),
             "peak_friction_usage": float(np.max(np.where(ev.stance, ev.friction_usage, 0.0))),
-            "min_tipover_margin_m": float(np.min(ev.tipover_margin)),
+            "min_tipover_margin_m": float(np.nanmin(ev.tipover_margin)),
             "peak_normal_force_N": float(np.max(ev.normal_force)),
             "mean_body_height_m": ev.mean(ev.pose[2])}
 

@@ -124,4 +124,5 @@ def normal_force_floor(phase: LegPhase, s, intervals: int) -> np.ndarray:
     u = np.mod(s - phase.phase + 1e-12, 1.0) - 1e-12
     on = phase.in_stance(s)
     d = np.minimum(u, phase.duty - u) * intervals  # intervals from the nearer switch
+    d = np.where(d < 1e-9, 0.0, d)  # the switch itself, whatever the rounding of s
     return np.where(on, np.clip(d, 0.0, 1.0), 0.0)

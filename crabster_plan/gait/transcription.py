@@ -77,8 +77,10 @@ NA = 24  # the body-frame quantities the legs read, as variables: R (9), flow (3
 NBA = NB + NA
 LEG_BODY_INDEX = (*range(0, 3), *range(6, 9), *range(NB, NBA))  # what a leg part reads of the body block
 COT_REF = 1000.0  # [J/m] scale of the cost-of-transport term (P_REF at 0.1 m/s)
-# weight of <|qdd / a_s|^2> and of the body's <|acc / acc_s|^2>: as the strokes' (stroke.transcription), it stops
-# joints the objective barely sees from chattering, and motions that exploit the quadrature between the points
+# weight of <|qdd / a_s|^2>, of the body's <|acc / acc_s|^2> and of <|f / f_s|^2>: as the strokes'
+# (stroke.transcription), it stops joints the objective barely sees from chattering and motions that exploit the
+# quadrature between the points, and it makes the distribution of the foot forces among the stance feet unique at
+# every point (otherwise it may jump from point to point, and the torques with it)
 REGULARIZATION = 1e-3
 
 
@@ -292,7 +294,7 @@ def leg_part_function(robot: Robot, leg: Leg, quadrature: Quadrature, body_clear
     l = (S.get(par, "w_cot") * P_el + S.get(par, "w_drag") * P_water / P_REF
          + S.get(par, "w_effort") * ca.sumsqr(tau_ratio)
          + S.get(par, "w_friction") * (f[0] ** 2 + f[1] ** 2) / (mu * f_s) ** 2
-         + REGULARIZATION * ca.sumsqr(lw[blk["qdd"]]))
+         + REGULARIZATION * (ca.sumsqr(lw[blk["qdd"]]) + ca.sumsqr(lw[blk["f"]])))
     c = ca.vertcat(P_el, P_water, P_act)
     y, l, c = ca.cse([y, l, c])
     tag = model.tag.replace("_canonical", "")

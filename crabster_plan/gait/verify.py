@@ -8,9 +8,10 @@ Judged on the :class:`~crabster_plan.gait.evaluation.GaitEvaluation` of the coll
   collocation's forces, interpolated, and their least correction: the forces jump at the contact switches where
   the motion is smooth), and those forces admissible (below);
 - **stance feet fixed**: each stance foot within ``slip_tol`` [m] of its touchdown place, on the seabed;
-- **contact forces**: unilateral, ``f_z >= (1 - limit_tol) f_min`` (ramped from zero over the first and last
-  interval of a stance) and friction usage ``<= 1 + limit_tol``;
-- **tip-over margin** ``>= 0``: the centre of pressure inside the support polygon;
+- **contact forces**: unilateral (``f_z >= 0``), ``f_z >= f_min`` to 1 % of it (the least ramped from zero over
+  the first and last interval of a stance) and friction usage ``<= 1 + limit_tol``;
+- **tip-over margin** ``>= 0``: the centre of pressure inside the polygon of the loaded feet (instants where no
+  foot carries load, the handover of a tripod with its force ramps, are reported as ``unsupported_s``);
 - **clearance**: every leg point but the foot above the seabed by ``leg_clearance - slip_tol``, a swing foot
   above ``-slip_tol``;
 - **limits**: joint positions, speeds, torques and the torque-speed envelope within ``limit_tol`` (relative);
@@ -28,6 +29,7 @@ from crabster_plan.gait.problem import GaitProblem
 
 SLIP_TOL = 5e-3  # [m] a stance foot's drift from its place between the collocation points
 BALANCE_TOL = 0.02  # of the weight in water: the interpolant's and the exact model's share of the residual
+FLOOR_TOL = 0.01  # of f_min: how far a stance foot's normal force may fall below its least (ramped) value
 
 
 @dataclass(frozen=True)
@@ -75,7 +77,8 @@ def verify_gait(problem: GaitProblem, ev: GaitEvaluation, weight_in_water: float
     if slip > slip_tol or lift > slip_tol:
         reasons.append(f"a stance foot moves {max(slip, lift) * 1000:.3g} mm (tolerance {slip_tol * 1000:g} mm)")
     floor = p.min_normal_force * (np.ones_like(ev.normal_force) if force_floor is None else force_floor)
-    short = np.where(ev.stance, floor * (1 - tol) - ev.normal_force, -np.inf)
+    # f_min is a design margin (the physics is f_z >= 0): its ramps are judged to FLOOR_TOL of it
+    short = np.where(ev.stance, floor - FLOOR_TOL * p.min_normal_force - ev.normal_force, -np.inf)
     fz = np.where(ev.stance & (floor >= p.min_normal_force), ev.normal_force, np.inf)
     fig["min_normal_force_N"] = float(fz.min())
     if short.max() > 0 or np.any(ev.normal_force[ev.stance] < 0):
@@ -85,9 +88,11 @@ def verify_gait(problem: GaitProblem, ev: GaitEvaluation, weight_in_water: float
     fig["max_friction_usage"] = use
     if use > 1 + tol:
         reasons.append(f"a stance foot would slide: friction usage {use:.3g} > 1")
-    margin = float(np.min(ev.tipover_margin))
+    loaded = np.isfinite(ev.tipover_margin)
+    margin = float(np.min(ev.tipover_margin[loaded])) if loaded.any() else float("nan")
     fig["min_tipover_margin_m"] = margin
-    if margin < 0:
+    fig["unsupported_s"] = float(np.sum(~loaded) * (ev.t[1] - ev.t[0])) if ev.t.size > 1 else 0.0
+    if not loaded.any() or margin < 0:
         reasons.append(f"the centre of pressure leaves the support polygon by {-margin:.3g} m")
     clear = float(np.min(ev.clearance))
     fig["min_clearance_m"] = clear
