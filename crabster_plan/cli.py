@@ -51,8 +51,9 @@ def _stroke_parser(sub) -> None:
 def _gait_parser(sub) -> None:
     ga = sub.add_parser("gait", help="walking gaits in a current: periodic whole-robot collocation with contacts, "
                         "verified with the exact model, compared with the textbook tripod")
-    ga.add_argument("problem", help="gait problem YAML file (kind: gait)")
-    ga.add_argument("-o", "--output", required=True, help="output folder")
+    ga.add_argument("problems", nargs="+", help="gait problem YAML files (kind: gait)")
+    ga.add_argument("-o", "--output", required=True, help="output folder (with several problems: one subfolder "
+                    "each and summary.md)")
     ga.add_argument("--intervals", type=int, help="override the number of collocation intervals")
     ga.add_argument("--no-plots", action="store_true", help="skip the PNG figures and the animation")
     ga.add_argument("--no-baseline", action="store_true", help="do not evaluate the textbook tripod")

@@ -33,7 +33,7 @@ from crabster_plan.gait.transcription import GaitSolution, GaitTranscription, we
 from crabster_plan.gait.verify import GaitVerification, verify_gait
 from crabster_plan.io.atomic import OutputFolder, phase, write_text_atomic
 from crabster_plan.io.drawing import Drawing
-from crabster_plan.io.errors import SolveError, VerificationError
+from crabster_plan.io.errors import CrabsterError, InputError, SolveError, VerificationError
 from crabster_plan.io.frames import ANIMATION_FILES
 from crabster_plan.model.compiled import version_info
 from crabster_plan.model.environment import current_from
@@ -431,3 +431,102 @@ def run_gait(problem_path: str, out_dir: str | None, plots: bool = True, baselin
                                 + (f"; exported as {shown_file}" if shown_file else ""))
     return run
 
+
+
+def run_gaits(problem_paths: list[str], out_dir: str, plots: bool = True, baseline: bool = True,
+              endurance_study: bool = True, verbose: bool = False, progress: bool = True,
+              intervals: int | None = None, formats: Sequence[str] = DEFAULT_FORMATS) -> Path:
+    """:func:`run_gait` for each problem into ``out_dir/<problem name>/``, then ``out_dir/summary.md`` and
+    ``summary.csv``: per problem the optimised gait and the textbook tripod through the exact model, the savings,
+    the strongest head current and the fastest common time scaling. Every problem is attempted; the first failure
+    is raised after the table of the others is written. ``out_dir`` as a whole is one transaction
+    (:class:`~crabster_plan.io.atomic.OutputFolder`), as ``crabster-plan stroke``'s."""
+    names = [load_gait_problem(path, intervals=intervals).name for path in problem_paths]
+    if len(set(names)) != len(names):
+        dup = next(n for n in names if names.count(n) > 1)
+        raise InputError(None, "problems", f"problems with distinct names (two are named {dup!r}: their folders "
+                         "would collide)")
+    folder = OutputFolder(out_dir, files=("summary.md", "summary.csv"), folders=("*",), markers=("summary.md",),
+                          command="gait")
+    runs, failures = [], []
+    cmd = "crabster-plan gait " + " ".join(problem_paths) + f" -o {out_dir}"
+    if intervals is not None:
+        cmd += f" --intervals {intervals}"
+    with folder as tmp:
+        for path, name in zip(problem_paths, names, strict=True):
+            try:
+                runs.append(run_gait(path, str(tmp / name), plots=plots, baseline=baseline,
+                                     endurance_study=endurance_study, verbose=verbose, progress=progress,
+                                     intervals=intervals, shown_dir=str(Path(out_dir) / name), formats=formats))
+            except CrabsterError as exc:
+                failures.append(exc)
+                print(f"crabster-plan: {exc}", file=sys.stderr)
+        if not any((tmp / name).exists() for name in names):
+            raise failures[0]  # nothing to commit: the previous folder stays as it was
+        write_gait_summary(runs, tmp, cmd, [str(e) for e in failures])
+    if failures:
+        raise failures[0]
+    return Path(out_dir) / "summary.md"
+
+
+def write_gait_summary(runs: list[GaitRun], out: Path, command: str, failed: Sequence[str] = ()) -> Path:
+    """``summary.md`` and ``summary.csv`` of several gait runs (:func:`run_gaits`)."""
+    head = ["problem", "gait", "current_m_s", "from_deg", "verified", "cost_of_transport_J_m", "mean_power_W",
+            "peak_torque_ratio", "peak_envelope_ratio", "peak_friction_usage", "min_tipover_margin_m",
+            "strongest_head_current_m_s", "fastest_scale"]
+    md = ["# Walking gaits in a current: optimised vs the textbook tripod", "",
+          "Every figure from the exact model (recommended quadrature, exact speeds) on the fine grid of one cycle. "
+          "Textbook tripod: constant height and speed, feet on cycloids, least-squares foot forces, the same speed "
+          f"and period. Regenerate with `{command}`.", "",
+          "| problem | gait | verified | cost of transport [J/m] | mean electrical power [W] | peak torque / limit | "
+          "peak friction usage | least tip-over margin [m] | strongest head current [m/s] | fastest (x) |",
+          "|---|---|---|---|---|---|---|---|---|---|"]
+    rows = []
+    for run in runs:
+        p = run.problem
+        cur = np.asarray(p.environment.current_world, float)
+        speed = float(np.linalg.norm(cur))
+        bearing = float(np.degrees(np.arctan2(-cur[1], -cur[0]))) % 360 if speed > 0 else 0.0
+        for label, ev in ((p.pattern or "per leg", run.evaluation), ("textbook tripod", run.baseline)):
+            if ev is None:
+                continue
+            s = summary(ev)
+            opt = ev is run.evaluation
+            e = run.endurance or {}
+            strong = e.get("optimised_m_s" if opt else "baseline_m_s")
+            fast = run.fastest.get("scale") if (opt and run.fastest) else None
+            md.append(f"| {p.name} | {label} | {('yes' if run.verification.passed else 'NO') if opt else ''} | "
+                      f"{s['cost_of_transport_J_m']:.4g} | {s['mean_electrical_power_W']:.4g} | "
+                      f"{s['peak_torque_ratio']:.3f} | {s['peak_friction_usage']:.3f} | "
+                      f"{s['min_tipover_margin_m']:.3f} | {'' if strong is None else f'{strong:.2f}'} | "
+                      f"{'' if fast is None else f'{fast:.2f}'} |")
+            rows.append([p.name, label, f"{speed:.10g}", f"{bearing:.10g}", str(run.verification.passed) if opt else "",
+                         *(f"{s[k]:.10g}" for k in ("cost_of_transport_J_m", "mean_electrical_power_W",
+                                                     "peak_torque_ratio", "peak_envelope_ratio",
+                                                     "peak_friction_usage", "min_tipover_margin_m")),
+                         "" if strong is None else f"{strong:.10g}", "" if fast is None else f"{fast:.10g}"])
+    md += ["", "## Savings over the textbook tripod", ""]
+    for run in runs:
+        if run.baseline is None:
+            continue
+        o, b = summary(run.evaluation), summary(run.baseline)
+        save = 1 - o["cost_of_transport_J_m"] / b["cost_of_transport_J_m"]
+        md.append(f"- **{run.problem.name}**: cost of transport {o['cost_of_transport_J_m']:.4g} vs "
+                  f"{b['cost_of_transport_J_m']:.4g} J/m ({save:.0%} less), peak torque {o['peak_torque_ratio']:.2f} vs {b['peak_torque_ratio']:.2f} of the limits, "
+                  f"friction usage {o['peak_friction_usage']:.2f} vs {b['peak_friction_usage']:.2f}")
+        if run.endurance:
+            e = run.endurance
+            md.append(f"  - strongest head current: {e['optimised_m_s']:.2f} m/s optimised ({e['optimised_limit']}) "
+                      f"vs {e['baseline_m_s']:.2f} m/s textbook ({e['baseline_limit']})")
+    if failed:
+        md += ["", "## Not in the table (this run)", "", *(f"- {m}" for m in failed)]
+    write_text_atomic(out / "summary.csv", _csv_rows(head, rows))
+    return write_text_atomic(out / "summary.md", "\n".join(md) + "\n")
+
+
+def _csv_rows(header: list[str], rows: list[list[str]]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    w.writerows(rows)
+    return buf.getvalue()

@@ -20,11 +20,10 @@ constraints:
   # the swing feet lift 0.15 m and touch down slowly, not to stir up the sediment
   swing: {clearance_m: 0.15, near_bed_speed: {band_m: 0.1, max_normal_speed_m_s: 0.1}}
   leg_clearance_m: 0.02
-  body: {clearance_m: 0.05}
   foot_distance_m: 0.3
 bounds: {torque_margin: 0.9}
 objective: {cost_of_transport: 1.0, effort: 0.1}
 baseline: true
 # the strongest current from ahead that the baseline and the optimised gait walk in (bisection)
-endurance: {max_speed_m_s: 1.5, tolerance_m_s: 0.02}
-transcription: {scheme: hermite_simpson, intervals: 40}
+endurance: {max_speed_m_s: 1.0, tolerance_m_s: 0.05}
+transcription: {scheme: hermite_simpson, intervals: 24}

@@ -19,10 +19,9 @@ constraints:
   # the swing feet lift 0.15 m and touch down slowly, not to stir up the sediment
   swing: {clearance_m: 0.15, near_bed_speed: {band_m: 0.1, max_normal_speed_m_s: 0.1}}
   leg_clearance_m: 0.02
-  body: {clearance_m: 0.05}
   foot_distance_m: 0.3
 bounds: {torque_margin: 0.9}
 objective: {cost_of_transport: 1.0, effort: 0.1}
 baseline: true
-# 42 intervals, a multiple of 6: each of the six swings starts and ends on an interval boundary
-transcription: {scheme: hermite_simpson, intervals: 42}
+# 24 intervals, a multiple of 6: each of the six swings starts and ends on an interval boundary
+transcription: {scheme: hermite_simpson, intervals: 24}
