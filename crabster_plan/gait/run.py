@@ -512,7 +512,8 @@ def write_gait_summary(runs: list[GaitRun], out: Path, command: str, failed: Seq
         o, b = summary(run.evaluation), summary(run.baseline)
         save = 1 - o["cost_of_transport_J_m"] / b["cost_of_transport_J_m"]
         md.append(f"- **{run.problem.name}**: cost of transport {o['cost_of_transport_J_m']:.4g} vs "
-                  f"{b['cost_of_transport_J_m']:.4g} J/m ({save:.0%} less), peak torque {o['peak_torque_ratio']:.2f} vs {b['peak_torque_ratio']:.2f} of the limits, "
+                  f"{b['cost_of_transport_J_m']:.4g} J/m ({save:.0%} less), peak torque {o['peak_torque_ratio']:.2f} "
+                  f"vs {b['peak_torque_ratio']:.2f} of the limits, "
                   f"friction usage {o['peak_friction_usage']:.2f} vs {b['peak_friction_usage']:.2f}")
         if run.endurance:
             e = run.endurance
