@@ -9,7 +9,9 @@ degrees of freedom, a tripod at 0.1 m/s into a 0.3 m/s head current) at 40 Hermi
 compiled (ours)          :meth:`GaitTranscription.solve` from the textbook gait: IPOPT with the derivatives
                          assembled from the compiled leg and body parts (disk cache warm)
 automatic (reference)    the same NLP and initial point with CasADi's own derivatives of the symbolic stage
-                         (``derivatives="automatic"``), in the same run
+                         (``derivatives="automatic"``), in the same run, at 10 intervals (at 40 its MX graph of
+                         six legs' symbolic Hessians takes longer than the benchmark can wait), against the
+                         compiled solve at 10 intervals
 scaling                  the compiled solve at 10, 20 and 40 intervals: time per iteration against intervals
 cold build               the transcription built in a fresh process with an empty ``CRABSTER_PLAN_CACHE``
                          (gcc on the leg and body parts), the first run on a machine
@@ -86,8 +88,8 @@ def _whole_command(path: Path) -> float:
 
 
 def bench_gait(output_dir: Path, s) -> Path:
-    """Run the benchmark with ``s.repeats`` timed solves (3 with ``s.quick``; the automatic reference once)."""
-    repeats = 2 if s.quick else max(1, min(s.repeats, 3))
+    """Run the benchmark with ``min(s.repeats, 3)`` timed solves at 40 intervals (1 with ``s.quick``)."""
+    repeats = 1 if s.quick else max(1, min(s.repeats, 3))
     load0 = os.getloadavg()[0]
     path = _problems() / PROBLEM
     problem = load_gait_problem(path, intervals=40)
@@ -103,28 +105,32 @@ def bench_gait(output_dir: Path, s) -> Path:
         sol = tr.solve(initial_guess(tr, ex), progress=False)
         solves.append(sol.solve_time)
         iters = sol.iterations
-    _progress("the same NLP with CasADi's own derivatives")
+    med = statistics.median(solves)
+    _progress("the same NLP with CasADi's own derivatives (10 intervals)")
+    p10 = load_gait_problem(path, intervals=10)
+    ex10 = ExactGait(p10)
+    _tr10, c10 = _solve(p10, ex10)
     try:
-        _tr, auto = _solve(problem, ex, "automatic")
+        _tr, auto = _solve(p10, ex10, "automatic")
         auto_time, auto_iters, auto_status = auto.solve_time, auto.iterations, auto.status
     except Exception as exc:  # noqa: BLE001 (the reference may fail to converge; report what it did)
         sol_a = getattr(exc, "solution", None)
         auto_time = sol_a.solve_time if sol_a is not None else float("nan")
         auto_iters = sol_a.iterations if sol_a is not None else -1
         auto_status = getattr(exc, "status", type(exc).__name__)
-    scaling = []
-    for n in SCALING:
+    scaling = [(10, c10.iterations, c10.solve_time, c10.solve_time / max(c10.iterations, 1))]
+    for n in SCALING[1:-1]:
         _progress(f"scaling: {n} intervals")
         pn = load_gait_problem(path, intervals=n)
         _trn, sn = _solve(pn, ExactGait(pn))
         scaling.append((n, sn.iterations, sn.solve_time, sn.solve_time / max(sn.iterations, 1)))
+    scaling.append((40, iters, med, med / max(iters or 1, 1)))
     exponent = float(np.polyfit(np.log([r[0] for r in scaling]), np.log([r[3] for r in scaling]), 1)[0])
     _progress("cold build (empty compiled cache)")
     cold = _cold_build(path, 40)
     _progress("the whole command, warm")
     whole = _whole_command(path)
     load1 = os.getloadavg()[0]
-    med = statistics.median(solves)
     lines = ["# Gait solver benchmark", "",
              f"Machine: {_cpu_name()}, {os.cpu_count()} cores, {platform.python_version()}; "
              f"{datetime.now().strftime('%Y-%m-%d %H:%M')}; load average {load0:.2f} at start, {load1:.2f} at end. "
@@ -135,8 +141,9 @@ def bench_gait(output_dir: Path, s) -> Path:
         ["IPOPT solve, compiled derivatives (warm cache)", f"{med:.1f} s ({iters} iterations, "
          f"{1e3 * med / max(iters or 1, 1):.0f} ms each; {min(solves):.1f}-{max(solves):.1f} s)",
          f"< {TARGET_S:g} s: {_verdict(med < TARGET_S)} (moonshot {MOONSHOT_S:g} s: {_verdict(med < MOONSHOT_S)})"],
-        ["the same NLP, CasADi's own derivatives", f"{auto_time:.1f} s ({auto_iters} iterations, {auto_status})",
-         f"{auto_time / med:.1f}x ours" if math.isfinite(auto_time) else "-"],
+        ["10 intervals: compiled derivatives / CasADi's own derivatives",
+         f"{c10.solve_time:.1f} s ({c10.iterations} iterations) / {auto_time:.1f} s ({auto_iters} iterations, "
+         f"{auto_status})", f"{auto_time / c10.solve_time:.1f}x ours" if math.isfinite(auto_time) else "-"],
         ["build, warm cache", f"{statistics.median(builds):.1f} s", ""],
         ["build, empty cache (gcc)", f"{cold:.0f} s", f"< {COLD_TARGET_S:g} s: {_verdict(cold < COLD_TARGET_S)}"],
         ["whole command `crabster-plan gait ... --no-endurance`, warm", f"{whole:.1f} s", ""]])
