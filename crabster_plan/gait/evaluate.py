@@ -20,7 +20,6 @@ from crabster_plan.gait.transcription import (
     NA,
     NB,
     LegRows,
-    _Slots,
     body_aux,
     body_part_function,
     leg_part_function,
@@ -30,6 +29,7 @@ from crabster_plan.model.actuators import envelope_ratio
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.robot import rpy_matrix
 from crabster_plan.model.support import convex_hull, polygon_margin
+from crabster_plan.ocp.nlp import ParameterSlots
 
 
 class ExactGait:
@@ -51,9 +51,10 @@ class ExactGait:
                 "mu": p.friction, "band": p.near_bed_band or 1.0, "vmax": p.near_bed_speed or 1.0, "f_s": 1.0,
                 "W_s": 1.0, "pose_s": np.ones(NB), "aux_s": np.ones(NA), "w_cot": 0.0, "w_drag": 0.0, "w_friction": 0.0,
                 "w_effort": 0.0, "d_min": 1.0}
-        self.leg_par = {leg.name: _Slots(LEG_PAR).pack({**base, "R": np.array(leg.base_rotation).ravel(order="F"),
-                                                          "p": np.array(leg.base_xyz)}) for leg in p.legs}
-        self.body_par = _Slots(BODY_PAR).pack(base)
+        slots = ParameterSlots(LEG_PAR)
+        self.leg_par = {leg.name: slots.pack({**base, "R": np.array(leg.base_rotation).ravel(order="F"),
+                                              "p": np.array(leg.base_xyz)}) for leg in p.legs}
+        self.body_par = ParameterSlots(BODY_PAR).pack(base)
         self.weight = weight_in_water(p.robot)
         self._dist: dict[int, ca.Function] = {}
 

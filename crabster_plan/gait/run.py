@@ -33,7 +33,7 @@ from crabster_plan.gait.transcription import GaitSolution, GaitTranscription, we
 from crabster_plan.gait.verify import GaitVerification, verify_gait
 from crabster_plan.io.atomic import OutputFolder, phase, write_text_atomic
 from crabster_plan.io.drawing import Drawing
-from crabster_plan.io.errors import CrabsterError, InputError, SolveError, VerificationError
+from crabster_plan.io.errors import CrabsterError, InputError, VerificationError
 from crabster_plan.io.frames import ANIMATION_FILES
 from crabster_plan.model.compiled import version_info
 from crabster_plan.model.environment import current_from
@@ -41,6 +41,7 @@ from crabster_plan.model.leg_model import LegModel
 from crabster_plan.motion.export import DEFAULT_FORMATS, trajectory_files, unverified_file, write_trajectory
 from crabster_plan.motion.ros import JointTrajectoryMessage, topic_of
 from crabster_plan.motion.trajectory import Trajectory
+from crabster_plan.ocp.search import largest_admissible
 
 GAIT_MARKERS = ("gait.json", *trajectory_files("gait"))
 GAIT_FILES = (*GAIT_MARKERS, "body.csv", "*.png", *ANIMATION_FILES)
@@ -165,69 +166,45 @@ def _holds(ev: GaitEvaluation, problem: GaitProblem) -> tuple[bool, str]:
     return True, ""
 
 
-def endurance(problem: GaitProblem, ex_of, sol: GaitSolution, samples: int, progress: bool = True) -> dict:
-    """The strongest current from ahead [m/s] that the textbook tripod and the optimised gait walk in, by
-    bisection up to ``problem.endurance``'s speed and tolerance; the optimised gait is re-solved at each trial
-    current from the nearest solution that held (the baseline is only re-evaluated)."""
-    vmax, tol = problem.endurance
-    out = {}
-
-    def bisect(holds, label: str) -> tuple[float, str]:
-        lo, hi, why = 0.0, vmax, f"holds up to the study's {vmax:g} m/s"
-        ok, msg = holds(vmax)
-        if ok:
-            return vmax, why
-        why = msg
-        while hi - lo > tol:
-            mid = 0.5 * (lo + hi)
-            ok, msg = holds(mid)
-            if progress:
-                print(f"  endurance ({label}): {mid:.3f} m/s {'walks' if ok else 'fails: ' + msg}", file=sys.stderr,
-                      flush=True)
-            if ok:
-                lo = mid
-            else:
-                hi, why = mid, msg
-        return lo, why
-
-    period, stride = sol.period, sol.stride
-
-    def base_holds(v: float):
-        pv = with_head_current(problem, v)
-        return _holds(evaluate_textbook(pv, ex_of(pv), baseline_phases(pv), period, stride, samples), pv)
-
-    warm = {"sol": sol}
-
-    def opt_holds(v: float):
-        pv = with_head_current(problem, v)
-        try:
-            s, ev, ver = solve_gait(pv, ex_of(pv), warm=warm["sol"], progress=False)
-        except SolveError as exc:
-            return False, f"no gait found ({str(exc).split(': ', 1)[-1][:120]})"
-        if not ver.passed:
-            return False, "; ".join(ver.reasons)
-        warm["sol"] = s
-        return True, ""
-
-    out["baseline_m_s"], out["baseline_limit"] = bisect(base_holds, "textbook tripod")
-    out["optimised_m_s"], out["optimised_limit"] = bisect(opt_holds, "optimised")
-    out["tolerance_m_s"] = tol
-    return out
-
-
-def scaled_cycle(problem: GaitProblem, ex: ExactGait, ev: GaitEvaluation, k: float) -> GaitEvaluation:
-    """The same cycle run ``k`` times faster (period ``T / k``, speed ``k v``: one path of the body and all
-    joints with a common time scaling, so the stance feet stay on their places), with the foot forces that
-    balance it nearest to those of ``ev`` (its loads change: drag, inertia), through the exact model."""
+def rebalanced(problem: GaitProblem, ex: ExactGait, ev: GaitEvaluation, floor: np.ndarray, k: float = 1.0
+               ) -> GaitEvaluation:
+    """The cycle of ``ev`` through the exact model of ``ex`` (its current may differ from the one ``ev`` was
+    planned in) and run ``k`` times faster (period ``T / k``, speed ``k v``: one path of the body and all joints
+    with a common time scaling, so the stance feet stay on their places), with the admissible foot forces that
+    balance it nearest to those of ``ev`` (:meth:`~crabster_plan.gait.evaluate.ExactGait.admissible_forces`;
+    ``floor`` (L, K) the least normal forces as a fraction of ``f_min``)."""
     t = ev.t / k
     body = np.vstack([ev.pose, ev.pose_rate * k, ev.pose_acc * k * k])
     qd = {n: v * k for n, v in ev.qd.items()}
     qdd = {n: v * k * k for n, v in ev.qdd.items()}
-    f = ex.balance_forces(body, ev.q, qd, qdd, ev.stance, near=ev.forces)
+    f = ex.admissible_forces(body, ev.q, qd, qdd, ev.stance, ev.forces, floor)
     return ex.evaluate(t, body, ev.q, qd, qdd, f, ev.stance, ev.stride)
 
 
-def fastest_cycle(problem: GaitProblem, ex: ExactGait, ev: GaitEvaluation, k_max: float = 4.0,
+def endurance(problem: GaitProblem, ex_of, gaits: dict[str, tuple[GaitEvaluation, np.ndarray]],
+              progress: bool = True) -> dict:
+    """The strongest current from ahead [m/s] that each gait of ``gaits`` (name -> its evaluation and force
+    floor) walks in as planned, by bisection up to ``problem.endurance``'s speed and tolerance: the same motion,
+    its foot forces re-balanced admissibly in each trial current (:func:`rebalanced`), until a foot slides or
+    lifts, a joint saturates or the robot tips over (:func:`_holds`)."""
+    vmax, tol = problem.endurance
+    out = {"tolerance_m_s": tol}
+    for name, (ev, floor) in gaits.items():
+        def holds(v: float, ev=ev, floor=floor):
+            pv = with_head_current(problem, v)
+            return _holds(rebalanced(pv, ex_of(pv), ev, floor), pv)
+
+        def step(v: float, ok: bool, msg: str, name=name) -> None:
+            if progress:
+                print(f"  endurance ({name}): {v:.3f} m/s {'walks' if ok else 'fails: ' + msg}", file=sys.stderr,
+                      flush=True)
+
+        v, why = largest_admissible(holds, 0.0, vmax, tol, step)
+        out[f"{name}_m_s"], out[f"{name}_limit"] = v, why or f"holds up to the study's {vmax:g} m/s"
+    return out
+
+
+def fastest_cycle(problem: GaitProblem, ex: ExactGait, ev: GaitEvaluation, floor: np.ndarray, k_max: float = 4.0,
                   tol: float = 0.01) -> dict:
     """The largest time scaling ``k <= k_max`` (bisection to ``tol``) at which the cycle still walks (no foot
     slides or lifts, no joint beyond its torque, speed or torque-speed limits, no tip-over): how much faster the
@@ -236,7 +213,7 @@ def fastest_cycle(problem: GaitProblem, ex: ExactGait, ev: GaitEvaluation, k_max
     scaling is re-balanced and checked with the exact model instead."""
 
     def holds(k: float) -> tuple[bool, str]:
-        evk = scaled_cycle(problem, ex, ev, k)
+        evk = rebalanced(problem, ex, ev, floor, k)
         ok, why = _holds(evk, problem)
         if ok:
             sp = max(float(np.max(np.abs(evk.qd[leg.name]) / problem.velocity_bounds[leg.name][:, None]))
@@ -245,22 +222,11 @@ def fastest_cycle(problem: GaitProblem, ex: ExactGait, ev: GaitEvaluation, k_max
                 return False, f"a joint reaches its speed limit ({sp:.2f})"
         return ok, why
 
-    lo, hi, why = 1.0, k_max, f"still walks at {k_max:g} x"
     ok, msg = holds(1.0)
     if not ok:
         return {"scale": float("nan"), "limit": f"the cycle itself does not walk: {msg}"}
-    ok, msg = holds(k_max)
-    if ok:
-        lo = k_max
-    else:
-        why = msg
-        while hi - lo > tol:
-            mid = 0.5 * (lo + hi)
-            ok, msg = holds(mid)
-            if ok:
-                lo = mid
-            else:
-                hi, why = mid, msg
+    lo, why = largest_admissible(holds, 1.0, k_max, tol)
+    why = why or f"still walks at {k_max:g} x"
     T = ev.period
     return {"scale": lo, "period_s": T / lo, "speed_m_s": ev.stride * lo / T, "limit": why}
 
@@ -375,8 +341,9 @@ def report_text(run: GaitRun) -> str:
                      f"{f['period_s']:.2f} s) before {f['limit']}")
     if run.endurance is not None:
         e = run.endurance
-        lines.append(f"  strongest head current: textbook {e['baseline_m_s']:.3f} m/s ({e['baseline_limit']}), "
-                     f"optimised {e['optimised_m_s']:.3f} m/s ({e['optimised_limit']})")
+        lines.append("  strongest head current, as planned: " + ", ".join(
+            f"{label} {e[k + '_m_s']:.3f} m/s ({e[k + '_limit']})"
+            for k, label in (("optimised", "optimised"), ("baseline", "textbook")) if k + "_m_s" in e))
     return "\n".join(lines)
 
 
@@ -408,12 +375,16 @@ def run_gait(problem_path: str, out_dir: str | None, plots: bool = True, baselin
     if baseline and problem.baseline:
         phase(f"{problem.name}: evaluating the textbook tripod", progress)
         base = evaluate_textbook(problem, ex, baseline_phases(problem), sol.period, sol.stride, samples)
+    floor = force_floor(problem, ev.t / ev.period)
     phase(f"{problem.name}: the fastest walk of this cycle's path (common time scaling)", progress)
-    fastest = fastest_cycle(problem, ex, ev)
+    fastest = fastest_cycle(problem, ex, ev, floor)
     endur = None
     if endurance_study and problem.endurance is not None:
-        phase(f"{problem.name}: the strongest head current (bisection)", progress)
-        endur = endurance(problem, ex_of, sol, samples, progress)
+        phase(f"{problem.name}: the strongest head current each gait walks in (bisection)", progress)
+        gaits = {"optimised": (ev, floor)}
+        if base is not None:
+            gaits["baseline"] = (base, np.where(base.stance, 1.0, 0.0))
+        endur = endurance(problem, ex_of, gaits, progress)
     run = GaitRun(problem, sol, ev, ver, base, endur, fastest)
     if folder is not None:
         with folder as out, Drawing() as draw:
@@ -515,10 +486,10 @@ def write_gait_summary(runs: list[GaitRun], out: Path, command: str, failed: Seq
                   f"{b['cost_of_transport_J_m']:.4g} J/m ({save:.0%} less), peak torque {o['peak_torque_ratio']:.2f} "
                   f"vs {b['peak_torque_ratio']:.2f} of the limits, "
                   f"friction usage {o['peak_friction_usage']:.2f} vs {b['peak_friction_usage']:.2f}")
-        if run.endurance:
+        if run.endurance and "baseline_m_s" in run.endurance:
             e = run.endurance
-            md.append(f"  - strongest head current: {e['optimised_m_s']:.2f} m/s optimised ({e['optimised_limit']}) "
-                      f"vs {e['baseline_m_s']:.2f} m/s textbook ({e['baseline_limit']})")
+            md.append(f"  - strongest head current, each as planned: {e['optimised_m_s']:.2f} m/s optimised "
+                      f"({e['optimised_limit']}) vs {e['baseline_m_s']:.2f} m/s textbook ({e['baseline_limit']})")
     if failed:
         md += ["", "## Not in the table (this run)", "", *(f"- {m}" for m in failed)]
     write_text_atomic(out / "summary.csv", _csv_rows(head, rows))

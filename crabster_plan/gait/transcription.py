@@ -37,7 +37,6 @@ Symbols: ``P = N m + 1`` points, ``T`` period [s], ``r`` body origin [m, world],
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -49,18 +48,19 @@ from crabster_plan.gait.problem import GaitProblem
 from crabster_plan.gait.schedule import normal_force_floor, stance_table, touchdown_index
 from crabster_plan.io.errors import InputError
 from crabster_plan.model.actuators import actuator_arrays, electrical_power
-from crabster_plan.model.body import BodyModel, body_gap
+from crabster_plan.model.body import BodyModel, body_gap, body_point_indices
 from crabster_plan.model.floating import body_momentum_rate, body_motion
 from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import distinct_point_columns, leg_points_body
-from crabster_plan.model.robot import Leg, Robot
+from crabster_plan.model.robot import Leg, Robot, canonical_leg
 from crabster_plan.ocp.collocation import Scheme, make_scheme
 from crabster_plan.ocp.nlp import (
     BIG,
     CollocationNLP,
     CompositeStage,
     Horizon,
+    ParameterSlots,
     Part,
     PointRows,
     PointStage,
@@ -82,12 +82,6 @@ COT_REF = 1000.0  # [J/m] scale of the cost-of-transport term (P_REF at 0.1 m/s)
 # quadrature between the points, and it makes the distribution of the foot forces among the stance feet unique at
 # every point (otherwise it may jump from point to point, and the torques with it)
 REGULARIZATION = 1e-3
-
-
-def canonical_leg(leg: Leg) -> Leg:
-    """The leg with its base at the body origin, unrotated: its 'body frame' is the leg base frame."""
-    return dataclasses.replace(leg, name=f"{leg.name}_canonical", base_xyz=(0.0, 0.0, 0.0),
-                               base_rotation=((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)))
 
 
 def leg_block(n: int) -> dict[str, slice]:
@@ -138,27 +132,6 @@ LEG_PAR = ("R", 9), ("p", 3), ("current", 3), ("gravity", 3), ("eps", 1), ("mu",
     ("w_effort", 1)
 BODY_PAR = ("current", 3), ("gravity", 3), ("eps", 1), ("W_s", 1), ("pose_s", 18), ("aux_s", NA), ("w_drag", 1), \
     ("d_min", 1)
-
-
-class _Slots:
-    """Named slices of a parameter vector."""
-
-    def __init__(self, spec) -> None:
-        self.slots, o = {}, 0
-        for k, n in spec:
-            self.slots[k] = (o, n)
-            o += n
-        self.size = o
-
-    def get(self, par, name: str):
-        o, n = self.slots[name]
-        return par[o:o + n]
-
-    def pack(self, values: dict) -> np.ndarray:
-        out = np.zeros(self.size)
-        for k, (o, n) in self.slots.items():
-            out[o:o + n] = np.ravel(values[k])
-        return out
 
 
 def _body_vars(w, s):
@@ -222,7 +195,7 @@ def leg_part_function(robot: Robot, leg: Leg, quadrature: Quadrature, body_clear
     """
     n = leg.dof
     model = LegModel(robot, canonical_leg(leg), quadrature)
-    S = _Slots(LEG_PAR)
+    S = ParameterSlots(LEG_PAR)
     blk = leg_block(n)
     nb = len(LEG_BODY_INDEX)
     nwl = nb + blk["W"].stop
@@ -277,7 +250,7 @@ def leg_part_function(robot: Robot, leg: Leg, quadrature: Quadrature, body_clear
     heights = pts_w[2, :].T
     gaps = ca.SX(0, 1)
     if body_clearance is not None:
-        idx = _body_point_indices(leg)
+        idx = body_point_indices(leg)
         gaps = body_gap(ca.repmat(pl, 1, len(idx)) + ca.mtimes(Rl, pts_l[:, idx]), robot.body, body_clearance)
     tau_ratio = tau * tref
     # the torque-speed envelope |tau| / stall + |qd| / no_load <= 1 (MODEL.md §9) as the two rows
@@ -315,26 +288,12 @@ def _foot_columns(model: LegModel) -> list[int]:
     return sorted(cols or ())
 
 
-def _body_point_indices(leg: Leg) -> list[int]:
-    """Columns of ``leg_points_body(..., "all")`` that must keep out of the body: frame origins and segment ends
-    from the second link on (the first link, the coxa, is mounted on the body)."""
-    n = leg.dof
-    idx = list(range(1, n))
-    col = n
-    for j, joint in enumerate(leg.joints, start=1):
-        for _seg in joint.segments:
-            if j >= 2:
-                idx += [col, col + 1]
-            col += 2
-    return idx
-
-
 def body_part_function(robot: Robot, n_legs: int, pairs: list[tuple[int, int]]) -> ca.Function:
     """The body part ``(w_b, par) -> y, l, c``: ``w_b = [body (18); body frame (24); per leg: p (3), W (6)]``
     scaled, ``y = [Newton-Euler residual (6) / W_s; the body-frame variables' definitions (24,
     :func:`body_frame_quantities`); (|p_i - p_j|^2 - d^2) / d^2 per neighbouring pair]``, ``l`` the body's drag
     power term, ``c = [P_body]`` [W] the power the water takes from the body's motion through it."""
-    S = _Slots(BODY_PAR)
+    S = ParameterSlots(BODY_PAR)
     w, par = ca.SX.sym("w", NBA + 9 * n_legs), ca.SX.sym("par", S.size)
     pose, rate, acc = _body_vars(w, S.get(par, "pose_s"))
     W_s = S.get(par, "W_s")
@@ -502,7 +461,7 @@ class GaitTranscription:
             blk = leg_block(leg.dof)
             idx = list(LEG_BODY_INDEX) + list(range(o, o + blk["W"].stop))
             Rl, pl = np.array(leg.base_rotation, float), np.array(leg.base_xyz, float)
-            par = _Slots(LEG_PAR).pack({**common, "R": Rl.ravel(order="F"), "p": pl})
+            par = ParameterSlots(LEG_PAR).pack({**common, "R": Rl.ravel(order="F"), "p": pl})
             parts.append(Part(st, tuple(idx), tuple(par)))
             self.leg_rows[leg.name] = rows
             self.row_offsets[leg.name] = oy
@@ -511,7 +470,7 @@ class GaitTranscription:
         bidx = list(range(NBA))
         for leg in p.legs:
             bidx += list(range(lay.leg(leg.name, "p").start, lay.leg(leg.name, "W").stop))
-        bpar = _Slots(BODY_PAR).pack(common)
+        bpar = ParameterSlots(BODY_PAR).pack(common)
         parts.append(Part(PointStage(bfn, f"the gait NLP's body part for {p.robot.name}"), tuple(bidx), tuple(bpar)))
         self.row_offsets["body"] = oy
         self.stage = CompositeStage(lay.nw, parts, name=f"gait_{_tag(p.robot)}")

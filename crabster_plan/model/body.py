@@ -102,3 +102,18 @@ def box_depth(points, body: Body, margin: float = 0.0) -> np.ndarray:
     |p_i|)``, positive inside, the exact (non-smooth) test that :func:`body_gap` is conservative for."""
     h = (0.5 * np.asarray(body.size, float) + margin).reshape(3, 1)
     return np.min(h - np.abs(np.asarray(points, float)), axis=0)
+
+
+def body_point_indices(leg) -> list[int]:
+    """Columns of :func:`~crabster_plan.model.points.leg_points_body` ``(..., "all")`` that must keep out of the
+    body: every frame origin and segment end from the second link on (the first link, the coxa, is mounted on
+    the body)."""
+    n = leg.dof
+    idx = list(range(1, n))  # frame origins 2..n (column 0 is frame 1, the coxa's end)
+    col = n
+    for j, joint in enumerate(leg.joints, start=1):
+        for _seg in joint.segments:
+            if j >= 2:
+                idx += [col, col + 1]
+            col += 2
+    return idx

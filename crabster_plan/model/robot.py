@@ -31,6 +31,7 @@ which is how the whole CR6000 reuses its leg files.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -329,6 +330,13 @@ class Robot:
 # --------------------------------------------------------------------------------------------------------
 # parsing
 # --------------------------------------------------------------------------------------------------------
+
+def canonical_leg(leg: Leg) -> Leg:
+    """The leg with its base at the body origin, unrotated: its 'body frame' is its base frame. Legs of one leg
+    file then share one model graph, with their base poses applied around it (the NLPs' leg functions)."""
+    return dataclasses.replace(leg, name=f"{leg.name}_canonical", base_xyz=(0.0, 0.0, 0.0),
+                               base_rotation=((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)))
+
 
 def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """``Rz(yaw) Ry(pitch) Rx(roll)`` [rad]: fixed-axis x-y-z roll-pitch-yaw."""

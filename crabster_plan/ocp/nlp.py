@@ -210,6 +210,31 @@ class CompositeStage:
         return fg, fj, fc, fh
 
 
+class ParameterSlots:
+    """Named slices of a stage's numeric parameter vector: :meth:`add` them in order (or give ``spec``, pairs of
+    name and length), :meth:`get` a slice of a symbolic vector, :meth:`pack` the numbers."""
+
+    def __init__(self, spec=()) -> None:
+        self.slots: dict[str, tuple[int, int]] = {}
+        self.size = 0
+        for name, n in spec:
+            self.add(name, n)
+
+    def add(self, name: str, n: int) -> None:
+        self.slots[name] = (self.size, n)
+        self.size += n
+
+    def get(self, par, name: str):
+        o, n = self.slots[name]
+        return par[o:o + n]
+
+    def pack(self, values: dict) -> np.ndarray:
+        out = np.zeros(self.size)
+        for k, (o, n) in self.slots.items():
+            out[o:o + n] = np.ravel(values[k])
+        return out
+
+
 # ---- horizon and variables ----------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Horizon:

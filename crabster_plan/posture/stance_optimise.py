@@ -38,6 +38,7 @@ import numpy as np
 
 from crabster_plan.model.constants import DEG
 from crabster_plan.model.environment import current_vector
+from crabster_plan.ocp.search import largest_admissible
 from crabster_plan.posture.stance import (
     Stance,
     StanceConditions,
@@ -496,21 +497,7 @@ def endurance(model: StanceModel, direction_deg: float, nominal: Stance, *, cond
     def cond(v: float) -> StanceConditions:
         return replace(base, current=tuple(current_vector(v, direction_deg)))
 
-    lo, hi = 0.0, max_speed
-    ok, why = _nominal_holds(model, nominal, cond(hi))
-    limit = ""
-    if ok:
-        lo = hi
-    else:
-        limit = why
-        while hi - lo > tolerance:
-            mid = 0.5 * (lo + hi)
-            ok, why = _nominal_holds(model, nominal, cond(mid))
-            if ok:
-                lo = mid
-            else:
-                hi, limit = mid, why
-    v_nom = lo
+    v_nom, limit = largest_admissible(lambda v: _nominal_holds(model, nominal, cond(v)), 0.0, max_speed, tolerance)
 
     solves = 0
     best, seeds = None, None

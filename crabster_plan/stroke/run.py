@@ -52,7 +52,7 @@ from crabster_plan.io.errors import CrabsterError, InputError, RetimeError, Solv
 from crabster_plan.io.frames import ANIMATION_FILES, Frames
 from crabster_plan.io.schema import read_record
 from crabster_plan.model.actuators import electrical_power
-from crabster_plan.model.body import BodyModel, box_depth
+from crabster_plan.model.body import BodyModel, body_point_indices, box_depth
 from crabster_plan.model.compiled import version_info
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.kinematics import forward_kinematics, link_twists
@@ -78,7 +78,6 @@ from crabster_plan.stroke.transcription import (
     StrokeTranscription,
     base_pose,
     body_flow,
-    body_point_indices,
     surge_mass,
 )
 

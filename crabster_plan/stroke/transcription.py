@@ -45,7 +45,6 @@ Symbols: ``P = N m + 1`` points, ``omega`` quadrature weights (sum 1), ``T`` per
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -54,10 +53,10 @@ import casadi as ca
 import numpy as np
 
 from crabster_plan.model.actuators import electrical_power
-from crabster_plan.model.body import BodyModel, body_gap
+from crabster_plan.model.body import BodyModel, body_gap, body_point_indices
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import leg_points_body
-from crabster_plan.model.robot import Leg
+from crabster_plan.model.robot import Leg, canonical_leg
 from crabster_plan.ocp import objectives
 from crabster_plan.ocp.collocation import Scheme, make_scheme
 from crabster_plan.ocp.nlp import (
@@ -65,6 +64,7 @@ from crabster_plan.ocp.nlp import (
     CollocationNLP,
     Horizon,
     MeanRows,
+    ParameterSlots,
     PointRows,
     PointStage,
     Rows,
@@ -79,12 +79,6 @@ from crabster_plan.stroke.problem import StrokeProblem
 # The objective terms a stroke's stage offers (ocp.objectives), weights named w_<term> in its parameters
 STAGE_TERMS = ("thrust", "electrical_power", "acceleration")
 REGULARIZATION = 1e-3  # weight of <|qdd / a_s|^2>: stops joints that the objective barely sees from chattering
-
-
-def canonical_leg(leg: Leg) -> Leg:
-    """The leg with its base at the body origin, unrotated: its 'body frame' is the leg base frame."""
-    return dataclasses.replace(leg, name=f"{leg.name}_canonical", base_xyz=(0.0, 0.0, 0.0),
-                               base_rotation=((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)))
 
 
 class StrokeModels:
@@ -127,28 +121,6 @@ def surge_mass(problem: StrokeProblem) -> float:
     return float(body.mass + body.added_mass[0] + legs)
 
 
-class _Par:
-    """Named slices of the per-point parameter vector."""
-
-    def __init__(self) -> None:
-        self.slots: dict[str, tuple[int, int]] = {}
-        self.size = 0
-
-    def add(self, name: str, n: int) -> None:
-        self.slots[name] = (self.size, n)
-        self.size += n
-
-    def get(self, par, name: str):
-        o, n = self.slots[name]
-        return par[o:o + n]
-
-    def pack(self, values: dict) -> np.ndarray:
-        out = np.zeros(self.size)
-        for k, (o, n) in self.slots.items():
-            out[o:o + n] = np.ravel(values[k])
-        return out
-
-
 @dataclass(frozen=True)
 class Layout:
     """Where each leg's and the body's scaled variables sit in a point's block ``w``."""
@@ -170,7 +142,7 @@ def layout(problem: StrokeProblem) -> Layout:
     return Layout(off, dofs, surge, o)
 
 
-def point_functions(problem: StrokeProblem, models: StrokeModels) -> tuple[ca.Function, ca.Function, _Par]:
+def point_functions(problem: StrokeProblem, models: StrokeModels) -> tuple[ca.Function, ca.Function, ParameterSlots]:
     """Per-point functions in scaled variables.
 
     ``stage(w, par) -> y, l, c``: ``y = [tau / tau_ref (all legs); z of the leg points [m, body]; near-bed
@@ -180,7 +152,7 @@ def point_functions(problem: StrokeProblem, models: StrokeModels) -> tuple[ca.Fu
     """
     p = problem
     lay = layout(p)
-    par = _Par()
+    par = ParameterSlots()
     for k, n in (("current", 3), ("gravity", 3), ("eps", 1), ("speed", 1), ("m_eff", 1), ("u_s", 1),
                  ("ud_s", 1), *((f"w_{t}", 1) for t in STAGE_TERMS), ("direction", 3), ("seabed_z", 1),
                  ("band", 1), ("vmax", 1)):
@@ -251,20 +223,6 @@ def point_functions(problem: StrokeProblem, models: StrokeModels) -> tuple[ca.Fu
     report = ca.Function("stroke_report", [w, P], [ca.horzcat(*Fs), ca.horzcat(*Ms), ca.vertcat(*taus)],
                          ["w", "par"], ["force", "moment", "tau_ratio"])
     return stage, report, par
-
-
-def body_point_indices(leg: Leg) -> list[int]:
-    """Columns of ``leg_points_body(..., "all")`` that must keep out of the body: every frame origin and
-    segment end from the second link on (the first link, the coxa, is mounted on the body)."""
-    n = leg.dof
-    idx = list(range(1, n))  # frame origins 2..n (column 0 is frame 1, the coxa's end)
-    col = n
-    for j, joint in enumerate(leg.joints, start=1):
-        for _seg in joint.segments:
-            if j >= 2:
-                idx += [col, col + 1]
-            col += 2
-    return idx
 
 
 def _body_gaps(model: LegModel, R, pb, q, body, margin: float):

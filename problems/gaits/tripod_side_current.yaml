@@ -23,4 +23,4 @@ constraints:
 bounds: {torque_margin: 0.9}
 objective: {cost_of_transport: 1.0, effort: 0.1}
 baseline: true
-transcription: {scheme: hermite_simpson, intervals: 24}
+transcription: {scheme: hermite_simpson, intervals: 16}

@@ -23,5 +23,5 @@ constraints:
 bounds: {torque_margin: 0.9}
 objective: {cost_of_transport: 1.0, effort: 0.1}
 baseline: true
-# 24 intervals, a multiple of 6: each of the six swings starts and ends on an interval boundary
-transcription: {scheme: hermite_simpson, intervals: 24}
+# 18 intervals, a multiple of 6: each of the six swings starts and ends on an interval boundary
+transcription: {scheme: hermite_simpson, intervals: 18}

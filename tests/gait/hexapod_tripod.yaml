@@ -1,5 +1,5 @@
 # A small gait for the end-to-end tests: the test hexapod's tripod at 0.1 m/s into a 0.3 m/s head current on
-# 8 intervals (one leg file: one compiled leg library).
+# 12 intervals (one leg file: one compiled leg library).
 kind: gait
 name: hexapod_tripod
 robot: hexapod.yaml
@@ -12,4 +12,4 @@ constraints:
   swing: {clearance_m: 0.15}
 objective: {cost_of_transport: 1.0, effort: 0.1}
 baseline: true
-transcription: {scheme: hermite_simpson, intervals: 8}
+transcription: {scheme: hermite_simpson, intervals: 12}

@@ -44,8 +44,8 @@ def test_the_shipped_head_current_tripod_reads_as_stated():
     assert (p.leg_clearance, p.body_clearance, p.foot_distance) == (0.02, None, 0.3)
     assert (p.torque_margin, p.speed_margin) == (0.9, 1.0)
     assert p.objective == {"cost_of_transport": 1.0, "effort": 0.1}
-    assert p.baseline and p.endurance == (1.0, 0.05)
-    assert (p.scheme, p.intervals) == ("hermite_simpson", 24)
+    assert p.baseline and p.endurance == (1.0, 0.02)
+    assert (p.scheme, p.intervals) == ("hermite_simpson", 16)
     # the joint bounds are the robot file's, per walking leg (degrees in the file, radians here)
     fl = p.robot.leg("forward_left")
     assert set(p.q_bounds) == set(SIX) and len(p.q_bounds["forward_left"][0]) == fl.dof == 6
@@ -54,9 +54,9 @@ def test_the_shipped_head_current_tripod_reads_as_stated():
 
 
 @pytest.mark.parametrize(("name", "pattern", "intervals", "current", "endurance"), [
-    ("tripod_side_current", "tripod", 24, (0.0, -0.3, 0.0), None),  # from the left (+y): flows towards -y
-    ("wave_head_current", "wave", 24, (-0.3, 0.0, 0.0), (1.0, 0.05)),
-    ("wave_side_current", "wave", 24, (0.0, -0.3, 0.0), None),
+    ("tripod_side_current", "tripod", 16, (0.0, -0.3, 0.0), None),  # from the left (+y): flows towards -y
+    ("wave_head_current", "wave", 18, (-0.3, 0.0, 0.0), (1.0, 0.02)),
+    ("wave_side_current", "wave", 18, (0.0, -0.3, 0.0), None),
 ])
 def test_the_other_shipped_gaits(name, pattern, intervals, current, endurance):
     p = load_gait_problem(GAITS / f"{name}.yaml")
@@ -218,7 +218,7 @@ def test_validate_summarises_a_gait_and_rejects_a_bad_one_in_one_line(tmp_path, 
     out = capsys.readouterr().out.strip()
     assert out == describe_gait(load_gait_problem(good))
     assert out.startswith(f"{good}: ok: tripod_side_current: robot cr6000, 6 walking legs")
-    assert "tripod pattern" in out and "current 0.3 m/s from 90 deg" in out and "24 intervals" in out
+    assert "tripod pattern" in out and "current 0.3 m/s from 90 deg" in out and "16 intervals" in out
     bad = write(tmp_path, base(motion={"speed_m_s": 0.1, "stride_m": 0.6}), "bad.yaml")
     run = subprocess.run([sys.executable, "-m", "crabster_plan", "validate", str(bad)], capture_output=True,
                          text=True, cwd=ROOT)

@@ -26,6 +26,7 @@ from crabster_plan import LegModel, load_robot
 from crabster_plan.cli import main
 from crabster_plan.io.errors import InputError
 from crabster_plan.model.kinematics import forward_kinematics
+from crabster_plan.model.robot import canonical_leg
 from crabster_plan.stroke.problem import load_stroke_problem
 from crabster_plan.stroke.run import (
     ExactModels,
@@ -40,7 +41,7 @@ from crabster_plan.stroke.run import (
     surge_rate,
     verify_stroke,
 )
-from crabster_plan.stroke.transcription import StrokeTranscription, canonical_leg, surge_mass
+from crabster_plan.stroke.transcription import StrokeTranscription, surge_mass
 
 ROOT = Path(__file__).resolve().parents[2]
 PROBLEMS = ROOT / "problems"
@@ -277,8 +278,7 @@ def test_surge_integration_in_one_native_call_equals_the_loop_over_instants(four
 def test_legs_keep_out_of_the_body(four_run):
     """The shipped free-swimming stroke keeps every leg point from the femur on 5 cm outside the body's box: the
     NLP's smooth norm is checked here with the exact box test on the exported interpolant's fine grid."""
-    from crabster_plan.model.body import box_depth
-    from crabster_plan.stroke.transcription import body_point_indices
+    from crabster_plan.model.body import body_point_indices, box_depth
 
     p, sol, ex, ev = four_run
     assert p.body_clearance == 0.05
