@@ -33,7 +33,7 @@ from crabster_plan.gait.transcription import GaitSolution, GaitTranscription, we
 from crabster_plan.gait.verify import GaitVerification, verify_gait
 from crabster_plan.io.atomic import OutputFolder, phase, write_text_atomic
 from crabster_plan.io.drawing import Drawing
-from crabster_plan.io.errors import CrabsterError, InputError, VerificationError
+from crabster_plan.io.errors import CrabsterError, InputError, SolveError, VerificationError
 from crabster_plan.io.frames import ANIMATION_FILES
 from crabster_plan.model.compiled import version_info
 from crabster_plan.model.environment import current_from
@@ -150,16 +150,19 @@ def with_head_current(problem: GaitProblem, speed: float) -> GaitProblem:
     return replace(problem, environment=env)
 
 
-def _holds(ev: GaitEvaluation, problem: GaitProblem) -> tuple[bool, str]:
-    """A gait walks in its current when no foot slides, no joint saturates and it does not tip over."""
+def _holds(ev: GaitEvaluation, problem: GaitProblem, floor: np.ndarray) -> tuple[bool, str]:
+    """A gait walks in its current when no foot slides or lets go (a loaded foot, ``floor`` > 0, keeps a positive
+    normal force), no joint saturates and it does not tip over."""
     use = float(np.max(np.where(ev.stance, ev.friction_usage, 0.0)))
     tq = max(float(np.max(v)) for v in ev.torque_ratio.values())
     env = max(float(np.max(v)) for v in ev.envelope_ratio.values())
-    if use > 1.0:
-        return False, f"a foot slides (friction usage {use:.2f})"
-    if tq > 1.0 or env > 1.0:
+    tol = problem.limit_tol  # as the verification: an optimised gait uses its friction budget to the bound
+    if use > 1.0 + tol:
+        return False, f"a foot slides (friction usage {use:.3f})"
+    if tq > 1.0 + tol or env > 1.0 + tol:
         return False, f"a joint saturates (torque {tq:.2f}, envelope {env:.2f} of the limits)"
-    if np.min(ev.normal_force[ev.stance]) <= 0:
+    loaded = ev.stance & (floor > 0)
+    if np.any(ev.normal_force[loaded] <= 0):
         return False, "a stance foot lifts off"
     if np.nanmin(ev.tipover_margin) < 0:
         return False, "it tips over"
@@ -181,26 +184,54 @@ def rebalanced(problem: GaitProblem, ex: ExactGait, ev: GaitEvaluation, floor: n
     return ex.evaluate(t, body, ev.q, qd, qdd, f, ev.stance, ev.stride)
 
 
-def endurance(problem: GaitProblem, ex_of, gaits: dict[str, tuple[GaitEvaluation, np.ndarray]],
-              progress: bool = True) -> dict:
-    """The strongest current from ahead [m/s] that each gait of ``gaits`` (name -> its evaluation and force
-    floor) walks in as planned, by bisection up to ``problem.endurance``'s speed and tolerance: the same motion,
-    its foot forces re-balanced admissibly in each trial current (:func:`rebalanced`), until a foot slides or
-    lifts, a joint saturates or the robot tips over (:func:`_holds`)."""
-    vmax, tol = problem.endurance
-    out = {"tolerance_m_s": tol}
-    for name, (ev, floor) in gaits.items():
-        def holds(v: float, ev=ev, floor=floor):
-            pv = with_head_current(problem, v)
-            return _holds(rebalanced(pv, ex_of(pv), ev, floor), pv)
+ENDURANCE_MAX_ITER = 150  # IPOPT iterations per trial current of the optimised gait's bisection
 
-        def step(v: float, ok: bool, msg: str, name=name) -> None:
+
+def endurance(problem: GaitProblem, ex_of, sol: GaitSolution, base: GaitEvaluation | None,
+              progress: bool = True) -> dict:
+    """The strongest current from ahead [m/s] each gait walks in, by bisection up to ``problem.endurance``'s
+    speed and tolerance, until a foot slides or lets go, a joint saturates or the robot tips over:
+
+    - the optimised gait is re-planned at each trial current (warm-started from the last gait that held, at
+      most :data:`ENDURANCE_MAX_ITER` IPOPT iterations) and must pass the verification: the strongest current
+      the planner finds a gait for, from the problem's own current (where it was just verified) up;
+    - the textbook tripod is the same motion in each current, its foot forces re-balanced admissibly
+      (:func:`rebalanced`)."""
+    vmax, tol = problem.endurance
+    out: dict = {"tolerance_m_s": tol}
+
+    def step_of(name: str):
+        def step(v: float, ok: bool, msg: str) -> None:
             if progress:
                 print(f"  endurance ({name}): {v:.3f} m/s {'walks' if ok else 'fails: ' + msg}", file=sys.stderr,
                       flush=True)
+        return step
 
-        v, why = largest_admissible(holds, 0.0, vmax, tol, step)
-        out[f"{name}_m_s"], out[f"{name}_limit"] = v, why or f"holds up to the study's {vmax:g} m/s"
+    warm = {"sol": sol}
+
+    def opt_holds(v: float):
+        pv = replace(with_head_current(problem, v), ipopt={**problem.ipopt, "max_iter": ENDURANCE_MAX_ITER})
+        try:
+            s, _ev, ver = solve_gait(pv, ex_of(pv), warm=warm["sol"], progress=False)
+        except SolveError as exc:
+            return False, f"no gait found ({exc.status})"
+        if not ver.passed:
+            return False, "; ".join(ver.reasons)
+        warm["sol"] = s
+        return True, ""
+
+    v0 = float(np.linalg.norm(problem.environment.current_world))
+    v, why = largest_admissible(opt_holds, v0, vmax, tol, step_of("optimised"))
+    out["optimised_m_s"], out["optimised_limit"] = v, why or f"holds up to the study's {vmax:g} m/s"
+    if base is not None:
+        floor = np.where(base.stance, 1.0, 0.0)
+
+        def base_holds(v: float):
+            pv = with_head_current(problem, v)
+            return _holds(rebalanced(pv, ex_of(pv), base, floor), pv, floor)
+
+        v, why = largest_admissible(base_holds, 0.0, vmax, tol, step_of("textbook tripod"))
+        out["baseline_m_s"], out["baseline_limit"] = v, why or f"holds up to the study's {vmax:g} m/s"
     return out
 
 
@@ -214,11 +245,11 @@ def fastest_cycle(problem: GaitProblem, ex: ExactGait, ev: GaitEvaluation, floor
 
     def holds(k: float) -> tuple[bool, str]:
         evk = rebalanced(problem, ex, ev, floor, k)
-        ok, why = _holds(evk, problem)
+        ok, why = _holds(evk, problem, floor)
         if ok:
             sp = max(float(np.max(np.abs(evk.qd[leg.name]) / problem.velocity_bounds[leg.name][:, None]))
                      for leg in problem.legs)
-            if sp > 1.0:
+            if sp > 1.0 + problem.limit_tol:
                 return False, f"a joint reaches its speed limit ({sp:.2f})"
         return ok, why
 
@@ -381,10 +412,7 @@ def run_gait(problem_path: str, out_dir: str | None, plots: bool = True, baselin
     endur = None
     if endurance_study and problem.endurance is not None:
         phase(f"{problem.name}: the strongest head current each gait walks in (bisection)", progress)
-        gaits = {"optimised": (ev, floor)}
-        if base is not None:
-            gaits["baseline"] = (base, np.where(base.stance, 1.0, 0.0))
-        endur = endurance(problem, ex_of, gaits, progress)
+        endur = endurance(problem, ex_of, sol, base, progress)
     run = GaitRun(problem, sol, ev, ver, base, endur, fastest)
     if folder is not None:
         with folder as out, Drawing() as draw:

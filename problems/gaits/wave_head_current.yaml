@@ -25,6 +25,6 @@ bounds: {torque_margin: 0.9}
 objective: {cost_of_transport: 1.0, effort: 0.1}
 baseline: true
 # the strongest current from ahead that the baseline and the optimised gait walk in (bisection)
-endurance: {max_speed_m_s: 1.0, tolerance_m_s: 0.02}
+endurance: {max_speed_m_s: 0.8, tolerance_m_s: 0.05}
 # 18 intervals, a multiple of 6: each of the six swings starts and ends on an interval boundary
 transcription: {scheme: hermite_simpson, intervals: 18}
