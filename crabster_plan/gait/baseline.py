@@ -6,7 +6,8 @@ heading so that the stance stroke is centred on it; a swing foot moves on a cycl
 next (zero speed and acceleration at lift-off and touchdown, apex ``clearance / 0.75`` so that the middle third
 of the swing clears ``clearance``); the joints follow by inverse kinematics (the posture nearest the previous
 one) and a periodic spline gives their rates; the foot forces are the least-squares distribution that balances
-the body (:meth:`~crabster_plan.gait.evaluate.ExactGait.balance_forces`).
+the body (:meth:`~crabster_plan.gait.evaluate.ExactGait.balance_forces`), moved into the friction cones where
+they leave them and the motion allows it (:meth:`~crabster_plan.gait.evaluate.ExactGait.admissible_forces`).
 """
 
 from __future__ import annotations

@@ -99,10 +99,14 @@ def baseline_phases(problem: GaitProblem):
 
 def evaluate_textbook(problem: GaitProblem, ex: ExactGait, phases, period: float, stride: float,
                       samples: int) -> GaitEvaluation:
-    """The textbook gait with ``phases`` through the exact model on ``samples`` points of a cycle."""
+    """The textbook gait with ``phases`` through the exact model on ``samples`` points of a cycle: foot forces by
+    least squares, corrected into the friction cones where that is possible."""
     t = np.linspace(0.0, period, samples)
     mo = textbook_motion(problem, list(phases), t, period, stride)
     f = ex.balance_forces(mo.body, mo.q, mo.qd, mo.qdd, mo.stance)
+    # the least-squares distribution, moved into the friction cones where it leaves them and they allow it: the
+    # textbook gait with the best forces its motion admits
+    f = ex.admissible_forces(mo.body, mo.q, mo.qd, mo.qdd, mo.stance, f, np.where(mo.stance, 1.0, 0.0))
     return ex.evaluate(t, mo.body, mo.q, mo.qd, mo.qdd, f, mo.stance, stride)
 
 
@@ -184,7 +188,7 @@ def rebalanced(problem: GaitProblem, ex: ExactGait, ev: GaitEvaluation, floor: n
     return ex.evaluate(t, body, ev.q, qd, qdd, f, ev.stance, ev.stride)
 
 
-ENDURANCE_MAX_ITER = 150  # IPOPT iterations per trial current of the optimised gait's bisection
+ENDURANCE_MAX_ITER = 100  # IPOPT iterations per trial current of the optimised gait's bisection
 
 
 def endurance(problem: GaitProblem, ex_of, sol: GaitSolution, base: GaitEvaluation | None,
