@@ -25,5 +25,5 @@ bounds: {torque_margin: 0.9}
 objective: {cost_of_transport: 1.0, effort: 0.1}
 baseline: true
 # the strongest current from ahead that the baseline and the optimised gait walk in (bisection)
-endurance: {max_speed_m_s: 0.8, tolerance_m_s: 0.05}
+endurance: {max_speed_m_s: 0.8, tolerance_m_s: 0.1}
 transcription: {scheme: hermite_simpson, intervals: 16}

@@ -17,14 +17,15 @@ body: {height_bounds_m: [0.6, 1.4], max_tilt_deg: 10, max_yaw_deg: 10}
 nominal: {height_m: 1.0, reach_m: 1.05}
 seabed: {friction: 0.5, min_normal_force_N: 20}
 constraints:
-  # the swing feet lift 0.15 m and touch down slowly, not to stir up the sediment
-  swing: {clearance_m: 0.15, near_bed_speed: {band_m: 0.1, max_normal_speed_m_s: 0.1}}
+  # a wave's swing is a sixth of the cycle (1 s): the feet leave and reach the bed's 5 cm band at 0.2 m/s
+  swing: {clearance_m: 0.1, near_bed_speed: {band_m: 0.05, max_normal_speed_m_s: 0.2}}
   leg_clearance_m: 0.02
   foot_distance_m: 0.3
 bounds: {torque_margin: 0.9}
 objective: {cost_of_transport: 1.0, effort: 0.1}
 baseline: true
 # the strongest current from ahead that the baseline and the optimised gait walk in (bisection)
-endurance: {max_speed_m_s: 0.8, tolerance_m_s: 0.05}
+endurance: {max_speed_m_s: 0.8, tolerance_m_s: 0.1}
 # 18 intervals, a multiple of 6: each of the six swings starts and ends on an interval boundary
 transcription: {scheme: hermite_simpson, intervals: 18}
+solver: {ipopt: {max_iter: 400}}  # a wave that does not converge in 400 iterations is reported, not waited for

@@ -44,7 +44,7 @@ def test_the_shipped_head_current_tripod_reads_as_stated():
     assert (p.leg_clearance, p.body_clearance, p.foot_distance) == (0.02, None, 0.3)
     assert (p.torque_margin, p.speed_margin) == (0.9, 1.0)
     assert p.objective == {"cost_of_transport": 1.0, "effort": 0.1}
-    assert p.baseline and p.endurance == (0.8, 0.05)
+    assert p.baseline and p.endurance == (0.8, 0.1)
     assert (p.scheme, p.intervals) == ("hermite_simpson", 16)
     # the joint bounds are the robot file's, per walking leg (degrees in the file, radians here)
     fl = p.robot.leg("forward_left")
@@ -55,7 +55,7 @@ def test_the_shipped_head_current_tripod_reads_as_stated():
 
 @pytest.mark.parametrize(("name", "pattern", "intervals", "current", "endurance"), [
     ("tripod_side_current", "tripod", 16, (0.0, -0.3, 0.0), None),  # from the left (+y): flows towards -y
-    ("wave_head_current", "wave", 18, (-0.3, 0.0, 0.0), (0.8, 0.05)),
+    ("wave_head_current", "wave", 18, (-0.3, 0.0, 0.0), (0.8, 0.1)),
     ("wave_side_current", "wave", 18, (0.0, -0.3, 0.0), None),
 ])
 def test_the_other_shipped_gaits(name, pattern, intervals, current, endurance):
