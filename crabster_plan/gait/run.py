@@ -376,7 +376,7 @@ def report_text(run: GaitRun) -> str:
                      f"{f['period_s']:.2f} s) before {f['limit']}")
     if run.endurance is not None:
         e = run.endurance
-        lines.append("  strongest head current, as planned: " + ", ".join(
+        lines.append("  strongest head current (optimised: re-planned; textbook: as it is): " + ", ".join(
             f"{label} {e[k + '_m_s']:.3f} m/s ({e[k + '_limit']})"
             for k, label in (("optimised", "optimised"), ("baseline", "textbook")) if k + "_m_s" in e))
     return "\n".join(lines)
@@ -479,8 +479,8 @@ def write_gait_summary(runs: list[GaitRun], out: Path, command: str, failed: Seq
             "strongest_head_current_m_s", "fastest_scale"]
     md = ["# Walking gaits in a current: optimised vs the textbook tripod", "",
           "Every figure from the exact model (recommended quadrature, exact speeds) on the fine grid of one cycle. "
-          "Textbook tripod: constant height and speed, feet on cycloids, least-squares foot forces, the same speed "
-          f"and period. Regenerate with `{command}`.", "",
+          "Textbook tripod: constant height and speed, feet on cycloids, least-squares foot forces (moved into the "
+          f"friction cones where its motion allows), the same speed and period. Regenerate with `{command}`.", "",
           "| problem | gait | verified | cost of transport [J/m] | mean electrical power [W] | peak torque / limit | "
           "peak friction usage | least tip-over margin [m] | strongest head current [m/s] | fastest (x) |",
           "|---|---|---|---|---|---|---|---|---|---|"]
@@ -520,7 +520,8 @@ def write_gait_summary(runs: list[GaitRun], out: Path, command: str, failed: Seq
                   f"friction usage {o['peak_friction_usage']:.2f} vs {b['peak_friction_usage']:.2f}")
         if run.endurance and "baseline_m_s" in run.endurance:
             e = run.endurance
-            md.append(f"  - strongest head current, each as planned: {e['optimised_m_s']:.2f} m/s optimised "
+            md.append(f"  - strongest head current (the optimised gait re-planned, the textbook one as it is): "
+                      f"{e['optimised_m_s']:.2f} m/s optimised "
                       f"({e['optimised_limit']}) vs {e['baseline_m_s']:.2f} m/s textbook ({e['baseline_limit']})")
     if failed:
         md += ["", "## Not in the table (this run)", "", *(f"- {m}" for m in failed)]
