@@ -49,7 +49,9 @@ from crabster_plan.gait.schedule import normal_force_floor, stance_table, touchd
 from crabster_plan.io.errors import InputError
 from crabster_plan.model.actuators import actuator_arrays, electrical_power
 from crabster_plan.model.body import BodyModel, body_gap, body_point_indices
+from crabster_plan.model.constants import G0
 from crabster_plan.model.floating import body_momentum_rate, body_motion
+from crabster_plan.model.floating import weight_in_water as robot_weight_in_water
 from crabster_plan.model.hydrodynamics import Quadrature
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import distinct_point_columns, leg_points_body
@@ -118,12 +120,9 @@ def layout(problem: GaitProblem) -> Layout:
 
 
 def weight_in_water(robot: Robot) -> float:
-    """[N] the whole robot's weight minus its buoyancy (the legs' does not depend on their posture)."""
-    g = np.array([0.0, 0.0, -9.80665])
-    F = np.asarray(BodyModel(robot).weight(g)[0]).ravel()
-    for leg in robot.legs:
-        F = F + np.asarray(LegModel(robot, leg).weight_wrench(np.zeros(leg.dof), g)[0]).ravel()
-    return float(-F[2])
+    """[N] the whole robot's weight minus its buoyancy, on level ground
+    (:func:`~crabster_plan.model.floating.weight_in_water`)."""
+    return float(-robot_weight_in_water(robot, (0.0, 0.0, -G0))[2])
 
 
 # ---- the parts of the stage ----------------------------------------------------------------------------------

@@ -27,7 +27,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from crabster_plan.model.robot import Body
+from crabster_plan.model.body import BodyModel
+from crabster_plan.model.leg_model import LegModel
+from crabster_plan.model.robot import Body, Robot
 
 
 def rotation(rpy):
@@ -92,3 +94,12 @@ def body_momentum_rate(body: Body, motion: dict):
     F = body.mass * a_c + ca.mtimes(ca.DM(np.diag(body.added_mass)), motion["a"])
     M = body.mass * ca.cross(c, a_c) + ca.mtimes(I, motion["alpha"]) + ca.cross(w, ca.mtimes(I, w))
     return F, M
+
+
+def weight_in_water(robot: Robot, gravity) -> np.ndarray:
+    """[N] gravity + buoyancy of the body and all the robot's legs, in the frame of ``gravity`` [m/s^2] (the
+    legs' net force does not depend on their posture)."""
+    F = np.asarray(BodyModel(robot).weight(gravity)[0]).ravel()
+    for leg in robot.legs:
+        F = F + np.asarray(LegModel(robot, leg).weight_wrench(np.zeros(leg.dof), gravity)[0]).ravel()
+    return F

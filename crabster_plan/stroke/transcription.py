@@ -54,6 +54,7 @@ import numpy as np
 
 from crabster_plan.model.actuators import electrical_power
 from crabster_plan.model.body import BodyModel, body_gap, body_point_indices
+from crabster_plan.model.floating import weight_in_water as robot_weight_in_water
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import leg_points_body
 from crabster_plan.model.robot import Leg, canonical_leg
@@ -554,9 +555,4 @@ def body_drag(problem: StrokeProblem, speed: float) -> float:
 def weight_in_water(problem: StrokeProblem) -> np.ndarray:
     """[N, body frame] gravity + buoyancy of the body and all the robot's legs (the legs' net force does not
     depend on their posture)."""
-    g = problem.environment.gravity
-    F = np.asarray(BodyModel(problem.robot).weight(g)[0]).ravel()
-    for leg in problem.robot.legs:
-        m = LegModel(problem.robot, leg)
-        F = F + np.asarray(m.weight_wrench(np.zeros(leg.dof), g)[0]).ravel()
-    return F
+    return robot_weight_in_water(problem.robot, problem.environment.gravity)
