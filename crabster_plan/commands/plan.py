@@ -197,25 +197,37 @@ def cmd_retime(args) -> int:
     return 0
 
 
+RECORDS = {"solution.json": "solve", "stroke.json": "stroke", "gait.json": "gait"}
+"""The record each output folder ``plot`` redraws holds, by the command that wrote it."""
+
+
+def _record_of(folder: Path) -> str | None:
+    return next((name for name in RECORDS if (folder / name).is_file()), None)
+
+
 def cmd_plot(args) -> int:
     """Redraw the figures of an output folder through the functions its command drew them with: every figure of a
-    solve folder (``solution.json``: :func:`~crabster_plan.plan.run.redraw_plan`) or a stroke folder
-    (``stroke.json``: :func:`~crabster_plan.stroke.run.redraw_stroke`); a folder of several strokes (stroke
-    subfolders) redraws each; a leg_postures folder (``searches.csv``, with ``--problem``) its best postures."""
+    solve folder (``solution.json``: :func:`~crabster_plan.plan.run.redraw_plan`), a stroke folder
+    (``stroke.json``: :func:`~crabster_plan.stroke.run.redraw_stroke`) or a gait folder (``gait.json``:
+    :func:`~crabster_plan.gait.run.redraw_gait`); a folder of several strokes or gaits (their subfolders) redraws
+    each; a leg_postures folder (``searches.csv``, with ``--problem``) its best postures."""
     folder = Path(args.folder)
     if (folder / "searches.csv").is_file() and not (folder / "solution.json").exists():
         return _plot_leg_postures(folder, args.problem)
-    subfolders = sorted(p for p in folder.iterdir() if (p / "stroke.json").is_file()) if folder.is_dir() else []
-    kind = ("solve" if (folder / "solution.json").exists() else "stroke" if (folder / "stroke.json").exists()
-            else "strokes" if subfolders else "solve")
-    record = "solution.json" if kind == "solve" else "stroke.json"
-    metas = {}
-    for sub in ([folder] if kind != "strokes" else subfolders):
-        metas[sub] = (sub / record, read_record(sub / record, "the solution.json of a crabster-plan solve or the "
-                                                "stroke.json of a crabster-plan stroke"))
-    if kind == "strokes" and args.problem:
-        raise InputError(None, "--problem", "expected no --problem for a folder of several strokes (each subfolder "
-                         "names its own)")
+    own = _record_of(folder)
+    subs = {folder: own} if own else {}
+    if not subs and folder.is_dir():
+        subs = {p: r for p in sorted(folder.iterdir()) if p.is_dir() and (r := _record_of(p)) in ("stroke.json",
+                                                                                                 "gait.json")}
+    if not subs:
+        raise InputError(str(folder), None, "expected an output folder of crabster-plan solve, stroke or gait (its "
+                         "solution.json, stroke.json or gait.json), or a folder of strokes or gaits (subfolders "
+                         "holding them); found none")
+    metas = {sub: (sub / record, read_record(sub / record, f"the {record} of a crabster-plan {RECORDS[record]}"))
+             for sub, record in subs.items()}
+    if folder not in subs and args.problem:
+        raise InputError(None, "--problem", "expected no --problem for a folder of several strokes or gaits (each "
+                         "subfolder names its own)")
     problems = {sub: find_problem_file(sub, meta, path, args.problem) for sub, (path, meta) in metas.items()}
     # the redraw is a transaction of its own: the folder's files linked into a temporary sibling, the figures
     # drawn there, then the folder replaced in one step (Ctrl-C or an error leaves it byte-identical)
@@ -228,14 +240,21 @@ def cmd_plot(args) -> int:
         written = []
         for sub, problem_file in problems.items():
             target = tmp / sub.relative_to(folder)
+            solver = metas[sub][1].get("solver")
+            intervals = solver.get("intervals") if isinstance(solver, dict) else None  # the grid it was solved on
+            kind = RECORDS[subs[sub]]
             if kind == "solve":
                 written += redraw_plan(load_problem(problem_file), sub, target)
-            else:
+            elif kind == "stroke":
                 from crabster_plan.stroke.problem import load_stroke_problem
                 from crabster_plan.stroke.run import redraw_stroke
 
-                intervals = metas[sub][1].get("solver", {}).get("intervals")
                 written += redraw_stroke(load_stroke_problem(problem_file, intervals=intervals), sub, target)
+            else:
+                from crabster_plan.gait.problem import load_gait_problem
+                from crabster_plan.gait.run import redraw_gait
+
+                written += redraw_gait(load_gait_problem(problem_file, intervals=intervals), sub, target)
     for p in written:
         print(f"wrote {folder / p.relative_to(tmp)}")
     return 0

@@ -18,6 +18,7 @@ import csv
 import io
 import math
 import sys
+import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -35,6 +36,7 @@ from crabster_plan.io.atomic import OutputFolder, phase, write_text_atomic
 from crabster_plan.io.drawing import Drawing
 from crabster_plan.io.errors import CrabsterError, InputError, SolveError, VerificationError
 from crabster_plan.io.frames import ANIMATION_FILES
+from crabster_plan.io.schema import read_record
 from crabster_plan.model.compiled import version_info
 from crabster_plan.model.environment import current_from
 from crabster_plan.model.leg_model import LegModel
@@ -343,6 +345,23 @@ def export_gait(problem: GaitProblem, sol: GaitSolution, ev: GaitEvaluation, ver
             ev.feet[:, i], ev.stance[i].astype(float)])))
 
 
+GAIT_DRAWINGS = ("curves", "postures", "animation")
+"""The groups of a gait's figures, each drawn by one call of :func:`_draw` (in a child process of its own)."""
+
+
+def draw_gait(draw: Drawing, out: Path, problem: GaitProblem, ev: GaitEvaluation, base: GaitEvaluation | None
+              ) -> list[Path]:
+    """Every figure of a gait into ``out`` (the figures of :data:`~crabster_plan.gait.plots.GAIT_FIGURES`, the
+    textbook tripod's curves where ``base`` is given, and ``animation.gif`` of one cycle), submitted to ``draw``
+    (they are written when it joins): the one drawing path of ``crabster-plan gait`` and of ``crabster-plan plot``.
+    Returns the paths they write."""
+    from crabster_plan.gait.plots import GAIT_FIGURES
+
+    for which in GAIT_DRAWINGS:
+        draw.submit(f"the gait's {which}", _draw, out, problem, ev, base, which)
+    return [*(out / f"{nm}.png" for nm in GAIT_FIGURES), out / "animation.gif"]
+
+
 def _draw(out: Path, problem: GaitProblem, ev: GaitEvaluation, base: GaitEvaluation | None, which: str) -> None:
     from crabster_plan.gait.frames import gait_frames, posture_frames
     from crabster_plan.gait.plots import GAIT_FIGURES, gait_figures
@@ -357,6 +376,77 @@ def _draw(out: Path, problem: GaitProblem, ev: GaitEvaluation, base: GaitEvaluat
     post = posture_frames(problem.robot, legs, ev, title=problem.name) if which == "postures" else None
     only = ("postures",) if which == "postures" else tuple(nm for nm in GAIT_FIGURES if nm != "postures")
     gait_figures(out, ev, base, title=problem.name, postures=post, joint_names=names, only=only)
+
+
+# ---- the figures again, from an output folder ------------------------------------------------------------------
+def load_exported_gait(problem: GaitProblem, folder: Path) -> tuple[dict, dict[str, np.ndarray]]:
+    """``gait.json`` and the fine-grid arrays of ``gait.npz`` (or ``gait_UNVERIFIED.npz``) a gait run of
+    ``problem`` exported into ``folder`` (:func:`export_gait`), checked against the problem's legs and joints; a
+    missing, corrupt or foreign one is an :class:`~crabster_plan.io.errors.InputError` naming the file."""
+    record = folder / "gait.json"
+    meta = read_record(record, f"the gait.json of a crabster-plan gait run of {problem.name}")
+    npz = next((folder / f"{s}.npz" for s in ("gait", "gait_UNVERIFIED") if (folder / f"{s}.npz").exists()),
+               folder / "gait.npz")
+    expected = f"expected the gait.npz of a crabster-plan gait run of {problem.name}"
+    names = [jn for leg in problem.legs for jn in problem.robot.joint_ids(leg.name)]
+    try:
+        with np.load(npz) as z:
+            arrays = {k: z[k] for k in ("t", "pose", "pose_rate", "pose_acc", "forces", "stance", "q", "qd", "qdd",
+                                        "tau", "joint_names")}
+    except (OSError, ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile) as exc:
+        # a run whose --format left out npz exported no arrays to redraw from
+        raise InputError(str(npz), None, f"{expected} ({exc})") from None
+    K, L = arrays["t"].shape[0] if arrays["t"].ndim == 1 else 0, len(problem.legs)
+    shapes = {"t": (K,), "pose": (6, K), "pose_rate": (6, K), "pose_acc": (6, K), "forces": (3, L, K),
+              "stance": (L, K), "q": (len(names), K), "qd": (len(names), K), "qdd": (len(names), K),
+              "tau": (len(names), K)}
+    bad = next((k for k, sh in shapes.items() if arrays[k].shape != sh), None)
+    if bad is not None or K < 2 or list(map(str, arrays["joint_names"])) != names:
+        what = f"{bad} of shape {shapes[bad]}" if bad is not None else \
+            f"the joints {', '.join(names)} on 2 samples or more"
+        raise InputError(str(npz), bad, f"{expected}: {what} (the legs {', '.join(problem.leg_names)} of "
+                         f"{problem.file})")
+    for key, what in (("stride_m", "stride [m]"), ("period_s", "period [s]")):
+        v = meta.get(key)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+            raise InputError(str(record), key, f"expected the gait's {what}, a positive number")
+    return meta, arrays
+
+
+def exported_evaluation(ex: ExactGait, meta: dict, arrays: dict[str, np.ndarray]) -> GaitEvaluation:
+    """The gait a run exported (:func:`load_exported_gait`) through the exact model of ``ex`` again:
+    ``gait.npz``'s fine grid (times [s], the body's pose, rates and accelerations, every joint's q, qd, qdd, the
+    admissible foot forces [N, world] and the contact states) and ``gait.json``'s stride [m] into
+    :meth:`~crabster_plan.gait.evaluate.ExactGait.evaluate`, as the run evaluated them: the torques, powers,
+    margins and clearances the figures draw and the export holds only in part (its ``tau`` is the same numbers)."""
+    rows, q, qd, qdd = 0, {}, {}, {}
+    for leg in ex.problem.legs:
+        sl = slice(rows, rows + leg.dof)
+        q[leg.name], qd[leg.name], qdd[leg.name] = arrays["q"][sl], arrays["qd"][sl], arrays["qdd"][sl]
+        rows += leg.dof
+    body = np.vstack([arrays["pose"], arrays["pose_rate"], arrays["pose_acc"]])
+    return ex.evaluate(arrays["t"], body, q, qd, qdd, arrays["forces"], arrays["stance"].astype(bool),
+                       float(meta["stride_m"]))
+
+
+def redraw_gait(problem: GaitProblem, folder: Path, out_dir: Path, progress: bool = True) -> list[Path]:
+    """Every figure a gait run drew into ``folder`` (:func:`draw_gait`), drawn again into ``out_dir`` by the same
+    function from the exported gait (:func:`load_exported_gait`, :func:`exported_evaluation`), with the textbook
+    tripod where the run had one (``gait.json`` ``baseline``). The tripod's motion and forces are not exported:
+    they follow from the run's period, stride and samples, evaluated again as the run did
+    (:func:`evaluate_textbook`). Returns the paths."""
+    meta, arrays = load_exported_gait(problem, folder)  # bad input found before any work
+    phase(f"{problem.name}: evaluating the exported gait with the exact model", progress)
+    ex = ExactGait(problem)
+    ev = exported_evaluation(ex, meta, arrays)
+    base = None
+    if "baseline" in meta:
+        phase(f"{problem.name}: evaluating the textbook tripod", progress)
+        base = evaluate_textbook(problem, ex, baseline_phases(problem), float(meta["period_s"]),
+                                 float(meta["stride_m"]), ev.t.size)
+    phase(f"{problem.name}: plotting", progress)
+    with Drawing() as draw:
+        return draw_gait(draw, out_dir, problem, ev, base)
 
 
 def report_text(run: GaitRun) -> str:
@@ -422,8 +512,7 @@ def run_gait(problem_path: str, out_dir: str | None, plots: bool = True, baselin
         with folder as out, Drawing() as draw:
             if plots:
                 phase(f"{problem.name}: plotting", progress)
-                for which in ("curves", "postures", "animation"):
-                    draw.submit(f"the gait's {which}", _draw, out, problem, ev, base, which)
+                draw_gait(draw, out, problem, ev, base)
             phase(f"{problem.name}: exporting", progress)
             export_gait(problem, sol, ev, ver, out, base, endur, formats, fastest)
     if progress:

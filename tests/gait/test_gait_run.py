@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import csv
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -89,3 +90,169 @@ def test_a_foreign_folder_is_not_replaced(tmp_path):
     r = _run("gait", PROBLEM, "-o", out, "--no-endurance", "--no-plots")
     assert r.returncode == 2 and "notes.txt" in r.stderr
     assert (out / "notes.txt").read_text() == "mine"
+
+
+# ---- plot: the figures of a gait folder again --------------------------------------------------------------------
+FIGURES = ("gait_diagram.png", "foot_forces.png", "body_pose.png", "torques.png", "postures.png", "tipover.png",
+           "animation.gif")
+
+
+def _copy(src: Path, dst: Path) -> Path:
+    shutil.copytree(src, dst)
+    return dst
+
+
+def _snapshot(folder: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def _leftovers(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.parent.iterdir() if p.name.startswith(f".{folder.name}."))
+
+
+def test_plot_redraws_the_gaits_figures_byte_for_byte(gait_folder, tmp_path):
+    """``plot DIR`` on a gait folder rewrites exactly the figures the gait command drew, through the same drawing
+    function from the exported gait (the textbook tripod evaluated again): the same bytes, each file new, every
+    other file untouched, the folder replaced in one step."""
+    src, _ = gait_folder
+    out = _copy(src, tmp_path / "hexapod")
+    before = _snapshot(out)
+    assert sorted(n for n in before if n.endswith((".png", ".gif"))) == sorted(FIGURES)
+    inodes = {n: (out / n).stat().st_ino for n in before}
+    r = _run("plot", out)
+    assert r.returncode == 0, r.stderr[-3000:]
+    wrote = sorted(Path(line.split(" ", 1)[1]).relative_to(out).as_posix() for line in r.stdout.splitlines()
+                   if line.startswith("wrote "))
+    assert wrote == sorted(FIGURES)
+    after = _snapshot(out)
+    assert after == before  # Agg and the GIF writer are deterministic: the same data draw the same bytes
+    assert all((out / n).stat().st_ino != inodes[n] for n in FIGURES)  # drawn anew
+    assert all((out / n).stat().st_ino == inodes[n] for n in before if n not in FIGURES)  # linked, not rewritten
+    assert _leftovers(out) == []
+
+
+def test_the_redraws_evaluation_is_the_exported_one(gait_folder):
+    """What the redraw computes from the exported record with the exact model equals what the run exported: the
+    joint torques, the feet (from the joints by the kinematics), the body's Newton-Euler residual and the key
+    figures of ``gait.json`` (the textbook tripod's curves, evaluated again from the run's period, stride and
+    samples, are checked by the byte-identical figures above)."""
+    from crabster_plan.gait.evaluate import ExactGait
+    from crabster_plan.gait.problem import load_gait_problem
+    from crabster_plan.gait.run import exported_evaluation, load_exported_gait, summary
+
+    out, _ = gait_folder
+    meta = json.loads((out / "gait.json").read_text())
+    problem = load_gait_problem(PROBLEM, intervals=meta["solver"]["intervals"])
+    record, arrays = load_exported_gait(problem, out)
+    assert record == meta
+    ev = exported_evaluation(ExactGait(problem), record, arrays)
+    with np.load(out / "gait.npz") as z:
+        tau = np.vstack([ev.tau[leg.name] for leg in problem.legs])
+        scale = np.abs(z["tau"]).max()
+        assert scale > 1.0
+        np.testing.assert_allclose(tau, z["tau"], rtol=0, atol=1e-9 * scale)
+        np.testing.assert_allclose(ev.feet, z["feet"], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(ev.body_residual, z["body_residual"], rtol=0, atol=1e-9 * scale)
+    got = summary(ev)
+    assert set(got) == set(meta["exact"])
+    for key, want in meta["exact"].items():
+        assert got[key] == pytest.approx(want, rel=1e-12, abs=1e-12), key
+
+
+def test_plot_redraws_each_gait_of_a_folder_of_gaits(gait_folder, tmp_path):
+    """A folder of several gaits (``DIR/<problem>/``, ``summary.md``, ``summary.csv``) redraws each subfolder;
+    a gait run without the baseline (``gait.json`` without ``baseline``, as ``--no-baseline`` writes) is drawn
+    without the textbook curves: the gait diagram (no baseline in it) the same bytes, the foot forces not."""
+    src, _ = gait_folder
+    top = tmp_path / "gaits"
+    sub = _copy(src, top / "hexapod_tripod")
+    (top / "summary.md").write_text("# Walking gaits\n")
+    (top / "summary.csv").write_text("problem\nhexapod_tripod\n")
+    meta = json.loads((sub / "gait.json").read_text())
+    del meta["baseline"], meta["saving"]
+    (sub / "gait.json").write_text(json.dumps(meta))
+    before = _snapshot(top)
+    r = _run("plot", top)
+    assert r.returncode == 0, r.stderr[-3000:]
+    wrote = sorted(Path(line.split(" ", 1)[1]).relative_to(top).as_posix() for line in r.stdout.splitlines()
+                   if line.startswith("wrote "))
+    assert wrote == sorted(f"hexapod_tripod/{n}" for n in FIGURES)
+    assert "textbook tripod" not in r.stderr
+    after = _snapshot(top)
+    assert set(after) == set(before)
+    assert all(after[n] == before[n] for n in before if not n.endswith((".png", ".gif")))
+    assert after["hexapod_tripod/gait_diagram.png"] == before["hexapod_tripod/gait_diagram.png"]
+    assert after["hexapod_tripod/foot_forces.png"] != before["hexapod_tripod/foot_forces.png"]
+    assert _leftovers(top) == []
+
+
+def test_ctrl_c_while_redrawing_a_gait_leaves_the_folder_byte_identical(gait_folder, tmp_path, capsys, monkeypatch):
+    import crabster_plan.gait.run as gait_run
+    from crabster_plan.cli import main
+
+    def interrupt(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    src, _ = gait_folder
+    out = _copy(src, tmp_path / "hexapod")
+    before = _snapshot(out)
+    monkeypatch.setattr(gait_run, "evaluate_textbook", interrupt)  # inside the transaction, the files linked
+    capsys.readouterr()
+    assert main(["plot", str(out)]) == 130
+    assert capsys.readouterr().err.strip().splitlines()[-1] == "crabster-plan: interrupted"
+    assert _snapshot(out) == before
+    assert _leftovers(out) == []
+
+
+def _no_record(folder: Path) -> tuple[str, ...]:
+    for name in ("gait.json", "gait.npz"):
+        (folder / name).unlink()
+    return str(folder), "expected an output folder", "gait.json"
+
+
+def _corrupt_record(folder: Path) -> tuple[str, ...]:
+    text = (folder / "gait.json").read_text()
+    (folder / "gait.json").write_text(text[: len(text) // 2])
+    return str(folder / "gait.json"), "expected the gait.json of a crabster-plan gait"
+
+
+def _missing_problem(folder: Path) -> tuple[str, ...]:
+    meta = json.loads((folder / "gait.json").read_text())
+    meta["problem_file"] = str(folder.parent / "gone.yaml")
+    (folder / "gait.json").write_text(json.dumps(meta))
+    return f"{folder / 'gait.json'}: problem_file", "gone.yaml is not found", "--problem"
+
+
+def _no_arrays(folder: Path) -> tuple[str, ...]:
+    (folder / "gait.npz").unlink()
+    return str(folder / "gait.npz"), "expected the gait.npz of a crabster-plan gait run of hexapod_tripod"
+
+
+def _corrupt_arrays(folder: Path) -> tuple[str, ...]:
+    (folder / "gait.npz").write_bytes(b"PK\x03\x04 not a zip")
+    return str(folder / "gait.npz"), "expected the gait.npz of a crabster-plan gait run of hexapod_tripod"
+
+
+def _other_legs(folder: Path) -> tuple[str, ...]:
+    with np.load(folder / "gait.npz") as z:
+        arrays = dict(z)
+    arrays["joint_names"] = arrays["joint_names"][::-1]
+    np.savez(folder / "gait.npz", **arrays)
+    return str(folder / "gait.npz"), "expected the gait.npz", "joints"
+
+
+@pytest.mark.parametrize("spoil", [_no_record, _corrupt_record, _missing_problem, _no_arrays, _corrupt_arrays,
+                                   _other_legs])
+def test_plot_of_a_bad_gait_folder_is_one_line_exit_2(gait_folder, tmp_path, capsys, spoil):
+    from crabster_plan.cli import main
+
+    src, _ = gait_folder
+    out = _copy(src, tmp_path / "hexapod")
+    named = spoil(out)
+    before = _snapshot(out)
+    capsys.readouterr()
+    assert main(["plot", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and all(s in err[0] for s in named), err
+    assert _snapshot(out) == before
+    assert _leftovers(out) == []
