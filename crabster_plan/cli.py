@@ -173,8 +173,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "(- for standard output) instead")
     sc.set_defaults(run="crabster_plan.commands.schema:cmd_schema")
 
-    pl = sub.add_parser("plot", help="redraw the figures of a solve output folder")
-    pl.add_argument("folder", help="output folder of crabster-plan solve")
+    pl = sub.add_parser("plot", help="redraw the figures of an output folder (solve, stroke, gait, postures)")
+    pl.add_argument("folder", help="output folder of crabster-plan solve, stroke or gait (or of several strokes or "
+                    "gaits), or a leg_postures folder")
     pl.add_argument("--problem", help="redraw with this problem file (default: the one the folder was solved from, "
                     "found from the folder and refused if it has changed)")
     pl.set_defaults(run="crabster_plan.commands.plan:cmd_plot")
