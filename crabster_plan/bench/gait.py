@@ -13,18 +13,22 @@ automatic (reference)    the same NLP and initial point with CasADi's own deriva
                          six legs' symbolic Hessians takes longer than the benchmark can wait), against the
                          compiled solve at 10 intervals
 scaling                  the compiled solve at 10, 20 and 40 intervals: time per iteration against intervals
-cold build               the transcription built in a fresh process with an empty ``CRABSTER_PLAN_CACHE``
-                         (gcc on the leg and body parts), the first run on a machine
+cold build               the 10-interval solve in a fresh process with an empty ``CRABSTER_PLAN_CACHE`` (gcc on
+                         the leg and body parts, whose code does not depend on the intervals): the first run on a
+                         machine, and its numbers against the warm solve's
+virtual machine          the test hexapod's tripod (6 intervals) solved warm and in a fresh process with
+                         ``CRABSTER_PLAN_NO_COMPILE=1`` (the CR6000's parts are too slow there for a benchmark)
 whole command            ``crabster-plan gait PROBLEM -o DIR --no-endurance`` as a process, warm cache
 =======================  =====================================================================================
 
-Timed solves take turns between compiled and automatic (a slow spell of the shared machine hits both alike);
-medians are reported.
+Solves that do not converge are timed and reported with IPOPT's status. Equal numbers are judged by a digest of
+every number of the solution (:func:`digest`), to the last bit.
 """
 
 from __future__ import annotations
 
-import math
+import hashlib
+import json
 import os
 import platform
 import statistics
@@ -43,6 +47,7 @@ from crabster_plan.gait.problem import load_gait_problem
 from crabster_plan.gait.run import initial_guess
 from crabster_plan.gait.transcription import GaitTranscription
 from crabster_plan.io.atomic import write_text_atomic
+from crabster_plan.io.errors import SolveError
 
 PROBLEM = "gaits/tripod_head_current.yaml"
 TARGET_S, MOONSHOT_S, COLD_TARGET_S = 20.0, 5.0, 60.0
@@ -64,18 +69,60 @@ def _solve(problem, ex, derivatives: str = "compiled"):
     return tr, sol
 
 
-def _cold_build(path: Path, intervals: int) -> float:
-    """Seconds to build the transcription in a fresh process with an empty compiled cache."""
-    code = ("import time, sys; t0 = time.perf_counter(); "
-            "from crabster_plan.gait.problem import load_gait_problem; "
-            "from crabster_plan.gait.transcription import GaitTranscription; "
-            f"GaitTranscription(load_gait_problem({str(path)!r}, intervals={intervals})); "
-            "print(time.perf_counter() - t0)")
+def _attempt(problem, ex, derivatives: str = "compiled") -> tuple[GaitTranscription, object, str]:
+    """A solve that may fail: (transcription, solution or last iterate, IPOPT's status)."""
+    tr = GaitTranscription(problem)
+    try:
+        sol = tr.solve(initial_guess(tr, ex), progress=False, derivatives=derivatives)
+        return tr, sol, sol.status
+    except SolveError as exc:
+        return tr, exc.solution, exc.status
+
+
+def digest(sol) -> str:
+    """The first 16 hex digits of the SHA-256 of a gait solution's numbers (the body's pose and rates, every
+    leg's ``q, qd, qdd``, the feet and forces, the period) as float64: equal digests, bit-identical gaits."""
+    parts = [sol.pose, sol.pose_rate, sol.pose_acc, sol.forces, sol.feet, np.array([sol.period, sol.objective])]
+    for leg in sorted(sol.q):
+        parts += [sol.q[leg], sol.qd[leg], sol.qdd[leg]]
+    h = hashlib.sha256()
+    for a in parts:
+        h.update(np.ascontiguousarray(a, dtype=np.float64).tobytes())
+    return h.hexdigest()[:16]
+
+
+_CHILD = """
+import json, sys, time
+t0 = time.perf_counter()
+from crabster_plan.bench.gait import digest
+from crabster_plan.gait.evaluate import ExactGait
+from crabster_plan.gait.problem import load_gait_problem
+from crabster_plan.gait.run import initial_guess
+from crabster_plan.gait.transcription import GaitTranscription
+p = load_gait_problem(sys.argv[1], intervals=int(sys.argv[2]))
+tr = GaitTranscription(p)
+build = time.perf_counter() - t0
+sol = tr.solve(initial_guess(tr, ExactGait(p)), progress=False)
+print(json.dumps({"build": build, "iterations": sol.iterations, "digest": digest(sol),
+                  "objective": sol.objective.hex()}))
+"""
+
+
+def _in_child(path: Path, intervals: int, cold: bool = False, vm: bool = False) -> dict:
+    """The solve of ``path`` at ``intervals`` in a fresh interpreter: with an empty compiled cache (``cold``,
+    gcc on every part: the first run on a machine) or in CasADi's virtual machine (``vm``, no compiled code);
+    its build time (imports included), iterations and :func:`digest`."""
     with tempfile.TemporaryDirectory(prefix="crabster-bench-gait-") as cache:
-        env = {**os.environ, "CRABSTER_PLAN_CACHE": cache}
-        t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-c", code], env=env, check=True, capture_output=True, text=True)
-        return time.perf_counter() - t0
+        env = {**os.environ}
+        if cold:
+            env["CRABSTER_PLAN_CACHE"] = cache
+        if vm:
+            env["CRABSTER_PLAN_NO_COMPILE"] = "1"
+        r = subprocess.run([sys.executable, "-c", _CHILD, str(path), str(intervals)], env=env,
+                           capture_output=True, text=True)
+    if r.returncode != 0:
+        return {"error": (r.stderr.strip().splitlines() or ["no output"])[-1]}
+    return json.loads(r.stdout.strip().splitlines()[-1])
 
 
 def _whole_command(path: Path) -> float:
@@ -91,66 +138,82 @@ def bench_gait(output_dir: Path, s) -> Path:
     """Run the benchmark with ``min(s.repeats, 3)`` timed solves at 40 intervals (1 with ``s.quick``)."""
     repeats = 1 if s.quick else max(1, min(s.repeats, 3))
     load0 = os.getloadavg()[0]
+    t_start = time.perf_counter()
     path = _problems() / PROBLEM
     problem = load_gait_problem(path, intervals=40)
     ex = ExactGait(problem)
-    _progress("warm-up (compiles into the disk cache if needed)")
-    _solve(problem, ex)
-    builds, solves, iters = [], [], None
+    _progress("warm-up build (compiles into the disk cache if needed)")
+    GaitTranscription(problem)
+    builds, solves, iters, status = [], [], None, ""
     for r in range(repeats):
-        _progress(f"timed compiled solve {r + 1}/{repeats}")
+        _progress(f"timed compiled solve at 40 intervals {r + 1}/{repeats}")
         t0 = time.perf_counter()
         tr = GaitTranscription(problem)
         builds.append(time.perf_counter() - t0)
-        sol = tr.solve(initial_guess(tr, ex), progress=False)
+        _tr, sol, status = _attempt(problem, ex)
         solves.append(sol.solve_time)
         iters = sol.iterations
     med = statistics.median(solves)
-    _progress("the same NLP with CasADi's own derivatives (10 intervals)")
+    _progress("the same NLP with compiled and with CasADi's own derivatives (10 intervals)")
     p10 = load_gait_problem(path, intervals=10)
     ex10 = ExactGait(p10)
-    _tr10, c10 = _solve(p10, ex10)
-    try:
-        _tr, auto = _solve(p10, ex10, "automatic")
-        auto_time, auto_iters, auto_status = auto.solve_time, auto.iterations, auto.status
-    except Exception as exc:  # noqa: BLE001 (the reference may fail to converge; report what it did)
-        sol_a = getattr(exc, "solution", None)
-        auto_time = sol_a.solve_time if sol_a is not None else float("nan")
-        auto_iters = sol_a.iterations if sol_a is not None else -1
-        auto_status = getattr(exc, "status", type(exc).__name__)
-    scaling = [(10, c10.iterations, c10.solve_time, c10.solve_time / max(c10.iterations, 1))]
+    _tr10, c10, c10_status = _attempt(p10, ex10)
+    _tra, auto, auto_status = _attempt(p10, ex10, "automatic")
+    scaling = [(10, c10.iterations, c10.solve_time, c10.solve_time / max(c10.iterations, 1), c10_status)]
     for n in SCALING[1:-1]:
         _progress(f"scaling: {n} intervals")
         pn = load_gait_problem(path, intervals=n)
-        _trn, sn = _solve(pn, ExactGait(pn))
-        scaling.append((n, sn.iterations, sn.solve_time, sn.solve_time / max(sn.iterations, 1)))
-    scaling.append((40, iters, med, med / max(iters or 1, 1)))
+        _trn, sn, st = _attempt(pn, ExactGait(pn))
+        scaling.append((n, sn.iterations, sn.solve_time, sn.solve_time / max(sn.iterations, 1), st))
+    scaling.append((40, iters, med, med / max(iters or 1, 1), status))
     exponent = float(np.polyfit(np.log([r[0] for r in scaling]), np.log([r[3] for r in scaling]), 1)[0])
-    _progress("cold build (empty compiled cache)")
-    cold = _cold_build(path, 40)
+    _progress("cold: the 10-interval solve in a fresh process with an empty compiled cache")
+    cold = _in_child(path, 10, cold=True)
+    _progress("the test hexapod's tripod (6 intervals): warm, and in CasADi's virtual machine")
+    hexapod = _problems().parent / "tests" / "gait" / "hexapod_tripod.yaml"
+    hp = load_gait_problem(hexapod, intervals=6)
+    _trh, hsol, hstatus = _attempt(hp, ExactGait(hp))
+    hvm = _in_child(hexapod, 6, vm=True)
     _progress("the whole command, warm")
     whole = _whole_command(path)
     load1 = os.getloadavg()[0]
+    cold_build = cold.get("build", float("nan"))
     lines = ["# Gait solver benchmark", "",
              f"Machine: {_cpu_name()}, {os.cpu_count()} cores, {platform.python_version()}; "
-             f"{datetime.now().strftime('%Y-%m-%d %H:%M')}; load average {load0:.2f} at start, {load1:.2f} at end. "
+             f"{datetime.now().strftime('%Y-%m-%d %H:%M')}; load average {load0:.2f} at start, {load1:.2f} at end; "
+             f"{time.perf_counter() - t_start:.0f} s in all. "
              f"`{PROBLEM}` at 40 intervals ({tr.x.shape[0]} variables, {tr.lbg.size} constraints); medians of "
-             f"{repeats} timed solves; method in `crabster_plan/bench/gait.py`. Regenerate with "
+             f"{repeats} timed solve(s); method in `crabster_plan/bench/gait.py`. Regenerate with "
              "`crabster-plan bench gait`.", ""]
     lines += _table(["what", "value", "target"], [
-        ["IPOPT solve, compiled derivatives (warm cache)", f"{med:.1f} s ({iters} iterations, "
-         f"{1e3 * med / max(iters or 1, 1):.0f} ms each; {min(solves):.1f}-{max(solves):.1f} s)",
+        ["IPOPT solve at 40 intervals, compiled derivatives (warm cache)",
+         f"{med:.1f} s ({iters} iterations, {status}; {1e3 * med / max(iters or 1, 1):.0f} ms each; "
+         f"{min(solves):.1f}-{max(solves):.1f} s)",
          f"< {TARGET_S:g} s: {_verdict(med < TARGET_S)} (moonshot {MOONSHOT_S:g} s: {_verdict(med < MOONSHOT_S)})"],
         ["10 intervals: compiled derivatives / CasADi's own derivatives",
-         f"{c10.solve_time:.1f} s ({c10.iterations} iterations) / {auto_time:.1f} s ({auto_iters} iterations, "
-         f"{auto_status})", f"{auto_time / c10.solve_time:.1f}x ours" if math.isfinite(auto_time) else "-"],
-        ["build, warm cache", f"{statistics.median(builds):.1f} s", ""],
-        ["build, empty cache (gcc)", f"{cold:.0f} s", f"< {COLD_TARGET_S:g} s: {_verdict(cold < COLD_TARGET_S)}"],
-        ["whole command `crabster-plan gait ... --no-endurance`, warm", f"{whole:.1f} s", ""]])
+         f"{c10.solve_time:.1f} s ({c10.iterations} iterations, {c10_status}) / {auto.solve_time:.1f} s "
+         f"({auto.iterations} iterations, {auto_status})", f"{auto.solve_time / c10.solve_time:.1f}x ours"],
+        ["build at 40 intervals, warm cache", f"{statistics.median(builds):.1f} s", ""],
+        ["build, empty cache (imports and gcc on the leg and body parts; a fresh process)", f"{cold_build:.0f} s",
+         f"< {COLD_TARGET_S:g} s: {_verdict(cold_build < COLD_TARGET_S)}"],
+        ["whole command `crabster-plan gait ... --no-endurance` (16 intervals), warm", f"{whole:.1f} s", ""]])
     lines += ["", "Time per iteration against intervals (compiled; the exponent of a power-law fit):", ""]
-    lines += _table(["intervals", "IPOPT iterations", "solve [s]", "per iteration [ms]"],
-                    [[str(n), str(it), f"{t:.2f}", f"{1e3 * pi:.0f}"] for n, it, t, pi in scaling])
+    lines += _table(["intervals", "IPOPT iterations", "status", "solve [s]", "per iteration [ms]"],
+                    [[str(n), str(it), st, f"{t:.2f}", f"{1e3 * pi:.0f}"] for n, it, t, pi, st in scaling])
     lines += ["", f"Per-iteration time grows as N^{exponent:.2f} over {SCALING[0]}-{SCALING[-1]} intervals.", ""]
+    same = digest(c10) == cold.get("digest")
+    same_vm = digest(hsol) == hvm.get("digest")
+    lines += ["Same problem, same numbers (a digest of every number of the solution, `digest` in the module):", ""]
+    lines += _table(["case", "warm cache, in this process", "other run", "bit-identical"], [
+        [f"`{PROBLEM}`, 10 intervals, empty compiled cache (freshly built libraries)",
+         f"{digest(c10)} ({c10.iterations} iterations)",
+         cold.get("digest", cold.get("error", "?")) + (f" ({cold['iterations']} iterations)" if "iterations" in cold
+                                                       else ""), "yes" if same else "**no**"],
+        ["`tests/gait/hexapod_tripod.yaml`, 6 intervals, CasADi's virtual machine (no compiled code)",
+         f"{digest(hsol)} ({hsol.iterations} iterations, {hstatus})",
+         hvm.get("digest", hvm.get("error", "?")) + (f" ({hvm['iterations']} iterations)" if "iterations" in hvm
+                                                     else ""), "yes" if same_vm else "**no**"]])
+    lines += [""]
     out = Path(output_dir) / "bench_gait.md"
     write_text_atomic(out, "\n".join(lines))
     _progress(f"wrote {out}")

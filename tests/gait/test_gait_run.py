@@ -110,27 +110,6 @@ def _leftovers(folder: Path) -> list[str]:
     return sorted(p.name for p in folder.parent.iterdir() if p.name.startswith(f".{folder.name}."))
 
 
-def test_plot_redraws_the_gaits_figures_byte_for_byte(gait_folder, tmp_path):
-    """``plot DIR`` on a gait folder rewrites exactly the figures the gait command drew, through the same drawing
-    function from the exported gait (the textbook tripod evaluated again): the same bytes, each file new, every
-    other file untouched, the folder replaced in one step."""
-    src, _ = gait_folder
-    out = _copy(src, tmp_path / "hexapod")
-    before = _snapshot(out)
-    assert sorted(n for n in before if n.endswith((".png", ".gif"))) == sorted(FIGURES)
-    inodes = {n: (out / n).stat().st_ino for n in before}
-    r = _run("plot", out)
-    assert r.returncode == 0, r.stderr[-3000:]
-    wrote = sorted(Path(line.split(" ", 1)[1]).relative_to(out).as_posix() for line in r.stdout.splitlines()
-                   if line.startswith("wrote "))
-    assert wrote == sorted(FIGURES)
-    after = _snapshot(out)
-    assert after == before  # Agg and the GIF writer are deterministic: the same data draw the same bytes
-    assert all((out / n).stat().st_ino != inodes[n] for n in FIGURES)  # drawn anew
-    assert all((out / n).stat().st_ino == inodes[n] for n in before if n not in FIGURES)  # linked, not rewritten
-    assert _leftovers(out) == []
-
-
 def test_the_redraws_evaluation_is_the_exported_one(gait_folder):
     """What the redraw computes from the exported record with the exact model equals what the run exported: the
     joint torques, the feet (from the joints by the kinematics), the body's Newton-Euler residual and the key
@@ -160,9 +139,12 @@ def test_the_redraws_evaluation_is_the_exported_one(gait_folder):
 
 
 def test_plot_redraws_each_gait_of_a_folder_of_gaits(gait_folder, tmp_path):
-    """A folder of several gaits (``DIR/<problem>/``, ``summary.md``, ``summary.csv``) redraws each subfolder;
-    a gait run without the baseline (``gait.json`` without ``baseline``, as ``--no-baseline`` writes) is drawn
-    without the textbook curves: the gait diagram (no baseline in it) the same bytes, the foot forces not."""
+    """A folder of several gaits (``DIR/<problem>/``, ``summary.md``, ``summary.csv``) redraws each subfolder,
+    exactly the figures the gait command drew, through the same drawing function from the exported gait, the
+    folder replaced in one step: each figure a new file, every other file untouched (linked). A gait run without
+    the baseline (``gait.json`` without ``baseline``, as ``--no-baseline`` writes) is drawn without the textbook
+    curves: the gait diagram (no baseline in it) the same bytes (Agg is deterministic), the foot forces not. (One
+    redraw: the animation alone takes 10 s of drawing here.)"""
     src, _ = gait_folder
     top = tmp_path / "gaits"
     sub = _copy(src, top / "hexapod_tripod")
@@ -172,6 +154,8 @@ def test_plot_redraws_each_gait_of_a_folder_of_gaits(gait_folder, tmp_path):
     del meta["baseline"], meta["saving"]
     (sub / "gait.json").write_text(json.dumps(meta))
     before = _snapshot(top)
+    assert sorted(n for n in before if n.endswith((".png", ".gif"))) == sorted(f"hexapod_tripod/{n}" for n in FIGURES)
+    inodes = {n: (top / n).stat().st_ino for n in before}
     r = _run("plot", top)
     assert r.returncode == 0, r.stderr[-3000:]
     wrote = sorted(Path(line.split(" ", 1)[1]).relative_to(top).as_posix() for line in r.stdout.splitlines()
@@ -183,6 +167,9 @@ def test_plot_redraws_each_gait_of_a_folder_of_gaits(gait_folder, tmp_path):
     assert all(after[n] == before[n] for n in before if not n.endswith((".png", ".gif")))
     assert after["hexapod_tripod/gait_diagram.png"] == before["hexapod_tripod/gait_diagram.png"]
     assert after["hexapod_tripod/foot_forces.png"] != before["hexapod_tripod/foot_forces.png"]
+    figures = {f"hexapod_tripod/{n}" for n in FIGURES}
+    assert all((top / n).stat().st_ino != inodes[n] for n in figures)  # drawn anew
+    assert all((top / n).stat().st_ino == inodes[n] for n in before if n not in figures)  # linked, not rewritten
     assert _leftovers(top) == []
 
 
