@@ -44,9 +44,10 @@ class ExactGait:
                 ones = np.ones(leg.dof)
                 self._fns[leg.joints] = leg_part_function(
                     p.robot, leg, RECOMMENDED, p.body_clearance,
-                    {"q_s": ones, "v_s": ones, "a_s": ones, "tau_ref": ones}, exact=True)
+                    {"q_s": ones, "v_s": ones, "a_s": ones, "tau_ref": ones}, exact=True,
+                    profile=p.environment.profile)
             self.leg_fn[leg.name] = self._fns[leg.joints]
-        self.body_fn = body_part_function(p.robot, len(p.legs), [])
+        self.body_fn = body_part_function(p.robot, len(p.legs), [], p.environment.profile)
         base = {"current": p.environment.current_world, "gravity": (0.0, 0.0, -p.environment.g), "eps": 0.0,
                 "mu": p.friction, "band": p.near_bed_band or 1.0, "vmax": p.near_bed_speed or 1.0, "f_s": 1.0,
                 "W_s": 1.0, "pose_s": np.ones(NB), "aux_s": np.ones(NA), "w_cot": 0.0, "w_drag": 0.0, "w_friction": 0.0,

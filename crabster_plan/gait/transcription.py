@@ -50,6 +50,7 @@ from crabster_plan.io.errors import InputError
 from crabster_plan.model.actuators import actuator_arrays, electrical_power
 from crabster_plan.model.body import BodyModel, body_gap, body_point_indices
 from crabster_plan.model.constants import G0
+from crabster_plan.model.environment import UNIFORM, CurrentProfile, WaterColumn
 from crabster_plan.model.floating import body_momentum_rate, body_motion
 from crabster_plan.model.floating import weight_in_water as robot_weight_in_water
 from crabster_plan.model.hydrodynamics import Quadrature
@@ -184,13 +185,16 @@ class LegRows:
 
 
 def leg_part_function(robot: Robot, leg: Leg, quadrature: Quadrature, body_clearance: float | None,
-                      scales: dict, exact: bool = False) -> tuple[ca.Function, LegRows]:
+                      scales: dict, exact: bool = False, profile: CurrentProfile = UNIFORM
+                      ) -> tuple[ca.Function, LegRows]:
     """The leg part ``(w_l, par) -> y, l, c`` (module docstring) on the leg file's canonical leg, in scaled
     variables ``w_l = [body position (3), velocity (3), body-frame quantities (24); q; qd; qdd; f; p; W]``
     (:data:`LEG_BODY_INDEX`, :func:`body_frame_quantities`) with the leg's scales ``scales`` (q_s, v_s, a_s, tau_ref:
     (n,) each, numeric: legs of one file share them) and the parameters :data:`LEG_PAR`. ``c = [P_el, P_water,
     P_actuator]`` [W]. ``exact`` builds it for evaluation: the exact positive part of the joint power (eps comes
-    from the parameters: 0 there).
+    from the parameters: 0 there). With a current ``profile`` every strip of the leg sees the current at its own
+    height above the seabed (:class:`~crabster_plan.model.environment.WaterColumn`, MODEL.md §1), the body's
+    height and attitude being variables.
     """
     n = leg.dof
     model = LegModel(robot, canonical_leg(leg), quadrature)
@@ -220,13 +224,23 @@ def leg_part_function(robot: Robot, leg: Leg, quadrature: Quadrature, body_clear
     J = ca.jacobian(foot_l, q)
     # the leg base's motion: a point fixed in the body at p_l (the canonical leg's body frame is its base frame)
     a_pl = mo["a"] + ca.cross(mo["alpha"], pl) + ca.cross(mo["omega"], ca.cross(mo["omega"], pl))
-    tau, Fi, Mi = model.moving_base_dynamics(q, qd, qdd, flow_l, g_l, eps, ca.mtimes(Rl.T, a_pl),
-                                             ca.mtimes(Rl.T, mo["omega"]), ca.mtimes(Rl.T, mo["alpha"]))
+    motion = (ca.mtimes(Rl.T, a_pl), ca.mtimes(Rl.T, mo["omega"]), ca.mtimes(Rl.T, mo["alpha"]))
+    water = None
+    if profile.uniform:
+        tau, Fi, Mi = model.moving_base_dynamics(q, qd, qdd, flow_l, g_l, eps, *motion)
+    else:
+        # the water column in the leg's base frame: the current at the reference height, R^T c = flow + R^T v
+        # (the flow variable is relative to the moving body), the seabed's normal R^T e_z and the base's height
+        current_b = mo["flow"] + ca.mtimes(R.T, velocity)
+        normal_b = R[2, :].T
+        water = ca.vertcat(ca.mtimes(Rl.T, current_b), ca.mtimes(Rl.T, normal_b), position[2] + ca.dot(normal_b, pl))
+        tau, Fi, Mi = model.profiled("moving_base_dynamics", profile)(q, qd, qdd, flow_l, g_l, eps, *motion, water)
     tau = tau - ca.mtimes(J.T, f_l)
     foot_b = pl + ca.mtimes(Rl, foot_l)
     foot_w = position + ca.mtimes(R, foot_b)
     # the leg's wrench on the body, body frame, about the body origin: its external loads less its momentum rate
-    fl = model.fluid_torque(q, qd, flow_l, eps)
+    fl = (model.fluid_torque(q, qd, flow_l, eps) if water is None
+          else model.profiled("fluid_torque", profile)(q, qd, flow_l, eps, water))
     ww = model.weight_wrench(q, g_l)
     F_l = fl[4] + ww[0] - Fi + f_l
     M_l = fl[5] + ww[1] - Mi + ca.cross(foot_l, f_l)
@@ -270,7 +284,8 @@ def leg_part_function(robot: Robot, leg: Leg, quadrature: Quadrature, body_clear
     c = ca.vertcat(P_el, P_water, P_act)
     y, l, c = ca.cse([y, l, c])
     tag = model.tag.replace("_canonical", "")
-    name = f"gait_leg_{tag}_{quadrature.method}{quadrature.n}{'_body' if body_clearance is not None else ''}"
+    name = (f"gait_leg_{tag}_{quadrature.method}{quadrature.n}{'_body' if body_clearance is not None else ''}"
+            f"{'' if profile.uniform else '_' + profile.kind}")
     return ca.Function(name + ("_exact" if exact else ""), [w, par], [y, l, c], ["w", "par"], ["y", "l", "c"]), rows
 
 
@@ -287,7 +302,8 @@ def _foot_columns(model: LegModel) -> list[int]:
     return sorted(cols or ())
 
 
-def body_part_function(robot: Robot, n_legs: int, pairs: list[tuple[int, int]]) -> ca.Function:
+def body_part_function(robot: Robot, n_legs: int, pairs: list[tuple[int, int]], profile: CurrentProfile = UNIFORM
+                       ) -> ca.Function:
     """The body part ``(w_b, par) -> y, l, c``: ``w_b = [body (18); body frame (24); per leg: p (3), W (6)]``
     scaled, ``y = [Newton-Euler residual (6) / W_s; the body-frame variables' definitions (24,
     :func:`body_frame_quantities`); (|p_i - p_j|^2 - d^2) / d^2 per neighbouring pair]``, ``l`` the body's drag
@@ -302,6 +318,10 @@ def body_part_function(robot: Robot, n_legs: int, pairs: list[tuple[int, int]]) 
     mo = _aux_vars(w[NB:NBA], aux_s)  # the body's own loads on the same variables as the legs'
     bm = BodyModel(robot)
     flow_b, g_b = mo["flow"], mo["gravity"]
+    if not profile.uniform:
+        R = mo["R"]
+        column = WaterColumn(profile, ca.mtimes(R.T, S.get(par, "current")), R[2, :].T, pose[2])
+        flow_b = column.flow_at(flow_b, ca.DM(robot.body.centre_of_pressure))
     Fh, Mh = bm.hydro(flow_b, S.get(par, "eps"))
     Fw, Mw = bm.weight(g_b)
     Fi, Mi = body_momentum_rate(robot.body, mo)
@@ -317,7 +337,8 @@ def body_part_function(robot: Robot, n_legs: int, pairs: list[tuple[int, int]]) 
     y = ca.vertcat(F / W_s, M / W_s, aux_rows, *dist)
     P_body = ca.dot(Fh, flow_b)
     l = S.get(par, "w_drag") * P_body / P_REF + REGULARIZATION * ca.sumsqr(w[12:18])
-    return ca.Function(f"gait_body_{_tag(robot)}_{n_legs}legs_{len(pairs)}pairs", [w, par], [y, l, ca.vertcat(P_body)],
+    name = f"gait_body_{_tag(robot)}_{n_legs}legs_{len(pairs)}pairs{'' if profile.uniform else '_' + profile.kind}"
+    return ca.Function(name, [w, par], [y, l, ca.vertcat(P_body)],
                        ["w", "par"], ["y", "l", "c"])
 
 
@@ -394,9 +415,6 @@ class GaitTranscription:
     def __init__(self, problem: GaitProblem) -> None:
         t0 = time.perf_counter()
         self.problem = p = problem
-        if not p.environment.profile.uniform:
-            raise InputError(p.file, "fluid.profile", "a uniform current (gait problems do not take a current "
-                             "profile yet)")
         if p.free_period and p.speed is None and p.objective.get("cost_of_transport", 0.0) > 0:
             raise InputError(p.file, "motion.speed_m_s", "a speed with a free period and the cost of transport "
                              "(with a fixed stride the speed is not known before the solve)")
@@ -460,7 +478,8 @@ class GaitTranscription:
         for leg in p.legs:
             key = (leg.joints, tuple(np.round(self.tau_ref[leg.name], 12)))
             if key not in stages:
-                fn, rows = leg_part_function(p.robot, leg, p.quadrature, p.body_clearance, self.leg_scales(leg))
+                fn, rows = leg_part_function(p.robot, leg, p.quadrature, p.body_clearance, self.leg_scales(leg),
+                                             profile=p.environment.profile)
                 stages[key] = (PointStage(fn, f"the gait NLP's {leg.name.split('_')[0]} leg part for "
                                                f"{p.robot.name}"), rows)
             st, rows = stages[key]
@@ -473,7 +492,7 @@ class GaitTranscription:
             self.leg_rows[leg.name] = rows
             self.row_offsets[leg.name] = oy
             oy += rows.slices()["size"].stop
-        bfn = body_part_function(p.robot, len(p.legs), self.pairs)
+        bfn = body_part_function(p.robot, len(p.legs), self.pairs, p.environment.profile)
         bidx = list(range(NBA))
         for leg in p.legs:
             bidx += list(range(lay.leg(leg.name, "p").start, lay.leg(leg.name, "W").stop))

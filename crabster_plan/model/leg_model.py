@@ -82,15 +82,16 @@ class LegModel:
                            ["q", "qd", "flow", "eps", *(["water"] if extra else [])], list(FLUID_OUTPUTS))
 
     def profiled(self, name: str, profile: CurrentProfile) -> ca.Function:
-        """``fluid_torque`` or ``inverse_dynamics`` (``name``) in a water column given as one more input,
-        ``water[7]`` = (the current at the profile's reference height [m/s], the seabed's upward unit normal, the
-        body origin's height above the seabed [m]), all in the body frame: for problems whose body pose is a
-        variable (stances). ``flow`` stays the relative flow at the reference height."""
+        """``fluid_torque``, ``inverse_dynamics`` or ``moving_base_dynamics`` (``name``) in a water column given as
+        one more input, ``water[7]`` = (the current at the profile's reference height [m/s], the seabed's upward
+        unit normal, the body origin's height above the seabed [m]), all in the body frame: for problems whose body
+        pose is a variable (stances, gaits). ``flow`` stays the relative flow at the reference height."""
         key = (name, profile)
         if key not in self._profiled:
             w = ca.SX.sym("water", 7)
             water = WaterColumn(profile, w[0:3], w[3:6], w[6])
-            build = {"fluid_torque": self._fluid_function, "inverse_dynamics": self._inverse_function}[name]
+            build = {"fluid_torque": self._fluid_function, "inverse_dynamics": self._inverse_function,
+                     "moving_base_dynamics": self._moving_base_function}[name]
             self._profiled[key] = build(water, (w,))
         return self._profiled[key]
 
@@ -150,6 +151,9 @@ class LegModel:
         the leg's momentum (links and entrained water) [N, N m about the body origin], which the body supplies
         beyond the leg's external loads (:func:`.dynamics.base_wrench`). At rest (zero body motion) ``tau`` is
         :attr:`inverse_dynamics`."""
+        return self._moving_base_function(self.water)
+
+    def _moving_base_function(self, water, extra=()) -> ca.Function:
         q, qd, qdd, flow, g, eps = self._sym()
         a, w, al = ca.SX.sym("body_acc", 3), ca.SX.sym("body_omega", 3), ca.SX.sym("body_alpha", 3)
         Rb = ca.DM(np.array(self.leg.base_rotation))
@@ -158,15 +162,17 @@ class LegModel:
         base = (ca.mtimes(Rb.T, a_base), ca.mtimes(Rb.T, w), ca.mtimes(Rb.T, al))
         fr = forward_kinematics(self.leg, q)
         forces, moments = dyn.rnea_wrenches(self.leg, self.inertias, fr, qd, qdd, base)
-        tau = wrenches_to_torques(self.leg, fr, forces, moments) + self._added_flow(fr, q, qd, flow)
-        hyd = leg_hydrodynamics(self.leg, self.rho, q, qd, flow, eps, self.quadrature, frames=fr, water=self.water)
+        tau = wrenches_to_torques(self.leg, fr, forces, moments) + self._added_flow(fr, q, qd, flow, water)
+        hyd = leg_hydrodynamics(self.leg, self.rho, q, qd, flow, eps, self.quadrature, frames=fr, water=water)
         G = dyn.gravity_buoyancy(self.leg, self.inertias, fr, self.rho, dyn.base_gravity(self.leg, g))
         F, M = dyn.base_wrench(fr, forces, moments)
         F_b = ca.mtimes(Rb, F)
         M_b = ca.mtimes(Rb, M) + ca.cross(pb, F_b)
-        return ca.Function(f"moving_base_dynamics_{self.tag}", [q, qd, qdd, flow, g, eps, a, w, al],
+        suffix = "_profiled" if extra else ""
+        return ca.Function(f"moving_base_dynamics_{self.tag}{suffix}", [q, qd, qdd, flow, g, eps, a, w, al, *extra],
                            [tau - hyd.tau_fluid + G, F_b, M_b],
-                           ["q", "qd", "qdd", "flow", "gravity", "eps", "body_acc", "body_omega", "body_alpha"],
+                           ["q", "qd", "qdd", "flow", "gravity", "eps", "body_acc", "body_omega", "body_alpha",
+                            *(["water"] if extra else [])],
                            ["tau", "momentum_force", "momentum_moment"])
 
     @cached_property

@@ -17,7 +17,8 @@ from crabster_plan.gait.problem import load_gait_problem
 from crabster_plan.gait.run import baseline_phases, evaluate_textbook
 from crabster_plan.gait.transcription import weight_in_water
 from crabster_plan.model.actuators import actuator_arrays
-from crabster_plan.model.environment import current_from
+from crabster_plan.model.environment import CurrentProfile, current_from
+from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.kinematics import forward_kinematics
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import nominal_foot, solve_foot_ik
@@ -26,6 +27,7 @@ from crabster_plan.posture.stance import Stance, StanceConditions, StanceModel, 
 
 ROOT = Path(__file__).resolve().parents[2]
 PROBLEM = ROOT / "problems" / "gaits" / "tripod_head_current.yaml"
+HEXAPOD = Path(__file__).resolve().parent / "hexapod_tripod.yaml"
 
 
 @pytest.fixture(scope="module")
@@ -112,6 +114,54 @@ def test_standing_still_gives_the_stance_studys_foot_forces(problem):
     np.testing.assert_allclose(f, rep.foot_forces, rtol=1e-6, atol=1e-6 * np.abs(f).max())
     # and they carry the robot's weight in water
     assert f[2].sum() == pytest.approx(weight_in_water(p.robot), rel=1e-9)
+
+
+def in_profile(problem, profile):
+    env = dataclasses.replace(problem.environment, profile=profile)
+    return dataclasses.replace(problem, environment=env)
+
+
+@pytest.fixture(scope="module")
+def hexapod():
+    """The test hexapod (one leg file: one profiled leg function to build, not the CR6000's two)."""
+    return load_gait_problem(HEXAPOD)
+
+
+def test_standing_in_a_current_profile_gives_the_stance_studys_foot_forces(hexapod):
+    """Standing still in a 0.4 m/s side current over the seabed's boundary layer: every strip of the gait's legs
+    and the body see the current at their own height (the gait's water column is built from its body pose
+    variables), and the least-squares foot forces are the stance study's, whose profiled loads are written
+    separately on the stance's attitude and height. The profile slows the water near the bed: less drag, so the
+    downstream feet carry less than in the uniform current."""
+    profile = CurrentProfile("log_law", 1.0, roughness=0.01)
+    p = in_profile(in_current(hexapod, 0.4, 90.0), profile)
+    body, q, zero = standing(p, height=0.9)
+    stance = np.ones((len(p.legs), 1), bool)
+    f = ExactGait(p).balance_forces(body, q, zero, zero, stance)[:, :, 0]
+    sm = StanceModel(p.robot, RECOMMENDED, profile)
+    rep = evaluate_stance(sm, Stance(np.concatenate([q[leg.name][:, 0] for leg in p.legs]), 0.0, 0.0, 0.9),
+                          StanceConditions(current=tuple(current_from(0.4, 90.0)), friction=p.friction))
+    np.testing.assert_allclose(f, rep.foot_forces, rtol=1e-6, atol=1e-6 * np.abs(f).max())
+    uniform = ExactGait(in_current(hexapod, 0.4, 90.0)).balance_forces(body, q, zero, zero, stance)[:, :, 0]
+    # the current from the left (+y) pushes the robot towards -y (the seabed's friction holds it back: +y), and
+    # its moment loads the right (downstream) feet
+    right = [i for i, leg in enumerate(p.legs) if leg.name.endswith("right")]
+    drag_uniform, drag_profile = uniform[1].sum(), f[1].sum()
+    assert 0 < drag_profile < 0.9 * drag_uniform
+    assert f[2, right].sum() < uniform[2, right].sum()
+
+
+def test_a_profile_of_factor_one_is_the_uniform_current(hexapod):
+    """A power law of exponent 0 is 1 at every height: the profiled functions (a water column per strip) give the
+    uniform current's foot forces."""
+    p = in_current(hexapod, 0.4, 30.0)
+    body, q, zero = standing(p, height=0.9)
+    stance = np.ones((len(p.legs), 1), bool)
+    flat = ExactGait(in_profile(p, CurrentProfile("power_law", 1.0, exponent=0.0)))
+    f = flat.balance_forces(body, q, zero, zero, stance)[:, :, 0]
+    assert flat.leg_fn[p.legs[0].name][0].name().endswith("power_law_exact")  # the profiled function indeed
+    np.testing.assert_allclose(f, ExactGait(p).balance_forces(body, q, zero, zero, stance)[:, :, 0], rtol=0,
+                               atol=1e-9 * np.abs(f).max())
 
 
 def test_a_still_body_with_fixed_feet_does_not_accelerate(problem):
