@@ -1,5 +1,6 @@
 """A gait evaluated with the exact model on a time grid: what verification judges, export writes and figures
-draw (the optimised gait and the baseline alike)."""
+draw (the optimised gait and the baseline alike); and :class:`GaitCycle`, the motion and foot forces of one cycle
+that it shares with the collocation solution."""
 
 from __future__ import annotations
 
@@ -8,8 +9,30 @@ from dataclasses import dataclass
 import numpy as np
 
 
+@dataclass(frozen=True, kw_only=True)
+class GaitCycle:
+    """One cycle of a gait at the times ``t`` (K,) [s] (the collocation points of a solution, the fine grid of an
+    evaluation; world frame as in :class:`GaitEvaluation`): ``stride`` [m] the advance per cycle; the body's
+    ``pose`` (6, K) [m, rad], ``pose_rate`` (6, K) [m/s, rad/s], ``pose_acc`` (6, K); per leg name ``q``, ``qd``,
+    ``qdd`` (n, K) [rad, rad/s, rad/s^2]; ``feet`` (3, L, K) [m, world] the foot positions, ``forces`` (3, L, K)
+    [N, world] the seabed's force on each foot, ``stance`` (L, K) booleans. Keyword-only, so the records that
+    derive from it keep their own fields' order."""
+
+    t: np.ndarray
+    stride: float
+    pose: np.ndarray
+    pose_rate: np.ndarray
+    pose_acc: np.ndarray
+    q: dict
+    qd: dict
+    qdd: dict
+    feet: np.ndarray
+    forces: np.ndarray
+    stance: np.ndarray
+
+
 @dataclass(frozen=True)
-class GaitEvaluation:
+class GaitEvaluation(GaitCycle):
     """One cycle of a gait on ``K`` samples, exact model (eps = 0, the recommended quadrature).
 
     World frame: origin on the seabed plane (z = 0) below the body's initial position, z up; body pose
@@ -32,24 +55,13 @@ class GaitEvaluation:
     - ``current`` (3,) [m/s, world] at the profile's reference height.
     """
 
-    t: np.ndarray
     period: float
-    stride: float
     direction: np.ndarray
     legs: tuple[str, ...]
-    pose: np.ndarray
-    pose_rate: np.ndarray
-    pose_acc: np.ndarray
-    q: dict
-    qd: dict
-    qdd: dict
     tau: dict
     torque_ratio: dict
     envelope_ratio: dict
     power: dict
-    feet: np.ndarray
-    forces: np.ndarray
-    stance: np.ndarray
     friction_usage: np.ndarray
     normal_force: np.ndarray
     tipover_margin: np.ndarray

@@ -39,11 +39,12 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
+from crabster_plan.gait.evaluation import GaitCycle
 from crabster_plan.gait.problem import GaitProblem
 from crabster_plan.gait.schedule import normal_force_floor, stance_table, touchdown_index
 from crabster_plan.io.errors import InputError
@@ -68,6 +69,7 @@ from crabster_plan.ocp.nlp import (
     PointStage,
     Rows,
     Solved,
+    SolverOutcome,
     Variables,
     add_midstep_limits,
     chain_defects,
@@ -347,33 +349,14 @@ def neighbour_pairs(legs: tuple[Leg, ...]) -> list[tuple[int, int]]:
 
 # ---- the solution ------------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
-class GaitSolution:
-    """A periodic collocation solution on the points ``t`` (P,) [s]: ``pose``, ``pose_rate``, ``pose_acc`` (6 x P);
-    per leg ``q``, ``qd``, ``qdd`` (n x P), ``forces`` (3 x L x P) [N, world], ``feet`` (3 x L x P) [m, world],
-    ``stance`` (L x P); the NLP's means ``mean_power`` [W] (electrical, all legs) and ``objective``."""
+class GaitSolution(GaitCycle, SolverOutcome):
+    """A periodic collocation solution: the cycle (:class:`~crabster_plan.gait.evaluation.GaitCycle`) on the
+    collocation points ``t`` (P,) [s]; the NLP's mean ``mean_power`` [W] (electrical, all legs); the solver's figures
+    (:class:`~crabster_plan.ocp.nlp.SolverOutcome`)."""
 
     problem: GaitProblem
     scheme: Scheme
-    t: np.ndarray
-    pose: np.ndarray
-    pose_rate: np.ndarray
-    pose_acc: np.ndarray
-    q: dict
-    qd: dict
-    qdd: dict
-    forces: np.ndarray
-    feet: np.ndarray
-    stance: np.ndarray
-    stride: float
-    status: str
-    success: bool
-    iterations: int
-    objective: float
     mean_power: float
-    max_defect: float
-    build_time: float
-    solve_time: float
-    stats: dict = field(default_factory=dict)
 
     @property
     def period(self) -> float:
@@ -682,9 +665,7 @@ class GaitTranscription:
         omega = self.scheme.weights(self.N)
         mean_c = C @ omega
         P_el = float(sum(mean_c[3 * i] for i in range(len(p.legs))))
-        return GaitSolution(problem=p, scheme=self.scheme, t=t, pose=X[0:6], pose_rate=X[6:12], pose_acc=X[12:18],
-                            q=q, qd=qd, qdd=qdd, forces=forces, feet=feet, stance=self.stance.copy(),
-                            stride=self._stride_of(T), status=solved.status, success=solved.success,
-                            iterations=solved.iterations, objective=f.item(), mean_power=P_el,
-                            max_defect=float(np.max(np.abs(linear))) if linear.size else 0.0,
-                            build_time=self.build_time, solve_time=solved.solve_time, stats=solved.summary)
+        return GaitSolution.from_solved(solved, self.build_time, f.item(), linear, problem=p, scheme=self.scheme, t=t,
+                                        pose=X[0:6], pose_rate=X[6:12], pose_acc=X[12:18], q=q, qd=qd, qdd=qdd,
+                                        forces=forces, feet=feet, stance=self.stance.copy(),
+                                        stride=self._stride_of(T), mean_power=P_el)

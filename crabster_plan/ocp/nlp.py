@@ -12,7 +12,7 @@ provides
   variables (bilinear with a free ``T``), built on :class:`Variables` ``W`` and ``T``;
 - the **point rows** (:class:`PointRows`): which entries (row of ``y``, point) are constraints, with bounds;
 - optionally the **mean rows** (:class:`MeanRows`): ``A <c>`` with bounds, ``<c> = sum_k omega_k c_k``;
-- the box bounds and the initial guess of ``x``, and its result object.
+- the box bounds and the initial guess of ``x``, and its result object (a :class:`SolverOutcome`).
 
 :class:`CollocationNLP` assembles from these the NLP ``x = [w_0; ...; w_{P-1}; z_T]`` (``T = z_T T0`` when free),
 
@@ -36,7 +36,8 @@ import math
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import TypeVar
 
 import casadi as ca
 import numpy as np
@@ -398,6 +399,37 @@ class Solved:
     @property
     def summary(self) -> dict:
         return {k: self.stats[k] for k in ("return_status", "iter_count", "success") if k in self.stats}
+
+
+_Record = TypeVar("_Record", bound="SolverOutcome")
+
+
+@dataclass(frozen=True, kw_only=True)
+class SolverOutcome:
+    """What the solver made of a problem, as every client's solution record carries it (the records derive from
+    this, so their readers keep ``sol.status``, ``sol.iterations``, ...): IPOPT's ``status``, ``success`` and
+    ``iterations``, the NLP's ``objective`` at the solution, ``max_defect`` the largest residual of the client's
+    equality rows (the scheme's defects, and its couplings and periodicity; scaled), ``build_time`` [s] of the
+    transcription, ``solve_time`` [s] of the IPOPT call, ``stats`` IPOPT's summary (:attr:`Solved.summary`).
+    Keyword-only, so a record's own fields keep their order and need no defaults."""
+
+    status: str
+    success: bool
+    iterations: int
+    objective: float
+    max_defect: float
+    build_time: float
+    solve_time: float
+    stats: dict = field(default_factory=dict)
+
+    @classmethod
+    def from_solved(cls: type[_Record], solved: Solved, build_time: float, objective: float, defects: np.ndarray,
+                    **record) -> _Record:
+        """The record ``cls(**record)`` with its solver fields from ``solved``, the transcription's
+        ``build_time`` [s], the ``objective`` and the equality rows' residuals ``defects`` at ``solved.x``."""
+        return cls(status=solved.status, success=solved.success, iterations=solved.iterations, objective=objective,
+                   max_defect=float(np.max(np.abs(defects))) if defects.size else 0.0,
+                   build_time=build_time, solve_time=solved.solve_time, stats=solved.summary, **record)
 
 
 # ---- the assembler ------------------------------------------------------------------------------------------

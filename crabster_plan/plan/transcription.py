@@ -22,7 +22,7 @@ message) is the shared core :class:`~crabster_plan.ocp.nlp.CollocationNLP`.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -42,6 +42,7 @@ from crabster_plan.ocp.nlp import (
     PointStage,
     Rows,
     Solved,
+    SolverOutcome,
     Variables,
     chain_defects,
     midstep_rate,
@@ -56,9 +57,10 @@ REGULARIZATION = 1e-3
 
 
 @dataclass(frozen=True)
-class Solution:
+class Solution(SolverOutcome):
     """A collocation solution at its points: ``t`` (P,) [s]; ``q, qd, qdd, tau`` (n x P) [rad, rad/s,
-    rad/s^2, N m]; solver figures; ``terms`` the value of each objective term [J, N^2 m^2 s, s]."""
+    rad/s^2, N m]; ``terms`` the value of each objective term [J, N^2 m^2 s, s]; the solver's figures
+    (:class:`~crabster_plan.ocp.nlp.SolverOutcome`)."""
 
     problem: PlanProblem
     scheme: Scheme
@@ -67,15 +69,7 @@ class Solution:
     qd: np.ndarray
     qdd: np.ndarray
     tau: np.ndarray
-    status: str
-    success: bool
-    iterations: int
-    objective: float
     terms: dict
-    max_defect: float
-    build_time: float
-    solve_time: float
-    stats: dict = field(default_factory=dict)
 
     @property
     def duration(self) -> float:
@@ -310,11 +304,9 @@ class Transcription:
         Q, V, A, tau, T, drag, eff, elec, J, defects = (np.asarray(v) for v in self.report_fn(solved.x))
         T, drag, eff, elec, J = (v.item() for v in (T, drag, eff, elec, J))
         t = self.scheme.times(self.N, T)
-        return Solution(problem=self.problem, scheme=self.scheme, t=t, q=Q, qd=V, qdd=A, tau=tau,
-                        status=solved.status, success=solved.success, iterations=solved.iterations, objective=J,
-                        terms={"drag_energy": drag, "effort": eff, "electrical_energy": elec, "time": T},
-                        max_defect=float(np.max(np.abs(defects))) if defects.size else 0.0,
-                        build_time=self.build_time, solve_time=solved.solve_time, stats=solved.summary)
+        return Solution.from_solved(solved, self.build_time, J, defects, problem=self.problem, scheme=self.scheme,
+                                    t=t, q=Q, qd=V, qdd=A, tau=tau,
+                                    terms={"drag_energy": drag, "effort": eff, "electrical_energy": elec, "time": T})
 
     def _binding(self, x: np.ndarray) -> list[str]:
         """The constraints that bind or are violated at ``x``: the core's groups, the torque limits joint by

@@ -47,7 +47,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -70,6 +70,7 @@ from crabster_plan.ocp.nlp import (
     PointStage,
     Rows,
     Solved,
+    SolverOutcome,
     Variables,
     add_midstep_limits,
     chain_defects,
@@ -246,11 +247,13 @@ def _heights(model: LegModel, R, pb, q, qd):
 
 
 @dataclass(frozen=True)
-class StrokeSolution:
+class StrokeSolution(SolverOutcome):
     """A periodic collocation solution: ``t`` (P,) [s] over one period; per leg ``q, qd, qdd`` (n x P) [rad,
     rad/s, rad/s^2]; ``U``, ``Ud`` (P,) [m/s, m/s^2] body speed and its rate (constant for a prescribed speed);
     means over the period from the NLP's model (smoothed, NLP quadrature): ``mean_force`` (3,) [N, body frame],
-    ``mean_power`` [W] electrical, ``mean_speed`` [m/s]."""
+    ``mean_power`` [W] electrical, ``mean_speed`` [m/s]; ``periodicity_error`` [rad, rad/s] the largest mismatch
+    of the joints' angles and speeds between the period's ends; the solver's figures
+    (:class:`~crabster_plan.ocp.nlp.SolverOutcome`)."""
 
     problem: StrokeProblem
     scheme: Scheme
@@ -260,18 +263,10 @@ class StrokeSolution:
     qdd: dict
     U: np.ndarray
     Ud: np.ndarray
-    status: str
-    success: bool
-    iterations: int
-    objective: float
     mean_force: np.ndarray
     mean_power: float
     mean_speed: float
-    max_defect: float
     periodicity_error: float
-    build_time: float
-    solve_time: float
-    stats: dict = field(default_factory=dict)
 
     @property
     def period(self) -> float:
@@ -534,13 +529,10 @@ class StrokeTranscription:
         means = means.ravel()
         per = max((np.max(np.abs(np.vstack([q[k][:, -1] - q[k][:, 0], qd[k][:, -1] - qd[k][:, 0]])))
                    for k in q), default=0.0)
-        return StrokeSolution(problem=p, scheme=self.scheme, t=t, q=q, qd=qd, qdd=qdd, U=U, Ud=Ud,
-                              status=solved.status, success=solved.success, iterations=solved.iterations,
-                              objective=f.item(), mean_force=means[:3], mean_power=float(means[3]),
-                              mean_speed=float(means[4]),
-                              max_defect=float(np.max(np.abs(linear))) if linear.size else 0.0,
-                              periodicity_error=float(per), build_time=self.build_time,
-                              solve_time=solved.solve_time, stats=solved.summary)
+        return StrokeSolution.from_solved(solved, self.build_time, f.item(), linear, problem=p, scheme=self.scheme,
+                                          t=t, q=q, qd=qd, qdd=qdd, U=U, Ud=Ud, mean_force=means[:3],
+                                          mean_power=float(means[3]), mean_speed=float(means[4]),
+                                          periodicity_error=float(per))
 
 
 # ---- the body's loads the objectives refer to ----------------------------------------------------------------
