@@ -31,9 +31,9 @@ from crabster_plan.gait.problem import GaitProblem, load_gait_problem
 from crabster_plan.gait.schedule import normal_force_floor, pattern_phases
 from crabster_plan.gait.transcription import GaitSolution, GaitTranscription, weight_in_water
 from crabster_plan.gait.verify import GaitVerification, verify_gait
-from crabster_plan.io.atomic import OutputFolder, phase, write_text_atomic
+from crabster_plan.io.atomic import OutputFolder, phase, run_several, write_text_atomic
 from crabster_plan.io.drawing import Drawing
-from crabster_plan.io.errors import CrabsterError, InputError, SolveError, VerificationError
+from crabster_plan.io.errors import SolveError, VerificationError
 from crabster_plan.io.frames import ANIMATION_FILES
 from crabster_plan.model.compiled import version_info
 from crabster_plan.model.environment import current_from
@@ -443,33 +443,14 @@ def run_gaits(problem_paths: list[str], out_dir: str, plots: bool = True, baseli
     ``summary.csv``: per problem the optimised gait and the textbook tripod through the exact model, the savings,
     the strongest head current and the fastest common time scaling. Every problem is attempted; the first failure
     is raised after the table of the others is written. ``out_dir`` as a whole is one transaction
-    (:class:`~crabster_plan.io.atomic.OutputFolder`), as ``crabster-plan stroke``'s."""
+    (:func:`~crabster_plan.io.atomic.run_several`), as ``crabster-plan stroke``'s."""
     names = [load_gait_problem(path, intervals=intervals).name for path in problem_paths]
-    if len(set(names)) != len(names):
-        dup = next(n for n in names if names.count(n) > 1)
-        raise InputError(None, "problems", f"problems with distinct names (two are named {dup!r}: their folders "
-                         "would collide)")
-    folder = OutputFolder(out_dir, files=("summary.md", "summary.csv"), folders=("*",), markers=("summary.md",),
-                          command="gait")
-    runs, failures = [], []
-    cmd = "crabster-plan gait " + " ".join(problem_paths) + f" -o {out_dir}"
-    if intervals is not None:
-        cmd += f" --intervals {intervals}"
-    with folder as tmp:
-        for path, name in zip(problem_paths, names, strict=True):
-            try:
-                runs.append(run_gait(path, str(tmp / name), plots=plots, baseline=baseline,
-                                     endurance_study=endurance_study, verbose=verbose, progress=progress,
-                                     intervals=intervals, shown_dir=str(Path(out_dir) / name), formats=formats))
-            except CrabsterError as exc:
-                failures.append(exc)
-                print(f"crabster-plan: {exc}", file=sys.stderr)
-        if not any((tmp / name).exists() for name in names):
-            raise failures[0]  # nothing to commit: the previous folder stays as it was
-        write_gait_summary(runs, tmp, cmd, [str(e) for e in failures])
-    if failures:
-        raise failures[0]
-    return Path(out_dir) / "summary.md"
+
+    def run_one(path: str, out: str, shown: str) -> GaitRun:
+        return run_gait(path, out, plots=plots, baseline=baseline, endurance_study=endurance_study, verbose=verbose,
+                        progress=progress, intervals=intervals, shown_dir=shown, formats=formats)
+
+    return run_several("gait", problem_paths, names, out_dir, run_one, write_gait_summary, intervals)
 
 
 def write_gait_summary(runs: list[GaitRun], out: Path, command: str, failed: Sequence[str] = ()) -> Path:

@@ -3,6 +3,7 @@
 - :func:`write_atomic`: write to a temporary file in the target folder, then rename over the target. A reader
   (or a crash) never sees a half-written file, and an existing output is replaced only by a complete new one.
 - :class:`OutputFolder`: one run, one output folder, replaced in one step on success (see below).
+- :func:`run_several`: several problems of one task into one output folder with a summary, one transaction.
 - :func:`write_files_atomic`: several files (a benchmark's) as one unit.
 - :func:`raise_if_interrupt`, :func:`check_ipopt_interrupt`: Ctrl-C that CasADi or IPOPT turned into an error
   or a solver status becomes the KeyboardInterrupt it was (the CLI: exit 130, "crabster-plan: interrupted").
@@ -17,11 +18,14 @@ import signal
 import sys
 import tempfile
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from fnmatch import fnmatch
 from pathlib import Path
+from typing import TypeVar
 
-from crabster_plan.io.errors import InputError
+from crabster_plan.io.errors import CrabsterError, InputError
+
+_Run = TypeVar("_Run")
 
 
 def write_atomic(path: str | Path, writer: Callable[[Path], None]) -> Path:
@@ -194,6 +198,47 @@ class OutputFolder:
         if had_old:
             shutil.rmtree(old, ignore_errors=True)
         return self.path
+
+
+def run_several(command: str, problem_paths: Sequence[str], names: Sequence[str], out_dir: str,
+                run_one: Callable[[str, str, str], _Run],
+                write_summary: Callable[[list[_Run], Path, str, list[str]], Path],
+                intervals: int | None = None) -> Path:
+    """``crabster-plan COMMAND`` on several problems: ``run_one(path, folder, shown_folder)`` for each problem file
+    (``names`` their problems' names, read and checked by the caller before any work) into ``out_dir/<name>/``,
+    then ``write_summary(runs, folder, command_line, failures)`` writes ``summary.md`` (and ``summary.csv``) from
+    the runs that returned, naming the failures. Every problem is attempted; the first failure
+    (:class:`~crabster_plan.io.errors.CrabsterError`) is raised after the summary is written. Returns
+    ``out_dir``'s summary.
+
+    ``out_dir`` as a whole is one transaction (:class:`OutputFolder`): it then holds exactly this run (the problems'
+    folders, an UNVERIFIED one included, and a summary naming the failures) and replaces the previous folder in one
+    step; when no problem got as far as its folder (solver failures), or on an error or Ctrl-C, the previous folder
+    stays byte-identical. ``intervals`` (an ``--intervals`` override) is named in the command line the summary
+    gives to regenerate it."""
+    if len(set(names)) != len(names):
+        dup = next(n for n in names if names.count(n) > 1)
+        raise InputError(None, "problems", f"problems with distinct names (two are named {dup!r}: their folders "
+                         "would collide)")
+    folder = OutputFolder(out_dir, files=("summary.md", "summary.csv"), folders=("*",), markers=("summary.md",),
+                          command=command)
+    runs, failures = [], []
+    cmd = f"crabster-plan {command} " + " ".join(problem_paths) + f" -o {out_dir}"
+    if intervals is not None:
+        cmd += f" --intervals {intervals}"
+    with folder as tmp:
+        for path, name in zip(problem_paths, names, strict=True):
+            try:
+                runs.append(run_one(path, str(tmp / name), str(Path(out_dir) / name)))
+            except CrabsterError as exc:
+                failures.append(exc)
+                print(f"crabster-plan: {exc}", file=sys.stderr)
+        if not any((tmp / name).exists() for name in names):
+            raise failures[0]  # nothing to commit: the previous folder stays as it was
+        summary = write_summary(runs, tmp, cmd, [str(e) for e in failures])
+    if failures:
+        raise failures[0]
+    return Path(out_dir) / summary.name
 
 
 def write_files_atomic(texts: dict[Path, str]) -> list[Path]:

@@ -37,7 +37,6 @@ from __future__ import annotations
 import csv
 import io
 import math
-import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -46,9 +45,9 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from crabster_plan.io.atomic import OutputFolder, phase, write_text_atomic
+from crabster_plan.io.atomic import OutputFolder, phase, run_several, write_text_atomic
 from crabster_plan.io.drawing import Drawing, import_early
-from crabster_plan.io.errors import CrabsterError, InputError, RetimeError, SolveError, VerificationError
+from crabster_plan.io.errors import InputError, RetimeError, SolveError, VerificationError
 from crabster_plan.io.frames import ANIMATION_FILES, Frames
 from crabster_plan.io.schema import read_record
 from crabster_plan.model.actuators import electrical_power
@@ -864,36 +863,17 @@ def run_strokes(problem_paths: list[str], out_dir: str, plots: bool = True, reti
                 ) -> Path:
     """:func:`run_stroke` for each problem into ``out_dir/<problem name>/``, then ``out_dir/summary.md`` and
     ``summary.csv``: per problem the optimised stroke and the baseline with the exact model, and the gains.
-    Every problem is attempted; the first failure is raised after the table of the others is written.
-
-    ``out_dir`` as a whole is one transaction (:class:`~crabster_plan.io.atomic.OutputFolder`): it then holds
-    exactly this run (the problems' folders, an UNVERIFIED one included, and a summary naming the failures) and
-    replaces the previous folder in one step; when no problem got as far as an export (solver failures), or on
-    an error or Ctrl-C, the previous folder stays byte-identical."""
+    Every problem is attempted; the first failure is raised after the table of the others is written. ``out_dir``
+    as a whole is one transaction (:func:`~crabster_plan.io.atomic.run_several`): the previous folder is replaced
+    in one step, or stays byte-identical when no problem got as far as an export, or on an error or Ctrl-C."""
     # every file (with the --intervals override) checked before any work
     names = [load_stroke_problem(path, intervals=intervals).name for path in problem_paths]
-    folder = OutputFolder(out_dir, files=("summary.md", "summary.csv"), folders=("*",), markers=("summary.md",),
-                          command="stroke")
-    rows, failures = [], []
-    cmd = "crabster-plan stroke " + " ".join(problem_paths) + f" -o {out_dir}"
-    if intervals is not None:
-        cmd += f" --intervals {intervals}"
-    with folder as tmp:
-        for path, name in zip(problem_paths, names, strict=True):
-            try:
-                run = run_stroke(path, str(tmp / name), plots=plots, retime=retime, progress=progress,
-                                 intervals=intervals, shown_dir=str(Path(out_dir) / name), formats=formats)
-            except CrabsterError as exc:
-                failures.append(exc)
-                print(f"crabster-plan: {exc}", file=sys.stderr)
-                continue
-            rows.append(run)
-        if not any((tmp / name).exists() for name in names):
-            raise failures[0]  # nothing to commit: the previous folder stays as it was
-        path = write_summary(rows, tmp, cmd, failed=[str(e) for e in failures])
-    if failures:
-        raise failures[0]
-    return Path(out_dir) / path.name
+
+    def run_one(path: str, out: str, shown: str) -> StrokeRun:
+        return run_stroke(path, out, plots=plots, retime=retime, progress=progress, intervals=intervals,
+                          shown_dir=shown, formats=formats)
+
+    return run_several("stroke", problem_paths, names, out_dir, run_one, write_summary, intervals)
 
 
 def _gain(a: float, b: float) -> str:
