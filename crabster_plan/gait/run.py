@@ -34,7 +34,7 @@ from crabster_plan.gait.transcription import GaitSolution, GaitTranscription, we
 from crabster_plan.gait.verify import GaitVerification, verify_gait
 from crabster_plan.io.atomic import OutputFolder, phase, run_several, write_text_atomic
 from crabster_plan.io.drawing import Drawing
-from crabster_plan.io.errors import SolveError, VerificationError
+from crabster_plan.io.errors import InputError, SolveError, VerificationError
 from crabster_plan.io.frames import ANIMATION_FILES
 from crabster_plan.io.schema import read_record
 from crabster_plan.model.compiled import version_info
