@@ -368,12 +368,6 @@ def neighbour_pairs(legs: tuple[Leg, ...]) -> list[tuple[int, int]]:
     return sorted(set(pairs))
 
 
-# MUMPS orders the gait's KKT systems with PORD (nested dissection) instead of its automatic choice (AMF here):
-# the wide per-point blocks (six legs' joints, forces, feet and wrenches on one point) coupled along the cycle fill
-# in less. The CR6000's tripod at 16 intervals: 0.9 s per IPOPT iteration against 3.3 s (the machine equally
-# loaded), the factorisations of its first 30 iterations 7.7 s against 16.2 s; at 40 intervals 11.2 s against
-# 19.0 s. A problem file's `solver.ipopt` may still set another.
-IPOPT_DEFAULTS = {"mumps_pivot_order": 4}
 
 
 # ---- the solution ------------------------------------------------------------------------------------------------
@@ -667,7 +661,7 @@ class GaitTranscription:
         """Solve with IPOPT from ``x0`` (:meth:`pack_guess`). Raises :class:`~crabster_plan.io.errors.SolveError`
         (IPOPT's status, the binding constraints, the last iterate as a solution) on failure."""
         p = self.problem
-        solved = self.core.solve(x0, self.lbx, self.ubx, {**IPOPT_DEFAULTS, **p.ipopt}, p.name, verbose, progress,
+        solved = self.core.solve(x0, self.lbx, self.ubx, p.ipopt, p.name, verbose, progress,
                                  derivatives, name="gait")
         sol = self.solution(solved)
         self.core.raise_on_failure(solved, p.file, sol, self.core.binding)

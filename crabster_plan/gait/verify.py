@@ -118,7 +118,10 @@ def verify_gait(problem: GaitProblem, ev: GaitEvaluation, weight_in_water: float
     fig.update({"max_torque_ratio": peaks["torque"], "max_speed_ratio": peaks["speed"],
                 "max_envelope_ratio": peaks["envelope"], "max_joint_limit_excess": peaks["position"]})
     for what, key in (("torque", "torque"), ("speed", "speed"), ("torque-speed envelope", "envelope")):
-        if peaks[key] > 1 + tol:
+        if key == "envelope" and peaks[key] > 1e6:
+            # the ratio |tau| / (stall (1 - |qd| / no_load)) has no torque left to divide by
+            reasons.append("a joint runs at or beyond its no-load speed (the torque-speed envelope)")
+        elif peaks[key] > 1 + tol:
             reasons.append(f"a joint exceeds its {what} limit: {peaks[key]:.3g} x")
     if peaks["position"] > tol:
         reasons.append(f"a joint leaves its limits by {peaks['position']:.3g} of its range")

@@ -25,4 +25,7 @@ objective: {cost_of_transport: 1.0, effort: 0.1}
 baseline: true
 # 18 intervals, a multiple of 6: each of the six swings starts and ends on an interval boundary
 transcription: {scheme: hermite_simpson, intervals: 18}
-solver: {ipopt: {max_iter: 400}}  # a wave that does not converge in 400 iterations is reported, not waited for
+# MUMPS's PORD ordering (nested dissection) of the KKT systems: with its automatic choice (AMF) IPOPT wandered
+# for 400 iterations on the wave; with PORD the head-current wave converges in 92 (and each iteration is 2-3x
+# faster). A wave that does not converge in 400 iterations is reported, not waited for.
+solver: {ipopt: {max_iter: 400, mumps_pivot_order: 4}}
