@@ -36,6 +36,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from datetime import datetime
 from pathlib import Path
 
@@ -52,6 +53,7 @@ from crabster_plan.io.errors import SolveError
 PROBLEM = "gaits/tripod_head_current.yaml"
 TARGET_S, MOONSHOT_S, COLD_TARGET_S = 20.0, 5.0, 60.0
 SCALING = (10, 20, 40)
+AUTO_WALL_S = 300.0  # IPOPT's wall-time cap on the reference solve with CasADi's own derivatives
 
 
 def _progress(msg: str) -> None:
@@ -158,7 +160,10 @@ def bench_gait(output_dir: Path, s) -> Path:
     p10 = load_gait_problem(path, intervals=10)
     ex10 = ExactGait(p10)
     _tr10, c10, c10_status = _attempt(p10, ex10)
-    _tra, auto, auto_status = _attempt(p10, ex10, "automatic")
+    # CasADi's own derivatives of the symbolic stage are slow per iteration: at most AUTO_WALL_S of IPOPT, then
+    # compared per iteration
+    _tra, auto, auto_status = _attempt(replace(p10, ipopt={**p10.ipopt, "max_wall_time": AUTO_WALL_S}), ex10,
+                                       "automatic")
     scaling = [(10, c10.iterations, c10.solve_time, c10.solve_time / max(c10.iterations, 1), c10_status)]
     for n in SCALING[1:-1]:
         _progress(f"scaling: {n} intervals")
@@ -192,7 +197,10 @@ def bench_gait(output_dir: Path, s) -> Path:
          f"< {TARGET_S:g} s: {_verdict(med < TARGET_S)} (moonshot {MOONSHOT_S:g} s: {_verdict(med < MOONSHOT_S)})"],
         ["10 intervals: compiled derivatives / CasADi's own derivatives",
          f"{c10.solve_time:.1f} s ({c10.iterations} iterations, {c10_status}) / {auto.solve_time:.1f} s "
-         f"({auto.iterations} iterations, {auto_status})", f"{auto.solve_time / c10.solve_time:.1f}x ours"],
+         f"({auto.iterations} iterations, {auto_status})",
+         f"per iteration {1e3 * c10.solve_time / max(c10.iterations, 1):.0f} / "
+         f"{1e3 * auto.solve_time / max(auto.iterations, 1):.0f} ms: "
+         f"{(auto.solve_time / max(auto.iterations, 1)) / (c10.solve_time / max(c10.iterations, 1)):.1f}x ours"],
         ["build at 40 intervals, warm cache", f"{statistics.median(builds):.1f} s", ""],
         ["build, empty cache (imports and gcc on the leg and body parts; a fresh process)", f"{cold_build:.0f} s",
          f"< {COLD_TARGET_S:g} s: {_verdict(cold_build < COLD_TARGET_S)}"],

@@ -220,3 +220,26 @@ def test_competent_baseline_reaches_the_straightforward_optimum():
     assert drag == pytest.approx(sol.value(naive["drag"]), rel=1e-7)
     assert effort == pytest.approx(sol.value(naive["effort"]), rel=1e-7)
     assert objective == pytest.approx(sol.value(naive["objective"]), rel=1e-8)
+
+
+def test_the_gait_digest_sees_every_bit():
+    """The gait benchmark's repeatability check: equal numbers give equal digests; one ulp in one joint angle of one
+    leg, or a leg's numbers under another leg's name, give another."""
+    from types import SimpleNamespace
+
+    from crabster_plan.bench.gait import digest
+
+    rng = np.random.default_rng(0)
+
+    def sol(q):
+        return SimpleNamespace(pose=np.ones((6, 5)), pose_rate=np.zeros((6, 5)), pose_acc=np.zeros((6, 5)),
+                               forces=np.ones((3, 2, 5)), feet=np.zeros((3, 2, 5)), period=6.0, objective=1.25,
+                               q=q, qd={k: v * 0 for k, v in q.items()}, qdd={k: v * 0 for k, v in q.items()})
+
+    q = {"a": rng.normal(size=(4, 5)), "b": rng.normal(size=(4, 5))}
+    ref = digest(sol(q))
+    assert digest(sol({k: v.copy() for k, v in q.items()})) == ref
+    nudged = {k: v.copy() for k, v in q.items()}
+    nudged["b"][2, 3] = np.nextafter(nudged["b"][2, 3], np.inf)
+    assert digest(sol(nudged)) != ref
+    assert digest(sol({"a": q["b"], "b": q["a"]})) != ref
