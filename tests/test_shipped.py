@@ -1,4 +1,5 @@
-"""Every shipped problem file, planning, stroke, gait or posture study, validates through the command line."""
+"""Every shipped problem file, planning, stroke, gait or posture study or campaign (with its every case),
+validates through the command line."""
 
 from pathlib import Path
 
@@ -11,6 +12,7 @@ def test_every_shipped_problem_validates(capsys):
     files = sorted(str(p) for p in (ROOT / "problems").glob("*.yaml"))
     files += sorted(str(p) for p in (ROOT / "problems" / "postures").glob("*.yaml"))
     files += sorted(str(p) for p in (ROOT / "problems" / "gaits").glob("*.yaml"))
+    files += sorted(str(p) for p in (ROOT / "problems" / "campaigns").glob("*.yaml"))
     assert len(files) >= 5
     assert main(["validate", *files]) == 0
     out = capsys.readouterr().out.splitlines()
@@ -19,3 +21,6 @@ def test_every_shipped_problem_validates(capsys):
     assert any("posture study scara_paper" in line for line in out)
     assert any("leg posture benchmark cr6000_rear_leg (rear_left, 4 joints)" in line for line in out)
     assert sum("6 walking legs" in line for line in out) == 4  # the shipped gaits
+    # the campaigns' distinct cases: any bearing at zero current speed is one case
+    assert any("campaign rear_swing_current: 48 parameter sets" in line and "41 distinct plan cases" in line
+               for line in out)

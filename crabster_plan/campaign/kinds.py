@@ -1,7 +1,7 @@
 """The table of problem kinds a campaign runs: for each, its reader, its run into one output folder, and the key
-figures read back from the folder's own files (JSON for plans and strokes, so that a verified and an UNVERIFIED
-case report the same way; the CSV tables of the posture studies, a study counting as verified when every
-optimisation in it converged)."""
+figures read back from the folder's own files (JSON for plans, strokes and gaits, so that a verified and an
+UNVERIFIED case report the same way; the CSV tables of the posture studies, a study counting as verified when
+every optimisation in it converged)."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from crabster_plan.gait.problem import load_gait_problem
 from crabster_plan.plan.problem import load_problem
 from crabster_plan.posture import leg, stance_problem
 from crabster_plan.stroke.problem import load_stroke_problem
@@ -43,7 +44,7 @@ def _run_plan(path: str, out: str, plots: bool, retime: bool, warm: str | None) 
 
 def _json_figures(name: str, figures: dict[str, tuple[str, str]]) -> Callable[[Path], dict]:
     """The key figures of a folder's ``name`` JSON export: the solver's, and ``figures`` (metric -> (section,
-    key))."""
+    key); NaN where the export has no such section, e.g. a gait run without its baseline)."""
 
     def read(out: Path) -> dict:
         meta = json.loads((out / name).read_text())
@@ -51,7 +52,7 @@ def _json_figures(name: str, figures: dict[str, tuple[str, str]]) -> Callable[[P
         fig = {"verified": bool(meta["verified"]), "objective": _num(s.get("objective")),
                "iterations": int(s.get("iterations", -1)), "solve_time_s": _num(s.get("solve_time_s")),
                "versions": meta.get("versions", {})}
-        fig.update({m: _num(meta[sec].get(key)) for m, (sec, key) in figures.items()})
+        fig.update({m: _num((meta.get(sec) or {}).get(key)) for m, (sec, key) in figures.items()})
         return fig
 
     return read
@@ -74,6 +75,26 @@ def _run_stroke(path: str, out: str, plots: bool, retime: bool, warm: str | None
 _stroke_figures = _json_figures("stroke.json", {m: ("exact", m) for m in (
     "mean_thrust_N", "mean_electrical_power_W", "thrust_per_power_N_W", "mean_speed_m_s", "cost_of_transport_J_m",
     "peak_torque_ratio")})
+
+
+# ---- gaits ----------------------------------------------------------------------------------------------
+def _run_gait(path: str, out: str, plots: bool, retime: bool, warm: str | None) -> None:
+    from crabster_plan.gait.run import run_gait
+
+    # a gait has no retiming (its fine grid is the exact model's) and no warm start; the textbook tripod (one
+    # evaluation, no solve) and the endurance bisection (several re-plans) run as the case's problem says: the
+    # campaign keeps the base's endurance block only when its case_outputs ask for it (spec.expand)
+    run_gait(path, out, plots=plots, baseline=True, endurance_study=True, progress=False)
+
+
+_gait_figures = _json_figures("gait.json", {
+    **{m: ("exact", m) for m in ("cost_of_transport_J_m", "mean_electrical_power_W", "mean_drag_power_W",
+                                 "peak_torque_ratio", "peak_envelope_ratio", "peak_friction_usage",
+                                 "min_tipover_margin_m", "mean_body_height_m")},
+    "textbook_cost_of_transport_J_m": ("baseline", "cost_of_transport_J_m"),
+    "cost_of_transport_saving": ("saving", "cost_of_transport_J_m"),
+    "fastest_scale": ("fastest_cycle", "scale"),
+    "strongest_head_current_m_s": ("endurance", "optimised_m_s")})
 
 
 # ---- posture studies (their folders hold CSV tables) ----------------------------------------------------
@@ -152,6 +173,14 @@ KINDS: dict[str, Kind] = {
                     "cost_of_transport_J_m", "peak_torque_ratio", "iterations", "solve_time_s"),
                    ("mean_thrust_N", "mean_electrical_power_W", "thrust_per_power_N_W"),
                    larger_is_better=("mean_thrust_N", "thrust_per_power_N_W", "mean_speed_m_s")),
+    "gait": Kind(load_gait_problem, _run_gait, _gait_figures,
+                 ("objective", "cost_of_transport_J_m", "mean_electrical_power_W", "mean_drag_power_W",
+                  "peak_torque_ratio", "peak_envelope_ratio", "peak_friction_usage", "min_tipover_margin_m",
+                  "mean_body_height_m", "textbook_cost_of_transport_J_m", "cost_of_transport_saving", "fastest_scale",
+                  "strongest_head_current_m_s", "iterations", "solve_time_s"),
+                 ("cost_of_transport_J_m", "peak_torque_ratio", "peak_friction_usage"),
+                 larger_is_better=("min_tipover_margin_m", "cost_of_transport_saving", "fastest_scale",
+                                   "strongest_head_current_m_s")),
     "stance": Kind(stance_problem.load_problem, _run_posture("stance"), _stance_figures,
                    ("best_tipover_margin_m", "best_friction_usage", "nominal_friction_usage", "endured_current_m_s",
                     "nominal_endured_current_m_s", "unconverged_runs"),

@@ -15,14 +15,16 @@ A campaign file::
       duration: {key: task.duration_s, values: [1.5, 2.0]}
       paddle: {key: robot.legs.rear.joints.roll.link.segments.0.section.major_m, values: [0.2, 0.3]}
     warm_start: duration                            # optional: continuation along this axis (plans)
-    case_outputs: {plots: false, retime: true}
+    case_outputs: {plots: false, retime: true}     # gaits: also endurance (default false)
     summary: {metrics: [drag_energy_J, electrical_energy_J], pareto: [drag_energy_J, electrical_energy_J]}
 
 Key paths: mapping keys separated by dots; in a list, an index or the element whose ``name`` (or ``term``) is
 that word. ``robot.`` paths change the base problem's robot file (legs included from other files are inlined
 first, so every joint of the robot can be addressed as ``robot.legs.<leg>.joints.<joint>...``). A speed-and-bearing
 parameter sets ``[s cos b, s sin b, w]`` (``w`` the base's vertical component; the bearing in degrees from +x
-towards +y of the frame the key is written in). Random sampling takes each axis as ``{range: [lo, hi]}``
+towards +y of the frame the key is written in); on a key that holds a mapping (a gait's ``current`` block, a
+stance case) it sets that mapping's ``speed_m_s`` and ``from_deg`` (the bearing the water comes from, the block's
+own meaning; a missing ``current`` key is such a block). Random sampling takes each axis as ``{range: [lo, hi]}``
 (uniform) and the seed, so a campaign is the same cases every time.
 
 Case id: the first 12 hex digits of the SHA-256 of the resolved problem, the resolved robot and the case outputs
@@ -89,6 +91,7 @@ class Campaign:
     warm_start: str | None
     plots: bool
     retime: bool
+    endurance: bool  # gaits: keep the base's endurance study in every case (several re-plans per case)
     metrics: tuple[str, ...]
     pareto: tuple[str, str] | None
 
@@ -175,8 +178,8 @@ def load_campaign(path: str | Path) -> Campaign:
     if not name or any(c in name for c in "/\\") or name.startswith("."):
         raise node.error(f"expected a name usable as a file name, got {name!r}", "name")
     description = node.string("description", "", doc="free text")
-    base_rel = node.string("base", doc="the base problem file (plan, stroke or posture kind), relative to this "
-                           "file")
+    base_rel = node.string("base", doc="the base problem file (plan, stroke, gait or posture kind), relative "
+                           "to this file")
     base = path.parent / base_rel
     if not base.is_file():
         raise node.error(f"expected a problem file, {base} does not exist", "base")
@@ -238,8 +241,17 @@ def load_campaign(path: str | Path) -> Campaign:
                              "warm_start")
     co = node.child("case_outputs", {}, doc="what each case writes")
     plots = co.boolean("plots", False, doc="each case's figures")
-    retime = co.boolean("retime", True, doc="retime each case's trajectory for the actuators")
+    retime = co.boolean("retime", True, doc="retime each case's trajectory for the actuators (plans and strokes; "
+                        "a gait has no retiming)")
+    endurance = co.boolean("endurance", False, doc="gaits: run the base problem's endurance study (the strongest "
+                           "head current, a bisection that re-plans the gait several times) in every case; without "
+                           "it the cases' problems have no endurance block")
     co.finish()
+    if endurance and base_kind != "gait":
+        raise co.error(f"expected false: the endurance study of a campaign's cases is a gait's (the base is a "
+                       f"{base_kind}; a stance study's endurance is in its problem file)", "endurance")
+    if base_kind == "gait":
+        _check_endurance(str(path), base, data, params, endurance)
     known = KINDS[base_kind].metrics
     sn = node.child("summary", {}, doc="the campaign's summary")
     metrics = sn.raw("metrics", list(KINDS[base_kind].default_metrics), form="list of metric names",
@@ -260,7 +272,19 @@ def load_campaign(path: str | Path) -> Campaign:
     sn.finish()
     node.finish()
     return Campaign(str(path), name, description, base, base_kind, params, sampling, samples, seed, warm,
-                    plots, retime, metrics, pareto)
+                    plots, retime, endurance, metrics, pareto)
+
+
+def _check_endurance(file: str, base: Path, data: dict, params: tuple[Parameter, ...], endurance: bool) -> None:
+    """A gait campaign's parameters agree with ``case_outputs.endurance``: without it :func:`expand` drops the
+    base's endurance block, so a parameter inside it would set nothing; with it the cases need a block."""
+    inside = [p for p in params if p.scope == "problem" and p.path[0] == "endurance"]
+    if inside and not endurance:
+        raise InputError(file, f"parameters.{inside[0].name}.key", f"{inside[0].key} is in the endurance study, "
+                         "which the cases run only with case_outputs: {endurance: true}")
+    if endurance and not isinstance(data.get("endurance"), dict) and not inside:
+        raise InputError(file, "case_outputs.endurance", f"expected a base problem with an endurance block "
+                         f"({{max_speed_m_s, tolerance_m_s}}); {base} has none")
 
 
 # ---- expansion ----------------------------------------------------------------------------------------------
@@ -354,6 +378,7 @@ def _plain(v: Any) -> Any:
 
 
 def case_id(problem: dict, robot: dict, c: Campaign) -> str:
+    # the endurance study is in the problem (expand keeps or drops its block), so the outputs need not name it
     blob = json.dumps({"problem": {k: v for k, v in problem.items() if k != "robot"}, "robot": robot,
                        "kind": c.kind, "outputs": {"plots": c.plots, "retime": c.retime}},
                       sort_keys=True, default=str)
@@ -368,6 +393,9 @@ def expand(c: Campaign) -> list[Case]:
     if robot_path is None or not robot_path.is_file():
         raise InputError(str(c.base), "robot", f"expected the robot file, {robot_path} does not exist")
     robot0 = _inline_robot(robot_path)
+    if c.kind == "gait" and not c.endurance and isinstance(base, dict):
+        # a gait case runs the endurance bisection only when its problem has the block: off unless asked for
+        base = {k: v for k, v in base.items() if k != "endurance"}
     cases = []
     for i, row in enumerate(_rows(c)):
         prob, rob = copy.deepcopy(base), copy.deepcopy(robot0)
@@ -377,6 +405,11 @@ def expand(c: Campaign) -> list[Case]:
             if p.form == "speed_bearing":
                 s, b = row[p.axes[0].name], row[p.axes[1].name]
                 old = _get(target, p.path)
+                if isinstance(old, dict) or (old is None and p.path[-1] == "current"):
+                    # a {speed_m_s, from_deg} block (a still-water base has none yet): the bearing is where the
+                    # water comes from; at zero speed every bearing is one case
+                    _set(target, p.path, {**(old or {}), "speed_m_s": s, "from_deg": b if s else 0}, c.file, where)
+                    continue
                 vertical = isinstance(old, list) and len(old) == 3 and isinstance(old[2], int | float)
                 w = float(old[2]) if vertical else 0.0
                 br = math.radians(b)

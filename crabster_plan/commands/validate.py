@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import os
 import sys
 
+from crabster_plan.campaign.spec import expand, load_campaign, validate_cases
 from crabster_plan.commands.postures import POSTURE_KINDS, posture_module
 from crabster_plan.gait.problem import describe_gait, load_gait_problem
 from crabster_plan.io.errors import CrabsterError
@@ -26,6 +28,8 @@ def cmd_validate(args) -> int:
                 print(describe_stroke(load_stroke_problem(path)))
             elif kind == "gait":
                 print(describe_gait(load_gait_problem(path)))
+            elif kind == "campaign":
+                print(describe_campaign(path))
             elif kind in POSTURE_KINDS:
                 print(f"{path}: ok: {posture_module(kind).describe(posture_module(kind).load_problem(path))}")
             else:
@@ -36,3 +40,14 @@ def cmd_validate(args) -> int:
     if failed and len(args.problems) > 1:
         print(f"{failed} of {len(args.problems)} files failed validation")
     return 2 if failed else 0
+
+
+def describe_campaign(path: str) -> str:
+    """One line for a campaign file: read, expanded and every distinct case read by its kind's reader (as
+    ``crabster-plan campaign`` does before it runs anything)."""
+    c = load_campaign(path)
+    cases = expand(c)
+    validate_cases(c, cases)
+    distinct = len({cs.id for cs in cases})
+    return (f"{path}: ok: campaign {c.name}: {len(cases)} parameter sets ({c.sampling} over "
+            f"{', '.join(a.name for a in c.axes)}), {distinct} distinct {c.kind} cases of {os.path.normpath(c.base)}")

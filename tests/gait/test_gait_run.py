@@ -74,6 +74,43 @@ def test_figures_and_animation_are_written(gait_folder):
     assert (out / "animation.gif").stat().st_size > 10_000
 
 
+def test_a_campaign_reads_the_key_figures_of_a_gait_folder_from_its_gait_json(gait_folder, tmp_path):
+    """``crabster-plan campaign``'s gait kind reads a finished case folder's own ``gait.json``: the exact model's
+    figures, the textbook tripod's, the saving, the fastest scaling and the solver's, and NaN for a study the run
+    did not do (the fixture ran without endurance; a copy without the baseline)."""
+    import math
+
+    from crabster_plan.campaign.kinds import KINDS
+
+    out, _ = gait_folder
+    meta = json.loads((out / "gait.json").read_text())
+    kind = KINDS["gait"]
+    fig = kind.figures(out)
+    assert set(kind.metrics) <= set(fig) and fig["verified"] is True
+    for key in ("cost_of_transport_J_m", "mean_electrical_power_W", "mean_drag_power_W", "peak_torque_ratio",
+                "peak_envelope_ratio", "peak_friction_usage", "min_tipover_margin_m", "mean_body_height_m"):
+        assert fig[key] == meta["exact"][key], key
+    # the cost of transport is the mean electrical power over the speed (J/m = W / (m/s))
+    assert fig["cost_of_transport_J_m"] == pytest.approx(fig["mean_electrical_power_W"] / meta["exact"]["speed_m_s"],
+                                                         rel=1e-12)
+    b = meta["baseline"]["cost_of_transport_J_m"]
+    assert fig["textbook_cost_of_transport_J_m"] == b
+    assert fig["cost_of_transport_saving"] == pytest.approx(1 - fig["cost_of_transport_J_m"] / b, rel=1e-12)
+    assert 0 < fig["cost_of_transport_saving"] < 1
+    assert fig["fastest_scale"] == meta["fastest_cycle"]["scale"] >= 1
+    assert math.isnan(fig["strongest_head_current_m_s"]) and "endurance" not in meta
+    s = meta["solver"]
+    assert (fig["objective"], fig["iterations"], fig["solve_time_s"]) == (s["objective"], s["iterations"],
+                                                                          s["solve_time_s"])
+    bare = tmp_path / "bare"
+    bare.mkdir()
+    del meta["baseline"], meta["saving"]
+    (bare / "gait.json").write_text(json.dumps(meta))
+    got = kind.figures(bare)
+    assert math.isnan(got["textbook_cost_of_transport_J_m"]) and math.isnan(got["cost_of_transport_saving"])
+    assert got["cost_of_transport_J_m"] == fig["cost_of_transport_J_m"]
+
+
 def test_a_file_as_output_folder_is_refused_before_the_work(tmp_path):
     f = tmp_path / "file"
     f.write_text("x")
