@@ -13,12 +13,20 @@ repeated runs fast; the cache key hashes the function graph, so a changed model 
 from __future__ import annotations
 
 import os
+import signal
 import sys
 from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
 import yaml
+
+# A test run started in the background of a shell without job control (`cmd &` in a script) inherits SIGINT
+# ignored (POSIX), and Python then keeps ignoring it: the run discipline's Ctrl-C tests would test nothing and
+# fail. Restore Python's handler, so that the tests and the commands they start (a handled signal is reset to the
+# default at exec) see Ctrl-C as a user's terminal delivers it.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 ROOT = Path(__file__).resolve().parent.parent
 # An editable install made before crabster_plan/__init__.py existed maps the package as a namespace; with the
