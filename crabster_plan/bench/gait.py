@@ -64,21 +64,18 @@ def _problems() -> Path:
     return Path(__file__).resolve().parents[2] / "problems"
 
 
-def _solve(problem, ex, derivatives: str = "compiled"):
+def _attempt(problem, ex: ExactGait | None = None, derivatives: str = "compiled"
+             ) -> tuple[GaitTranscription, object, str, float]:
+    """A solve from the textbook guess that may fail: (transcription, solution or last iterate, IPOPT's status,
+    seconds to build the transcription)."""
+    t0 = time.perf_counter()
     tr = GaitTranscription(problem)
-    x0 = initial_guess(tr, ex)
-    sol = tr.solve(x0, progress=False, derivatives=derivatives)
-    return tr, sol
-
-
-def _attempt(problem, ex, derivatives: str = "compiled") -> tuple[GaitTranscription, object, str]:
-    """A solve that may fail: (transcription, solution or last iterate, IPOPT's status)."""
-    tr = GaitTranscription(problem)
+    build = time.perf_counter() - t0
     try:
-        sol = tr.solve(initial_guess(tr, ex), progress=False, derivatives=derivatives)
-        return tr, sol, sol.status
+        sol = tr.solve(initial_guess(tr, ex or ExactGait(problem)), progress=False, derivatives=derivatives)
+        return tr, sol, sol.status, build
     except SolveError as exc:
-        return tr, exc.solution, exc.status
+        return tr, exc.solution, exc.status, build
 
 
 def digest(sol) -> str:
@@ -96,17 +93,13 @@ def digest(sol) -> str:
 _CHILD = """
 import json, sys, time
 t0 = time.perf_counter()
-from crabster_plan.bench.gait import digest
-from crabster_plan.gait.evaluate import ExactGait
+from crabster_plan.bench.gait import _attempt, digest
 from crabster_plan.gait.problem import load_gait_problem
-from crabster_plan.gait.run import initial_guess
-from crabster_plan.gait.transcription import GaitTranscription
 p = load_gait_problem(sys.argv[1], intervals=int(sys.argv[2]))
-tr = GaitTranscription(p)
-build = time.perf_counter() - t0
-sol = tr.solve(initial_guess(tr, ExactGait(p)), progress=False)
-print(json.dumps({"build": build, "iterations": sol.iterations, "digest": digest(sol),
-                  "objective": sol.objective.hex()}))
+imports = time.perf_counter() - t0
+_tr, sol, status, build = _attempt(p)
+print(json.dumps({"build": imports + build, "iterations": sol.iterations, "digest": digest(sol),
+                  "objective": sol.objective.hex(), "status": status}))
 """
 
 
@@ -149,26 +142,24 @@ def bench_gait(output_dir: Path, s) -> Path:
     builds, solves, iters, status = [], [], None, ""
     for r in range(repeats):
         _progress(f"timed compiled solve at 40 intervals {r + 1}/{repeats}")
-        t0 = time.perf_counter()
-        tr = GaitTranscription(problem)
-        builds.append(time.perf_counter() - t0)
-        _tr, sol, status = _attempt(problem, ex)
+        tr, sol, status, build = _attempt(problem, ex)
+        builds.append(build)
         solves.append(sol.solve_time)
         iters = sol.iterations
     med = statistics.median(solves)
     _progress("the same NLP with compiled and with CasADi's own derivatives (10 intervals)")
     p10 = load_gait_problem(path, intervals=10)
     ex10 = ExactGait(p10)
-    _tr10, c10, c10_status = _attempt(p10, ex10)
+    _tr10, c10, c10_status, _ = _attempt(p10, ex10)
     # CasADi's own derivatives of the symbolic stage are slow per iteration: at most AUTO_WALL_S of IPOPT, then
     # compared per iteration
-    _tra, auto, auto_status = _attempt(replace(p10, ipopt={**p10.ipopt, "max_wall_time": AUTO_WALL_S}), ex10,
+    _tra, auto, auto_status, _ = _attempt(replace(p10, ipopt={**p10.ipopt, "max_wall_time": AUTO_WALL_S}), ex10,
                                        "automatic")
     scaling = [(10, c10.iterations, c10.solve_time, c10.solve_time / max(c10.iterations, 1), c10_status)]
     for n in SCALING[1:-1]:
         _progress(f"scaling: {n} intervals")
         pn = load_gait_problem(path, intervals=n)
-        _trn, sn, st = _attempt(pn, ExactGait(pn))
+        _trn, sn, st, _ = _attempt(pn)
         scaling.append((n, sn.iterations, sn.solve_time, sn.solve_time / max(sn.iterations, 1), st))
     scaling.append((40, iters, med, med / max(iters or 1, 1), status))
     exponent = float(np.polyfit(np.log([r[0] for r in scaling]), np.log([r[3] for r in scaling]), 1)[0])
@@ -177,7 +168,7 @@ def bench_gait(output_dir: Path, s) -> Path:
     _progress("the test hexapod's tripod (6 intervals): warm, and in CasADi's virtual machine")
     hexapod = _problems().parent / "tests" / "gait" / "hexapod_tripod.yaml"
     hp = load_gait_problem(hexapod, intervals=6)
-    _trh, hsol, hstatus = _attempt(hp, ExactGait(hp))
+    _trh, hsol, hstatus, _ = _attempt(hp)
     hvm = _in_child(hexapod, 6, vm=True)
     _progress("the whole command, warm")
     whole = _whole_command(path)
