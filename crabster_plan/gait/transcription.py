@@ -29,6 +29,10 @@ layout, the linear and point rows, bounds and guess; no NLP code of its own), MO
 - **periodicity**: everything at ``t = T`` equals ``t = 0`` but the body's and the footholds' advance of one
   stride along the heading; the body's acceleration at ``T`` follows from its equation of motion (imposing it
   too would repeat a row); the gait is pinned in the plane by ``x(0) = y(0) = 0``;
+- **limits between the points**: the joints' positions and speeds on the exported quintic interpolant at every
+  sample of the verification grid inside a step (:func:`~crabster_plan.ocp.nlp.verified_fractions`: linear rows),
+  and the torque-speed envelope at the points moved in by ``torque_margin``, the torques between the points being
+  the exact model's, not variables;
 - **objective**: the period means of the named terms (cost of transport, drag power, friction, effort).
 
 Symbols: ``P = N m + 1`` points, ``T`` period [s], ``r`` body origin [m, world], ``R`` world <- body,
@@ -74,6 +78,7 @@ from crabster_plan.ocp.nlp import (
     Variables,
     add_midstep_limits,
     chain_defects,
+    verified_fractions,
 )
 from crabster_plan.ocp.objectives import P_REF
 
@@ -405,6 +410,7 @@ class GaitTranscription:
         self.stance = stance_table(list(p.phases), self.s)
         self.force_floor = np.array([normal_force_floor(ph, self.s, self.N) for ph in p.phases])
         self.pairs = neighbour_pairs(p.legs) if p.foot_distance is not None else []
+        self.step_fractions = verified_fractions(self.scheme, self.N, p.samples_per_interval)
         self._scales()
         self._parts()
         self._build()
@@ -505,7 +511,12 @@ class GaitTranscription:
                 rows.add(f"body clearance {leg.name}", rng["gaps"], every, 0.0, BIG,
                          binding=f"body clearance ({leg.name})")
             if rng["envelope"]:
-                rows.add(f"torque-speed envelope {leg.name}", rng["envelope"], every, -1.0, 1.0,
+                # the envelope moved in by the torque margin (its stall torque and its no-load speed both scaled):
+                # between the points, where no row holds the torque, the verified fine grid then stays inside the
+                # true envelope, whose ratio |tau| / (stall (1 - |qd| / no_load)) grows without bound near the
+                # no-load speed (a swing leg's joint there broke it by 1.6 x with the rows at the full envelope)
+                em = p.torque_margin
+                rows.add(f"torque-speed envelope {leg.name}", rng["envelope"], every, -em, em,
                          binding=f"torque-speed envelope ({leg.name})", atol=1e-4)
         ob = self.row_offsets["body"]
         rows.add("body dynamics", list(range(ob, ob + 6)), every, 0.0, 0.0)
@@ -541,7 +552,8 @@ class GaitTranscription:
             lin.add(f"defect q {leg.name}", chain_defects(Q, V, qs, self.scheme, N, h))
             lin.add(f"defect qd {leg.name}", chain_defects(V, A, vs, self.scheme, N, h))
             add_midstep_limits(lin, leg.name, Q, V, A, *p.q_bounds[leg.name],
-                               p.velocity_bounds[leg.name] * p.speed_margin, self.v_s[leg.name], self.scheme, N, T)
+                               p.velocity_bounds[leg.name] * p.speed_margin, self.v_s[leg.name], self.scheme, N, T,
+                               self.step_fractions)
             o = lay.offsets[leg.name]
             lin.add(f"periodicity {leg.name}", W[o:o + 3 * n, P - 1] - W[o:o + 3 * n, 0])
             if self.stance[i, 0] and self.force_floor[i, 0] > 0:

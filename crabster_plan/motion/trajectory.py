@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from crabster_plan.model.quintic import quintic_basis
+
 
 @dataclass(frozen=True)
 class Trajectory:
@@ -34,14 +36,7 @@ class Trajectory:
         s = (t - self.t[k]) / h
         p0, v0, a0 = self.q[:, k], self.qd[:, k] * h, self.qdd[:, k] * h * h
         p1, v1, a1 = self.q[:, k + 1], self.qd[:, k + 1] * h, self.qdd[:, k + 1] * h * h
-        # quintic Hermite basis on [0, 1] and its first two derivatives
-        s2, s3, s4, s5 = s * s, s**3, s**4, s**5
-        H = [1 - 10 * s3 + 15 * s4 - 6 * s5, s - 6 * s3 + 8 * s4 - 3 * s5, 0.5 * (s2 - 3 * s3 + 3 * s4 - s5),
-             10 * s3 - 15 * s4 + 6 * s5, -4 * s3 + 7 * s4 - 3 * s5, 0.5 * (s3 - 2 * s4 + s5)]
-        dH = [-30 * s2 + 60 * s3 - 30 * s4, 1 - 18 * s2 + 32 * s3 - 15 * s4, 0.5 * (2 * s - 9 * s2 + 12 * s3 - 5 * s4),
-              30 * s2 - 60 * s3 + 30 * s4, -12 * s2 + 28 * s3 - 15 * s4, 0.5 * (3 * s2 - 8 * s3 + 5 * s4)]
-        ddH = [-60 * s + 180 * s2 - 120 * s3, -36 * s + 96 * s2 - 60 * s3, 0.5 * (2 - 18 * s + 36 * s2 - 20 * s3),
-               60 * s - 180 * s2 + 120 * s3, -24 * s + 84 * s2 - 60 * s3, 0.5 * (6 * s - 24 * s2 + 20 * s3)]
+        H, dH, ddH = quintic_basis(s)
         coef = (p0, v0, a0, p1, v1, a1)
         q = sum(c * b for c, b in zip(coef, H, strict=True))
         qd = sum(c * b for c, b in zip(coef, dH, strict=True)) / h

@@ -45,6 +45,7 @@ import numpy as np
 from crabster_plan.io.atomic import check_ipopt_interrupt, watch_interrupts
 from crabster_plan.io.errors import SolveError
 from crabster_plan.model.compiled import compile_library_by_source, source_key, thread_count
+from crabster_plan.model.quintic import quintic_basis
 from crabster_plan.ocp.collocation import Scheme
 from crabster_plan.ocp.ipopt import ipopt_options
 
@@ -633,23 +634,59 @@ def midstep_rate(Qr, Vr, Ar, scheme: Scheme, N: int, T):
 
 
 def add_midstep_limits(rows: Rows, name: str, Qp, Vp, Ap, lower: np.ndarray, upper: np.ndarray,
-                       velocity: np.ndarray, v_s: np.ndarray, scheme: Scheme, N: int, T) -> None:
-    """Joint speed and position limits between the points, on the exported quintic interpolant's mid-step rate
-    (scaled by ``v_s``) and value (:func:`midstep_rate`, :func:`midstep_value`): ``Qp, Vp, Ap`` physical (n x P),
-    ``velocity`` the speed bounds (n,), ``lower, upper`` the position limits (±inf: none), labels ``speed between
-    points <name>`` and ``joint limits between points <name>``."""
+                       velocity: np.ndarray, v_s: np.ndarray, scheme: Scheme, N: int, T,
+                       fractions: tuple[float, ...] = (0.5,)) -> None:
+    """Joint speed and position limits between the points, on the exported quintic interpolant's rate (scaled by
+    ``v_s``) and value at the ``fractions`` of every point-to-point step (the middle: :func:`midstep_rate`,
+    :func:`midstep_value`; others: :func:`step_samples`): ``Qp, Vp, Ap`` physical (n x P), ``velocity`` the speed
+    bounds (n,), ``lower, upper`` the position limits (±inf: none), labels ``speed between points <name>`` and
+    ``joint limits between points <name>``. The rows are linear in the variables."""
     P = Qp.shape[1]
     rws = [i for i in range(len(velocity)) if np.isfinite(velocity[i])]
+    qws = [i for i in range(len(lower)) if np.isfinite(lower[i]) or np.isfinite(upper[i])]
+    vals, rates = [], []
+    for th in fractions:
+        if th == 0.5:
+            vals.append(midstep_value(Qp[qws, :], Vp[qws, :], Ap[qws, :], scheme, N, T) if qws else None)
+            rates.append(midstep_rate(Qp[rws, :], Vp[rws, :], Ap[rws, :], scheme, N, T) if rws else None)
+        else:
+            vals.append(step_samples(Qp[qws, :], Vp[qws, :], Ap[qws, :], scheme, N, T, th)[0] if qws else None)
+            rates.append(step_samples(Qp[rws, :], Vp[rws, :], Ap[rws, :], scheme, N, T, th)[1] if rws else None)
+    m = len(fractions)
     if rws:
-        vmid = midstep_rate(Qp[rws, :], Vp[rws, :], Ap[rws, :], scheme, N, T)
-        bound = np.repeat((velocity[rws] / v_s[rws])[:, None], P - 1, axis=1).ravel(order="F")
-        rows.add(f"speed between points {name}", vmid / ca.repmat(ca.DM(v_s[rws]), 1, P - 1), -bound, bound)
-    rws = [i for i in range(len(lower)) if np.isfinite(lower[i]) or np.isfinite(upper[i])]
-    if rws:
-        qmid = midstep_value(Qp[rws, :], Vp[rws, :], Ap[rws, :], scheme, N, T)
-        lo = np.repeat(np.where(np.isfinite(lower[rws]), lower[rws], -BIG)[:, None], P - 1, axis=1)
-        hi = np.repeat(np.where(np.isfinite(upper[rws]), upper[rws], BIG)[:, None], P - 1, axis=1)
-        rows.add(f"joint limits between points {name}", qmid, lo.ravel(order="F"), hi.ravel(order="F"))
+        vmid = ca.horzcat(*rates) / ca.repmat(ca.DM(v_s[rws]), 1, m * (P - 1))
+        bound = np.repeat((velocity[rws] / v_s[rws])[:, None], m * (P - 1), axis=1).ravel(order="F")
+        rows.add(f"speed between points {name}", vmid, -bound, bound)
+    if qws:
+        lo = np.repeat(np.where(np.isfinite(lower[qws]), lower[qws], -BIG)[:, None], m * (P - 1), axis=1)
+        hi = np.repeat(np.where(np.isfinite(upper[qws]), upper[qws], BIG)[:, None], m * (P - 1), axis=1)
+        rows.add(f"joint limits between points {name}", ca.horzcat(*vals), lo.ravel(order="F"), hi.ravel(order="F"))
+
+
+def verified_fractions(scheme: Scheme, N: int, samples_per_interval: int) -> tuple[float, ...]:
+    """The fractions in (0, 1) of the point-to-point steps at which a verification grid of
+    ``samples_per_interval`` uniform samples per interval falls (the union over the steps): where
+    :func:`add_midstep_limits` bounds the interpolant so that the verified grid holds the limits by
+    construction, not by luck. Hermite-Simpson with 8 samples per interval: 1/4, 1/2, 3/4."""
+    pts = scheme.times(N, 1.0)
+    fine = np.linspace(0.0, 1.0, N * samples_per_interval + 1)
+    out = set()
+    for a, b in zip(pts[:-1], pts[1:], strict=True):
+        inside = fine[(fine > a + 1e-12) & (fine < b - 1e-12)]
+        out.update(round(float(x), 9) for x in (inside - a) / (b - a))
+    return tuple(sorted(out)) or (0.5,)
+
+
+def step_samples(Qr, Vr, Ar, scheme: Scheme, N: int, T, theta: float):
+    """The exported quintic interpolant's value and rate at the fraction ``theta`` in (0, 1) of each
+    point-to-point step (:func:`~crabster_plan.model.quintic.quintic_basis`): two (rows x P-1), linear in the
+    variables. At ``theta = 1/2`` they are :func:`midstep_value` and :func:`midstep_rate`."""
+    dt = ca.repmat(ca.DM(np.diff(scheme.times(N, 1.0))).T * T, Qr.shape[0], 1)
+    H, dH, _ = quintic_basis(float(theta))
+    ends = (Qr[:, :-1], Vr[:, :-1] * dt, Ar[:, :-1] * dt * dt, Qr[:, 1:], Vr[:, 1:] * dt, Ar[:, 1:] * dt * dt)
+    value = sum(c * b for c, b in zip(ends, H, strict=True) if b != 0.0)
+    rate = sum(c * b for c, b in zip(ends, dH, strict=True) if b != 0.0) / dt
+    return value, rate
 
 
 def midstep_value(Qr, Vr, Ar, scheme: Scheme, N: int, T):

@@ -23,6 +23,7 @@ from crabster_plan.model.kinematics import forward_kinematics
 from crabster_plan.model.leg_model import LegModel
 from crabster_plan.model.points import nominal_foot, solve_foot_ik
 from crabster_plan.model.robot import Fluid
+from crabster_plan.motion.trajectory import Trajectory
 from crabster_plan.posture.stance import Stance, StanceConditions, StanceModel, evaluate_stance
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -259,3 +260,50 @@ def test_the_textbook_gaits_forces_balance_the_body(problem):
     assert ev.speed == pytest.approx(0.1)
     # a head current: the stance feet push the robot forward against the drag (sum f_x > 0)
     assert np.all(ev.forces[0].sum(axis=0) > 0)
+
+
+def test_the_nlp_holds_the_limits_at_every_sample_the_verification_checks(monkeypatch):
+    """The joints' position and speed rows between the points are the exported interpolant at every sample of
+    the verification grid inside a step (not only the middle), and the torque-speed envelope rows are moved in
+    by ``torque_margin`` (their bound ``m`` keeps ``|tau|/stall + |qd|/no_load <= m``)."""
+    from crabster_plan.gait.run import initial_guess
+    from crabster_plan.gait.transcription import GaitTranscription
+
+    monkeypatch.setenv("CRABSTER_PLAN_NO_COMPILE", "1")  # rows and bounds only: no solve, no compile needed
+    p = dataclasses.replace(load_gait_problem(HEXAPOD), torque_margin=0.8)
+    tr = GaitTranscription(p)
+    assert tr.step_fractions == (0.25, 0.5, 0.75)
+    x = initial_guess(tr, ExactGait(p))
+    g = np.asarray(ca.Function("lin", [tr.var.x], [tr.core.linear])(x)).ravel()
+    lo, hi = tr.core.linear_rows.bounds
+    rows, o = {}, 0
+    for label, n in tr.core.linear_rows.labels:
+        rows[label] = slice(o, o + n)
+        o += n
+    W, T = (np.asarray(v) for v in tr.report_fn(x)[0:2])
+    T = float(T.ravel()[0])
+    t_pts = tr.scheme.times(tr.N, T)
+    fine = np.linspace(0.0, T, tr.N * p.samples_per_interval + 1)
+    inside = fine[np.min(np.abs(fine[:, None] - t_pts[None, :]), axis=1) > 1e-9]
+    for leg in p.legs:
+        q, qd, qdd = (W[tr.lay.leg(leg.name, k)] * s[leg.name][:, None]
+                      for k, s in (("q", tr.q_s), ("qd", tr.v_s), ("qdd", tr.a_s)))
+        qi, qdi, _ = Trajectory(t_pts, q, qd, qdd, leg.joint_names).sample(inside)
+        rq = g[rows[f"joint limits between points {leg.name}"]].reshape(leg.dof, -1, order="F")
+        rv = g[rows[f"speed between points {leg.name}"]].reshape(leg.dof, -1, order="F") * tr.v_s[leg.name][:, None]
+        # the same numbers as the interpolant on the verification grid, every one of them
+        assert rq.shape[1] == inside.size
+        assert np.allclose(np.sort(rq, axis=1), np.sort(qi, axis=1), rtol=0, atol=1e-12)
+        assert np.allclose(np.sort(rv, axis=1), np.sort(qdi, axis=1), rtol=0, atol=1e-10)
+        lq, uq = p.q_bounds[leg.name]
+        sl = rows[f"joint limits between points {leg.name}"]
+        assert np.array_equal(lo[sl].reshape(leg.dof, -1, order="F")[:, 0], lq)
+        assert np.array_equal(hi[sl].reshape(leg.dof, -1, order="F")[:, 0], uq)
+    pr, o = tr.core.point_rows, 0
+    envelope = 0
+    for label, n in pr.labels:
+        if label.startswith("torque-speed envelope"):
+            assert set(pr.lo[o:o + n]) == {-0.8} and set(pr.hi[o:o + n]) == {0.8}
+            envelope += n
+        o += n
+    assert envelope == len(p.legs) * 2 * 4 * tr.P

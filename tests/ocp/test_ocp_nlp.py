@@ -157,3 +157,46 @@ def test_a_solve_runs_mumpss_blas_on_one_thread_with_the_same_optimum(monkeypatc
     assert solved.success, solved.status
     t = scheme.times(8, 1.0)
     np.testing.assert_allclose(var.unpack(solved.x)[0], 3 * t**2 - 2 * t**3, atol=1e-8)
+
+
+# ---- limits between the points: the NLP's rows are the exported interpolant ------------------------------------
+@pytest.mark.parametrize("scheme_name", ["hermite_simpson", "radau", "trapezoidal"])
+def test_step_samples_are_the_exported_interpolant(scheme_name):
+    from crabster_plan.motion.trajectory import Trajectory
+    from crabster_plan.ocp.nlp import midstep_rate, midstep_value, step_samples
+
+    scheme, N, T = make_scheme(scheme_name), 5, 2.3
+    t = scheme.times(N, T)
+    rng = np.random.default_rng(7)
+    Q, V, A = (rng.normal(size=(3, t.size)) for _ in range(3))
+    tr = Trajectory(t, Q, V, A, ("a", "b", "c"))
+    for th in (0.1, 0.25, 0.5, 0.8):
+        val, rate = (np.asarray(ca.DM(v)) for v in step_samples(ca.DM(Q), ca.DM(V), ca.DM(A), scheme, N, T, th))
+        q, qd, _ = tr.sample(t[:-1] + th * np.diff(t))
+        assert np.allclose(val, q, rtol=0, atol=1e-12)
+        assert np.allclose(rate, qd, rtol=0, atol=1e-11)
+    # the closed forms of the middle, which the plans and strokes use
+    val, rate = step_samples(ca.DM(Q), ca.DM(V), ca.DM(A), scheme, N, T, 0.5)
+    assert np.allclose(np.asarray(val), np.asarray(midstep_value(ca.DM(Q), ca.DM(V), ca.DM(A), scheme, N, T)),
+                       rtol=0, atol=1e-13)
+    assert np.allclose(np.asarray(rate), np.asarray(midstep_rate(ca.DM(Q), ca.DM(V), ca.DM(A), scheme, N, T)),
+                       rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("scheme_name,spi", [("hermite_simpson", 8), ("hermite_simpson", 6), ("radau", 8),
+                                             ("trapezoidal", 4)])
+def test_the_verified_fractions_cover_every_sample_of_the_verification_grid(scheme_name, spi):
+    from crabster_plan.ocp.nlp import verified_fractions
+
+    scheme, N = make_scheme(scheme_name), 6
+    fr = np.array(verified_fractions(scheme, N, spi))
+    assert np.all((fr > 0) & (fr < 1))
+    pts = scheme.times(N, 1.0)
+    fine = np.linspace(0, 1, N * spi + 1)
+    k = np.clip(np.searchsorted(pts, fine, side="right") - 1, 0, pts.size - 2)
+    s = (fine - pts[k]) / (pts[k + 1] - pts[k])
+    inside = s[(s > 1e-9) & (s < 1 - 1e-9)]
+    assert inside.size > 0
+    assert np.min(np.abs(inside[:, None] - fr[None, :]), axis=1).max() < 1e-8
+    if scheme_name == "hermite_simpson" and spi == 8:
+        assert tuple(fr) == (0.25, 0.5, 0.75)
