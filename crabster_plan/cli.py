@@ -201,10 +201,10 @@ def build_parser() -> argparse.ArgumentParser:
     _stroke_parser(sub)
     _gait_parser(sub)
 
-    an = sub.add_parser("animate", help="a 3-D stick animation (GIF, or MP4 where ffmpeg is installed) of a solve "
-                        "or stroke output folder: legs, body, seabed, current and the legs' fluid forces")
+    an = sub.add_parser("animate", help="a 3-D stick animation (GIF, or MP4 where ffmpeg is installed) of a solve, "
+                        "stroke or gait output folder: legs, body, seabed, current and the legs' fluid forces")
     an.add_argument("folder", help="output folder of crabster-plan solve, or one problem's folder of crabster-plan "
-                    "stroke")
+                    "stroke or gait")
     an.add_argument("-o", "--output", required=True, help="output file: .gif, or .mp4 (needs ffmpeg)")
     an.add_argument("--fps", type=int, default=10, help="frames per second (default 10)")
     an.add_argument("--frames", type=int, help="number of frames (default: one every 1/fps s of the motion, "

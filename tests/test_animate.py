@@ -150,7 +150,7 @@ def _one_error(capsys) -> str:
 def test_not_an_output_folder(tmp_path, capsys):
     out = tmp_path / "x.gif"
     assert _animate(tmp_path, out) == 2
-    assert "expected an output folder of crabster-plan solve or stroke" in _one_error(capsys)
+    assert "expected an output folder of crabster-plan solve, stroke or gait" in _one_error(capsys)
     assert _animate(tmp_path / "missing", out) == 2
     assert "is not a folder" in _one_error(capsys)
     assert _animate(HOVER.parent, out) == 2  # the stroke command's top folder: name the problems' folders

@@ -1,9 +1,10 @@
-"""``animate``: a 3-D stick animation (GIF, or MP4 where ffmpeg is installed) of a solve or stroke output folder.
+"""``animate``: a 3-D stick animation (GIF, or MP4 where ffmpeg is installed) of a solve, stroke or gait folder.
 
-The folder's kind is told by its record (``solution.json``: a solve; ``stroke.json``: a stroke); its problem file
-is found as ``plot`` finds it (:func:`~crabster_plan.commands.common.find_problem_file`: refused if it changed,
+The folder's kind is told by its record (``solution.json``: a solve; ``stroke.json``: a stroke; ``gait.json``: a
+gait); its problem file is found as ``plot`` finds it (:func:`~crabster_plan.commands.common.find_problem_file`: refused if it changed,
 unless ``--problem``). The task computes the frames with the model (``plan.run.animation_frames``,
-``stroke.run.animation_frames``); :mod:`crabster_plan.io.animation` draws them.
+``stroke.run.animation_frames``, ``gait.frames.gait_frames`` of the exported gait through the exact model);
+:mod:`crabster_plan.io.animation` draws them.
 """
 
 from __future__ import annotations
@@ -61,7 +62,7 @@ def cmd_animate(args) -> int:
 
 def folder_frames(folder: str, problem_file: str | None, fps: int, count: int | None,
                   progress: bool = True) -> Frames:
-    """The frames of an output folder of ``solve`` or ``stroke`` (see the module docstring): ``count`` frames,
+    """The frames of an output folder of ``solve``, ``stroke`` or ``gait`` (see the module docstring): ``count`` frames,
     or by default one every ``1/fps`` seconds of the motion (at most :data:`DEFAULT_MAX_FRAMES`); a plan from its
     start to its end, a periodic stroke over one period without its repeated end."""
     path = Path(folder)
@@ -89,7 +90,36 @@ def folder_frames(folder: str, problem_file: str | None, fps: int, count: int | 
         motion = load_stroke_motion(path, problem, times)
         phase(f"{problem.name}: evaluating the exact model at {k} frames", progress)
         return stroke_frames(problem, motion, period)
-    inner = sorted(p.parent.name for p in path.glob("*/stroke.json")) if path.is_dir() else []
-    hint = f"; it holds the stroke folders {', '.join(inner)}: animate one of them" if inner else ""
-    what = "is not a folder" if not path.is_dir() else "has no solution.json or stroke.json"
-    raise InputError(folder, None, f"expected an output folder of crabster-plan solve or stroke; it {what}{hint}")
+    if (path / "gait.json").is_file():
+        return _gait_frames(path, problem_file, fps, count, progress)
+    inner = sorted(p.parent.name for rec in ("stroke.json", "gait.json") for p in path.glob(f"*/{rec}")) \
+        if path.is_dir() else []
+    hint = f"; it holds the folders {', '.join(inner)}: animate one of them" if inner else ""
+    what = "is not a folder" if not path.is_dir() else "has no solution.json, stroke.json or gait.json"
+    raise InputError(folder, None, f"expected an output folder of crabster-plan solve, stroke or gait; it "
+                     f"{what}{hint}")
+
+
+def _gait_frames(path: Path, problem_file: str | None, fps: int, count: int | None, progress: bool) -> Frames:
+    """One cycle of an exported gait (``gait.npz`` or ``gait_UNVERIFIED.npz``) without its end, which repeats the
+    start, through the exact model as ``plot`` redraws it."""
+    from crabster_plan.gait.evaluate import ExactGait
+    from crabster_plan.gait.frames import gait_frames
+    from crabster_plan.gait.problem import load_gait_problem
+    from crabster_plan.gait.run import exported_evaluation, load_exported_gait
+    from crabster_plan.model.leg_model import LegModel
+
+    meta_path = path / "gait.json"
+    record = read_record(meta_path)
+    solver = record.get("solver")
+    intervals = solver.get("intervals") if isinstance(solver, dict) else None  # the grid it was solved on
+    problem = load_gait_problem(find_problem_file(path, record, meta_path, problem_file), intervals=intervals)
+    meta, arrays = load_exported_gait(problem, path)
+    period = float(meta["period_s"])
+    samples = arrays["t"].size - 1  # distinct instants of the cycle
+    k = min(count or min(DEFAULT_MAX_FRAMES, max(2, round(period * fps))), samples)
+    phase(f"{problem.name}: evaluating the exported gait with the exact model at {arrays['t'].size} samples",
+          progress)
+    ev = exported_evaluation(ExactGait(problem), meta, arrays)
+    legs = {leg.name: LegModel(problem.robot, leg) for leg in problem.legs}
+    return gait_frames(problem.robot, legs, ev, frames=k, title=problem.name)

@@ -33,6 +33,7 @@ import casadi as ca
 import numpy as np
 
 from crabster_plan.io.errors import InputError
+from crabster_plan.io.versions import package_version
 
 # -ffp-contract=off: no fused multiply-adds, which gcc forms only when optimising and only on targets that
 # have them (aarch64, or an -march with FMA): every optimisation level then rounds exactly like the CasADi
@@ -529,4 +530,7 @@ class Batched:
 
 
 def version_info() -> dict[str, str]:
-    return {"python": sys.version.split()[0], "casadi": ca.__version__, "numpy": np.__version__}
+    """The versions a result depends on: Python, CasADi, NumPy and this package (every record and benchmark
+    carries them; a campaign's table shows them per case)."""
+    return {"python": sys.version.split()[0], "casadi": ca.__version__, "numpy": np.__version__,
+            "crabster_plan": package_version()}

@@ -25,7 +25,6 @@ from pathlib import Path
 import numpy as np
 
 from crabster_plan.io.errors import InputError
-from crabster_plan.io.versions import package_version
 from crabster_plan.model.compiled import version_info
 from crabster_plan.model.hydrodynamics import RECOMMENDED
 from crabster_plan.model.leg_model import LegModel
@@ -73,7 +72,7 @@ def export(problem: PlanProblem, traj: Trajectory, verification: Verification, o
                 "joint_names": np.array(traj.joint_names)})
     meta = {"problem": problem.name, "problem_file": problem.file, "problem_sha256": problem.file_sha256,
             "robot": problem.robot.name, "leg": problem.leg.name, "joints": list(traj.joint_names),
-            "versions": {**version_info(), "crabster_plan": package_version()}, "verified": verification.passed,
+            "versions": version_info(), "verified": verification.passed,
             "export_dt_s": dt, "samples": int(samples.t.size), "duration_s": traj.duration,
             "verification": verification.summary()}
     if solution is not None:
@@ -105,7 +104,7 @@ def export_retimed(model: LegModel, result, flow, gravity, out_dir: str | Path, 
     npz.update({"path_s": result.s, "path_sd": result.sd, "path_sdd": result.sdd,
                 "joint_names": np.array(traj.joint_names)})
     info = {"robot": model.robot.name, "leg": model.leg.name, "joints": list(traj.joint_names),
-            "versions": {**version_info(), "crabster_plan": package_version()}, "verified": bool(result.valid),
+            "versions": version_info(), "verified": bool(result.valid),
             "export_dt_s": dt, "samples": int(samples.t.size), "retime": result.summary(),
             "durations_per_iteration_s": list(result.durations)}
     if meta:

@@ -98,6 +98,10 @@ def test_a_campaign_reads_the_key_figures_of_a_gait_folder_from_its_gait_json(ga
     assert fig["cost_of_transport_saving"] == pytest.approx(1 - fig["cost_of_transport_J_m"] / b, rel=1e-12)
     assert 0 < fig["cost_of_transport_saving"] < 1
     assert fig["fastest_scale"] == meta["fastest_cycle"]["scale"] >= 1
+    # the campaign table's version columns: the package's own version too, not only its dependencies'
+    from crabster_plan.io.versions import package_version
+
+    assert fig["versions"]["crabster_plan"] == package_version() and fig["versions"]["casadi"]
     assert math.isnan(fig["strongest_head_current_m_s"]) and "endurance" not in meta
     s = meta["solver"]
     assert (fig["objective"], fig["iterations"], fig["solve_time_s"]) == (s["objective"], s["iterations"],
@@ -280,3 +284,34 @@ def test_plot_of_a_bad_gait_folder_is_one_line_exit_2(gait_folder, tmp_path, cap
     assert len(err) == 1 and all(s in err[0] for s in named), err
     assert _snapshot(out) == before
     assert _leftovers(out) == []
+
+
+def test_animate_draws_a_gait_folder_whose_stance_feet_stand_on_the_seabed(gait_folder, tmp_path):
+    """``crabster-plan animate`` on a gait folder: one cycle of frames from the exported gait through the exact
+    model; each frame's body is the exported pose at its instant and every stance foot (``position + R
+    chain[-1]``) stands on the seabed plane ``z = 0``; the GIF has the frames asked for."""
+    from PIL import Image
+
+    from crabster_plan.commands.animate import folder_frames
+
+    out, _ = gait_folder
+    fr = folder_frames(str(out), None, 10, 6, progress=False)
+    with np.load(out / "gait.npz") as z:
+        t, pose, stance = z["t"], z["pose"], z["stance"].astype(bool)
+    idx = [int(np.argmin(np.abs(t - tk))) for tk in fr.t]
+    assert fr.count == 6 and fr.t[0] == 0.0 and fr.t[-1] < t[-1]
+    np.testing.assert_allclose(fr.body_position, pose[0:3, idx].T, rtol=0, atol=1e-12)
+    on_bed = 0
+    for i, leg in enumerate(fr.legs):
+        for f, k in enumerate(idx):
+            foot = fr.body_position[f] + fr.body_rotation[f] @ leg.chain[f, -1]
+            if stance[i, k]:
+                assert abs(foot[2]) < 5e-3, (leg.name, fr.t[f], foot)
+                on_bed += 1
+            else:
+                assert foot[2] > -5e-3
+    assert on_bed >= 6 * 3  # a tripod: at least three feet down at every instant
+    gif = tmp_path / "gait.gif"
+    r = _run("animate", out, "-o", gif, "--frames", "6", "--quiet")
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert Image.open(gif).n_frames == 6
