@@ -1,10 +1,10 @@
 """``animate``: a 3-D stick animation (GIF, or MP4 where ffmpeg is installed) of a solve, stroke or gait folder.
 
 The folder's kind is told by its record (``solution.json``: a solve; ``stroke.json``: a stroke; ``gait.json``: a
-gait); its problem file is found as ``plot`` finds it (:func:`~crabster_plan.commands.common.find_problem_file`: refused if it changed,
-unless ``--problem``). The task computes the frames with the model (``plan.run.animation_frames``,
-``stroke.run.animation_frames``, ``gait.frames.gait_frames`` of the exported gait through the exact model);
-:mod:`crabster_plan.io.animation` draws them.
+gait); its problem file is found as ``plot`` finds it (:func:`~crabster_plan.commands.common.find_problem_file`:
+refused if it changed, unless ``--problem``). The task computes the frames with the model
+(``plan.run.animation_frames``, ``stroke.run.animation_frames``, ``gait.frames.gait_frames`` of the exported gait
+through the exact model); :mod:`crabster_plan.io.animation` draws them.
 """
 
 from __future__ import annotations

@@ -34,13 +34,13 @@ from crabster_plan.gait.transcription import GaitSolution, GaitTranscription, we
 from crabster_plan.gait.verify import GaitVerification, verify_gait
 from crabster_plan.io.atomic import OutputFolder, phase, run_several, write_text_atomic
 from crabster_plan.io.drawing import Drawing
-from crabster_plan.io.errors import InputError, SolveError, VerificationError
+from crabster_plan.io.errors import InputError, SolveError
 from crabster_plan.io.frames import ANIMATION_FILES
 from crabster_plan.io.schema import read_record
 from crabster_plan.model.compiled import version_info
 from crabster_plan.model.environment import current_from
 from crabster_plan.model.leg_model import LegModel
-from crabster_plan.motion.export import DEFAULT_FORMATS, trajectory_files, unverified_file, write_trajectory
+from crabster_plan.motion.export import DEFAULT_FORMATS, finish_run, trajectory_files, write_trajectory
 from crabster_plan.motion.ros import JointTrajectoryMessage, topic_of
 from crabster_plan.motion.trajectory import Trajectory
 from crabster_plan.ocp.search import largest_admissible
@@ -515,12 +515,8 @@ def run_gait(problem_path: str, out_dir: str | None, plots: bool = True, baselin
                 draw_gait(draw, out, problem, ev, base)
             phase(f"{problem.name}: exporting", progress)
             export_gait(problem, sol, ev, ver, out, base, endur, formats, fastest)
-    if progress:
-        print(report_text(run) + (f"\n  wrote {shown}/" if out_dir else ""))
-    if not ver.passed:
-        shown_file = Path(shown) / unverified_file("gait", formats, "gait.json") if out_dir else None
-        raise VerificationError(f"{problem.file}: the gait fails verification: {'; '.join(ver.reasons)}"
-                                + (f"; exported as {shown_file}" if shown_file else ""))
+    finish_run("gait", problem.file, report_text(run) if progress else None,
+               [] if ver.passed else ver.reasons, shown if out_dir else None, formats)
     return run
 
 

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from crabster_plan.io.atomic import write_atomic, write_text_atomic
-from crabster_plan.io.errors import InputError
+from crabster_plan.io.errors import InputError, VerificationError
 from crabster_plan.model.actuators import electrical_power, has_copper_model, motor_current
 from crabster_plan.model.leg_model import TERM_OUTPUTS, LegModel
 from crabster_plan.motion.ros import JointTrajectoryMessage, write_mcap, yaml_text
@@ -111,6 +111,20 @@ def unverified_file(name: str, formats: Sequence[str], json_name: str) -> str:
     """The file an UNVERIFIED export is named by in messages: its first trajectory file in ``formats``
     (``trajectory_UNVERIFIED.csv`` by default), else the JSON that says ``"verified": false``."""
     return next((f"{name}_UNVERIFIED{SUFFIXES[f]}" for f in formats if f in SUFFIXES), json_name)
+
+
+def finish_run(kind: str, file: str, report: str | None, reasons: Sequence[str], shown: str | None,
+               formats: Sequence[str]) -> None:
+    """The end of a run that exported a trajectory (a stroke, a gait): print its ``report`` (None: quiet) with
+    the folder ``shown`` it wrote (None: none), and when verification gave ``reasons`` raise
+    :class:`~crabster_plan.io.errors.VerificationError` naming the problem ``file`` and the UNVERIFIED export
+    (:func:`unverified_file` of ``kind``, ``kind.json``)."""
+    if report is not None:
+        print(report + (f"\n  wrote {shown}/" if shown else ""))
+    if reasons:
+        shown_file = Path(shown) / unverified_file(kind, formats, f"{kind}.json") if shown else None
+        raise VerificationError(f"{file}: the {kind} fails verification: {'; '.join(reasons)}"
+                                + (f"; exported as {shown_file}" if shown_file else ""))
 
 
 def message_of(arrays: dict[str, np.ndarray], joint_names: tuple[str, ...]) -> JointTrajectoryMessage:

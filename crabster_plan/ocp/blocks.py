@@ -230,7 +230,8 @@ def parse_bounds(node: Node, legs: tuple[Leg, ...], overrides: bool, speed_margi
     if bn is None:
         return out
     tm = bn.number("torque_margin", 1.0, positive=True, max=1.0, doc="fraction of the torque limits the NLP "
-                   "enforces at its points (verification uses the full limits)")
+                   "enforces at its points, and of the torque-speed envelope in gaits (verification uses the full "
+                   "limits)")
     sm = bn.number("speed_margin", 1.0, positive=True, max=1.0, doc="fraction of the speed limits the NLP "
                    "enforces") if speed_margin else 1.0
     for leg in legs:

@@ -60,10 +60,10 @@ from crabster_plan.model.points import feathering_joints, leg_points_body
 from crabster_plan.motion.export import (
     DEFAULT_FORMATS,
     csv_text,
+    finish_run,
     message_of,
     model_outputs,
     trajectory_files,
-    unverified_file,
     write_trajectory,
 )
 from crabster_plan.motion.frames import leg_frames, scene
@@ -775,12 +775,8 @@ def run_stroke(problem_path: str, out_dir: str | None, plots: bool = True, retim
             if retimed:
                 export_retimed_periods(problem, retimed, ex, float(np.mean(sol.U)), out, formats=formats)
     run = StrokeRun(problem, sol, ev, ver, base, retimed)
-    if progress:
-        print(report_text(run) + (f"\n  wrote {shown}/" if out_dir else ""))
-    if not ver.passed:
-        shown_file = Path(shown) / unverified_file("stroke", formats, "stroke.json") if out_dir else None
-        raise VerificationError(f"{problem.file}: the stroke fails verification: {'; '.join(ver.reasons)}"
-                                + (f"; exported as {shown_file}" if shown_file else ""))
+    finish_run("stroke", problem.file, report_text(run) if progress else None,
+               [] if ver.passed else ver.reasons, shown if out_dir else None, formats)
     return run
 
 
