@@ -191,6 +191,12 @@ def rebalanced(problem: GaitProblem, ex: ExactGait, ev: GaitEvaluation, floor: n
 
 
 ENDURANCE_MAX_ITER = 100  # IPOPT iterations per trial current of the optimised gait's bisection
+# a trial's wall time, in multiples of what ENDURANCE_MAX_ITER iterations of the gait's own solve took: a re-plan
+# in a current it cannot walk in can reach near-singular KKT systems whose factorisations slow a hundredfold (a
+# wave's trial took 10 min for 58 iterations); such a trial is reported as no gait found, not waited for. Trials
+# that end by themselves (all of them in the shipped results) are unaffected, so the bisection's answer does not
+# depend on the machine's speed
+ENDURANCE_TIME_FACTOR = 4.0
 
 
 def endurance(problem: GaitProblem, ex_of, sol: GaitSolution, base: GaitEvaluation | None,
@@ -199,7 +205,8 @@ def endurance(problem: GaitProblem, ex_of, sol: GaitSolution, base: GaitEvaluati
     speed and tolerance, until a foot slides or lets go, a joint saturates or the robot tips over:
 
     - the optimised gait is re-planned at each trial current (warm-started from the last gait that held, at
-      most :data:`ENDURANCE_MAX_ITER` IPOPT iterations) and must pass the verification: the strongest current
+      most :data:`ENDURANCE_MAX_ITER` IPOPT iterations, and :data:`ENDURANCE_TIME_FACTOR` times the wall time
+      as many of the gait's own solve took) and must pass the verification: the strongest current
       the planner finds a gait for, from the problem's own current (where it was just verified) up;
     - the textbook tripod is the same motion in each current, its foot forces re-balanced admissibly
       (:func:`rebalanced`)."""
@@ -215,8 +222,11 @@ def endurance(problem: GaitProblem, ex_of, sol: GaitSolution, base: GaitEvaluati
 
     warm = {"sol": sol}
 
+    budget = max(60.0, ENDURANCE_TIME_FACTOR * ENDURANCE_MAX_ITER * sol.solve_time / max(sol.iterations, 1))
+
     def opt_holds(v: float):
-        pv = replace(with_head_current(problem, v), ipopt={**problem.ipopt, "max_iter": ENDURANCE_MAX_ITER})
+        pv = replace(with_head_current(problem, v), ipopt={**problem.ipopt, "max_iter": ENDURANCE_MAX_ITER,
+                                                           "max_wall_time": budget})
         try:
             s, _ev, ver = solve_gait(pv, ex_of(pv), warm=warm["sol"], progress=False)
         except SolveError as exc:

@@ -636,28 +636,27 @@ def midstep_rate(Qr, Vr, Ar, scheme: Scheme, N: int, T):
 def add_midstep_limits(rows: Rows, name: str, Qp, Vp, Ap, lower: np.ndarray, upper: np.ndarray,
                        velocity: np.ndarray, v_s: np.ndarray, scheme: Scheme, N: int, T,
                        fractions: tuple[float, ...] = (0.5,)) -> None:
-    """Joint speed and position limits between the points, on the exported quintic interpolant's rate (scaled by
-    ``v_s``) and value at the ``fractions`` of every point-to-point step (the middle: :func:`midstep_rate`,
-    :func:`midstep_value`; others: :func:`step_samples`): ``Qp, Vp, Ap`` physical (n x P), ``velocity`` the speed
-    bounds (n,), ``lower, upper`` the position limits (±inf: none), labels ``speed between points <name>`` and
-    ``joint limits between points <name>``. The rows are linear in the variables."""
+    """Joint speed and position limits between the points, on the exported quintic interpolant: its rate (scaled
+    by ``v_s``) at the middle of every point-to-point step (:func:`midstep_rate`), its value at the ``fractions``
+    of every step (the middle: :func:`midstep_value`; others: :func:`step_samples`). ``Qp, Vp, Ap`` physical
+    (n x P), ``velocity`` the speed bounds (n,), ``lower, upper`` the position limits (±inf: none), labels ``speed
+    between points <name>`` and ``joint limits between points <name>``. The rows are linear in the variables.
+
+    The speed stays at the middle: with the rate bounded at the quarters too, a gait's re-plan in a stronger
+    current (wave, 0.55 m/s) ran into near-singular KKT systems that MUMPS factorised ever more slowly (delayed
+    pivots, its workspace doubled; 58 iterations in 10 min against 100 in 47 s with the positions alone), and the
+    speed was never the limit the fine grid found broken between the points."""
     P = Qp.shape[1]
     rws = [i for i in range(len(velocity)) if np.isfinite(velocity[i])]
-    qws = [i for i in range(len(lower)) if np.isfinite(lower[i]) or np.isfinite(upper[i])]
-    vals, rates = [], []
-    for th in fractions:
-        if th == 0.5:
-            vals.append(midstep_value(Qp[qws, :], Vp[qws, :], Ap[qws, :], scheme, N, T) if qws else None)
-            rates.append(midstep_rate(Qp[rws, :], Vp[rws, :], Ap[rws, :], scheme, N, T) if rws else None)
-        else:
-            vals.append(step_samples(Qp[qws, :], Vp[qws, :], Ap[qws, :], scheme, N, T, th)[0] if qws else None)
-            rates.append(step_samples(Qp[rws, :], Vp[rws, :], Ap[rws, :], scheme, N, T, th)[1] if rws else None)
-    m = len(fractions)
     if rws:
-        vmid = ca.horzcat(*rates) / ca.repmat(ca.DM(v_s[rws]), 1, m * (P - 1))
-        bound = np.repeat((velocity[rws] / v_s[rws])[:, None], m * (P - 1), axis=1).ravel(order="F")
-        rows.add(f"speed between points {name}", vmid, -bound, bound)
+        vmid = midstep_rate(Qp[rws, :], Vp[rws, :], Ap[rws, :], scheme, N, T)
+        bound = np.repeat((velocity[rws] / v_s[rws])[:, None], P - 1, axis=1).ravel(order="F")
+        rows.add(f"speed between points {name}", vmid / ca.repmat(ca.DM(v_s[rws]), 1, P - 1), -bound, bound)
+    qws = [i for i in range(len(lower)) if np.isfinite(lower[i]) or np.isfinite(upper[i])]
     if qws:
+        vals = [midstep_value(Qp[qws, :], Vp[qws, :], Ap[qws, :], scheme, N, T) if th == 0.5
+                else step_samples(Qp[qws, :], Vp[qws, :], Ap[qws, :], scheme, N, T, th)[0] for th in fractions]
+        m = len(fractions)
         lo = np.repeat(np.where(np.isfinite(lower[qws]), lower[qws], -BIG)[:, None], m * (P - 1), axis=1)
         hi = np.repeat(np.where(np.isfinite(upper[qws]), upper[qws], BIG)[:, None], m * (P - 1), axis=1)
         rows.add(f"joint limits between points {name}", ca.horzcat(*vals), lo.ravel(order="F"), hi.ravel(order="F"))

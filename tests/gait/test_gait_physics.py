@@ -263,9 +263,10 @@ def test_the_textbook_gaits_forces_balance_the_body(problem):
 
 
 def test_the_nlp_holds_the_limits_at_every_sample_the_verification_checks(monkeypatch):
-    """The joints' position and speed rows between the points are the exported interpolant at every sample of
-    the verification grid inside a step (not only the middle), and the torque-speed envelope rows are moved in
-    by ``torque_margin`` (their bound ``m`` keeps ``|tau|/stall + |qd|/no_load <= m``)."""
+    """The joints' position rows between the points are the exported interpolant at every sample of the
+    verification grid inside a step (not only the middle), the speed rows its rate at the middles, and the
+    torque-speed envelope rows are moved in by ``torque_margin`` (their bound ``m`` keeps ``|tau|/stall +
+    |qd|/no_load <= m``)."""
     from crabster_plan.gait.run import initial_guess
     from crabster_plan.gait.transcription import GaitTranscription
 
@@ -288,13 +289,15 @@ def test_the_nlp_holds_the_limits_at_every_sample_the_verification_checks(monkey
     for leg in p.legs:
         q, qd, qdd = (W[tr.lay.leg(leg.name, k)] * s[leg.name][:, None]
                       for k, s in (("q", tr.q_s), ("qd", tr.v_s), ("qdd", tr.a_s)))
-        qi, qdi, _ = Trajectory(t_pts, q, qd, qdd, leg.joint_names).sample(inside)
+        qi = Trajectory(t_pts, q, qd, qdd, leg.joint_names).sample(inside)[0]
         rq = g[rows[f"joint limits between points {leg.name}"]].reshape(leg.dof, -1, order="F")
         rv = g[rows[f"speed between points {leg.name}"]].reshape(leg.dof, -1, order="F") * tr.v_s[leg.name][:, None]
-        # the same numbers as the interpolant on the verification grid, every one of them
+        # the positions: the interpolant at every sample of the verification grid inside a step; the speeds: at
+        # the middle of each step (ocp.nlp.add_midstep_limits says why)
         assert rq.shape[1] == inside.size
         assert np.allclose(np.sort(rq, axis=1), np.sort(qi, axis=1), rtol=0, atol=1e-12)
-        assert np.allclose(np.sort(rv, axis=1), np.sort(qdi, axis=1), rtol=0, atol=1e-10)
+        mid = Trajectory(t_pts, q, qd, qdd, leg.joint_names).sample(0.5 * (t_pts[1:] + t_pts[:-1]))[1]
+        assert np.allclose(rv, mid, rtol=0, atol=1e-10)
         lq, uq = p.q_bounds[leg.name]
         sl = rows[f"joint limits between points {leg.name}"]
         assert np.array_equal(lo[sl].reshape(leg.dof, -1, order="F")[:, 0], lq)
