@@ -21,7 +21,10 @@ constraints:
   swing: {clearance_m: 0.1, near_bed_speed: {band_m: 0.05, max_normal_speed_m_s: 0.2}}
   leg_clearance_m: 0.02
   foot_distance_m: 0.3
-bounds: {torque_margin: 0.9}
+# the torque budget and the torque-speed envelope at 0.8 of the limits at the points: between them the torque
+# is the exact model's, not a variable, and the 1 s swings run near the joints' no-load speed, where the
+# envelope's ratio is steep (at 0.9 the fine grid found 1.05 x from ahead and 1.23 x from the left)
+bounds: {torque_margin: 0.8}
 objective: {cost_of_transport: 1.0, effort: 0.1}
 baseline: true
 # the strongest current from ahead that the baseline and the optimised gait walk in (bisection)
