@@ -196,7 +196,7 @@ def bench_gait(output_dir: Path, s) -> Path:
              f"Machine: {_cpu_name()}, {os.cpu_count()} cores, {platform.python_version()}; "
              f"{datetime.now().strftime('%Y-%m-%d %H:%M')}; load average {load0:.2f} at start, {load1:.2f} at end; "
              f"{time.perf_counter() - t_start:.0f} s in all. "
-             f"`{PROBLEM}` at {big} intervals ({tr.x.shape[0]} variables, {tr.lbg.size} constraints); one timed "
+             f"`{PROBLEM}` at {big} intervals ({tr.var.x.shape[0]} variables, {tr.lbg.size} constraints); one timed "
              f"solve of each kind (each takes minutes); method in `crabster_plan/bench/gait.py`. Regenerate with "
              "`crabster-plan bench gait`.", ""]
     amf_big = sols[(big, ORDERINGS[0][0])]
