@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from crabster_plan.commands.common import check_count, check_output_file, find_problem_file
+from crabster_plan.commands.common import check_count, check_output_file, find_problem_file, solved_intervals
 from crabster_plan.io.atomic import phase
 from crabster_plan.io.errors import InputError
 from crabster_plan.io.frames import Frames
@@ -111,9 +111,8 @@ def _gait_frames(path: Path, problem_file: str | None, fps: int, count: int | No
 
     meta_path = path / "gait.json"
     record = read_record(meta_path)
-    solver = record.get("solver")
-    intervals = solver.get("intervals") if isinstance(solver, dict) else None  # the grid it was solved on
-    problem = load_gait_problem(find_problem_file(path, record, meta_path, problem_file), intervals=intervals)
+    problem = load_gait_problem(find_problem_file(path, record, meta_path, problem_file),
+                                intervals=solved_intervals(record))
     meta, arrays = load_exported_gait(problem, path)
     period = float(meta["period_s"])
     samples = arrays["t"].size - 1  # distinct instants of the cycle

@@ -129,6 +129,13 @@ def choose_leg(robot, name: str | None):
     return robot.leg(name)
 
 
+def solved_intervals(meta: dict) -> int | None:
+    """The grid an output folder's record (``stroke.json``, ``gait.json``) says it was solved on: its
+    ``solver.intervals``, None where the record has none (its problem's own grid then)."""
+    solver = meta.get("solver")
+    return solver.get("intervals") if isinstance(solver, dict) else None
+
+
 def find_problem_file(folder: Path, meta: dict, meta_path: Path, given: str | None) -> str:
     """The problem file of an output folder (``meta``: its ``solution.json`` or ``stroke.json``, read from
     ``meta_path``): ``--problem`` if given, else found from the folder (the path stored

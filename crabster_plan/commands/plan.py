@@ -18,6 +18,7 @@ from crabster_plan.commands.common import (
     csv_rows,
     find_problem_file,
     parse_vector,
+    solved_intervals,
     workers_of,
 )
 from crabster_plan.io.atomic import OutputFolder
@@ -240,8 +241,7 @@ def cmd_plot(args) -> int:
         written = []
         for sub, problem_file in problems.items():
             target = tmp / sub.relative_to(folder)
-            solver = metas[sub][1].get("solver")
-            intervals = solver.get("intervals") if isinstance(solver, dict) else None  # the grid it was solved on
+            intervals = solved_intervals(metas[sub][1])
             kind = RECORDS[subs[sub]]
             if kind == "solve":
                 written += redraw_plan(load_problem(problem_file), sub, target)
