@@ -193,9 +193,9 @@ def rebalanced(problem: GaitProblem, ex: ExactGait, ev: GaitEvaluation, floor: n
 ENDURANCE_MAX_ITER = 100  # IPOPT iterations per trial current of the optimised gait's bisection
 # a trial's wall time, in multiples of what ENDURANCE_MAX_ITER iterations of the gait's own solve took: a re-plan
 # in a current it cannot walk in can reach near-singular KKT systems whose factorisations slow a hundredfold (a
-# wave's trial took 10 min for 58 iterations); such a trial is reported as no gait found, not waited for. Trials
-# that end by themselves (all of them in the shipped results) are unaffected, so the bisection's answer does not
-# depend on the machine's speed
+# wave's trial took 10 min for 58 iterations); such a trial is reported as no gait found, not waited for. A trial
+# that ends by itself within the budget is unaffected, so the bisection's answer depends on the machine's speed only
+# through trials that would have stalled
 ENDURANCE_TIME_FACTOR = 4.0
 
 

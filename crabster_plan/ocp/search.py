@@ -10,8 +10,10 @@ def largest_admissible(holds: Callable[[float], tuple[bool, str]], lo: float, hi
                        step: Callable[[float, bool, str], None] | None = None) -> tuple[float, str]:
     """The largest ``x`` in ``[lo, hi]`` (to ``tol``) with ``holds(x)`` true, ``holds(lo)`` taken as true, by
     bisection; ``holds(x) -> (ok, why)``. Returns ``(x, why)`` with ``why`` the reason of the nearest failure
-    above ``x`` ("" when ``hi`` holds). ``step(x, ok, why)`` is told of every bisection step (progress)."""
+    above ``x`` ("" when ``hi`` holds). ``step(x, ok, why)`` is told of every trial, ``hi`` first (progress)."""
     ok, why = holds(hi)
+    if step is not None:
+        step(hi, ok, why)
     if ok:
         return hi, ""
     limit = why

@@ -200,3 +200,17 @@ def test_the_verified_fractions_cover_every_sample_of_the_verification_grid(sche
     assert np.min(np.abs(inside[:, None] - fr[None, :]), axis=1).max() < 1e-8
     if scheme_name == "hermite_simpson" and spi == 8:
         assert tuple(fr) == (0.25, 0.5, 0.75)
+
+
+def test_largest_admissible_brackets_a_threshold_and_reports_every_trial():
+    """Bisection on a known threshold: the answer holds and lies within ``tol`` below it, the reason is the
+    nearest failure's, and every trial (``hi`` first) is reported."""
+    from crabster_plan.ocp.search import largest_admissible
+
+    seen = []
+    x, why = largest_admissible(lambda v: (v <= 0.37, f"fails at {v:.4f}"), 0.0, 1.0, 0.01,
+                                lambda v, ok, w: seen.append((v, ok)))
+    assert 0.36 <= x <= 0.37 and why.startswith("fails at 0.37")
+    assert seen[0] == (1.0, False) and len(seen) == 1 + 7  # hi, then ceil(log2(1 / 0.01)) halvings
+    assert all(ok == (v <= 0.37) for v, ok in seen)
+    assert largest_admissible(lambda v: (True, ""), 0.0, 2.0, 0.1) == (2.0, "")
