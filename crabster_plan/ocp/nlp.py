@@ -135,11 +135,19 @@ class CompositeStage:
     CR6000 is a quarter of the code (gcc's time grows faster than the code). It offers what
     :class:`CollocationNLP` uses of a :class:`PointStage` (``nw``, ``ny``, ``nc``, ``fn``, ``compiled``,
     ``grad``, ``jac_y``, ``jac_c``, ``hess``), as MX functions of ``(w, par)`` whose ``par`` is the parts'
-    parameters concatenated (:attr:`par`)."""
+    parameters concatenated (:attr:`par`).
 
-    def __init__(self, nw: int, parts: list[Part], name: str = "composite") -> None:
+    ``shared`` rows: the last ``shared`` entries of every part's ``y`` are its contributions to rows that are
+    sums over the parts (a body's equation of motion, to which each leg adds its force), so that
+    ``y = [y_1'; ...; y_S'; sum_s y_s'']`` (``'`` a part's own rows, ``''`` its shared ones); each part's Hessian
+    then takes the shared rows' multipliers with its own."""
+
+    def __init__(self, nw: int, parts: list[Part], name: str = "composite", shared: int = 0) -> None:
         self.parts = parts
         self.nw = nw
+        self.shared = shared
+        if any(p.stage.ny < shared for p in parts):
+            raise ValueError(f"every part of a composite stage with {shared} shared rows must have them")
         means = {p.stage.has_means for p in parts}
         if len(means) != 1:
             raise ValueError("either every part of a composite stage has integrands c or none has")
@@ -149,7 +157,7 @@ class CompositeStage:
             if idx.size != p.stage.nw or np.any(np.diff(idx) <= 0) or idx.min() < 0 or idx.max() >= nw:
                 raise ValueError(f"part {p.stage.fn.name()}: w_index must be {p.stage.nw} increasing entries of "
                                  f"0..{nw - 1}")
-        self.ny = sum(p.stage.ny for p in parts)
+        self.ny = sum(p.stage.ny - shared for p in parts) + shared
         self.nc = sum(p.stage.nc for p in parts)
         self.par = np.concatenate([np.asarray(p.par, float) for p in parts])
         self.name = name
@@ -174,14 +182,19 @@ class CompositeStage:
 
     def _stage(self, which: str) -> ca.Function:
         w, par = ca.MX.sym("w", self.nw), ca.MX.sym("par", self.par.size)
-        ys, ls, cs = [], [], []
+        ys, ls, cs, k = [], [], [], self.shared
+        summed = ca.MX(k, 1)
         for p, (ws, ps, _E) in zip(self.parts, self._split(w, par), strict=True):
             out = getattr(p.stage, which)(ws, ps)
-            ys.append(out[0])
+            if p.stage.ny > k:  # a part may have only shared rows
+                ys.append(out[0][:p.stage.ny - k] if k else out[0])
+            if k:
+                summed = summed + out[0][p.stage.ny - k:]
             ls.append(out[1])
             if self._means:
                 cs.append(out[2])
-        outs = [ca.vertcat(*ys), sum(ls[1:], ls[0])] + ([ca.vertcat(*cs)] if self._means else [])
+        y = ca.vertcat(*ys, summed) if k else ca.vertcat(*ys)
+        outs = [y, sum(ls[1:], ls[0])] + ([ca.vertcat(*cs)] if self._means else [])
         names = ["y", "l", "c"][:len(outs)]
         return ca.Function(f"{self.name}_{which}", [w, par], outs, ["w", "par"], names)
 
@@ -190,20 +203,29 @@ class CompositeStage:
         mu, cl = ca.MX.sym("mu", self.ny), ca.MX.sym("cl")
         nu = ca.MX.sym("nu", self.nc)
         grad, jy, jc, hess = ca.MX(self.nw, 1), [], [], ca.MX(self.nw, self.nw)
+        k = self.shared
+        mu_shared, j_shared = mu[self.ny - k:], ca.MX(k, self.nw)
         oy = oc = 0
         for p, (ws, ps, E) in zip(self.parts, self._split(w, par), strict=True):
             st = p.stage
+            own = st.ny - k
             grad = grad + ca.mtimes(E, st.grad(ws, ps))
-            jy.append(ca.mtimes(st.jac_y(ws, ps), E.T))
+            J = ca.mtimes(st.jac_y(ws, ps), E.T)
+            if own:
+                jy.append(J[:own, :] if k else J)
+            if k:
+                j_shared = j_shared + J[own:, :]
+            mus = (ca.vertcat(mu[oy:oy + own], mu_shared) if own else mu_shared) if k else mu[oy:oy + own]
             if self._means:
                 jc.append(ca.mtimes(st.jac_c(ws, ps), E.T))
-                Hs = st.hess(ws, ps, mu[oy:oy + st.ny], cl, nu[oc:oc + st.nc])
+                Hs = st.hess(ws, ps, mus, cl, nu[oc:oc + st.nc])
             else:
-                Hs = st.hess(ws, ps, mu[oy:oy + st.ny], cl)
+                Hs = st.hess(ws, ps, mus, cl)
             hess = hess + ca.mtimes(ca.mtimes(E, Hs), E.T)
-            oy, oc = oy + st.ny, oc + st.nc
+            oy, oc = oy + own, oc + st.nc
         fg = ca.Function(f"{self.name}_grad", [w, par], [grad], ["w", "par"], ["grad_l"])
-        fj = ca.Function(f"{self.name}_jy", [w, par], [ca.vertcat(*jy)], ["w", "par"], ["jac_y"])
+        fj = ca.Function(f"{self.name}_jy", [w, par], [ca.vertcat(*jy, j_shared) if k else ca.vertcat(*jy)],
+                         ["w", "par"], ["jac_y"])
         fc = ca.Function(f"{self.name}_jc", [w, par], [ca.vertcat(*jc)], ["w", "par"], ["jac_c"]) \
             if self._means else None
         hin = [w, par, mu, cl] + ([nu] if self._means else [])

@@ -28,12 +28,16 @@ gives it the stage, the variable layout, the linear, point and mean rows, bounds
   horizon): the objective and the budget / target rows (:data:`~crabster_plan.stroke.problem.OBJECTIVES`);
 - **objective** terms by name (:mod:`crabster_plan.ocp.objectives`, :data:`STAGE_TERMS`): the mean thrust
   (``max_thrust``) or the mean electrical power, plus the acceleration regularization;
-- **derivatives** from one compiled per-point function and its gradient, Jacobians and Hessian, assembled
-  block-diagonally over the points (plus the period's row) by :class:`~crabster_plan.ocp.nlp.CollocationNLP`.
+- **derivatives** from the per-point stage, a :class:`~crabster_plan.ocp.nlp.CompositeStage` of one part per
+  leg (:func:`leg_part_function`) and, with surge, the body's (:func:`body_part_function`; the surge equation is
+  their shared row), each compiled with its gradient, Jacobians and Hessian, assembled block-diagonally over the
+  points (plus the period's row) by :class:`~crabster_plan.ocp.nlp.CollocationNLP`.
 
-Leg functions are built on each leg file's *canonical* leg (base at the body origin, unrotated), with the
+Leg parts are built on each leg file's *canonical* leg (base at the body origin, unrotated), with the
 base pose as a parameter: flow and gravity are rotated into the leg base frame, the wrench back into the body
-frame. Legs of one file (the CR6000's four 4-DOF legs) thus share one model graph.
+frame. Legs of one file (the CR6000's four 4-DOF legs) thus share one part and its compiled library: the
+four-leg stroke compiles one leg's Hessian instead of one of all four legs (gcc's time grows faster than the
+code: 37 s instead of 61 s for the whole first run of the four-leg surge stroke here).
 
 Stated simplifications (free surge): the legs' joint torques are computed with the body frame treated as
 inertial (the body's surge acceleration is ~1e-2 g for the shipped strokes), and the legs' momentum relative
@@ -63,9 +67,11 @@ from crabster_plan.ocp.collocation import Scheme, make_scheme
 from crabster_plan.ocp.nlp import (
     BIG,
     CollocationNLP,
+    CompositeStage,
     Horizon,
     MeanRows,
     ParameterSlots,
+    Part,
     PointRows,
     PointStage,
     Rows,
@@ -144,87 +150,102 @@ def layout(problem: StrokeProblem) -> Layout:
     return Layout(off, dofs, surge, o)
 
 
-def point_functions(problem: StrokeProblem, models: StrokeModels) -> tuple[ca.Function, ca.Function, ParameterSlots]:
-    """Per-point functions in scaled variables.
+# the parameters every part of a stroke's stage reads (the environment, the scales, the objective's weights)
+COMMON_PAR = (("current", 3), ("gravity", 3), ("eps", 1), ("speed", 1), ("m_eff", 1), ("u_s", 1), ("ud_s", 1),
+              *((f"w_{t}", 1) for t in STAGE_TERMS), ("direction", 3), ("seabed_z", 1), ("band", 1), ("vmax", 1))
+LEG_C = 5  # a leg part's integrands of the period means: F (3) [N, body frame], P_el [W], P_actuator [W]
 
-    ``stage(w, par) -> y, l, c``: ``y = [tau / tau_ref (all legs); z of the leg points [m, body]; near-bed
-    speed ratio (v_z / v_max)^2 * step(h); surge residual / F_REF]``, ``l`` the objective integrand (scaled),
-    ``c = [F_legs (3) [N, body frame], P_el [W], U [m/s], P_actuator [W]]`` the integrands of the period means.
-    ``report(w, par) -> force (3 x legs), moment (3 x legs), tau (all legs)`` [N, N m, N m].
-    """
+
+def leg_par(n: int) -> ParameterSlots:
+    """A leg part's parameters: :data:`COMMON_PAR`, then the leg's base pose ``R`` (body <- leg base), ``p`` [m],
+    ``1 / tau_ref`` and the scales of its ``n`` joints."""
+    return ParameterSlots((*COMMON_PAR, ("R", 9), ("p", 3), ("inv_ref", n), ("q_s", n), ("v_s", n), ("a_s", n)))
+
+
+@dataclass(frozen=True)
+class LegRows:
+    """How many rows of each kind a leg part's own ``y`` holds, in this order: torques, point heights, near-bed
+    speed ratios, body gaps."""
+
+    tau: int
+    heights: int
+    nearbed: int
+    gaps: int
+
+    @property
+    def size(self) -> int:
+        return self.tau + self.heights + self.nearbed + self.gaps
+
+
+def leg_part_function(problem: StrokeProblem, model: LegModel, leg: Leg) -> tuple[ca.Function, LegRows]:
+    """One leg's part of the per-point stage, in scaled variables ``w = [q/q_s; qd/v_s; qdd/a_s; (U/U_s)]``
+    (``U`` with ``motion: surge``) and the parameters :func:`leg_par`, on the leg file's canonical model (its base
+    pose a parameter, so that every leg of one file shares the graph and its compiled library).
+
+    ``y = [tau / tau_ref; z of the leg points [m, body]; near-bed speed ratio (v_z / v_max)^2 * step(h); body
+    gaps [m]; (-F_x / F_REF)]``, the last row its share of the surge equation (a shared row of the
+    :class:`~crabster_plan.ocp.nlp.CompositeStage`); ``l`` its objective integrand (scaled);
+    ``c = [F (3) [N, body frame], P_el [W], P_actuator [W]]``."""
     p = problem
-    lay = layout(p)
-    par = ParameterSlots()
-    for k, n in (("current", 3), ("gravity", 3), ("eps", 1), ("speed", 1), ("m_eff", 1), ("u_s", 1),
-                 ("ud_s", 1), *((f"w_{t}", 1) for t in STAGE_TERMS), ("direction", 3), ("seabed_z", 1),
-                 ("band", 1), ("vmax", 1)):
-        par.add(k, n)
-    for sl in p.legs:
-        n = sl.leg.dof
-        for k, m in (("R", 9), ("p", 3), ("inv_ref", n), ("q_s", n), ("v_s", n), ("a_s", n)):
-            par.add(f"{sl.name}.{k}", m)
-    w = ca.SX.sym("w", lay.nw)
+    surge = p.motion == "surge"
+    n = leg.dof
+    par = leg_par(n)
+    w = ca.SX.sym("w", 3 * n + (1 if surge else 0))
     P = ca.SX.sym("par", par.size)
-    g = par.get(P, "gravity")
-    eps = par.get(P, "eps")
-    d = par.get(P, "direction")
-    if lay.surge is not None:
-        U = w[lay.surge] * par.get(P, "u_s")
-        Ud = w[lay.surge + 1] * par.get(P, "ud_s")
-        vel = ca.vertcat(U, 0, 0)
-    else:
-        U = par.get(P, "speed")
-        vel = U * d
+    g, eps, d = par.get(P, "gravity"), par.get(P, "eps"), par.get(P, "direction")
+    vel = ca.vertcat(w[3 * n] * par.get(P, "u_s"), 0, 0) if surge else par.get(P, "speed") * d
     flow = par.get(P, "current") - vel  # water relative to the body, body frame (MODEL.md §1)
-    F_tot, taus, heights, nearbed, gaps, Fs, Ms = ca.SX.zeros(3), [], [], [], [], [], []
-    P_el = P_act = acc = 0
-    for sl in p.legs:
-        model = models.of[sl.name]
-        n, o = sl.leg.dof, lay.offsets[sl.name]
-        R = ca.reshape(par.get(P, f"{sl.name}.R"), 3, 3)
-        pb = par.get(P, f"{sl.name}.p")
-        q = w[o:o + n] * par.get(P, f"{sl.name}.q_s")
-        qd = w[o + n:o + 2 * n] * par.get(P, f"{sl.name}.v_s")
-        qdd = w[o + 2 * n:o + 3 * n] * par.get(P, f"{sl.name}.a_s")
-        flow_b, g_b = ca.mtimes(R.T, flow), ca.mtimes(R.T, g)
-        tau = model.inverse_dynamics(q, qd, qdd, flow_b, g_b, eps)
-        fl = model.fluid_torque(q, qd, flow_b, eps)
-        F = ca.mtimes(R, fl[4])
-        M = ca.mtimes(R, fl[5]) + ca.cross(pb, F)
-        F_tot = F_tot + F
-        Fs.append(F)
-        Ms.append(M)
-        taus.append(tau * par.get(P, f"{sl.name}.inv_ref"))
-        P_el = P_el + electrical_power(sl.leg, tau, qd)
-        P_act = P_act + ca.dot(tau, qd)
-        acc = acc + ca.sumsqr(w[o + 2 * n:o + 3 * n])
-        if p.body_clearance is not None:
-            gaps.append(_body_gaps(model, R, pb, q, p.robot.body, p.body_clearance))
-        if p.seabed_z is not None:
-            z, vz = _heights(model, R, pb, q, qd)
-            heights.append(z)
-            if p.near_seabed_band is not None:
-                band = par.get(P, "band")
-                h = z - par.get(P, "seabed_z")
-                # smooth step: 1 inside the band, 0 above it (width band/10), so the row is differentiable
-                step = 0.5 * (1 - ca.tanh((h - band) / (0.1 * band)))
-                nearbed.append(vz * vz * step / par.get(P, "vmax") ** 2)
-    y = [*taus, *heights, *nearbed, *gaps]
-    if lay.surge is not None:
-        Fb = BodyModel(p.robot).hydro(body_flow(p, flow), eps)[0]
-        y.append((par.get(P, "m_eff") * Ud - F_tot[0] - Fb[0]) / F_REF)
+    R = ca.reshape(par.get(P, "R"), 3, 3)
+    pb = par.get(P, "p")
+    q = w[:n] * par.get(P, "q_s")
+    qd = w[n:2 * n] * par.get(P, "v_s")
+    qdd = w[2 * n:3 * n] * par.get(P, "a_s")
+    flow_b, g_b = ca.mtimes(R.T, flow), ca.mtimes(R.T, g)
+    tau = model.inverse_dynamics(q, qd, qdd, flow_b, g_b, eps)
+    F = ca.mtimes(R, model.fluid_torque(q, qd, flow_b, eps)[4])
+    P_el = electrical_power(leg, tau, qd)
+    y = [tau * par.get(P, "inv_ref")]
+    heights = nearbed = gaps = 0
+    if p.seabed_z is not None:
+        z, vz = _heights(model, R, pb, q, qd)
+        y.append(z)
+        heights = z.shape[0]
+        if p.near_seabed_band is not None:
+            band = par.get(P, "band")
+            h = z - par.get(P, "seabed_z")
+            # smooth step: 1 inside the band, 0 above it (width band/10), so the row is differentiable
+            step = 0.5 * (1 - ca.tanh((h - band) / (0.1 * band)))
+            y.append(vz * vz * step / par.get(P, "vmax") ** 2)
+            nearbed = heights
+    if p.body_clearance is not None:
+        gap = _body_gaps(model, R, pb, q, p.robot.body, p.body_clearance)
+        y.append(gap)
+        gaps = gap.shape[0]
+    if surge:
+        y.append(-F[0] / F_REF)
     y = ca.vertcat(*y)
-    l = objectives.integrand(STAGE_TERMS, {"direction": d, "F": F_tot, "P_el": P_el, "acc": acc},
+    l = objectives.integrand(STAGE_TERMS, {"direction": d, "F": F, "P_el": P_el, "acc": ca.sumsqr(w[2 * n:3 * n])},
                              [par.get(P, f"w_{t}") for t in STAGE_TERMS])
-    c = ca.vertcat(F_tot, P_el, U, P_act)
-    y, l, c = ca.cse([y, l, c]) if hasattr(ca, "cse") else (y, l, c)
-    tag = "_".join(sorted({m.tag for m in models.of.values()}))
-    shape = (f"{len(p.legs)}legs_{p.motion}_{p.seabed_z is not None}_{p.near_seabed_band is not None}"
+    c = ca.vertcat(F, P_el, ca.dot(tau, qd))
+    y, l, c = ca.cse([y, l, c])
+    shape = (f"{p.motion}_{p.seabed_z is not None}_{p.near_seabed_band is not None}"
              f"{'_body' if p.body_clearance is not None else ''}")
-    stage = ca.Function(f"stroke_stage_{tag}_{shape}", [w, P], [y, l, c], ["w", "par"], ["y", "l", "c"])
-    report = ca.Function("stroke_report", [w, P], [ca.horzcat(*Fs), ca.horzcat(*Ms), ca.vertcat(*taus)],
-                         ["w", "par"], ["force", "moment", "tau_ratio"])
-    return stage, report, par
+    fn = ca.Function(f"stroke_leg_{model.tag}_{shape}", [w, P], [y, l, c], ["w", "par"], ["y", "l", "c"])
+    return fn, LegRows(n, heights, nearbed, gaps)
+
+
+def body_part_function(problem: StrokeProblem) -> ca.Function:
+    """The body's part with ``motion: surge``, in ``w = [U/U_s; Udot/Ud_s]`` and :data:`COMMON_PAR`:
+    ``y = [(m_eff dU/dt - F_body,x) / F_REF]``, its share of the surge equation (the legs add ``-F_x / F_REF``),
+    ``l = 0``, ``c = [U]`` [m/s]."""
+    par = ParameterSlots(COMMON_PAR)
+    w, P = ca.SX.sym("w", 2), ca.SX.sym("par", par.size)
+    U, Ud = w[0] * par.get(P, "u_s"), w[1] * par.get(P, "ud_s")
+    flow = par.get(P, "current") - ca.vertcat(U, 0, 0)
+    Fb = BodyModel(problem.robot).hydro(body_flow(problem, flow), par.get(P, "eps"))[0]
+    y = (par.get(P, "m_eff") * Ud - Fb[0]) / F_REF
+    return ca.Function(f"stroke_body_{problem.robot.name}", [w, P], [y, ca.SX(1, 1), U], ["w", "par"],
+                       ["y", "l", "c"])
 
 
 def _body_gaps(model: LegModel, R, pb, q, body, margin: float):
@@ -286,11 +307,8 @@ class StrokeTranscription:
         self.lay = layout(p)
         self.horizon = Horizon(p.period, p.period_bounds, "period")
         self.T0 = self.horizon.T0
-        self.stage, self.report_point, self.par_layout = point_functions(p, self.models)
-        self.point_stage = PointStage(self.stage, f"the stroke NLP for {p.robot.name} "
-                                      f"({', '.join(sl.name for sl in p.legs)})")
         self._scales()
-        self.par = self._par()
+        self._stage()
         self._build()
         self.build_time = time.perf_counter() - t0
 
@@ -309,7 +327,8 @@ class StrokeTranscription:
             self.tau_ref[sl.name] = np.where(np.isfinite(tb), tb, 1.0)
         self.u_s, self.ud_s = max(p.speed, 0.2), 0.05
 
-    def _par(self) -> np.ndarray:
+    def _common(self) -> dict:
+        """The values of :data:`COMMON_PAR`."""
         p = self.problem
         m_eff = surge_mass(p) if p.motion == "surge" else 0.0
         thrust = p.objective == "max_thrust"
@@ -320,64 +339,91 @@ class StrokeTranscription:
         # max_thrust: the mean thrust; cost_of_transport and match_force: the mean electrical power
         given = {"thrust" if thrust else "electrical_power": 1.0, "acceleration": REGULARIZATION}
         v.update({f"w_{t}": wt for t, wt in zip(STAGE_TERMS, objectives.weights(STAGE_TERMS, given), strict=True)})
+        return v
+
+    def _stage(self) -> None:
+        """The per-point stage, a :class:`~crabster_plan.ocp.nlp.CompositeStage`: one part per leg on its
+        variables (and ``U``), legs of one model sharing one compiled part, and with ``motion: surge`` the
+        body's part on ``[U, Udot]``; the surge equation is their one shared row. Sets ``y_offsets`` (leg ->
+        where its own rows start in ``y``), ``leg_rows`` (leg -> :class:`LegRows`) and ``c_offsets``."""
+        p, lay = self.problem, self.lay
+        common = self._common()
+        stages: dict[int, tuple[PointStage, LegRows]] = {}
+        parts, self.y_offsets, self.leg_rows, self.c_offsets = [], {}, {}, {}
+        oy = oc = 0
         for sl in p.legs:
+            model = self.models.of[sl.name]
+            if id(model) not in stages:
+                fn, rows = leg_part_function(p, model, sl.leg)
+                stages[id(model)] = (PointStage(fn, f"the stroke NLP's leg part for {p.robot.name} ({sl.name})"),
+                                     rows)
+            st, rows = stages[id(model)]
+            o, n = lay.offsets[sl.name], sl.leg.dof
+            idx = list(range(o, o + 3 * n)) + ([lay.surge] if lay.surge is not None else [])
             R, pb = base_pose(sl.leg)
-            v.update({f"{sl.name}.R": R.ravel(order="F"), f"{sl.name}.p": pb,
-                      f"{sl.name}.inv_ref": 1.0 / self.tau_ref[sl.name], f"{sl.name}.q_s": self.q_s[sl.name],
-                      f"{sl.name}.v_s": self.v_s[sl.name], f"{sl.name}.a_s": self.a_s[sl.name]})
-        return self.par_layout.pack(v)
+            par = leg_par(n).pack({**common, "R": R.ravel(order="F"), "p": pb, "inv_ref": 1.0 / self.tau_ref[sl.name],
+                                   "q_s": self.q_s[sl.name], "v_s": self.v_s[sl.name], "a_s": self.a_s[sl.name]})
+            parts.append(Part(st, tuple(idx), tuple(par)))
+            self.y_offsets[sl.name], self.leg_rows[sl.name], self.c_offsets[sl.name] = oy, rows, oc
+            oy, oc = oy + rows.size, oc + LEG_C
+        shared = 0
+        if lay.surge is not None:
+            body = PointStage(body_part_function(p), f"the stroke NLP's body part for {p.robot.name}")
+            parts.append(Part(body, (lay.surge, lay.surge + 1), tuple(ParameterSlots(COMMON_PAR).pack(common))))
+            self.c_offsets["U"] = oc
+            shared = 1
+        self.point_stage = CompositeStage(lay.nw, parts, name=f"stroke_{p.robot.name}", shared=shared)
+        self.par = self.point_stage.par
 
     # -- the NLP -------------------------------------------------------------------------------------------
     def _point_rows(self) -> PointRows:
         """Selected entries (row of y, point) with bounds; labels for failure messages."""
         p, P, ny = self.problem, self.P, self.point_stage.ny
         rows = PointRows(ny)
-        rows_tau, row = [], 0
-        for sl in p.legs:
-            tb = p.torque_bounds[sl.name]
-            rows_tau += [row + i for i in range(sl.leg.dof) if np.isfinite(tb[i])]
-            row += sl.leg.dof
-        n_tau = row
-        n_gap = sum(len(body_point_indices(sl.leg)) for sl in p.legs) if p.body_clearance is not None else 0
-        n_h = 0
-        if p.seabed_z is not None:
-            n_h = (ny - n_tau - n_gap - (1 if self.lay.surge is not None else 0))
-            n_h = n_h // 2 if p.near_seabed_band is not None else n_h
         pts = range(P)
+
+        def leg_rows(first, count) -> list[int]:
+            return [self.y_offsets[sl.name] + first(self.leg_rows[sl.name]) + i for sl in p.legs
+                    for i in range(count(self.leg_rows[sl.name]))]
+
+        rows_tau = [self.y_offsets[sl.name] + i for sl in p.legs for i in range(sl.leg.dof)
+                    if np.isfinite(p.torque_bounds[sl.name][i])]
         rows.add("torque", rows_tau, pts, -1.0, 1.0, binding="torque limits", atol=1e-4)
         if p.seabed_z is not None:
-            rows.add("seabed", list(range(n_tau, n_tau + n_h)), pts, p.seabed_z + p.clearance, BIG,
+            rows.add("seabed", leg_rows(lambda r: r.tau, lambda r: r.heights), pts, p.seabed_z + p.clearance, BIG,
                      binding="seabed")
             if p.near_seabed_band is not None:
-                rows.add("near-bed speed", list(range(n_tau + n_h, n_tau + 2 * n_h)), pts, -BIG, 1.0)
+                rows.add("near-bed speed", leg_rows(lambda r: r.tau + r.heights, lambda r: r.nearbed), pts, -BIG,
+                         1.0)
         if p.body_clearance is not None:
-            first = n_tau + n_h * (2 if p.near_seabed_band is not None else 1)
-            rows.add("body clearance", list(range(first, first + n_gap)), pts, 0.0, BIG, binding="body clearance")
+            rows.add("body clearance", leg_rows(lambda r: r.tau + r.heights + r.nearbed, lambda r: r.gaps), pts,
+                     0.0, BIG, binding="body clearance")
         if self.lay.surge is not None:
             rows.add("surge dynamics", [ny - 1], pts, 0.0, 0.0)
-        self.n_tau_rows = n_tau
         return rows
 
     def _mean_rows(self) -> MeanRows:
-        """Rows ``A <c>`` (scaled) with bounds: budgets and targets of the period means."""
+        """Rows ``A <c>`` (scaled) with bounds: budgets and targets of the period means (sums over the legs'
+        integrands)."""
         p = self.problem
         rows = MeanRows(self.point_stage.nc)
         d = np.array(p.direction)
+        legs = [self.c_offsets[sl.name] for sl in p.legs]
         if p.power_budget is not None:
-            rows.add("mean electrical power budget", {3: 1 / P_REF}, -BIG, p.power_budget / P_REF,
+            rows.add("mean electrical power budget", {o + 3: 1 / P_REF for o in legs}, -BIG, p.power_budget / P_REF,
                      binding="mean electrical power budget")
         if p.objective == "cost_of_transport":
             if p.motion == "surge":
-                rows.add("mean speed", {4: 1.0}, p.mean_speed, p.mean_speed)
+                rows.add("mean speed", {self.c_offsets["U"]: 1.0}, p.mean_speed, p.mean_speed)
             else:
-                rows.add("required thrust", {i: d[i] / F_REF for i in range(3)}, self.required_thrust() / F_REF,
-                         BIG)
+                rows.add("required thrust", {o + i: d[i] / F_REF for o in legs for i in range(3)},
+                         self.required_thrust() / F_REF, BIG)
         if p.objective == "match_force":
             tgt = self.target_force()
             # only the listed components: one that the coupling makes identically zero (the lateral force of
             # mirrored pairs) would give a zero Jacobian row, and IPOPT's steps degenerate
             for i in p.force_components:
-                rows.add(f"mean force {'xyz'[i]}", {i: 1 / F_REF}, tgt[i] / F_REF, tgt[i] / F_REF)
+                rows.add(f"mean force {'xyz'[i]}", {o + i: 1 / F_REF for o in legs}, tgt[i] / F_REF, tgt[i] / F_REF)
         return rows
 
     def required_thrust(self) -> float:
@@ -527,11 +573,15 @@ class StrokeTranscription:
         U = W[lay.surge] * self.u_s if lay.surge is not None else np.full(t.size, p.speed)
         Ud = W[lay.surge + 1] * self.ud_s if lay.surge is not None else np.zeros(t.size)
         means = means.ravel()
+        legs = [means[self.c_offsets[sl.name]:self.c_offsets[sl.name] + LEG_C] for sl in p.legs]
         per = max((np.max(np.abs(np.vstack([q[k][:, -1] - q[k][:, 0], qd[k][:, -1] - qd[k][:, 0]])))
                    for k in q), default=0.0)
         return StrokeSolution.from_solved(solved, self.build_time, f.item(), linear, problem=p, scheme=self.scheme,
-                                          t=t, q=q, qd=qd, qdd=qdd, U=U, Ud=Ud, mean_force=means[:3],
-                                          mean_power=float(means[3]), mean_speed=float(means[4]),
+                                          t=t, q=q, qd=qd, qdd=qdd, U=U, Ud=Ud,
+                                          mean_force=np.sum([c[:3] for c in legs], axis=0),
+                                          mean_power=float(sum(c[3] for c in legs)),
+                                          mean_speed=float(means[self.c_offsets["U"]]) if lay.surge is not None
+                                          else p.speed,
                                           periodicity_error=float(per))
 
 

@@ -56,6 +56,47 @@ def test_a_composite_stage_has_the_derivatives_of_the_whole():
             np.testing.assert_allclose(np.asarray(a), b, rtol=1e-12, atol=1e-12)
 
 
+def _body(name: str) -> ca.Function:
+    """A part with only a shared row (a body's equation of motion to which the legs add their forces)."""
+    w, p = ca.SX.sym("w", 2), ca.SX.sym("p", 1)
+    return ca.Function(name, [w, p], [p[0] * w[1] - ca.sin(w[0]) * w[0], ca.SX(1, 1), w[0] ** 2],
+                       ["w", "par"], ["y", "l", "c"])
+
+
+def test_shared_rows_are_the_sum_of_the_parts_contributions():
+    """With ``shared=1`` the last row of each part's y is summed over the parts (a leg's -F_x, the body's
+    m dU/dt - F_body), the body part having no row of its own: values, Jacobians and Hessian (the parts take the
+    shared row's multiplier with their own) against CasADi's derivatives of the whole written as one function."""
+    nw = 8
+    idx_a, idx_b, idx_body = (0, 1, 2, 6), (3, 4, 5, 6), (6, 7)
+    fa, fbody = _part("test_part_shared", 4, 2, 3), _body("test_body_shared")
+    sa, sbody = PointStage(fa, "test part with a shared row"), PointStage(fbody, "test body part")
+    pars = [(1.3, -0.4), (0.7, 0.9), (2.5,)]
+    comp = CompositeStage(nw, [Part(sa, idx_a, pars[0]), Part(sa, idx_b, pars[1]), Part(sbody, idx_body, pars[2])],
+                          shared=1)
+    w = ca.SX.sym("w", nw)
+    oa, ob = fa(w[list(idx_a)], ca.DM(pars[0])), fa(w[list(idx_b)], ca.DM(pars[1]))
+    obody = fbody(w[list(idx_body)], ca.DM(pars[2]))
+    y = ca.vertcat(oa[0][:-1], ob[0][:-1], oa[0][-1] + ob[0][-1] + obody[0])
+    l = oa[1] + ob[1] + obody[1]
+    c = ca.vertcat(oa[2], ob[2], obody[2])
+    mu, cl, nu = ca.SX.sym("mu", y.shape[0]), ca.SX.sym("cl"), ca.SX.sym("nu", c.shape[0])
+    H, _ = ca.hessian(ca.dot(mu, y) + cl * l + ca.dot(nu, c), w)
+    ref = ca.Function("ref", [w, mu, cl, nu], [y, l, c, ca.gradient(l, w), ca.jacobian(y, w), ca.jacobian(c, w),
+                                               ca.triu(H)])
+    assert comp.ny == 3 + 3 + 1 == y.shape[0] and comp.nc == 2 + 2 + 1
+    rng = np.random.default_rng(1)
+    for _ in range(3):
+        wv, mv, nv = rng.normal(size=nw), rng.normal(size=comp.ny), rng.normal(size=comp.nc)
+        r = [np.asarray(ca.densify(v)) for v in ref(wv, mv, 0.3, nv)]
+        got = [*comp.compiled(wv, comp.par), comp.grad(wv, comp.par), comp.jac_y(wv, comp.par),
+               comp.jac_c(wv, comp.par), comp.hess(wv, comp.par, mv, 0.3, nv)]
+        for a, b in zip(got, r, strict=True):
+            np.testing.assert_allclose(np.asarray(ca.densify(a)), b, rtol=1e-12, atol=1e-12)
+    with pytest.raises(ValueError, match="shared rows"):
+        CompositeStage(nw, [Part(sbody, idx_body, pars[2])], shared=2)
+
+
 def test_a_part_takes_increasing_variables_of_the_point():
     fa = _part("test_part_a", 4, 2, 1)
     sa = PointStage(fa, "test part a")
