@@ -104,7 +104,7 @@ def _render(rows, gains, repeats, load0, load1) -> str:
              f"Machine: {_cpu_name()}, {os.cpu_count()} cores, {platform.python_version()}; "
              f"{datetime.now().strftime('%Y-%m-%d %H:%M')}; load average {load0:.2f} at start, {load1:.2f} at end. "
              f"Medians of {repeats} timed solves per case (min-max in brackets), after an untimed warm-up; "
-             "see `crabster_plan/bench_stroke.py` for the method. Regenerate with `crabster-plan bench stroke`.", ""]
+             "see `crabster_plan/bench/stroke.py` for the method. Regenerate with `crabster-plan bench stroke`.", ""]
     header = ["case", "joints", "intervals", "variables / constraints", "IPOPT iterations", "solve [s]",
               "target", "automatic derivatives [s] (iterations)", "speed-up", "build, warm cache [s]",
               "per iteration [ms]"]
@@ -123,10 +123,11 @@ def _render(rows, gains, repeats, load0, load1) -> str:
                          f"m/s at {base.mean_power:.4g} W ({base.cost_of_transport:.4g} J/m): "
                          f"{base.cost_of_transport / ev.cost_of_transport:.1f}x less energy per metre")
         else:
+            # a ratio of thrusts per watt means nothing once the baseline pushes backwards (or not at all)
+            gain = (f"{(ev.mean_thrust / ev.mean_power) / (base.mean_thrust / base.mean_power):.1f}x the thrust per "
+                    "watt" if base.mean_thrust > 0 else "the baseline gives no forward thrust")
             lines.append(f"- `{p.name}`: mean thrust {float(ev.mean_force @ d):.4g} N at {ev.mean_power:.4g} W vs the "
-                         f"baseline's {float(base.mean_force @ d):.4g} N at {base.mean_power:.4g} W: "
-                         f"{(ev.mean_thrust / ev.mean_power) / (base.mean_thrust / base.mean_power):.1f}x the thrust "
-                         "per watt")
+                         f"baseline's {float(base.mean_force @ d):.4g} N at {base.mean_power:.4g} W: {gain}")
     lines += ["", END]
     return "\n".join(lines)
 

@@ -181,9 +181,13 @@ class CompositeStage:
         return out
 
     def _stage(self, which: str) -> ca.Function:
-        w, par = ca.MX.sym("w", self.nw), ca.MX.sym("par", self.par.size)
+        # the symbolic stage of SX parts is one SX function (the parts inlined), as a client would write the
+        # whole: CasADi's own derivatives of it (``nlp_automatic``, the benchmarks' reference) are then those of
+        # one expression graph, not of MX calls through the parts
+        sym = ca.SX if which == "fn" and all(p.stage.fn.is_a("SXFunction") for p in self.parts) else ca.MX
+        w, par = sym.sym("w", self.nw), sym.sym("par", self.par.size)
         ys, ls, cs, k = [], [], [], self.shared
-        summed = ca.MX(k, 1)
+        summed = sym(k, 1)
         for p, (ws, ps, _E) in zip(self.parts, self._split(w, par), strict=True):
             out = getattr(p.stage, which)(ws, ps)
             if p.stage.ny > k:  # a part may have only shared rows
