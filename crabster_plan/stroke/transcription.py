@@ -382,7 +382,7 @@ class StrokeTranscription:
         rows = PointRows(ny)
         pts = range(P)
 
-        def leg_rows(first, count) -> list[int]:
+        def rows_of(first, count) -> list[int]:
             return [self.y_offsets[sl.name] + first(self.leg_rows[sl.name]) + i for sl in p.legs
                     for i in range(count(self.leg_rows[sl.name]))]
 
@@ -390,13 +390,13 @@ class StrokeTranscription:
                     if np.isfinite(p.torque_bounds[sl.name][i])]
         rows.add("torque", rows_tau, pts, -1.0, 1.0, binding="torque limits", atol=1e-4)
         if p.seabed_z is not None:
-            rows.add("seabed", leg_rows(lambda r: r.tau, lambda r: r.heights), pts, p.seabed_z + p.clearance, BIG,
+            rows.add("seabed", rows_of(lambda r: r.tau, lambda r: r.heights), pts, p.seabed_z + p.clearance, BIG,
                      binding="seabed")
             if p.near_seabed_band is not None:
-                rows.add("near-bed speed", leg_rows(lambda r: r.tau + r.heights, lambda r: r.nearbed), pts, -BIG,
+                rows.add("near-bed speed", rows_of(lambda r: r.tau + r.heights, lambda r: r.nearbed), pts, -BIG,
                          1.0)
         if p.body_clearance is not None:
-            rows.add("body clearance", leg_rows(lambda r: r.tau + r.heights + r.nearbed, lambda r: r.gaps), pts,
+            rows.add("body clearance", rows_of(lambda r: r.tau + r.heights + r.nearbed, lambda r: r.gaps), pts,
                      0.0, BIG, binding="body clearance")
         if self.lay.surge is not None:
             rows.add("surge dynamics", [ny - 1], pts, 0.0, 0.0)
