@@ -190,15 +190,15 @@ class CompositeStage:
         summed = sym(k, 1)
         for p, (ws, ps, _E) in zip(self.parts, self._split(w, par), strict=True):
             out = getattr(p.stage, which)(ws, ps)
-            if p.stage.ny > k:  # a part may have only shared rows
-                ys.append(out[0][:p.stage.ny - k] if k else out[0])
-            if k:
-                summed = summed + out[0][p.stage.ny - k:]
+            own = p.stage.ny - k
+            # 2-D slices: a 1 x 1 output sliced as a vector gives 1 x 0
+            if own:  # a part may have only shared rows
+                ys.append(out[0][:own, 0])
+            summed = summed + out[0][own:, 0]
             ls.append(out[1])
             if self._means:
                 cs.append(out[2])
-        y = ca.vertcat(*ys, summed) if k else ca.vertcat(*ys)
-        outs = [y, sum(ls[1:], ls[0])] + ([ca.vertcat(*cs)] if self._means else [])
+        outs = [ca.vertcat(*ys, summed), sum(ls[1:], ls[0])] + ([ca.vertcat(*cs)] if self._means else [])
         names = ["y", "l", "c"][:len(outs)]
         return ca.Function(f"{self.name}_{which}", [w, par], outs, ["w", "par"], names)
 
@@ -208,7 +208,7 @@ class CompositeStage:
         nu = ca.MX.sym("nu", self.nc)
         grad, jy, jc, hess = ca.MX(self.nw, 1), [], [], ca.MX(self.nw, self.nw)
         k = self.shared
-        mu_shared, j_shared = mu[self.ny - k:], ca.MX(k, self.nw)
+        mu_shared, j_shared = mu[self.ny - k:, 0], ca.MX(k, self.nw)
         oy = oc = 0
         for p, (ws, ps, E) in zip(self.parts, self._split(w, par), strict=True):
             st = p.stage
@@ -216,10 +216,9 @@ class CompositeStage:
             grad = grad + ca.mtimes(E, st.grad(ws, ps))
             J = ca.mtimes(st.jac_y(ws, ps), E.T)
             if own:
-                jy.append(J[:own, :] if k else J)
-            if k:
-                j_shared = j_shared + J[own:, :]
-            mus = (ca.vertcat(mu[oy:oy + own], mu_shared) if own else mu_shared) if k else mu[oy:oy + own]
+                jy.append(J[:own, :])
+            j_shared = j_shared + J[own:, :]
+            mus = ca.vertcat(mu[oy:oy + own, 0], mu_shared)
             if self._means:
                 jc.append(ca.mtimes(st.jac_c(ws, ps), E.T))
                 Hs = st.hess(ws, ps, mus, cl, nu[oc:oc + st.nc])
@@ -228,8 +227,7 @@ class CompositeStage:
             hess = hess + ca.mtimes(ca.mtimes(E, Hs), E.T)
             oy, oc = oy + own, oc + st.nc
         fg = ca.Function(f"{self.name}_grad", [w, par], [grad], ["w", "par"], ["grad_l"])
-        fj = ca.Function(f"{self.name}_jy", [w, par], [ca.vertcat(*jy, j_shared) if k else ca.vertcat(*jy)],
-                         ["w", "par"], ["jac_y"])
+        fj = ca.Function(f"{self.name}_jy", [w, par], [ca.vertcat(*jy, j_shared)], ["w", "par"], ["jac_y"])
         fc = ca.Function(f"{self.name}_jc", [w, par], [ca.vertcat(*jc)], ["w", "par"], ["jac_c"]) \
             if self._means else None
         hin = [w, par, mu, cl] + ([nu] if self._means else [])

@@ -176,6 +176,15 @@ class LegRows:
     def size(self) -> int:
         return self.tau + self.heights + self.nearbed + self.gaps
 
+    def span(self, kind: str) -> range:
+        """The rows of ``kind`` (a field name) within the part's own ``y``."""
+        first = 0
+        for name in ("tau", "heights", "nearbed", "gaps"):
+            if name == kind:
+                return range(first, first + getattr(self, name))
+            first += getattr(self, name)
+        raise KeyError(kind)
+
 
 def leg_part_function(problem: StrokeProblem, model: LegModel, leg: Leg) -> tuple[ca.Function, LegRows]:
     """One leg's part of the per-point stage, in scaled variables ``w = [q/q_s; qd/v_s; qdd/a_s; (U/U_s)]``
@@ -382,22 +391,18 @@ class StrokeTranscription:
         rows = PointRows(ny)
         pts = range(P)
 
-        def rows_of(first, count) -> list[int]:
-            return [self.y_offsets[sl.name] + first(self.leg_rows[sl.name]) + i for sl in p.legs
-                    for i in range(count(self.leg_rows[sl.name]))]
+        def rows_of(kind: str) -> list[int]:
+            return [self.y_offsets[sl.name] + i for sl in p.legs for i in self.leg_rows[sl.name].span(kind)]
 
         rows_tau = [self.y_offsets[sl.name] + i for sl in p.legs for i in range(sl.leg.dof)
                     if np.isfinite(p.torque_bounds[sl.name][i])]
         rows.add("torque", rows_tau, pts, -1.0, 1.0, binding="torque limits", atol=1e-4)
         if p.seabed_z is not None:
-            rows.add("seabed", rows_of(lambda r: r.tau, lambda r: r.heights), pts, p.seabed_z + p.clearance, BIG,
-                     binding="seabed")
+            rows.add("seabed", rows_of("heights"), pts, p.seabed_z + p.clearance, BIG, binding="seabed")
             if p.near_seabed_band is not None:
-                rows.add("near-bed speed", rows_of(lambda r: r.tau + r.heights, lambda r: r.nearbed), pts, -BIG,
-                         1.0)
+                rows.add("near-bed speed", rows_of("nearbed"), pts, -BIG, 1.0)
         if p.body_clearance is not None:
-            rows.add("body clearance", rows_of(lambda r: r.tau + r.heights + r.nearbed, lambda r: r.gaps), pts,
-                     0.0, BIG, binding="body clearance")
+            rows.add("body clearance", rows_of("gaps"), pts, 0.0, BIG, binding="body clearance")
         if self.lay.surge is not None:
             rows.add("surge dynamics", [ny - 1], pts, 0.0, 0.0)
         return rows
