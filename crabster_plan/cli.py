@@ -12,10 +12,14 @@ studies or the benchmarks.
 from __future__ import annotations
 
 import argparse
+import atexit
+import contextlib
 import importlib
 import os
 import sys
+import threading
 from collections.abc import Sequence
+from typing import NoReturn
 
 from crabster_plan.io.atomic import note_interrupts
 from crabster_plan.io.errors import CrabsterError
@@ -283,3 +287,28 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 141
     finally:
         announce_compiles(was)
+
+
+def entry() -> NoReturn:
+    """The ``crabster-plan`` command (and ``python -m crabster_plan``): :func:`main`, then the end of the process
+    without the interpreter's teardown.
+
+    Why: once a command has written its outputs and printed its report, Python's teardown frees every module's
+    objects one by one (CasADi's expression graphs and functions, matplotlib, scipy), which took 0.2-0.25 s of
+    the rear-leg swing's 3 s here, after the last line and with nothing left to do. What the teardown does that
+    matters is done first, as the interpreter would: the non-daemon threads are joined, the ``atexit`` handlers
+    run (multiprocessing's children, ``tempfile``'s folders, coverage) and both streams are flushed. Where
+    ``atexit`` cannot be run by hand (not CPython), the normal exit is taken. An uncaught exception leaves
+    through the normal path (its traceback)."""
+    code = main()
+    run_exit_handlers = getattr(atexit, "_run_exitfuncs", None)
+    if run_exit_handlers is None:
+        raise SystemExit(code)
+    for thread in threading.enumerate():
+        if thread is not threading.current_thread() and not thread.daemon:
+            thread.join()
+    run_exit_handlers()
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(BrokenPipeError, ValueError):  # the reader went away, or the stream is closed
+            stream.flush()
+    os._exit(0 if code is None else int(code))

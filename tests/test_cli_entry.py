@@ -1,0 +1,52 @@
+"""The console entry (:func:`crabster_plan.cli.entry`): it ends the process without the interpreter's teardown, so
+what the teardown would have done must still happen: every line delivered through a pipe, the command's exit
+code, the ``atexit`` handlers and the non-daemon threads finished."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SCARA = str(ROOT / "problems" / "robots" / "scara_paper.yaml")
+
+# a command run through entry() with an atexit handler and a non-daemon thread that both print after it
+_CHILD = """
+import atexit, sys, threading, time
+sys.argv = ["crabster-plan", *sys.argv[1:]]
+def late():
+    time.sleep(0.3)
+    print("thread finished", flush=True)
+threading.Thread(target=late).start()
+atexit.register(lambda: print("atexit ran"))
+from crabster_plan.cli import entry
+entry()
+"""
+
+
+def _run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", _CHILD, *args], capture_output=True, text=True, cwd=ROOT,
+                          timeout=120)
+
+
+def test_entry_delivers_the_whole_output_and_runs_the_exit_handlers(tmp_path):
+    # 500 states of JSON through a pipe: more than a pipe's buffer, all of it must arrive and parse
+    rows = ["q1,q2,q3,qd1,qd2,qd3"] + [f"{k % 7 * 5},{k % 5 * 10},{k % 3 * 15},{k % 4},1,0" for k in range(500)]
+    (tmp_path / "states.csv").write_text("\n".join(rows) + "\n")
+    r = _run("torque", SCARA, "--states", str(tmp_path / "states.csv"), "--json")
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert lines[-2:] == ["thread finished", "atexit ran"]
+    data = json.loads("\n".join(lines[:-2]))
+    assert len(data) == 500
+    assert all(len(rec["tau_fluid"]) == 3 for rec in data)
+
+
+def test_entry_keeps_the_exit_code_of_a_bad_input():
+    r = _run("validate", str(ROOT / "problems" / "no_such_problem.yaml"))
+    assert r.returncode == 2
+    assert r.stderr.strip().splitlines() == ["crabster-plan: error: " + str(ROOT / "problems" / "no_such_problem.yaml")
+                                             + ": YAML file not found"]
+    assert r.stdout.splitlines()[-2:] == ["thread finished", "atexit ran"]
