@@ -6,10 +6,10 @@ The shipped ``problems/gaits/tripod_head_current.yaml`` (the CR6000's six legs, 
 degrees of freedom, a tripod at 0.1 m/s into a 0.3 m/s head current), disk cache warm unless said:
 
 =======================  =====================================================================================
-solve at 40 intervals    :meth:`GaitTranscription.solve` from the textbook gait to convergence, with MUMPS's PORD
-                         ordering of the KKT systems (``mumps_pivot_order: 4``; at most ``SOLVE_WALL_S`` of
-                         IPOPT): the benchmark's headline. With the automatic ordering (AMF here), the shipped
-                         tripod's, a 40-interval solve ran for more than 55 min, so it is timed per iteration only
+solve at 40 intervals    :meth:`GaitTranscription.solve` from the textbook gait to convergence, with the gait's
+                         default MUMPS ordering of the KKT systems, PORD (``GAIT_IPOPT``; at most ``SOLVE_WALL_S``
+                         of IPOPT): the benchmark's headline. With MUMPS's automatic choice (AMF here) a
+                         40-interval solve ran for more than 55 min, so it is timed per iteration only
 per iteration            the first ``PER_ITER`` iterations of the same solve at 10, 20 and 40 intervals with both
                          orderings (capped, so every row does the same work): time per iteration against
                          intervals and the exponent of a power-law fit
@@ -60,7 +60,8 @@ SCALING = (10, 20, 40)
 PER_ITER = 20  # iterations of the capped solves that time an iteration
 SOLVE_WALL_S = 900.0  # IPOPT's wall-time cap on the full 40-interval solve
 AUTO_WALL_S = 300.0  # IPOPT's wall-time cap on the reference solve with CasADi's own derivatives
-ORDERINGS = (("automatic (AMF)", {}), ("PORD", {"mumps_pivot_order": 4}))
+# the gait's default first (gait.transcription.GAIT_IPOPT), then MUMPS's automatic choice (AMF here)
+ORDERINGS = (("PORD (default)", {}), ("automatic (AMF)", {"mumps_pivot_order": 7}))
 HEXAPOD = "tests/gait/hexapod_tripod.yaml"
 
 
@@ -161,7 +162,7 @@ def bench_gait(output_dir: Path, s) -> Path:
     _progress("warm-up build (compiles into the disk cache if needed)")
     GaitTranscription(problem)
     _progress(f"solve at {big} intervals to convergence (PORD, at most {SOLVE_WALL_S:g} s)")
-    tr, full, full_status, build = _attempt(_with(problem, mumps_pivot_order=4, max_wall_time=SOLVE_WALL_S), ex)
+    tr, full, full_status, build = _attempt(_with(problem, max_wall_time=SOLVE_WALL_S), ex)
     rows, sols = [], {}
     for n in scaling_n:
         pn = load_gait_problem(path, intervals=n)
@@ -199,8 +200,8 @@ def bench_gait(output_dir: Path, s) -> Path:
              f"`{PROBLEM}` at {big} intervals ({tr.var.x.shape[0]} variables, {tr.lbg.size} constraints); one timed "
              f"solve of each kind (each takes minutes); method in `crabster_plan/bench/gait.py`. Regenerate with "
              "`crabster-plan bench gait`.", ""]
-    amf_big = sols[(big, ORDERINGS[0][0])]
-    pord_big = sols[(big, ORDERINGS[1][0])]
+    pord_big = sols[(big, ORDERINGS[0][0])]
+    amf_big = sols[(big, ORDERINGS[1][0])]
     lines += _table(["what", "value", "target"], [
         [f"IPOPT solve at {big} intervals to convergence, compiled derivatives, PORD",
          f"{fit:.1f} s ({full.iterations} iterations, {full_status}; {1e3 * _per_it(full):.0f} ms each); "

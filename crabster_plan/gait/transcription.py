@@ -92,6 +92,12 @@ COT_REF = 1000.0  # [J/m] scale of the cost-of-transport term (P_REF at 0.1 m/s)
 # quadrature between the points, and it makes the distribution of the foot forces among the stance feet unique at
 # every point (otherwise it may jump from point to point, and the torques with it)
 REGULARIZATION = 1e-3
+# IPOPT options of every gait unless its problem file says otherwise: MUMPS's PORD ordering (a nested dissection)
+# of the KKT systems. With MUMPS's automatic choice (AMF here) an iteration took 1.4-1.5 x as long at 10-40
+# intervals (results/bench_gait.md), and the shipped tripods at 16 intervals took 256 / 257 iterations against 138 /
+# 202 with PORD. The ordering changes the rounding of the factors, hence the path IPOPT takes and which local
+# optimum it reaches: from ahead 727 J/m with PORD against 1,091, from the left 820 against 822 (both verified).
+GAIT_IPOPT = {"mumps_pivot_order": 4}
 
 
 def leg_block(n: int) -> dict[str, slice]:
@@ -673,7 +679,7 @@ class GaitTranscription:
         """Solve with IPOPT from ``x0`` (:meth:`pack_guess`). Raises :class:`~crabster_plan.io.errors.SolveError`
         (IPOPT's status, the binding constraints, the last iterate as a solution) on failure."""
         p = self.problem
-        solved = self.core.solve(x0, self.lbx, self.ubx, p.ipopt, p.name, verbose, progress,
+        solved = self.core.solve(x0, self.lbx, self.ubx, {**GAIT_IPOPT, **p.ipopt}, p.name, verbose, progress,
                                  derivatives, name="gait")
         sol = self.solution(solved)
         self.core.raise_on_failure(solved, p.file, sol, self.core.binding)
