@@ -296,17 +296,17 @@ def entry() -> NoReturn:
     Why: once a command has written its outputs and printed its report, Python's teardown frees every module's
     objects one by one (CasADi's expression graphs and functions, matplotlib, scipy), which took 0.2-0.25 s of
     the rear-leg swing's 3 s here, after the last line and with nothing left to do. What the teardown does that
-    matters is done first, as the interpreter would: the non-daemon threads are joined, the ``atexit`` handlers
-    run (multiprocessing's children, ``tempfile``'s folders, coverage) and both streams are flushed. Where
-    ``atexit`` cannot be run by hand (not CPython), the normal exit is taken. An uncaught exception leaves
-    through the normal path (its traceback)."""
+    matters is done first, in the interpreter's order: ``threading``'s exit hooks (which stop idle thread-pool
+    workers) and the join of the non-daemon threads, then the ``atexit`` handlers (multiprocessing's children,
+    ``tempfile``'s folders, coverage), then both streams are flushed. Where these cannot be run by hand (not
+    CPython, or not the main thread), the normal exit is taken. An uncaught exception leaves through the normal
+    path (its traceback)."""
     code = main()
+    join_threads = getattr(threading, "_shutdown", None)
     run_exit_handlers = getattr(atexit, "_run_exitfuncs", None)
-    if run_exit_handlers is None:
+    if join_threads is None or run_exit_handlers is None or threading.current_thread() is not threading.main_thread():
         raise SystemExit(code)
-    for thread in threading.enumerate():
-        if thread is not threading.current_thread() and not thread.daemon:
-            thread.join()
+    join_threads()
     run_exit_handlers()
     for stream in (sys.stdout, sys.stderr):
         with contextlib.suppress(BrokenPipeError, ValueError):  # the reader went away, or the stream is closed

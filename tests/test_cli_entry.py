@@ -1,6 +1,7 @@
 """The console entry (:func:`crabster_plan.cli.entry`): it ends the process without the interpreter's teardown, so
 what the teardown would have done must still happen: every line delivered through a pipe, the command's exit
-code, the ``atexit`` handlers and the non-daemon threads finished."""
+code, the ``atexit`` handlers and the non-daemon threads finished, an idle thread pool's worker stopped (without
+``threading``'s exit hooks it waits for work forever: the command hung)."""
 
 from __future__ import annotations
 
@@ -14,12 +15,15 @@ SCARA = str(ROOT / "problems" / "robots" / "scara_paper.yaml")
 
 # a command run through entry() with an atexit handler and a non-daemon thread that both print after it
 _CHILD = """
-import atexit, sys, threading, time
+import atexit, concurrent.futures, sys, threading, time
 sys.argv = ["crabster-plan", *sys.argv[1:]]
 def late():
     time.sleep(0.3)
     print("thread finished", flush=True)
 threading.Thread(target=late).start()
+# an idle thread-pool worker left running, as the parallel compiles leave one: it stops on threading's exit hook
+pool = concurrent.futures.ThreadPoolExecutor(1)
+pool.submit(time.sleep, 0).result()
 atexit.register(lambda: print("atexit ran"))
 from crabster_plan.cli import entry
 entry()
@@ -28,7 +32,7 @@ entry()
 
 def _run(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-c", _CHILD, *args], capture_output=True, text=True, cwd=ROOT,
-                          timeout=120)
+                          timeout=60)
 
 
 def test_entry_delivers_the_whole_output_and_runs_the_exit_handlers(tmp_path):
