@@ -10,6 +10,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from crabster_plan.cli import main
+
 ROOT = Path(__file__).resolve().parents[1]
 SCARA = str(ROOT / "problems" / "robots" / "scara_paper.yaml")
 
@@ -35,7 +37,7 @@ def _run(*args: str) -> subprocess.CompletedProcess:
                           timeout=60)
 
 
-def test_entry_delivers_the_whole_output_and_runs_the_exit_handlers(tmp_path):
+def test_entry_delivers_the_whole_output_and_runs_the_exit_handlers(tmp_path, capsys):
     # 500 states of JSON through a pipe: more than a pipe's buffer, all of it must arrive and parse
     rows = ["q1,q2,q3,qd1,qd2,qd3"] + [f"{k % 7 * 5},{k % 5 * 10},{k % 3 * 15},{k % 4},1,0" for k in range(500)]
     (tmp_path / "states.csv").write_text("\n".join(rows) + "\n")
@@ -44,8 +46,10 @@ def test_entry_delivers_the_whole_output_and_runs_the_exit_handlers(tmp_path):
     lines = r.stdout.splitlines()
     assert lines[-2:] == ["thread finished", "atexit ran"]
     data = json.loads("\n".join(lines[:-2]))
+    # the same numbers, to the last digit printed, as the command run in this process through main()
+    assert main(["torque", SCARA, "--states", str(tmp_path / "states.csv"), "--json"]) == 0
+    assert data == json.loads(capsys.readouterr().out)
     assert len(data) == 500
-    assert all(len(rec["tau_fluid"]) == 3 for rec in data)
 
 
 def test_entry_keeps_the_exit_code_of_a_bad_input():
