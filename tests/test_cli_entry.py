@@ -15,13 +15,14 @@ from crabster_plan.cli import main
 ROOT = Path(__file__).resolve().parents[1]
 SCARA = str(ROOT / "problems" / "robots" / "scara_paper.yaml")
 
-# a command run through entry() with an atexit handler and a non-daemon thread that both print after it
+# a command run through entry() with an atexit handler (prints to stdout) and a non-daemon thread (to stderr, when
+# the command may or may not have finished) that must both have run when the process ends
 _CHILD = """
 import atexit, concurrent.futures, sys, threading, time
 sys.argv = ["crabster-plan", *sys.argv[1:]]
 def late():
     time.sleep(0.3)
-    print("thread finished", flush=True)
+    print("thread finished", file=sys.stderr, flush=True)
 threading.Thread(target=late).start()
 # an idle thread-pool worker left running, as the parallel compiles leave one: it stops on threading's exit hook
 pool = concurrent.futures.ThreadPoolExecutor(1)
@@ -43,9 +44,11 @@ def test_entry_delivers_the_whole_output_and_runs_the_exit_handlers(tmp_path, ca
     (tmp_path / "states.csv").write_text("\n".join(rows) + "\n")
     r = _run("torque", SCARA, "--states", str(tmp_path / "states.csv"), "--json")
     assert r.returncode == 0, r.stderr
+    # (an empty compile cache may add progress lines)
+    assert "thread finished" in r.stderr.splitlines() and "Traceback" not in r.stderr
     lines = r.stdout.splitlines()
-    assert lines[-2:] == ["thread finished", "atexit ran"]
-    data = json.loads("\n".join(lines[:-2]))
+    assert lines[-1] == "atexit ran"
+    data = json.loads("\n".join(lines[:-1]))
     # the same numbers, to the last digit printed, as the command run in this process through main()
     assert main(["torque", SCARA, "--states", str(tmp_path / "states.csv"), "--json"]) == 0
     assert data == json.loads(capsys.readouterr().out)
@@ -55,6 +58,6 @@ def test_entry_delivers_the_whole_output_and_runs_the_exit_handlers(tmp_path, ca
 def test_entry_keeps_the_exit_code_of_a_bad_input():
     r = _run("validate", str(ROOT / "problems" / "no_such_problem.yaml"))
     assert r.returncode == 2
-    assert r.stderr.strip().splitlines() == ["crabster-plan: error: " + str(ROOT / "problems" / "no_such_problem.yaml")
-                                             + ": YAML file not found"]
-    assert r.stdout.splitlines()[-2:] == ["thread finished", "atexit ran"]
+    error = "crabster-plan: error: " + str(ROOT / "problems" / "no_such_problem.yaml") + ": YAML file not found"
+    assert sorted(r.stderr.splitlines()) == sorted([error, "thread finished"])  # validate compiles nothing
+    assert r.stdout.splitlines() == ["atexit ran"]
